@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(stereocast VERSION 0.1.0 LANGUAGES CXX)
+
+option(STEREOCAST_TESTS "Build the GoogleTest suite" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+find_package(Vulkan REQUIRED)
+find_package(glm CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+# vulkan.hpp: construct through the loader's exported symbols; errors surface as exceptions that
+# engine/vk/check.hpp turns into sc::Error with file and line.
+add_compile_definitions(VULKAN_HPP_NO_CONSTRUCTORS VULKAN_HPP_NO_SPACESHIP_OPERATOR)
+
+include(cmake/Embed.cmake)
+add_subdirectory(shaders)
+add_subdirectory(config)
+add_subdirectory(engine)
+add_subdirectory(apps)
+
+if(STEREOCAST_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

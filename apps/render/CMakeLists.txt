@@ -1,0 +1,2 @@
+add_executable(stereocast-render main.cpp)
+target_link_libraries(stereocast-render PRIVATE sc_render CLI11::CLI11)

@@ -1,0 +1,109 @@
+// stereocast-render: offscreen stereo rendering of a volume to PNG/EXR and summary.json.
+// Thin: parses options into sc::render::JobOptions and runs the engine's job.
+#include "core/error.hpp"
+#include "render/job.hpp"
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+namespace {
+
+glm::vec3 parseTriple(const std::string& text, const char* what) {
+    float a, b, c;
+    char tail;
+    if (std::sscanf(text.c_str(), "%f,%f,%f%c", &a, &b, &c, &tail) != 3)
+        sc::inputError(std::string(what) + " '" + text + "' is not of the form A,B,C");
+    return {a, b, c};
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    using namespace sc;
+    render::JobOptions o;
+    CLI::App app{"stereocast-render: single-pass stereoscopic volume ray casting with re-projection layers "
+                 "(Buchacher & Erdt 2017).\nWith no arguments: a Vive-profile stereo pair of the built-in phantom "
+                 "in layers mode, written to out/."};
+    std::string volume = "phantom", mode = "layers", layersText, spacingText, background = "0,0,0", layerInit = "clear";
+    std::optional<std::string> dims, type;
+    std::optional<std::uint32_t> width, height;
+    std::optional<double> nearPlane, distance, eyeDistance;
+    double radius = 1.0;
+    std::string out = "out";
+    app.add_option("volume", volume,
+                   "Built-in volume (phantom, box, marschner-lobb, sphere) or a raw file (.raw, .raw.gz)")
+        ->capture_default_str();
+    app.add_option("--dims", dims, "Raw volume dimensions XxYxZ (default: from a name like x_256x256x128_uint8.raw)");
+    app.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32");
+    app.add_option("--spacing", spacingText, "Raw voxel spacing SX,SY,SZ (default 1,1,1)");
+    app.add_option("--size", o.volume.builtinSize, "Grid size of a built-in volume (default: its own)");
+    app.add_option("--tf", o.tf, "Transfer function: preset (grayscale, phantom, ct-bone, ct-soft-tissue, mri) or JSON file");
+    app.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
+    app.add_option("--width", width, "Per-eye width in pixels (default: the profile's)");
+    app.add_option("--height", height, "Per-eye height in pixels (default: the profile's)");
+    app.add_option("--mode", mode, "two-pass (both eyes ray cast) or layers (left cast + re-projection)")
+        ->capture_default_str();
+    app.add_option("--layers", layersText, "Layer count L, or 'auto' for the estimate (eq. 4-9); default: auto with h for 32");
+    app.add_option("--layer-init", layerInit, "clear (clear the array each frame), full-write (rays write every window texel) or spans (rays record the columns they wrote; no clear)")
+        ->capture_default_str();
+    app.add_option("--near", nearPlane, "Near plane / focal length h in metres (default: eq. 9 for L)");
+    app.add_option("--distance", distance, "Depth of the volume centre in metres (default: h + r)");
+    app.add_option("--radius", radius, "Bounding radius r the volume is scaled to, metres")->capture_default_str();
+    app.add_option("--eye-distance", eyeDistance, "Eye distance e in metres (default: the profile's)");
+    app.add_option("--angle", o.frame.angleDeg, "Rotation of the volume about y, degrees")->capture_default_str();
+    app.add_option("--background", background, "Background colour R,G,B in [0,1]")->capture_default_str();
+    app.add_option("--step-factor", o.frame.stepFactor, "Step as a multiple of half the smallest voxel extent")
+        ->capture_default_str();
+    app.add_option("--frames", o.frames, "Frames of a 360 degree turn about y (e.g. 50 as in the paper)")
+        ->capture_default_str();
+    app.add_option("--repeat", o.repeat, "Timed repetitions per frame and mode; medians are reported")->capture_default_str();
+    app.add_flag("--reference", o.reference, "Also write right_reference.png/.exr (the two-pass right eye)");
+    app.add_flag("--sequence", o.sequence, "Write every frame's side-by-side image sbs_NNNN.png");
+    app.add_flag("--dump-layers", o.dumpLayers, "Write the layer array as layers.exr (one part per layer)");
+    app.add_flag("--count-overlap", o.countOverlap, "Debug: count layer texels written by two rays (L too small)");
+    app.add_flag("--explain", o.explain, "Print the stereo parameters (eq. 4-9) and why");
+    app.add_option("--out", out, "Output folder")->capture_default_str();
+    app.add_option("--device", o.device, "Vulkan device: substring of its name (default: prefer a discrete GPU)");
+    app.add_flag("--validation", o.validation, "Enable the Khronos validation layer (also STEREOCAST_VALIDATION=1)");
+    app.add_flag("--quiet", o.quiet, "Print nothing but errors");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        int code = app.exit(e);
+        return code == 0 ? 0 : 2;
+    }
+    try {
+        o.volume.spec = volume;
+        o.volume.dims = dims;
+        o.volume.type = type;
+        if (!spacingText.empty()) o.volume.spacing = parseTriple(spacingText, "--spacing");
+        o.mode = render::parseMode(mode);
+        o.layerInit = render::parseLayerInit(layerInit);
+        if (!layersText.empty() && layersText != "auto") {
+            try {
+                std::size_t used = 0;
+                long v = std::stol(layersText, &used);
+                if (used != layersText.size() || v < 2 || v > 2048) throw std::invalid_argument("range");
+                o.rig.layers = std::uint32_t(v);
+            } catch (const std::logic_error&) {
+                inputError("--layers '" + layersText + "' is not 'auto' or a number in 2..2048");
+            }
+        }
+        o.rig.width = width;
+        o.rig.height = height;
+        o.rig.nearPlane = nearPlane;
+        o.rig.distance = distance;
+        o.rig.eyeDistance = eyeDistance;
+        o.rig.radius = radius;
+        glm::vec3 bg = parseTriple(background, "--background");
+        o.frame.background = bg;
+        o.out = out;
+        render::runRenderJob(o, std::cerr);
+        return 0;
+    } catch (const Error& e) {
+        std::cerr << "stereocast-render: error: " << e.what() << "\n";
+        return e.exitCode();
+    } catch (const std::exception& e) {
+        std::cerr << "stereocast-render: internal error: " << e.what() << "\n";
+        return 1;
+    }
+}

@@ -1,0 +1,15 @@
+# Config files embedded into the binaries (presets work from any directory; files on disk override).
+set(STEREOCAST_CONFIG_FILES
+  tf/grayscale.json
+  tf/phantom.json
+  tf/ct-bone.json
+  tf/ct-soft-tissue.json
+  tf/mri.json
+  hmd/vive.json
+  hmd/paper.json
+)
+set(gen ${CMAKE_CURRENT_BINARY_DIR}/config_embedded.cpp)
+stereocast_embed_files(OUTPUT ${gen} FUNCTION configFiles FILES ${STEREOCAST_CONFIG_FILES})
+add_library(sc_config STATIC ${gen})
+target_include_directories(sc_config PUBLIC ${PROJECT_SOURCE_DIR}/engine)
+add_library(stereocast::config ALIAS sc_config)

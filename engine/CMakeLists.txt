@@ -1,0 +1,57 @@
+# One target per module; dependencies point down only:
+#   render -> stereo, volume, metrics, io, vk;  vk knows nothing of volumes or eyes.
+
+add_library(sc_core INTERFACE)
+target_include_directories(sc_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sc_core INTERFACE glm::glm)
+add_library(stereocast::core ALIAS sc_core)
+
+add_library(sc_vk STATIC
+  vk/check.cpp
+  vk/context.cpp
+  vk/resources.cpp
+  vk/pipeline.cpp
+  vk/timer.cpp
+)
+target_link_libraries(sc_vk PUBLIC sc_core sc_shaders Vulkan::Vulkan)
+add_library(stereocast::vk ALIAS sc_vk)
+
+add_library(sc_io STATIC
+  io/image_io.cpp
+)
+target_include_directories(sc_io PRIVATE ${STB_INCLUDE_DIR})
+target_link_libraries(sc_io PUBLIC sc_core sc_config PRIVATE OpenEXR::OpenEXR)
+add_library(stereocast::io ALIAS sc_io)
+
+add_library(sc_volume STATIC
+  volume/volume.cpp
+  volume/procedural.cpp
+  volume/raw.cpp
+  volume/load.cpp
+  volume/transfer_function.cpp
+)
+target_link_libraries(sc_volume PUBLIC sc_core sc_config PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
+add_library(stereocast::volume ALIAS sc_volume)
+
+add_library(sc_stereo STATIC
+  stereo/rig.cpp
+)
+target_link_libraries(sc_stereo PUBLIC sc_core sc_config PRIVATE nlohmann_json::nlohmann_json)
+add_library(stereocast::stereo ALIAS sc_stereo)
+
+add_library(sc_metrics STATIC
+  metrics/dssim.cpp
+)
+target_link_libraries(sc_metrics PUBLIC sc_core)
+add_library(stereocast::metrics ALIAS sc_metrics)
+
+add_library(sc_render STATIC
+  render/frame_setup.cpp
+  render/cpu_oracle.cpp
+  render/renderer.cpp
+  render/job.cpp
+)
+find_package(Threads REQUIRED)
+target_link_libraries(sc_render PUBLIC sc_vk sc_volume sc_stereo sc_metrics sc_io nlohmann_json::nlohmann_json
+                      PRIVATE Threads::Threads)
+add_library(stereocast::render ALIAS sc_render)

@@ -1,0 +1,30 @@
+// Every debug switch of the engine, in one place. Each can be set from the environment so tests and
+// apps need no rebuild.
+#pragma once
+#include <cstdlib>
+#include <string>
+
+namespace sc::debug {
+
+inline bool envFlag(const char* name) {
+    const char* v = std::getenv(name);
+    return v && *v && std::string(v) != "0";
+}
+
+// STEREOCAST_VALIDATION=1: enable VK_LAYER_KHRONOS_validation with synchronization validation.
+inline bool validationFromEnv() { return envFlag("STEREOCAST_VALIDATION"); }
+
+// STEREOCAST_DEVICE=substring: pick the physical device whose name contains it (e.g. llvmpipe).
+inline std::string deviceFromEnv() {
+    const char* v = std::getenv("STEREOCAST_DEVICE");
+    return v ? v : "";
+}
+
+// STEREOCAST_COUNT_OVERLAP=1: the layers pass counts layer texels written by two different rays,
+// which only happens when L is below the estimate (costs an owner buffer of W*H*L uints).
+inline bool countOverlapFromEnv() { return envFlag("STEREOCAST_COUNT_OVERLAP"); }
+
+// STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
+inline bool verboseFromEnv() { return envFlag("STEREOCAST_VERBOSE"); }
+
+} // namespace sc::debug

@@ -1,0 +1,108 @@
+#include "io/image_io.hpp"
+#include "core/error.hpp"
+#include <ImfChannelList.h>
+#include <ImfHeader.h>
+#include <ImfMultiPartOutputFile.h>
+#include <ImfOutputPart.h>
+#include <ImfPartType.h>
+#include <ImfRgbaFile.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb_image_write.h>
+#define STB_IMAGE_IMPLEMENTATION
+#include <stb_image.h>
+
+namespace sc::io {
+namespace {
+
+std::vector<Imf::Rgba> toRgba(const ImageRGBA& image) {
+    std::vector<Imf::Rgba> px(image.pixels.size());
+    for (std::size_t i = 0; i < px.size(); ++i) {
+        const auto& p = image.pixels[i];
+        px[i] = Imf::Rgba(p.r, p.g, p.b, p.a);
+    }
+    return px;
+}
+
+[[noreturn]] void writeFailed(const std::filesystem::path& path, const std::string& why) {
+    throw Error(ErrorKind::Input, path.string() + ": cannot write (" + why + ")");
+}
+
+} // namespace
+
+void writePng(const std::filesystem::path& path, const ImageRGBA& image) {
+    std::vector<unsigned char> rgb(image.pixels.size() * 3);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+            rgb[3 * i + c] = static_cast<unsigned char>(std::lround(std::clamp(image.pixels[i][c], 0.0f, 1.0f) * 255.0f));
+    if (!stbi_write_png(path.c_str(), int(image.width), int(image.height), 3, rgb.data(), int(image.width) * 3))
+        writeFailed(path, "stb_image_write failed");
+}
+
+void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
+    try {
+        auto px = toRgba(image);
+        Imf::RgbaOutputFile file(path.c_str(), int(image.width), int(image.height), Imf::WRITE_RGBA);
+        file.setFrameBuffer(px.data(), 1, image.width);
+        file.writePixels(int(image.height));
+    } catch (const std::exception& e) {
+        writeFailed(path, e.what());
+    }
+}
+
+void writeMultiPartExr(const std::filesystem::path& path, const std::vector<ImageRGBA>& images) {
+    if (images.empty()) return;
+    try {
+        std::vector<Imf::Header> headers;
+        for (std::size_t i = 0; i < images.size(); ++i) {
+            Imf::Header h(int(images[i].width), int(images[i].height));
+            char name[32];
+            std::snprintf(name, sizeof name, "layer%02zu", i);
+            h.setName(name);
+            h.setType(Imf::SCANLINEIMAGE);
+            for (const char* c : {"R", "G", "B", "A"}) h.channels().insert(c, Imf::Channel(Imf::HALF));
+            headers.push_back(h);
+        }
+        Imf::MultiPartOutputFile file(path.c_str(), headers.data(), int(headers.size()));
+        for (std::size_t i = 0; i < images.size(); ++i) {
+            auto px = toRgba(images[i]);
+            Imf::OutputPart part(file, int(i));
+            Imf::FrameBuffer fb;
+            std::size_t stride = sizeof(Imf::Rgba);
+            char* base = reinterpret_cast<char*>(px.data());
+            fb.insert("R", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, r), stride, stride * images[i].width));
+            fb.insert("G", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, g), stride, stride * images[i].width));
+            fb.insert("B", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, b), stride, stride * images[i].width));
+            fb.insert("A", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, a), stride, stride * images[i].width));
+            part.setFrameBuffer(fb);
+            part.writePixels(int(images[i].height));
+        }
+    } catch (const std::exception& e) {
+        writeFailed(path, e.what());
+    }
+}
+
+ImageRGBA sideBySide(const ImageRGBA& left, const ImageRGBA& right) {
+    ImageRGBA out(left.width + right.width, std::max(left.height, right.height));
+    for (std::uint32_t y = 0; y < left.height; ++y)
+        for (std::uint32_t x = 0; x < left.width; ++x) out.at(x, y) = left.at(x, y);
+    for (std::uint32_t y = 0; y < right.height; ++y)
+        for (std::uint32_t x = 0; x < right.width; ++x) out.at(left.width + x, y) = right.at(x, y);
+    return out;
+}
+
+ImageRGBA readPng(const std::filesystem::path& path) {
+    int w = 0, h = 0, n = 0;
+    unsigned char* data = stbi_load(path.c_str(), &w, &h, &n, 3);
+    if (!data) inputError(path.string() + ": cannot read PNG (" + stbi_failure_reason() + ")");
+    ImageRGBA img{std::uint32_t(w), std::uint32_t(h)};
+    for (std::size_t i = 0; i < img.pixels.size(); ++i)
+        img.pixels[i] = glm::vec4(data[3 * i] / 255.0f, data[3 * i + 1] / 255.0f, data[3 * i + 2] / 255.0f, 1.0f);
+    stbi_image_free(data);
+    return img;
+}
+
+} // namespace sc::io

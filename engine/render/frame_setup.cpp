@@ -1,0 +1,56 @@
+#include "render/frame_setup.hpp"
+#include "core/error.hpp"
+#include <algorithm>
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace sc::render {
+
+double volumeScale(const Volume& volume, double radius) {
+    glm::dvec3 extent = glm::dvec3(volume.extent());
+    return radius / (0.5 * glm::length(extent));
+}
+
+FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& o) {
+    if (!(o.stepFactor > 0.0 && o.stepFactor <= 64.0)) inputError("step factor must lie in (0, 64]");
+    if (!(o.terminationOpacity > 0.0 && o.terminationOpacity <= 1.0)) inputError("termination opacity must lie in (0, 1]");
+    FrameSetup f;
+    glm::dvec3 extent = glm::dvec3(volume.extent());
+    double scale = volumeScale(volume, rig.radius());
+    glm::dmat4 m(1.0);
+    m = glm::translate(m, glm::dvec3(0.0, 0.0, rig.distance()));
+    m = glm::rotate(m, glm::radians(o.angleDeg), glm::dvec3(0.0, 1.0, 0.0));
+    m = glm::scale(m, glm::dvec3(scale));
+    m = glm::translate(m, -0.5 * extent);
+    m = glm::scale(m, extent);
+    f.textureToHead = m;
+    glm::dmat4 headToTexture = glm::inverse(m);
+
+    auto& u = f.uniforms;
+    for (int eye = 0; eye < 2; ++eye) {
+        glm::dmat4 eyeToHead = glm::translate(glm::dmat4(1.0), rig.eyePosition(eye));
+        u.eyes[eye].eyeToTexture = glm::mat4(headToTexture * eyeToHead);
+        const auto& t = rig.tangents(eye);
+        u.eyes[eye].tangents = glm::vec4(float(t.left), float(t.right), float(t.top), float(t.bottom));
+    }
+    f.stepMetres = 0.5 * double(volume.smallestVoxel()) * scale * o.stepFactor;
+    u.background = glm::vec4(o.background, 1.0f);
+    u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity), float(o.stepFactor));
+
+    // Depth range of this pose: the rotated box's corners (always inside the bounding sphere).
+    double zMin = 1e30, zMax = -1e30;
+    for (int c = 0; c < 8; ++c) {
+        glm::dvec4 corner(c & 1, (c >> 1) & 1, (c >> 2) & 1, 1.0);
+        double z = (m * corner).z;
+        zMin = std::min(zMin, z);
+        zMax = std::max(zMax, z);
+    }
+    auto bound = rig.boundingWindow();
+    f.window = rig.window(std::max(zMin, bound.zNear), std::min(zMax, bound.zFar));
+    double k = rig.pixelsPerTangent();
+    u.reproject = glm::vec4(float(k * rig.eyeDistance()), float(k * rig.principalShift()), 0.0f, 0.0f);
+    u.size = glm::ivec4(int(rig.width()), int(rig.height()), int(rig.layers()), 0);
+    u.window = glm::ivec4(f.window.lo, f.window.hi, f.window.castBegin, f.window.castEnd);
+    return f;
+}
+
+} // namespace sc::render

@@ -1,0 +1,29 @@
+// Builds the per-frame uniforms (shaders/frame.h) from the rig, the volume and its pose.
+#pragma once
+#include "shaders/frame.h"
+#include "stereo/rig.hpp"
+#include "volume/volume.hpp"
+#include <glm/mat4x4.hpp>
+
+namespace sc::render {
+
+struct FrameOptions {
+    double angleDeg = 0.0;              // rotation of the volume about the y axis
+    glm::vec3 background{0.0f};         // composited behind the volume
+    double stepFactor = 1.0;            // step = stepFactor * (half the smallest voxel extent)
+    double terminationOpacity = 0.99;   // early ray termination threshold
+};
+
+struct FrameSetup {
+    shader::FrameUniforms uniforms{};
+    stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
+    glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)
+    double stepMetres = 0.0;
+};
+
+// Metres per physical unit so the volume's bounding sphere has the rig's radius.
+double volumeScale(const Volume& volume, double radius);
+
+FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& options);
+
+} // namespace sc::render

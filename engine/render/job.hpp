@@ -1,0 +1,58 @@
+// The offscreen render job behind stereocast-render: load, set up the rig, render the frames of a
+// turn about y in the chosen mode (always with the two-pass reference for V and DSSIM), write images
+// and summary.json. Apps only parse options into JobOptions.
+#pragma once
+#include "render/renderer.hpp"
+#include "stereo/rig.hpp"
+#include "volume/load.hpp"
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <ostream>
+
+namespace sc::render {
+
+struct JobOptions {
+    VolumeSource volume;
+    std::string tf;                  // preset or file; empty: the volume's default
+    std::string hmd = "vive";
+    stereo::RigOptions rig;
+    Mode mode = Mode::Layers;
+    LayerInit layerInit = LayerInit::Clear;
+    FrameOptions frame;
+    std::uint32_t frames = 1;        // frames of a 360 degree turn about y, starting at frame.angleDeg
+    std::uint32_t repeat = 1;        // timed repetitions per frame and mode (medians reported)
+    bool reference = false;          // write right_reference.* (two-pass right eye)
+    bool sequence = false;           // write every frame's side-by-side image
+    bool dumpLayers = false;         // write layers.exr (multi-part, one part per layer)
+    bool countOverlap = false;       // debug counter of overlapping layer writes
+    bool explain = false;            // print the rig's parameters and why
+    bool writeImages = true;
+    std::filesystem::path out = "out";
+    std::string device;
+    bool validation = false;
+    bool quiet = false;
+};
+
+// Per-frame record (medians over `repeat`).
+struct FrameRecord {
+    double angleDeg = 0;
+    FrameTimes twoPass, layers;
+    double dssim = 0;
+    std::uint32_t overlappingWrites = 0;
+};
+
+struct JobResult {
+    std::vector<FrameRecord> frames;
+    nlohmann::json summary;
+    std::filesystem::path summaryPath;
+};
+
+// Default transfer function for a volume when none is given.
+std::string defaultTransferFunction(const Volume& volume);
+
+// V of the paper's eq. 10.
+inline double speedup(double tStereo, double tLeft, double tRight) { return 1.0 - (tStereo - tLeft) / tRight; }
+
+JobResult runRenderJob(const JobOptions& options, std::ostream& log);
+
+} // namespace sc::render

@@ -1,0 +1,305 @@
+#include "render/renderer.hpp"
+#include "shaders/composite.h"
+#include "shaders/raycast.h"
+#include "vk/sync.hpp"
+#include <cstring>
+
+namespace sc::render {
+namespace {
+
+using gpu::access::computeRead;
+using gpu::access::computeReadWrite;
+using gpu::access::computeWrite;
+
+std::uint32_t groups(int n, int size) { return std::uint32_t((n + size - 1) / size); }
+
+void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags need, const char* what) {
+    auto props = ctx.physicalDevice().getFormatProperties(f);
+    if ((props.optimalTilingFeatures & need) != need)
+        deviceLimitError(ctx.deviceName() + " cannot use " + vk::to_string(f) + " for " + what);
+}
+
+} // namespace
+
+const char* modeName(Mode m) { return m == Mode::TwoPass ? "two-pass" : "layers"; }
+Mode parseMode(const std::string& t) {
+    if (t == "two-pass") return Mode::TwoPass;
+    if (t == "layers") return Mode::Layers;
+    inputError("unknown mode '" + t + "' (modes: two-pass, layers)");
+}
+const char* layerInitName(LayerInit i) {
+    switch (i) {
+    case LayerInit::Clear: return "clear";
+    case LayerInit::FullWrite: return "full-write";
+    case LayerInit::Spans: return "spans";
+    }
+    return "?";
+}
+LayerInit parseLayerInit(const std::string& t) {
+    for (LayerInit i : {LayerInit::Clear, LayerInit::FullWrite, LayerInit::Spans})
+        if (t == layerInitName(i)) return i;
+    inputError("unknown layer init '" + t + "' (clear, full-write, spans)");
+}
+
+Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf,
+                   const RendererOptions& options)
+    : ctx_(ctx), options_(options), timer_(ctx, 8) {
+    using F = vk::FormatFeatureFlagBits;
+    vk::Format volumeFormat = volume.format == TexelFormat::R8 ? vk::Format::eR8Unorm : vk::Format::eR16Unorm;
+    requireFormat(ctx, volumeFormat, F::eSampledImage | F::eSampledImageFilterLinear, "the volume texture");
+    requireFormat(ctx, vk::Format::eR16G16B16A16Sfloat, F::eStorageImage | F::eSampledImageFilterLinear,
+                  "storage images and the transfer function");
+
+    sampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eLinear,
+                                                 .minFilter = vk::Filter::eLinear,
+                                                 .mipmapMode = vk::SamplerMipmapMode::eNearest,
+                                                 .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                                 .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                                 .addressModeW = vk::SamplerAddressMode::eClampToEdge,
+                                                 .maxLod = 0.0f}));
+    ctx.name(*sampler_, "linear-clamp");
+
+    using U = vk::ImageUsageFlagBits;
+    volume_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = volumeFormat,
+                               .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
+                               .usage = U::eSampled | U::eTransferDst},
+                         "volume:" + volume.name);
+    gpu::uploadImage(ctx, volume_, {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
+    tf_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e1D, .format = vk::Format::eR16G16B16A16Sfloat,
+                           .extent = {TransferFunction::kTableSize, 1, 1}, .usage = U::eSampled | U::eTransferDst},
+                     "transfer-function");
+    setTransferFunction(tf);
+
+    vk::Extent3D eyeExtent{options.width, options.height, 1};
+    auto eyeUsage = U::eStorage | U::eTransferSrc;
+    left_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "left-eye");
+    right_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye");
+    if (options.layers > 0) {
+        std::uint64_t bytes = stereo::eq::layerBytes(options.width, options.height, options.layers);
+        auto heaps = ctx.physicalDevice().getMemoryProperties().memoryHeaps;
+        std::uint64_t largest = 0;
+        for (std::uint32_t i = 0; i < ctx.physicalDevice().getMemoryProperties().memoryHeapCount; ++i)
+            largest = std::max<std::uint64_t>(largest, heaps[i].size);
+        if (bytes > largest)
+            deviceLimitError("the layer array needs " + std::to_string(bytes >> 20) + " MiB but the largest memory heap of " +
+                             ctx.deviceName() + " has " + std::to_string(largest >> 20) + " MiB");
+        layers_.emplace(ctx, gpu::ImageDesc{.kind = gpu::ImageKind::e2DArray, .extent = eyeExtent,
+                                            .layers = options.layers,
+                                            .usage = U::eStorage | U::eTransferDst | U::eTransferSrc},
+                        "reprojection-layers");
+    }
+    frame_ = gpu::Buffer(ctx, sizeof(shader::FrameUniforms), vk::BufferUsageFlagBits::eUniformBuffer, true,
+                         "frame-uniforms");
+    vk::DeviceSize overlapBytes =
+        options.countOverlap && options.layers ? 4 + 4 * vk::DeviceSize(options.width) * options.height * options.layers : 16;
+    overlap_ = gpu::Buffer(ctx, overlapBytes,
+                           vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, true,
+                           "overlap-counter");
+
+    std::uint32_t columns = std::max(options.castColumns, options.width);
+    spans_ = gpu::Buffer(ctx, options.layers ? 4 * vk::DeviceSize(columns) * options.height : 16,
+                         vk::BufferUsageFlagBits::eStorageBuffer, false, "span-records");
+    using D = vk::DescriptorType;
+    const gpu::Binding castBindings[] = {{RAYCAST_BINDING_FRAME, D::eUniformBuffer},
+                                         {RAYCAST_BINDING_VOLUME, D::eCombinedImageSampler},
+                                         {RAYCAST_BINDING_TF, D::eCombinedImageSampler},
+                                         {RAYCAST_BINDING_IMAGE, D::eStorageImage},
+                                         {RAYCAST_BINDING_LAYERS, D::eStorageImage},
+                                         {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
+                                         {RAYCAST_BINDING_SPANS, D::eStorageBuffer}};
+    const gpu::Binding compositeBindings[] = {{COMPOSITE_BINDING_FRAME, D::eUniformBuffer},
+                                              {COMPOSITE_BINDING_LAYERS, D::eStorageImage},
+                                              {COMPOSITE_BINDING_IMAGE, D::eStorageImage},
+                                              {COMPOSITE_BINDING_SPANS, D::eStorageBuffer}};
+    pool_ = std::make_unique<gpu::DescriptorPool>(ctx, 8);
+    raycast_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast", std::span(castBindings, 4), sizeof(shader::RaycastPush));
+    auto castSet = [&](gpu::Image& image, const char* name) {
+        vk::DescriptorSet set = pool_->allocate(*raycast_, name);
+        gpu::DescriptorWriter(set)
+            .uniform(RAYCAST_BINDING_FRAME, frame_)
+            .sampled(RAYCAST_BINDING_VOLUME, volume_, *sampler_)
+            .sampled(RAYCAST_BINDING_TF, tf_, *sampler_)
+            .storageImage(RAYCAST_BINDING_IMAGE, image)
+            .commit(ctx);
+        return set;
+    };
+    setLeft_ = castSet(left_, "cast-left");
+    setRight_ = castSet(right_, "cast-right");
+    if (layers_) {
+        raycastLayers_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast_layers", castBindings,
+                                                                sizeof(shader::RaycastPush));
+        composite_ = std::make_unique<gpu::ComputePipeline>(ctx, "composite", compositeBindings,
+                                                            sizeof(shader::CompositePush));
+        setLayers_ = pool_->allocate(*raycastLayers_, "cast-layers");
+        gpu::DescriptorWriter(setLayers_)
+            .uniform(RAYCAST_BINDING_FRAME, frame_)
+            .sampled(RAYCAST_BINDING_VOLUME, volume_, *sampler_)
+            .sampled(RAYCAST_BINDING_TF, tf_, *sampler_)
+            .storageImage(RAYCAST_BINDING_IMAGE, left_)
+            .storageImage(RAYCAST_BINDING_LAYERS, *layers_)
+            .storageBuffer(RAYCAST_BINDING_OVERLAP, overlap_)
+            .storageBuffer(RAYCAST_BINDING_SPANS, spans_)
+            .commit(ctx);
+        setComposite_ = pool_->allocate(*composite_, "composite");
+        gpu::DescriptorWriter(setComposite_)
+            .uniform(COMPOSITE_BINDING_FRAME, frame_)
+            .storageImage(COMPOSITE_BINDING_LAYERS, *layers_)
+            .storageImage(COMPOSITE_BINDING_IMAGE, right_)
+            .storageBuffer(COMPOSITE_BINDING_SPANS, spans_)
+            .commit(ctx);
+    }
+
+    cmdPool_ = SC_VK(ctx.device().createCommandPool(
+        {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = ctx.queueFamily()}));
+    cmds_ = SC_VK(vk::raii::CommandBuffers(ctx.device(), {.commandPool = *cmdPool_,
+                                                          .level = vk::CommandBufferLevel::ePrimary,
+                                                          .commandBufferCount = 1}));
+    ctx.name(*cmds_[0], "frame-commands");
+    fence_ = SC_VK(ctx.device().createFence({}));
+}
+
+Renderer::~Renderer() { ctx_.device().waitIdle(); }
+
+void Renderer::setTransferFunction(const TransferFunction& tf) {
+    auto table = tf.halfTable();
+    gpu::uploadImage(ctx_, tf_, std::as_bytes(std::span(table)));
+}
+
+FrameTimes Renderer::render(Mode mode, const shader::FrameUniforms& frame) {
+    if (mode == Mode::Layers && !layers_) throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
+    if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
+        (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
+        throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
+    frame_.write(&frame, sizeof(frame));
+    vk::CommandBuffer cmd = *cmds_[0];
+    cmd.reset();
+    cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
+    timer_.reset(cmd);
+    if (mode == Mode::TwoPass)
+        recordTwoPass(cmd);
+    else
+        recordLayers(cmd, frame);
+    cmd.end();
+    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
+    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_));
+    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    ctx_.device().resetFences(*fence_);
+
+    auto t = timer_.results();
+    FrameTimes out;
+    out.leftMs = t["left"];
+    out.rightMs = t["right"];
+    out.clearMs = t["clear"];
+    out.castMs = t["cast-layers"];
+    out.compositeMs = t["composite"];
+    out.stereoMs = t["stereo"];
+    if (mode == Mode::Layers && options_.countOverlap)
+        std::memcpy(&out.overlappingWrites, overlap_.mapped(), sizeof(std::uint32_t));
+    return out;
+}
+
+void Renderer::recordTwoPass(vk::CommandBuffer cmd) {
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+                               gpu::imageBarrier(right_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
+    cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycast_->handle());
+    const std::pair<const char*, vk::DescriptorSet> eyes[] = {{"left", setLeft_}, {"right", setRight_}};
+    for (int eye = 0; eye < 2; ++eye) {
+        auto scope = timer_.scope(cmd, eyes[eye].first);
+        shader::RaycastPush push{.eye = eye, .firstColumn = 0, .flags = 0, .pad = 0};
+        cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycast_->layout(), 0, eyes[eye].second, {});
+        cmd.pushConstants(raycast_->layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
+        cmd.dispatch(groups(int(options_.width), RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
+    }
+}
+
+void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& frame) {
+    bool clear = options_.layerInit == LayerInit::Clear;
+    auto layerFirst = clear ? gpu::access::clearWrite : computeWrite;
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+                               gpu::imageBarrier(right_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+                               gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral, computeReadWrite, layerFirst)});
+    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(spans_, computeRead, computeWrite)});
+    if (options_.countOverlap) {
+        cmd.fillBuffer(overlap_.handle(), 0, VK_WHOLE_SIZE, 0);
+        gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(overlap_, gpu::access::transferWrite, computeReadWrite)});
+    }
+    {
+        auto stereo = timer_.scope(cmd, "stereo");
+        {
+            auto scope = timer_.scope(cmd, "clear");
+            if (clear) {
+                vk::ClearColorValue zero(std::array<float, 4>{0.0f, 0.0f, 0.0f, 0.0f});
+                cmd.clearColorImage(layers_->handle(), vk::ImageLayout::eGeneral, zero, gpu::wholeImage(*layers_));
+                gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral,
+                                                             gpu::access::clearWrite, computeWrite)});
+            }
+        }
+        {
+            auto scope = timer_.scope(cmd, "cast-layers");
+            int flags = options_.countOverlap ? RAYCAST_FLAG_COUNT_OVERLAP : 0;
+            switch (options_.layerInit) {
+            case LayerInit::Clear: flags |= RAYCAST_FLAG_CLEARED; break;
+            case LayerInit::FullWrite: flags |= RAYCAST_FLAG_FULL_WRITE; break;
+            case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
+            }
+            shader::RaycastPush push{.eye = 0, .firstColumn = frame.window.z, .flags = flags, .pad = 0};
+            cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycastLayers_->handle());
+            cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycastLayers_->layout(), 0, setLayers_, {});
+            cmd.pushConstants(raycastLayers_->layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
+            cmd.dispatch(groups(frame.window.w - frame.window.z, RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
+        }
+        gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
+                             {gpu::bufferBarrier(spans_, computeWrite, computeRead)});
+        {
+            auto scope = timer_.scope(cmd, "composite");
+            cmd.bindPipeline(vk::PipelineBindPoint::eCompute, composite_->handle());
+            cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, composite_->layout(), 0, setComposite_, {});
+            shader::CompositePush push{.useSpans = options_.layerInit == LayerInit::Spans ? 1 : 0};
+            cmd.pushConstants(composite_->layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
+            cmd.dispatch(groups(int(options_.width), COMPOSITE_WG_X), groups(int(options_.height), COMPOSITE_WG_Y), 1);
+        }
+    }
+    if (options_.countOverlap)
+        gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(overlap_, computeReadWrite, gpu::access::hostRead)});
+}
+
+ImageRGBA Renderer::read(gpu::Image& image) {
+    auto bytes = gpu::downloadImage(ctx_, image);
+    const auto& d = image.desc();
+    std::size_t texels = std::size_t(d.extent.width) * d.extent.height;
+    ImageRGBA out(d.extent.width, d.extent.height);
+    const auto* h = reinterpret_cast<const std::uint16_t*>(bytes.data());
+    for (std::size_t i = 0; i < texels; ++i)
+        out.pixels[i] = glm::vec4(gpu::halfToFloat(h[4 * i]), gpu::halfToFloat(h[4 * i + 1]),
+                                  gpu::halfToFloat(h[4 * i + 2]), gpu::halfToFloat(h[4 * i + 3]));
+    return out;
+}
+
+ImageRGBA Renderer::readLeft() { return read(left_); }
+ImageRGBA Renderer::readRight() { return read(right_); }
+
+std::vector<ImageRGBA> Renderer::readLayers() {
+    if (!layers_) return {};
+    auto bytes = gpu::downloadImage(ctx_, *layers_);
+    std::size_t texels = std::size_t(options_.width) * options_.height;
+    const auto* h = reinterpret_cast<const std::uint16_t*>(bytes.data());
+    std::vector<ImageRGBA> out;
+    for (std::uint32_t l = 0; l < options_.layers; ++l) {
+        ImageRGBA img(options_.width, options_.height);
+        for (std::size_t i = 0; i < texels; ++i) {
+            const std::uint16_t* p = h + 4 * (l * texels + i);
+            img.pixels[i] = glm::vec4(gpu::halfToFloat(p[0]), gpu::halfToFloat(p[1]), gpu::halfToFloat(p[2]),
+                                      gpu::halfToFloat(p[3]));
+        }
+        out.push_back(std::move(img));
+    }
+    return out;
+}
+
+std::uint64_t Renderer::layerMemoryBytes() const { return layers_ ? layers_->allocationSize() : 0; }
+std::uint64_t Renderer::spanMemoryBytes() const {
+    return layers_ && options_.layerInit == LayerInit::Spans ? spans_.allocationSize() : 0;
+}
+std::uint64_t Renderer::debugMemoryBytes() const { return options_.countOverlap ? overlap_.allocationSize() : 0; }
+
+} // namespace sc::render

@@ -1,0 +1,84 @@
+// The GPU side of a stereo frame, and the only place that knows the order of passes:
+//   two-pass: ray cast the left eye, ray cast the right eye (the baseline, V = 0);
+//   layers:   clear the layer array (or let the rays write every texel), ray cast the left eye while
+//             re-projecting segments into the layers, composite the right eye from the layers.
+#pragma once
+#include "core/image.hpp"
+#include "render/frame_setup.hpp"
+#include "shaders/frame.h"
+#include "vk/pipeline.hpp"
+#include "vk/timer.hpp"
+#include "volume/transfer_function.hpp"
+#include <memory>
+#include <optional>
+
+namespace sc::render {
+
+enum class Mode { TwoPass, Layers };
+const char* modeName(Mode m);
+Mode parseMode(const std::string& text);
+
+// How layer texels that no segment reaches become transparent each frame.
+enum class LayerInit {
+    Clear,     // vkCmdClearColorImage over the whole array before the cast
+    FullWrite, // every ray writes zeros to the texels of its window that it has no segment for
+    Spans,     // no clear: each ray records the columns it wrote; the composite reads only those
+};
+LayerInit parseLayerInit(const std::string& text);
+const char* layerInitName(LayerInit i);
+
+struct RendererOptions {
+    std::uint32_t width = 0, height = 0; // per eye
+    std::uint32_t layers = 0;            // 0: no layer array (two-pass only)
+    std::uint32_t castColumns = 0;       // most left columns a layers frame casts (guard bands included)
+    LayerInit layerInit = LayerInit::Clear;
+    bool countOverlap = false;           // debug: count layer texels written by two rays
+};
+
+// GPU times of one frame in milliseconds (from timestamps), and the debug counter.
+struct FrameTimes {
+    double leftMs = 0, rightMs = 0;                  // two-pass
+    double clearMs = 0, castMs = 0, compositeMs = 0; // layers
+    double stereoMs = 0;                             // layers: clear + cast + composite, end to end
+    std::uint32_t overlappingWrites = 0;
+};
+
+class Renderer {
+public:
+    Renderer(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf, const RendererOptions& options);
+    ~Renderer();
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+
+    void setTransferFunction(const TransferFunction& tf);
+    FrameTimes render(Mode mode, const shader::FrameUniforms& frame);
+
+    ImageRGBA readLeft();
+    ImageRGBA readRight();
+    std::vector<ImageRGBA> readLayers();       // one image per layer (layers mode)
+    std::uint64_t layerMemoryBytes() const;    // the layer array's real allocation
+    std::uint64_t spanMemoryBytes() const;     // the span records' allocation (spans mode)
+    std::uint64_t debugMemoryBytes() const;    // the overlap counter's allocation (0 when off)
+    const RendererOptions& options() const { return options_; }
+
+private:
+    void recordTwoPass(vk::CommandBuffer cmd);
+    void recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& frame);
+    ImageRGBA read(gpu::Image& image);
+
+    const gpu::Context& ctx_;
+    RendererOptions options_;
+    vk::raii::Sampler sampler_{nullptr};
+    gpu::Image volume_, tf_, left_, right_;
+    std::optional<gpu::Image> layers_;
+    gpu::Buffer frame_, overlap_, spans_;
+    std::unique_ptr<gpu::ComputePipeline> raycast_, raycastLayers_, composite_;
+    std::unique_ptr<gpu::DescriptorPool> pool_;
+    vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};
+    gpu::GpuTimer timer_;
+    vk::raii::CommandPool cmdPool_{nullptr}; // before cmds_: destroyed after them
+    vk::raii::CommandBuffers cmds_{nullptr};
+    vk::raii::Fence fence_{nullptr};
+};
+
+} // namespace sc::render

@@ -1,0 +1,178 @@
+#include "vk/context.hpp"
+#include "core/debug.hpp"
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+namespace sc::gpu {
+namespace {
+
+bool hasLayer(const vk::raii::Context& ctx, const char* name) {
+    auto layers = ctx.enumerateInstanceLayerProperties();
+    return std::any_of(layers.begin(), layers.end(),
+                       [&](const vk::LayerProperties& l) { return std::strcmp(l.layerName, name) == 0; });
+}
+
+bool hasInstanceExtension(const vk::raii::Context& ctx, const char* name) {
+    auto exts = ctx.enumerateInstanceExtensionProperties();
+    return std::any_of(exts.begin(), exts.end(), [&](const vk::ExtensionProperties& e) {
+        return std::strcmp(e.extensionName, name) == 0;
+    });
+}
+
+int deviceRank(vk::PhysicalDeviceType t) {
+    switch (t) {
+    case vk::PhysicalDeviceType::eDiscreteGpu: return 0;
+    case vk::PhysicalDeviceType::eIntegratedGpu: return 1;
+    case vk::PhysicalDeviceType::eVirtualGpu: return 2;
+    case vk::PhysicalDeviceType::eCpu: return 3;
+    default: return 4;
+    }
+}
+
+constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
+
+} // namespace
+
+Context::Context(ContextOptions options) {
+    validation_ = options.validation || debug::validationFromEnv();
+    std::string wanted = options.device.empty() ? debug::deviceFromEnv() : options.device;
+
+    std::vector<const char*> layers;
+    std::vector<const char*> extensions = options.instanceExtensions;
+    if (validation_) {
+        if (!hasLayer(context_, kValidationLayer))
+            throw Error(ErrorKind::Vulkan, std::string("validation was requested but ") + kValidationLayer +
+                                               " is not installed (Debian: vulkan-validationlayers)");
+        layers.push_back(kValidationLayer);
+    }
+    debugUtils_ = hasInstanceExtension(context_, VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    if (debugUtils_) extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+
+    vk::ApplicationInfo app{.pApplicationName = "stereocast",
+                            .applicationVersion = VK_MAKE_VERSION(0, 1, 0),
+                            .pEngineName = "stereocast",
+                            .engineVersion = VK_MAKE_VERSION(0, 1, 0),
+                            .apiVersion = VK_API_VERSION_1_3};
+    vk::ValidationFeatureEnableEXT enables[] = {vk::ValidationFeatureEnableEXT::eSynchronizationValidation};
+    vk::ValidationFeaturesEXT features{.enabledValidationFeatureCount = 1, .pEnabledValidationFeatures = enables};
+    vk::DebugUtilsMessengerCreateInfoEXT messengerInfo{
+        .messageSeverity = vk::DebugUtilsMessageSeverityFlagBitsEXT::eWarning |
+                           vk::DebugUtilsMessageSeverityFlagBitsEXT::eError,
+        .messageType = vk::DebugUtilsMessageTypeFlagBitsEXT::eGeneral |
+                       vk::DebugUtilsMessageTypeFlagBitsEXT::eValidation |
+                       vk::DebugUtilsMessageTypeFlagBitsEXT::ePerformance,
+        .pfnUserCallback = &Context::onMessage,
+        .pUserData = this};
+    // The messenger in pNext also catches messages of vkCreateInstance itself.
+    features.pNext = &messengerInfo;
+    vk::InstanceCreateInfo info{.pNext = validation_ ? static_cast<const void*>(&features) : nullptr,
+                                .pApplicationInfo = &app,
+                                .enabledLayerCount = std::uint32_t(layers.size()),
+                                .ppEnabledLayerNames = layers.data(),
+                                .enabledExtensionCount = std::uint32_t(extensions.size()),
+                                .ppEnabledExtensionNames = extensions.data()};
+    instance_ = SC_VK(vk::raii::Instance(context_, info));
+    if (validation_ && debugUtils_) messenger_ = SC_VK(instance_.createDebugUtilsMessengerEXT(messengerInfo));
+
+    // Device choice: the named one, else the best-ranked type (discrete first, lavapipe last).
+    auto devices = SC_VK(instance_.enumeratePhysicalDevices());
+    if (devices.empty()) throw Error(ErrorKind::Vulkan, "no Vulkan device found (Debian: mesa-vulkan-drivers)");
+    std::optional<std::size_t> pick;
+    std::string names;
+    for (std::size_t i = 0; i < devices.size(); ++i) {
+        auto p = devices[i].getProperties();
+        std::string n = p.deviceName.data();
+        names += (names.empty() ? "" : ", ") + n;
+        if (!wanted.empty()) {
+            if (!pick && n.find(wanted) != std::string::npos) pick = i;
+        } else if (!pick || deviceRank(p.deviceType) < deviceRank(devices[*pick].getProperties().deviceType)) {
+            pick = i;
+        }
+    }
+    if (!pick) inputError("no Vulkan device matches --device '" + wanted + "' (available: " + names + ")");
+    physical_ = std::move(devices[*pick]);
+    properties_ = physical_.getProperties();
+    memory_ = physical_.getMemoryProperties();
+    auto props2 = physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties>();
+    const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
+    driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
+
+    auto families = physical_.getQueueFamilyProperties();
+    bool found = false;
+    for (std::uint32_t i = 0; i < families.size(); ++i) {
+        if (families[i].queueFlags & vk::QueueFlagBits::eCompute) {
+            queueFamily_ = i;
+            found = true;
+            break;
+        }
+    }
+    if (!found) throw Error(ErrorKind::Vulkan, deviceName() + " has no compute queue");
+
+    float priority = 1.0f;
+    vk::DeviceQueueCreateInfo queueInfo{.queueFamilyIndex = queueFamily_, .queueCount = 1,
+                                        .pQueuePriorities = &priority};
+    // maintenance4: glslang's SPIR-V 1.6 declares workgroup sizes with LocalSizeId.
+    vk::PhysicalDeviceVulkan13Features f13{.synchronization2 = VK_TRUE, .maintenance4 = VK_TRUE};
+    vk::PhysicalDeviceVulkan12Features f12{.pNext = &f13, .hostQueryReset = VK_TRUE};
+    vk::PhysicalDeviceFeatures2 f2{.pNext = &f12};
+    vk::DeviceCreateInfo deviceInfo{.pNext = &f2,
+                                    .queueCreateInfoCount = 1,
+                                    .pQueueCreateInfos = &queueInfo,
+                                    .enabledExtensionCount = std::uint32_t(options.deviceExtensions.size()),
+                                    .ppEnabledExtensionNames = options.deviceExtensions.data()};
+    if (properties_.apiVersion < VK_API_VERSION_1_3)
+        deviceLimitError(deviceName() + " supports Vulkan " + std::to_string(VK_API_VERSION_MAJOR(properties_.apiVersion)) +
+                         "." + std::to_string(VK_API_VERSION_MINOR(properties_.apiVersion)) +
+                         "; stereocast needs Vulkan 1.3");
+    device_ = SC_VK(physical_.createDevice(deviceInfo));
+    queue_ = SC_VK(device_.getQueue(queueFamily_, 0));
+    pool_ = SC_VK(device_.createCommandPool(
+        {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = queueFamily_}));
+    name(*queue_, "compute-queue");
+    name(*pool_, "command-pool");
+    if (!options.quiet)
+        std::fprintf(stderr, "stereocast: device %s (%s)%s\n", deviceName().c_str(), driverInfo_.c_str(),
+                     validation_ ? ", validation on" : "");
+}
+
+Context::~Context() {
+    if (*device_) device_.waitIdle();
+}
+
+std::uint32_t Context::memoryType(std::uint32_t typeBits, vk::MemoryPropertyFlags flags) const {
+    for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+        if ((typeBits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags) return i;
+    deviceLimitError(deviceName() + " has no memory type with the requested properties");
+}
+
+void Context::submitAndWait(const std::function<void(vk::CommandBuffer)>& record) const {
+    auto cmds = SC_VK(device_.allocateCommandBuffers(
+        {.commandPool = *pool_, .level = vk::CommandBufferLevel::ePrimary, .commandBufferCount = 1}));
+    vk::raii::CommandBuffer& cmd = cmds.front();
+    SC_VK(cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit}));
+    record(*cmd);
+    SC_VK(cmd.end());
+    vk::raii::Fence fence = SC_VK(device_.createFence({}));
+    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = *cmd};
+    vk::SubmitInfo2 submit{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo};
+    SC_VK(queue_.submit2(submit, *fence));
+    SC_VK_CHECK(device_.waitForFences(*fence, VK_TRUE, UINT64_MAX));
+}
+
+void Context::setName(vk::ObjectType type, std::uint64_t handle, const std::string& text) const {
+    if (!debugUtils_ || !*device_) return;
+    vk::DebugUtilsObjectNameInfoEXT info{.objectType = type, .objectHandle = handle, .pObjectName = text.c_str()};
+    device_.setDebugUtilsObjectNameEXT(info);
+}
+
+VkBool32 Context::onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT, VkDebugUtilsMessageTypeFlagsEXT,
+                            const VkDebugUtilsMessengerCallbackDataEXT* data, void* self) {
+    auto* ctx = static_cast<Context*>(self);
+    std::uint32_t n = ++ctx->validationMessages_;
+    if (n <= 20 || debug::verboseFromEnv())
+        std::fprintf(stderr, "stereocast: validation: %s\n", data && data->pMessage ? data->pMessage : "(no text)");
+    return VK_FALSE;
+}
+
+} // namespace sc::gpu

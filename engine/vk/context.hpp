@@ -1,0 +1,76 @@
+// Vulkan instance, physical-device choice, one compute queue, a command pool and the validation
+// hook. Knows nothing of volumes or eyes.
+#pragma once
+#include "vk/check.hpp"
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+
+namespace sc::gpu {
+
+struct ContextOptions {
+    bool validation = false;   // VK_LAYER_KHRONOS_validation + synchronization validation
+    std::string device;        // substring of the device name to pick; empty: prefer a discrete GPU
+    bool quiet = false;        // do not print the chosen device
+    // Instance extensions a window system needs (e.g. from glfwGetRequiredInstanceExtensions).
+    std::vector<const char*> instanceExtensions;
+    std::vector<const char*> deviceExtensions;
+};
+
+class Context {
+public:
+    explicit Context(ContextOptions options = {});
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+    ~Context();
+
+    const vk::raii::Instance& instance() const { return instance_; }
+    const vk::raii::PhysicalDevice& physicalDevice() const { return physical_; }
+    const vk::raii::Device& device() const { return device_; }
+    const vk::raii::Queue& queue() const { return queue_; }
+    std::uint32_t queueFamily() const { return queueFamily_; }
+    const vk::PhysicalDeviceProperties& properties() const { return properties_; }
+    const vk::PhysicalDeviceLimits& limits() const { return properties_.limits; }
+    std::string deviceName() const { return properties_.deviceName.data(); }
+    std::string driverInfo() const { return driverInfo_; }
+    bool validationEnabled() const { return validation_; }
+
+    // Number of validation-layer warnings and errors seen so far (tests require zero).
+    std::uint32_t validationMessages() const { return validationMessages_.load(); }
+
+    std::uint32_t memoryType(std::uint32_t typeBits, vk::MemoryPropertyFlags flags) const;
+
+    // Records commands with `record`, submits them and waits for completion.
+    void submitAndWait(const std::function<void(vk::CommandBuffer)>& record) const;
+
+    // Debug name for any Vulkan handle (no-op without VK_EXT_debug_utils).
+    template <class Handle> void name(const Handle& handle, const std::string& text) const {
+        using C = typename Handle::CType;
+        setName(Handle::objectType, reinterpret_cast<std::uint64_t>(static_cast<C>(handle)), text);
+    }
+
+private:
+    void setName(vk::ObjectType type, std::uint64_t handle, const std::string& text) const;
+    static VKAPI_ATTR VkBool32 VKAPI_CALL onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                    VkDebugUtilsMessageTypeFlagsEXT type,
+                                                    const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                    void* self);
+
+    bool validation_ = false;
+    bool debugUtils_ = false;
+    std::atomic<std::uint32_t> validationMessages_{0};
+    vk::raii::Context context_;
+    vk::raii::Instance instance_{nullptr};
+    vk::raii::DebugUtilsMessengerEXT messenger_{nullptr};
+    vk::raii::PhysicalDevice physical_{nullptr};
+    vk::PhysicalDeviceProperties properties_{};
+    vk::PhysicalDeviceMemoryProperties memory_{};
+    std::string driverInfo_;
+    std::uint32_t queueFamily_ = 0;
+    vk::raii::Device device_{nullptr};
+    vk::raii::Queue queue_{nullptr};
+    vk::raii::CommandPool pool_{nullptr};
+};
+
+} // namespace sc::gpu

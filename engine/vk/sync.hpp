@@ -1,0 +1,65 @@
+// Synchronization2 barriers: small helpers that return the barrier structs and one that records
+// them. Images carry their current layout, so a transition names only the new one.
+#pragma once
+#include "vk/resources.hpp"
+
+namespace sc::gpu {
+
+struct Access {
+    vk::PipelineStageFlags2 stage;
+    vk::AccessFlags2 access;
+};
+
+namespace access {
+inline constexpr Access none{vk::PipelineStageFlagBits2::eNone, vk::AccessFlagBits2::eNone};
+inline constexpr Access computeRead{vk::PipelineStageFlagBits2::eComputeShader, vk::AccessFlagBits2::eShaderStorageRead | vk::AccessFlagBits2::eShaderSampledRead};
+inline constexpr Access computeWrite{vk::PipelineStageFlagBits2::eComputeShader, vk::AccessFlagBits2::eShaderStorageWrite};
+inline constexpr Access computeReadWrite{vk::PipelineStageFlagBits2::eComputeShader, vk::AccessFlagBits2::eShaderStorageRead | vk::AccessFlagBits2::eShaderStorageWrite};
+inline constexpr Access transferWrite{vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eTransferWrite};
+inline constexpr Access transferRead{vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eTransferRead};
+inline constexpr Access clearWrite{vk::PipelineStageFlagBits2::eClear, vk::AccessFlagBits2::eTransferWrite};
+inline constexpr Access hostRead{vk::PipelineStageFlagBits2::eHost, vk::AccessFlagBits2::eHostRead};
+} // namespace access
+
+inline vk::ImageSubresourceRange wholeImage(const Image& image) {
+    return {vk::ImageAspectFlagBits::eColor, 0, 1, 0, image.desc().layers};
+}
+
+// Transition `image` to `newLayout`, ordering `src` before `dst`; updates image.layout.
+inline vk::ImageMemoryBarrier2 imageBarrier(Image& image, vk::ImageLayout newLayout, Access src, Access dst) {
+    vk::ImageMemoryBarrier2 b{.srcStageMask = src.stage,
+                              .srcAccessMask = src.access,
+                              .dstStageMask = dst.stage,
+                              .dstAccessMask = dst.access,
+                              .oldLayout = image.layout,
+                              .newLayout = newLayout,
+                              .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                              .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                              .image = image.handle(),
+                              .subresourceRange = wholeImage(image)};
+    image.layout = newLayout;
+    return b;
+}
+
+inline vk::BufferMemoryBarrier2 bufferBarrier(const Buffer& buffer, Access src, Access dst) {
+    return {.srcStageMask = src.stage,
+            .srcAccessMask = src.access,
+            .dstStageMask = dst.stage,
+            .dstAccessMask = dst.access,
+            .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+            .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+            .buffer = buffer.handle(),
+            .offset = 0,
+            .size = VK_WHOLE_SIZE};
+}
+
+inline void pipelineBarrier(vk::CommandBuffer cmd, std::initializer_list<vk::ImageMemoryBarrier2> images,
+                            std::initializer_list<vk::BufferMemoryBarrier2> buffers = {}) {
+    vk::DependencyInfo dep{.bufferMemoryBarrierCount = std::uint32_t(buffers.size()),
+                           .pBufferMemoryBarriers = buffers.begin(),
+                           .imageMemoryBarrierCount = std::uint32_t(images.size()),
+                           .pImageMemoryBarriers = images.begin()};
+    cmd.pipelineBarrier2(dep);
+}
+
+} // namespace sc::gpu

@@ -1,0 +1,25 @@
+#include "volume/load.hpp"
+#include "core/error.hpp"
+
+namespace sc {
+
+Volume loadVolume(const VolumeSource& s) {
+    if (isBuiltinVolume(s.spec)) return makeBuiltinVolume(s.spec, s.builtinSize);
+    std::filesystem::path path(s.spec);
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) {
+        std::string names;
+        for (const auto& n : builtinVolumeNames()) names += (names.empty() ? "" : ", ") + n;
+        inputError(s.spec + ": no such file, and not a built-in volume (" + names + ")");
+    }
+    RawDesc desc;
+    bool named = rawDescFromName(path, desc);
+    if (s.dims) desc.dims = parseDims(*s.dims, s.spec);
+    if (s.type) desc.type = parseVoxelType(*s.type);
+    if (s.spacing) desc.spacing = *s.spacing;
+    if (!s.dims && !named)
+        inputError(s.spec + ": raw volume without dimensions: pass --dims XxYxZ and --type u8|u16|i16|f32");
+    return loadRaw(path, desc);
+}
+
+} // namespace sc

@@ -1,0 +1,41 @@
+// 1D transfer function: JSON control points -> a 256-entry RGBA table (half floats, as the GPU
+// stores it). Opacity is per reference step (half the smallest voxel extent).
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+#include <string>
+#include <vector>
+
+namespace sc {
+
+struct TfPoint {
+    float value; // position in the volume's normalised [0,1] domain
+    glm::vec3 color;
+    float alpha;
+};
+
+class TransferFunction {
+public:
+    static constexpr std::uint32_t kTableSize = 256;
+
+    // `source` names the file or preset in error messages.
+    static TransferFunction fromJson(const std::string& text, const std::string& source);
+    // A preset name (grayscale, ct-bone, ct-soft-tissue, mri, phantom) or a JSON file path.
+    static TransferFunction load(const std::string& presetOrPath);
+    static std::vector<std::string> presetNames();
+
+    const std::string& name() const { return name_; }
+    const std::vector<TfPoint>& points() const { return points_; }
+    // Table entries exactly as the GPU holds them (already rounded to half precision).
+    const std::vector<glm::vec4>& table() const { return table_; }
+    std::vector<std::uint16_t> halfTable() const;
+
+private:
+    std::string name_;
+    std::vector<TfPoint> points_;
+    std::vector<glm::vec4> table_;
+};
+
+} // namespace sc

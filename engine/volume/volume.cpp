@@ -1,0 +1,82 @@
+#include "volume/volume.hpp"
+#include "core/error.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace sc {
+
+VoxelType parseVoxelType(const std::string& t) {
+    if (t == "u8" || t == "uint8" || t == "uchar") return VoxelType::U8;
+    if (t == "u16" || t == "uint16" || t == "ushort") return VoxelType::U16;
+    if (t == "i16" || t == "int16" || t == "short") return VoxelType::I16;
+    if (t == "f32" || t == "float" || t == "float32") return VoxelType::F32;
+    inputError("unsupported voxel type '" + t + "' (supported: u8, u16, i16, f32)");
+}
+
+const char* voxelTypeName(VoxelType t) {
+    switch (t) {
+    case VoxelType::U8: return "u8";
+    case VoxelType::U16: return "u16";
+    case VoxelType::I16: return "i16";
+    case VoxelType::F32: return "f32";
+    }
+    return "?";
+}
+
+std::size_t voxelBytes(VoxelType t) {
+    switch (t) {
+    case VoxelType::U8: return 1;
+    case VoxelType::U16: return 2;
+    case VoxelType::I16: return 2;
+    case VoxelType::F32: return 4;
+    }
+    return 1;
+}
+
+float Volume::smallestVoxel() const { return std::min({spacing.x, spacing.y, spacing.z}); }
+
+Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, VoxelType type,
+                        const std::vector<std::uint8_t>& bytes) {
+    Volume v;
+    v.name = std::move(name);
+    v.dims = dims;
+    v.spacing = spacing;
+    v.sourceType = type;
+    std::size_t n = v.voxelCount();
+    if (bytes.size() != n * voxelBytes(type))
+        throw Error(ErrorKind::Internal, "volumeFromVoxels: byte count does not match the dimensions");
+    if (type == VoxelType::U8) {
+        v.format = TexelFormat::R8;
+        v.valueMin = 0.0;
+        v.valueMax = 255.0;
+        v.texels8 = bytes;
+        return v;
+    }
+    auto value = [&](std::size_t i) -> double {
+        switch (type) {
+        case VoxelType::U16: { std::uint16_t x; std::memcpy(&x, &bytes[2 * i], 2); return x; }
+        case VoxelType::I16: { std::int16_t x; std::memcpy(&x, &bytes[2 * i], 2); return x; }
+        default: { float x; std::memcpy(&x, &bytes[4 * i], 4); return x; }
+        }
+    };
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t i = 0; i < n; ++i) {
+        double x = value(i);
+        if (!std::isfinite(x))
+            inputError(v.name + ": voxel " + std::to_string(i) + " is " + (std::isnan(x) ? "NaN" : "infinite"));
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+    }
+    v.format = TexelFormat::R16;
+    v.valueMin = lo;
+    v.valueMax = hi > lo ? hi : lo + 1.0;
+    double scale = 65535.0 / (v.valueMax - v.valueMin);
+    v.texels16.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+        v.texels16[i] = std::uint16_t(std::lround(std::clamp((value(i) - v.valueMin) * scale, 0.0, 65535.0)));
+    return v;
+}
+
+} // namespace sc

@@ -1,0 +1,71 @@
+// A scalar volume as the GPU samples it: single-channel texels normalised to [0,1] (R8 or R16), its
+// physical geometry, and how texel values map back to the data's units.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <glm/vec3.hpp>
+#include <string>
+#include <vector>
+
+namespace sc {
+
+enum class VoxelType { U8, U16, I16, F32 };
+enum class TexelFormat { R8, R16 };
+
+VoxelType parseVoxelType(const std::string& text); // u8|uint8|u16|uint16|i16|int16|f32|float|float32
+const char* voxelTypeName(VoxelType t);
+std::size_t voxelBytes(VoxelType t);
+
+struct Volume {
+    std::string name;
+    glm::uvec3 dims{0};
+    glm::vec3 spacing{1.0f}; // physical voxel extent per axis (any unit; the rig rescales)
+    VoxelType sourceType = VoxelType::U8;
+    TexelFormat format = TexelFormat::R8;
+    // Data value of texel 0 and of texel full-scale (255 or 65535): the TF's [0,1] domain.
+    double valueMin = 0.0;
+    double valueMax = 255.0;
+    std::vector<std::uint8_t> texels8;   // format R8
+    std::vector<std::uint16_t> texels16; // format R16
+
+    std::size_t voxelCount() const { return std::size_t(dims.x) * dims.y * dims.z; }
+    std::size_t index(std::uint32_t x, std::uint32_t y, std::uint32_t z) const {
+        return (std::size_t(z) * dims.y + y) * dims.x + x;
+    }
+    // Normalised texel value in [0,1], as a UNORM texture returns it.
+    float texel(std::uint32_t x, std::uint32_t y, std::uint32_t z) const {
+        std::size_t i = index(x, y, z);
+        return format == TexelFormat::R8 ? float(texels8[i]) / 255.0f : float(texels16[i]) / 65535.0f;
+    }
+    glm::vec3 extent() const { return glm::vec3(dims) * spacing; }
+    float smallestVoxel() const;
+    std::size_t textureBytes() const { return voxelCount() * (format == TexelFormat::R8 ? 1 : 2); }
+    const void* textureData() const {
+        return format == TexelFormat::R8 ? static_cast<const void*>(texels8.data()) : texels16.data();
+    }
+};
+
+// Built-in procedural volumes (no files needed): "phantom" (nested ellipsoids, the default),
+// "box" (the paper's solid box), "marschner-lobb", "sphere" (a small dense sphere at the centre).
+std::vector<std::string> builtinVolumeNames();
+bool isBuiltinVolume(const std::string& name);
+Volume makeBuiltinVolume(const std::string& name, std::uint32_t size = 0); // 0: the volume's default size
+
+// Raw voxels (optionally gzip-compressed: .gz is detected by content), x fastest, little-endian.
+struct RawDesc {
+    glm::uvec3 dims{0};
+    VoxelType type = VoxelType::U8;
+    glm::vec3 spacing{1.0f};
+};
+// "256x256x128" -> dims; throws an input error naming `what` on malformed text or absurd sizes.
+glm::uvec3 parseDims(const std::string& text, const std::string& what);
+// Dims and type from a name like engine_256x256x128_uint8.raw.gz; false if the name has none.
+bool rawDescFromName(const std::filesystem::path& path, RawDesc& out);
+Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc);
+
+// Converts voxels of any type to texels: U8 stays R8 over [0,255]; other types become R16 over the
+// data's [min,max]. Rejects NaN and infinite values.
+Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, VoxelType type,
+                        const std::vector<std::uint8_t>& bytes);
+
+} // namespace sc

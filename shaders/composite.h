@@ -1,0 +1,26 @@
+// Composite pipeline (composite.comp): blends, per right pixel, the layers that can reach it front
+// to back, starting at its entry layer.
+#ifndef SC_SHADERS_COMPOSITE_H
+#define SC_SHADERS_COMPOSITE_H
+#include "frame.h"
+
+#define COMPOSITE_WG_X 8
+#define COMPOSITE_WG_Y 8
+
+#define COMPOSITE_BINDING_FRAME 0  // uniform FrameUniforms
+#define COMPOSITE_BINDING_LAYERS 1 // image2DArray rgba16f (read)
+#define COMPOSITE_BINDING_IMAGE 2  // image2D rgba16f: the right eye image
+#define COMPOSITE_BINDING_SPANS 3  // buffer: per left ray span records (raycast.h, RAYCAST_FLAG_SPANS)
+
+SC_SHADER_NAMESPACE_BEGIN
+struct CompositePush {
+    int useSpans; // 1: skip layers whose ray did not write this column (span records)
+    int pad0, pad1, pad2;
+};
+SC_SHADER_NAMESPACE_END
+
+#ifdef __cplusplus
+static_assert(sizeof(sc::shader::CompositePush) <= SC_MAX_PUSH_CONSTANT_BYTES);
+#endif
+
+#endif

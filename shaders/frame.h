@@ -1,0 +1,38 @@
+// The per-frame uniform block read by the ray caster and the composite pass. Built on the CPU by
+// engine/render/frame_setup.cpp from the stereo rig and the volume pose.
+#ifndef SC_SHADERS_FRAME_H
+#define SC_SHADERS_FRAME_H
+#include "common.h"
+
+SC_SHADER_NAMESPACE_BEGIN
+
+// Eye space: metres, x right, y down, z forward (view direction). A pixel (i, j) of an eye image
+// looks along (tx, ty, 1) with tx = tangents.x + (i + 0.5) / width * (tangents.y - tangents.x)
+// and ty = tangents.z + (j + 0.5) / height * (tangents.w - tangents.z); the ray parameter t is the
+// eye-space depth z, so a sample at t lies at z = t.
+struct EyeUniforms {
+    mat4 eyeToTexture; // eye space -> volume texture space [0,1]^3
+    vec4 tangents;     // left, right, top, bottom tangents (y down: top < bottom)
+};
+
+struct FrameUniforms {
+    EyeUniforms eyes[2];  // 0: left, 1: right
+    vec4 background;      // rgb composited behind the volume; a unused
+    vec4 march;           // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
+    // Re-projection of a left sample at depth z to the right image row: the right pixel column is
+    // floor(i + 0.5 - shift(z)) with shift(z) = reproject.x / z + reproject.y, i the left column.
+    vec4 reproject;       // x: k*e (px*m), y: k*c (px, principal-point shift), zw unused
+    ivec4 size;           // x: width, y: height (per eye), z: layer count L, w: unused
+    // Ray i can only reach right columns [i + window.x, i + window.y] (integers from the frame's depth
+    // bounds); rays are cast for columns [window.z, window.w) in layers mode (guard bands included).
+    ivec4 window;
+};
+
+SC_SHADER_NAMESPACE_END
+
+#ifdef __cplusplus
+static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
+static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 5 * 16, "std140 layout of FrameUniforms");
+#endif
+
+#endif

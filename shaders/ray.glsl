@@ -1,0 +1,54 @@
+// Ray set-up and classification shared by the ray-cast variants. Requires `frame` (FrameUniforms),
+// `volumeTex` and `tfTex` to be declared by the including shader.
+#ifndef SC_RAY_GLSL
+#define SC_RAY_GLSL
+
+struct Ray {
+    vec3 origin;    // texture space, at t = 0 (the eye)
+    vec3 direction; // texture space per unit eye depth
+    float tBegin;   // first sample's depth (>= near plane h)
+    float tEnd;     // exit depth; tBegin > tEnd means the ray misses
+    float dt;       // depth increment per step
+};
+
+// Eye-space direction of column i (may lie outside [0, width) for guard-band rays) and row j.
+vec3 eyeDirection(int eye, int i, int j) {
+    vec4 tg = frame.eyes[eye].tangents;
+    float u = (float(i) + 0.5) / float(frame.size.x);
+    float v = (float(j) + 0.5) / float(frame.size.y);
+    return vec3(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0);
+}
+
+Ray setupRay(int eye, int i, int j) {
+    vec3 d = eyeDirection(eye, i, j);
+    mat4 eyeToTexture = frame.eyes[eye].eyeToTexture;
+    Ray r;
+    r.origin = (eyeToTexture * vec4(0.0, 0.0, 0.0, 1.0)).xyz;
+    r.direction = (eyeToTexture * vec4(d, 0.0)).xyz;
+    // Slab test against [0,1]^3; a zero component gives +-inf, which the min/max handle.
+    vec3 inv = 1.0 / r.direction;
+    vec3 t0 = (vec3(0.0) - r.origin) * inv;
+    vec3 t1 = (vec3(1.0) - r.origin) * inv;
+    vec3 tmin = min(t0, t1);
+    vec3 tmax = max(t0, t1);
+    float tEnter = max(max(tmin.x, tmin.y), tmin.z);
+    r.tEnd = min(min(tmax.x, tmax.y), tmax.z);
+    r.tBegin = max(tEnter, frame.march.x);
+    r.dt = frame.march.y / length(d);
+    return r;
+}
+
+// Classified sample at depth t: TF colour with opacity corrected for the step, premultiplied.
+vec4 classify(Ray r, float t) {
+    float s = texture(volumeTex, r.origin + t * r.direction).r;
+    vec4 c = texture(tfTex, s);
+    float a = 1.0 - pow(max(1.0 - c.a, 0.0), frame.march.w);
+    return vec4(c.rgb * a, a);
+}
+
+// Front-to-back "over": dst in front of src.
+void blendUnder(inout vec4 dst, vec4 src) {
+    dst += (1.0 - dst.a) * src;
+}
+
+#endif

@@ -1,0 +1,41 @@
+// Ray-cast pipeline (raycast.comp): bindings, push constants, workgroup size. Two variants are built
+// from the same source: `raycast` (one eye, the two-pass baseline) and `raycast_layers` (left eye plus
+// re-projection of segments into the layer array, SC_REPROJECT=1).
+#ifndef SC_SHADERS_RAYCAST_H
+#define SC_SHADERS_RAYCAST_H
+#include "frame.h"
+
+#define RAYCAST_WG_X 8
+#define RAYCAST_WG_Y 8
+
+#define RAYCAST_BINDING_FRAME 0   // uniform FrameUniforms
+#define RAYCAST_BINDING_VOLUME 1  // sampler3D, single channel, normalised scalar
+#define RAYCAST_BINDING_TF 2      // sampler1D, RGBA transfer function
+#define RAYCAST_BINDING_IMAGE 3   // image2D rgba16f: the eye image (premultiplied over background)
+#define RAYCAST_BINDING_LAYERS 4  // image2DArray rgba16f: re-projection layers (layers variant)
+#define RAYCAST_BINDING_OVERLAP 5 // buffer: overlapping-write counter (layers variant, debug)
+#define RAYCAST_BINDING_SPANS 6   // buffer: per left ray, the right columns it wrote (layers variant)
+
+// RaycastPush.flags: how texels without a segment are handled (one of the first three), and debug.
+#define RAYCAST_FLAG_CLEARED 1       // the array was cleared: write non-empty segments only
+#define RAYCAST_FLAG_FULL_WRITE 2    // write every texel of the ray's window, zeros where no segment
+#define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
+#define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)
+
+// A ray's span record: first | last << 16 (right columns); kEmptySpan when it wrote nothing.
+#define SC_EMPTY_SPAN 0x0000FFFFu
+
+SC_SHADER_NAMESPACE_BEGIN
+struct RaycastPush {
+    int eye;         // 0 left, 1 right (which EyeUniforms to use)
+    int firstColumn; // column of invocation x = 0 (negative with a left guard band)
+    int flags;       // RAYCAST_FLAG_*
+    int pad;
+};
+SC_SHADER_NAMESPACE_END
+
+#ifdef __cplusplus
+static_assert(sizeof(sc::shader::RaycastPush) <= SC_MAX_PUSH_CONSTANT_BYTES);
+#endif
+
+#endif

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(sc_test_support STATIC support.cpp)
+target_link_libraries(sc_test_support PUBLIC sc_render GTest::gtest)
+target_compile_definitions(sc_test_support PUBLIC STEREOCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           STEREOCAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+
+function(stereocast_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE sc_test_support GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LP_NUM_THREADS=2")
+endfunction()
+
+stereocast_test(test_oracle test_oracle.cpp)
+stereocast_test(test_stereo test_stereo.cpp)
+stereocast_test(test_volume test_volume.cpp)
+stereocast_test(test_dssim test_dssim.cpp)

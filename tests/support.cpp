@@ -1,0 +1,53 @@
+#include "support.hpp"
+#include <cmath>
+#include <filesystem>
+
+namespace sc::test {
+
+gpu::Context& context() {
+    static gpu::Context ctx({.validation = true, .quiet = true});
+    return ctx;
+}
+
+ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold) {
+    ImageDiff d;
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    if (a.pixels.size() != b.pixels.size() || a.pixels.empty()) return d;
+    std::size_t over = 0;
+    double sum = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        double m = 0;
+        for (int c = 0; c < 4; ++c) {
+            double e = std::abs(double(a.pixels[i][c]) - double(b.pixels[i][c]));
+            m = std::max(m, e);
+            sum += e;
+        }
+        d.maxAbs = std::max(d.maxAbs, m);
+        if (m > threshold) ++over;
+    }
+    d.meanAbs = sum / (4.0 * double(a.pixels.size()));
+    d.fractionOver = double(over) / double(a.pixels.size());
+    return d;
+}
+
+double alphaCentroidX(const ImageRGBA& image) {
+    double sw = 0, sx = 0;
+    for (std::uint32_t y = 0; y < image.height; ++y)
+        for (std::uint32_t x = 0; x < image.width; ++x) {
+            double w = image.at(x, y).a;
+            sw += w;
+            sx += w * (double(x) + 0.5);
+        }
+    return sw > 0 ? sx / sw : -1.0;
+}
+
+std::string sharedDataDir() {
+    for (const char* p : {"../shared/data", "../../shared/data", "../../../shared/data"}) {
+        std::filesystem::path dir = std::filesystem::path(STEREOCAST_SOURCE_DIR) / p;
+        if (std::filesystem::is_directory(dir)) return std::filesystem::canonical(dir).string();
+    }
+    return "";
+}
+
+} // namespace sc::test

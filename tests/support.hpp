@@ -1,0 +1,39 @@
+// Shared test support: one validated Vulkan context per test binary (lavapipe in ./test.sh), a
+// check that no test produced a validation message, and image comparison statistics.
+#pragma once
+#include "core/image.hpp"
+#include "vk/context.hpp"
+#include <optional>
+#include <gtest/gtest.h>
+#include <memory>
+
+namespace sc::test {
+
+gpu::Context& context();
+
+// Fixture for GPU tests: fails a test during which the validation layer spoke.
+class GpuTest : public ::testing::Test {
+protected:
+    void SetUp() override { before_ = context().validationMessages(); }
+    void TearDown() override {
+        EXPECT_EQ(context().validationMessages(), before_) << "validation messages during this test (see stderr)";
+    }
+
+private:
+    std::uint32_t before_ = 0;
+};
+
+struct ImageDiff {
+    double maxAbs = 0;       // largest channel difference (RGB and alpha)
+    double meanAbs = 0;      // mean over pixels and RGBA channels
+    double fractionOver = 0; // fraction of pixels whose largest channel difference exceeds `threshold`
+};
+ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold);
+
+// Alpha-weighted centroid column of an image (the object's horizontal position), in pixels.
+double alphaCentroidX(const ImageRGBA& image);
+
+// Path of ../shared/data when it exists (tests that need it skip otherwise).
+std::string sharedDataDir();
+
+} // namespace sc::test

@@ -1,0 +1,171 @@
+// GPU ray caster against the CPU oracle (render/cpu_oracle.cpp), which evaluates the same integral
+// with exact trilinear interpolation in plain C++.
+//
+// Tolerance: the GPU image is stored as RGBA16F (half precision: 2^-11 relative), its float
+// arithmetic may contract to FMA, and a sample exactly at a box face can fall on either side of it.
+// Measured on lavapipe: max 0.0005, mean < 1e-4. Stated bounds: mean absolute difference < 5e-4,
+// at most 0.2% of pixels differ by more than 1/255 in any channel, none by more than 0.05.
+#include "render/cpu_oracle.hpp"
+#include "render/renderer.hpp"
+#include "support.hpp"
+
+namespace sc::test {
+namespace {
+
+constexpr double kMeanTolerance = 5e-4;
+constexpr double kPixelTolerance = 1.0 / 255.0;
+constexpr double kFractionTolerance = 0.002;
+constexpr double kMaxTolerance = 0.05;
+
+struct OracleCase {
+    std::string volume;
+    std::string tf;
+    double angle;
+    std::optional<double> distance; // volume centre depth; nullopt: sphere touching the near plane
+    std::uint32_t size;
+};
+
+void PrintTo(const OracleCase& c, std::ostream* os) {
+    *os << c.volume << "/" << c.tf << "/" << c.angle << "deg/" << (c.distance ? std::to_string(*c.distance) : "touch");
+}
+
+struct Rendered {
+    ImageRGBA gpuLeft, gpuRight, cpuLeft, cpuRight;
+};
+
+Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
+    Volume volume = makeBuiltinVolume(c.volume, c.volume == "phantom" ? 64 : 0);
+    TransferFunction tf = TransferFunction::load(c.tf);
+    stereo::RigOptions ro;
+    ro.width = c.size;
+    ro.height = c.size;
+    ro.distance = c.distance;
+    stereo::StereoRig rig(stereo::loadHmdProfile("paper"), ro);
+    render::FrameOptions fo;
+    fo.angleDeg = c.angle;
+    fo.background = background;
+    auto frame = render::makeFrame(rig, volume, fo);
+    render::Renderer r(context(), volume, tf, {.width = rig.width(), .height = rig.height()});
+    r.render(render::Mode::TwoPass, frame.uniforms);
+    Rendered out;
+    out.gpuLeft = r.readLeft();
+    out.gpuRight = r.readRight();
+    out.cpuLeft = render::castEyeCpu(frame.uniforms, 0, volume, tf);
+    out.cpuRight = render::castEyeCpu(frame.uniforms, 1, volume, tf);
+    return out;
+}
+
+class OracleTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
+
+TEST_P(OracleTest, GpuMatchesCpu) {
+    Rendered r = renderBoth(GetParam());
+    for (int eye = 0; eye < 2; ++eye) {
+        const auto& g = eye ? r.gpuRight : r.gpuLeft;
+        const auto& c = eye ? r.cpuRight : r.cpuLeft;
+        ImageDiff d = compareImages(g, c, kPixelTolerance);
+        EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
+        EXPECT_LT(d.fractionOver, kFractionTolerance) << "eye " << eye;
+        EXPECT_LT(d.maxAbs, kMaxTolerance) << "eye " << eye;
+        // The oracle must see something, or the comparison proves nothing.
+        double coverage = 0;
+        for (const auto& p : c.pixels) coverage += p.a > 0.01f;
+        EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Volumes, OracleTest,
+    ::testing::Values(OracleCase{"phantom", "phantom", 0.0, 1.4, 96}, OracleCase{"phantom", "phantom", 37.0, 1.4, 96},
+                      OracleCase{"phantom", "grayscale", 120.0, std::nullopt, 96},
+                      OracleCase{"box", "grayscale", 0.0, 2.0, 64}, OracleCase{"box", "ct-bone", 45.0, 1.6, 64},
+                      OracleCase{"marschner-lobb", "phantom", 10.0, 1.3, 96},
+                      OracleCase{"marschner-lobb", "mri", 200.0, 1.3, 64},
+                      OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96}));
+
+// Camera inside the volume: rays start at the near plane, inside the box.
+TEST_F(GpuTest, CameraInsideVolumeMatchesCpu) {
+    Rendered r = renderBoth({"phantom", "phantom", 15.0, 0.25, 64});
+    ImageDiff d = compareImages(r.gpuLeft, r.cpuLeft, kPixelTolerance);
+    EXPECT_LT(d.meanAbs, kMeanTolerance);
+    EXPECT_LT(d.fractionOver, kFractionTolerance);
+    EXPECT_LT(d.maxAbs, kMaxTolerance);
+    double covered = 0;
+    for (const auto& p : r.cpuLeft.pixels) covered += p.a > 0.01f;
+    EXPECT_GT(covered / double(r.cpuLeft.pixels.size()), 0.5) << "inside the volume most rays see it";
+}
+
+// Rays that miss leave exactly the background; rays that graze the box's edges (45 degrees, the
+// silhouette through pixel rows) still match the oracle.
+TEST_F(GpuTest, MissesShowBackgroundAndGrazingRaysMatch) {
+    glm::vec3 bg(0.25f, 0.5f, 0.75f); // exact in half precision
+    Rendered r = renderBoth({"box", "grayscale", 45.0, 3.0, 64}, bg);
+    std::size_t misses = 0;
+    for (std::size_t i = 0; i < r.cpuLeft.pixels.size(); ++i) {
+        if (r.cpuLeft.pixels[i].a != 0.0f) continue;
+        // A grazing ray may keep one sample on one side and none on the other by float rounding,
+        // so exact background is required where the GPU also saw nothing.
+        ++misses;
+        const auto& g = r.gpuLeft.pixels[i];
+        if (g.a == 0.0f) {
+            EXPECT_EQ(g.r, bg.r);
+            EXPECT_EQ(g.g, bg.g);
+            EXPECT_EQ(g.b, bg.b);
+        }
+    }
+    EXPECT_GT(misses, r.cpuLeft.pixels.size() / 4);
+    ImageDiff d = compareImages(r.gpuLeft, r.cpuLeft, kPixelTolerance);
+    EXPECT_LT(d.fractionOver, kFractionTolerance);
+    EXPECT_LT(d.meanAbs, kMeanTolerance);
+    EXPECT_LT(d.maxAbs, kMaxTolerance);
+}
+
+// Early ray termination: with an opaque TF no ray accumulates past the threshold by more than one
+// sample's opacity, and every ray through the solid box terminates (alpha >= 0.99).
+TEST_F(GpuTest, EarlyRayTerminationInvariant) {
+    Volume box = makeBuiltinVolume("box");
+    TransferFunction opaque = TransferFunction::fromJson(
+        R"({"points":[{"value":0,"color":[1,1,1],"alpha":0.3},{"value":1,"color":[1,1,1],"alpha":0.3}]})", "opaque");
+    stereo::RigOptions ro;
+    ro.width = ro.height = 64;
+    ro.distance = 1.2;
+    stereo::StereoRig rig(stereo::loadHmdProfile("paper"), ro);
+    auto frame = render::makeFrame(rig, box, {});
+    render::Renderer r(context(), box, opaque, {.width = 64, .height = 64});
+    r.render(render::Mode::TwoPass, frame.uniforms);
+    ImageRGBA g = r.readLeft();
+    ImageRGBA c = render::castEyeCpu(frame.uniforms, 0, box, opaque);
+    std::size_t terminated = 0;
+    for (std::size_t i = 0; i < g.pixels.size(); ++i) {
+        EXPECT_LE(g.pixels[i].a, 1.0f + 1e-3f);
+        if (c.pixels[i].a > 0.0f) {
+            // Ray through >= 2 voxels of the box: after n samples of 0.3, 1 - 0.7^n.
+            if (c.pixels[i].a >= 0.99f) {
+                ++terminated;
+                EXPECT_GE(g.pixels[i].a, 0.99f - 2e-3f);
+                EXPECT_LT(c.pixels[i].a, 0.99f + 0.3f * 0.01f + 1e-4f) << "oracle went past one extra sample";
+            }
+        }
+    }
+    EXPECT_GT(terminated, g.pixels.size() / 10);
+}
+
+// The step is half the smallest voxel extent, in metres after scaling to the rig radius.
+TEST(FrameSetup, StepIsHalfTheSmallestVoxel) {
+    Volume v = makeBuiltinVolume("box", 16);
+    v.spacing = glm::vec3(1.0f, 0.5f, 2.0f);
+    stereo::RigOptions ro;
+    stereo::StereoRig rig(stereo::loadHmdProfile("paper"), ro);
+    auto f = render::makeFrame(rig, v, {});
+    double diag = std::sqrt(16.0 * 16.0 + 8.0 * 8.0 + 32.0 * 32.0);
+    double metresPerUnit = 1.0 / (0.5 * diag);
+    EXPECT_NEAR(f.stepMetres, 0.5 * 0.5 * metresPerUnit, 1e-9);
+    EXPECT_FLOAT_EQ(f.uniforms.march.w, 1.0f) << "no opacity correction at the reference step";
+    render::FrameOptions fo;
+    fo.stepFactor = 2.0;
+    auto f2 = render::makeFrame(rig, v, fo);
+    EXPECT_NEAR(f2.stepMetres, 2.0 * f.stepMetres, 1e-12);
+    EXPECT_FLOAT_EQ(f2.uniforms.march.w, 2.0f);
+}
+
+} // namespace
+} // namespace sc::test

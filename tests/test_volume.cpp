@@ -1,0 +1,166 @@
+// Volume sources and transfer functions: built-ins, raw files (plain and gzip), bad input.
+#include "core/error.hpp"
+#include "volume/load.hpp"
+#include "volume/transfer_function.hpp"
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+namespace sc {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path tempDir() {
+    fs::path d = fs::temp_directory_path() / ("stereocast-test-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d;
+}
+
+void writeFile(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
+    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+}
+
+void writeGzip(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
+    gzFile f = gzopen(p.c_str(), "wb");
+    gzwrite(f, bytes.data(), unsigned(bytes.size()));
+    gzclose(f);
+}
+
+// Runs f, expects an input error whose message contains every needle.
+template <class F> void expectInputError(F f, std::initializer_list<std::string> needles) {
+    try {
+        f();
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+        EXPECT_EQ(e.exitCode(), 2);
+        for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+    }
+}
+
+TEST(Builtins, AllGenerate) {
+    for (const auto& name : builtinVolumeNames()) {
+        Volume v = makeBuiltinVolume(name, 16);
+        EXPECT_EQ(v.dims, glm::uvec3(16));
+        EXPECT_EQ(v.textureBytes(), v.voxelCount() * (v.format == TexelFormat::R8 ? 1 : 2));
+    }
+    Volume box = makeBuiltinVolume("box");
+    EXPECT_EQ(box.dims, glm::uvec3(64)) << "the paper's solid box is 64^3";
+    expectInputError([] { makeBuiltinVolume("teapot"); }, {"teapot", "phantom"});
+    expectInputError([] { makeBuiltinVolume("box", 100000); }, {"100000"});
+}
+
+TEST(Raw, LoadsPlainAndGzip) {
+    fs::path d = tempDir();
+    std::vector<std::uint8_t> bytes(4 * 3 * 2);
+    for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = std::uint8_t(i * 10);
+    writeFile(d / "a.raw", bytes);
+    writeGzip(d / "a.raw.gz", bytes);
+    for (const char* name : {"a.raw", "a.raw.gz"}) {
+        Volume v = loadRaw(d / name, {.dims = {4, 3, 2}, .type = VoxelType::U8});
+        EXPECT_EQ(v.dims, glm::uvec3(4, 3, 2));
+        EXPECT_EQ(v.texels8, bytes);
+        EXPECT_FLOAT_EQ(v.texel(1, 0, 0), 10.0f / 255.0f);
+        EXPECT_FLOAT_EQ(v.texel(0, 1, 0), 40.0f / 255.0f) << "x fastest, then y";
+        EXPECT_FLOAT_EQ(v.texel(0, 0, 1), 120.0f / 255.0f);
+    }
+}
+
+TEST(Raw, SixteenBitIsNormalisedOverItsRange) {
+    fs::path d = tempDir();
+    std::vector<std::int16_t> values = {-1000, 0, 1000, 3000};
+    std::vector<std::uint8_t> bytes(values.size() * 2);
+    std::memcpy(bytes.data(), values.data(), bytes.size());
+    writeFile(d / "ct.raw", bytes);
+    Volume v = loadRaw(d / "ct.raw", {.dims = {4, 1, 1}, .type = VoxelType::I16});
+    EXPECT_EQ(v.format, TexelFormat::R16);
+    EXPECT_EQ(v.valueMin, -1000.0);
+    EXPECT_EQ(v.valueMax, 3000.0);
+    EXPECT_EQ(v.texels16[0], 0);
+    EXPECT_EQ(v.texels16[3], 65535);
+    EXPECT_EQ(v.texels16[1], std::uint16_t(std::lround(1000.0 / 4000.0 * 65535.0)));
+}
+
+TEST(Raw, DimsFromFileName) {
+    RawDesc d;
+    ASSERT_TRUE(rawDescFromName("engine_256x256x128_uint8.raw.gz", d));
+    EXPECT_EQ(d.dims, glm::uvec3(256, 256, 128));
+    EXPECT_EQ(d.type, VoxelType::U8);
+    EXPECT_FALSE(rawDescFromName("volume.raw", d));
+}
+
+TEST(Raw, BadInputIsAClearError) {
+    fs::path d = tempDir();
+    writeFile(d / "small.raw", std::vector<std::uint8_t>(10));
+    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {4, 4, 4}, .type = VoxelType::U8}); },
+                     {"small.raw", "10 bytes", "64"});
+    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {2, 2, 2}, .type = VoxelType::U8}); }, {"small.raw", "10 bytes"});
+    // Truncated gzip stream: the first half of a compressed file.
+    std::vector<std::uint8_t> big(4096);
+    for (std::size_t i = 0; i < big.size(); ++i) big[i] = std::uint8_t((i * 7919) >> 3);
+    writeGzip(d / "t.raw.gz", big);
+    auto size = fs::file_size(d / "t.raw.gz");
+    fs::resize_file(d / "t.raw.gz", size / 2);
+    expectInputError([&] { loadRaw(d / "t.raw.gz", {.dims = {16, 16, 16}, .type = VoxelType::U8}); }, {"t.raw.gz"});
+    // Corrupt gzip: valid header, garbage body.
+    writeGzip(d / "c.raw.gz", big);
+    {
+        std::fstream f(d / "c.raw.gz", std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(20);
+        std::string junk(64, '\x5a');
+        f.write(junk.data(), std::streamsize(junk.size()));
+    }
+    expectInputError([&] { loadRaw(d / "c.raw.gz", {.dims = {16, 16, 16}, .type = VoxelType::U8}); }, {"c.raw.gz"});
+    // Absurd dimensions are rejected before any allocation.
+    expectInputError([&] { parseDims("1000000x1x1", "v.raw"); }, {"v.raw", "1000000"});
+    expectInputError([&] { parseDims("0x4x4", "v.raw"); }, {"v.raw"});
+    expectInputError([&] { parseDims("4x4", "v.raw"); }, {"XxYxZ"});
+    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {16384, 16384, 16384}, .type = VoxelType::F32}); },
+                     {"8 GiB"});
+    // NaN voxels.
+    float nan = std::nanf("");
+    std::vector<std::uint8_t> fb(8);
+    float vals[2] = {1.0f, nan};
+    std::memcpy(fb.data(), vals, 8);
+    writeFile(d / "nan.raw", fb);
+    expectInputError([&] { loadRaw(d / "nan.raw", {.dims = {2, 1, 1}, .type = VoxelType::F32}); }, {"NaN"});
+    expectInputError([&] { loadRaw(d / "missing.raw", {.dims = {2, 1, 1}}); }, {"missing.raw", "no such file"});
+    expectInputError([] { parseVoxelType("complex64"); }, {"complex64"});
+    expectInputError([] { loadVolume({.spec = "/nonexistent/vol.raw"}); }, {"vol.raw"});
+}
+
+TEST(TransferFunction, TableInterpolatesControlPoints) {
+    auto tf = TransferFunction::fromJson(
+        R"({"name":"t","points":[{"value":0.0,"color":[0,0,0],"alpha":0.0},{"value":1.0,"color":[1,0.5,0],"alpha":1.0}]})",
+        "t.json");
+    ASSERT_EQ(tf.table().size(), 256u);
+    for (std::uint32_t i = 0; i < 256; i += 51) {
+        float x = (float(i) + 0.5f) / 256.0f;
+        EXPECT_NEAR(tf.table()[i].r, x, 1e-3);
+        EXPECT_NEAR(tf.table()[i].g, 0.5f * x, 1e-3);
+        EXPECT_NEAR(tf.table()[i].a, x, 1e-3);
+    }
+    for (const auto& name : TransferFunction::presetNames()) EXPECT_NO_THROW(TransferFunction::load(name)) << name;
+    EXPECT_GE(TransferFunction::presetNames().size(), 4u);
+}
+
+TEST(TransferFunction, BadFilesAreClearErrors) {
+    auto bad = [](const std::string& text, std::initializer_list<std::string> needles) {
+        expectInputError([&] { TransferFunction::fromJson(text, "my_tf.json"); }, needles);
+    };
+    bad("{ not json", {"my_tf.json", "not valid JSON"});
+    bad("[1,2]", {"my_tf.json", "object"});
+    bad(R"({"name":"x"})", {"my_tf.json", "points"});
+    bad(R"({"points":[{"value":0,"color":[0,0,0],"alpha":0}]})", {"at least 2"});
+    bad(R"({"points":[{"value":0.5,"color":[0,0,0],"alpha":0},{"value":0.2,"color":[0,0,0],"alpha":0}]})", {"sorted"});
+    bad(R"({"points":[{"value":0,"color":[0,0],"alpha":0},{"value":1,"color":[0,0,0],"alpha":0}]})", {"[r, g, b]"});
+    bad(R"({"points":[{"value":0,"color":[0,0,0],"alpha":2},{"value":1,"color":[0,0,0],"alpha":0}]})", {"alpha", "[0, 1]"});
+    bad(R"({"points":[{"value":0,"color":[0,0,0]},{"value":1,"color":[0,0,0],"alpha":0}]})", {"points[0]"});
+    expectInputError([] { TransferFunction::load("/nonexistent/tf.json"); }, {"/nonexistent/tf.json", "presets"});
+}
+
+} // namespace
+} // namespace sc
