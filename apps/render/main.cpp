@@ -53,6 +53,8 @@ int main(int argc, char** argv) {
     app.add_option("--background", background, "Background colour R,G,B in [0,1]")->capture_default_str();
     app.add_option("--step-factor", o.frame.stepFactor, "Step as a multiple of half the smallest voxel extent")
         ->capture_default_str();
+    app.add_option("--termination", o.frame.terminationOpacity, "Early ray termination opacity (1 = off)")
+        ->capture_default_str();
     app.add_option("--frames", o.frames, "Frames of a 360 degree turn about y (e.g. 50 as in the paper)")
         ->capture_default_str();
     app.add_option("--repeat", o.repeat, "Timed repetitions per frame and mode; medians are reported")->capture_default_str();

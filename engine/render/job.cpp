@@ -208,6 +208,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"t_composite_ms", mean([](const FrameRecord& r) { return r.layers.compositeMs; })},
         {"speedup_v", speedup(tStereo, tLeft, tRight)},
         {"speedup_v_frame_mean", std::accumulate(vs.begin(), vs.end(), 0.0) / double(vs.size())},
+        {"speedup_v_frame_median", median(vs)},
         {"dssim", dssimMean},
         {"dssim_max", dssimMax},
         {"overlapping_writes", overlaps},

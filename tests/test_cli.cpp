@@ -1,0 +1,99 @@
+// stereocast-render as a user runs it: the default job's files, and bad input ending with a clear
+// message and exit code 2.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ProcessResult {
+    int code = -1;
+    std::string output;
+};
+
+ProcessResult run(const std::string& args) {
+    std::string cmd = std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + args + " 2>&1";
+    ProcessResult r;
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return r;
+    char buf[4096];
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
+    int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+fs::path temp(const std::string& name) {
+    fs::path d = fs::temp_directory_path() / ("stereocast-cli-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d / name;
+}
+
+void expectBadInput(const std::string& args, std::initializer_list<std::string> needles) {
+    ProcessResult r = run(args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+    for (const auto& n : needles) EXPECT_NE(r.output.find(n), std::string::npos) << args << "\n" << r.output;
+    EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+}
+
+TEST(Cli, SmallJobWritesImagesAndSummary) {
+    fs::path out = temp("job");
+    ProcessResult r = run("--width 64 --height 64 --validation --reference --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(r.output.find("validation:"), std::string::npos) << r.output;
+    for (const char* f : {"left.png", "right.png", "sbs.png", "dssim.png", "right_reference.png", "left.exr",
+                          "right.exr", "right_reference.exr", "summary.json"})
+        EXPECT_TRUE(fs::exists(out / f)) << f;
+    nlohmann::json s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    for (const char* key : {"device", "mode", "width", "height", "layers", "focal_length_m", "eye_distance_m",
+                            "pixel_range", "tangents", "volume_center_m", "volume_radius_m", "t_left_ms", "t_right_ms",
+                            "t_stereo_ms", "speedup_v", "dssim", "layer_memory_bytes"})
+        EXPECT_TRUE(s.contains(key)) << key;
+    EXPECT_EQ(s["mode"], "layers");
+    EXPECT_EQ(s["width"], 64);
+    EXPECT_EQ(s["hmd"], "vive");
+    EXPECT_LT(s["dssim"].get<double>(), 0.01);
+    EXPECT_GE(s["layer_memory_bytes"].get<std::uint64_t>(), 64ull * 64 * s["layers"].get<std::uint64_t>() * 8);
+}
+
+TEST(Cli, ExplainPrintsTheEstimate) {
+    ProcessResult r = run("--hmd paper --explain --width 64 --height 64 --out " + temp("explain").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("near plane h"), std::string::npos);
+    EXPECT_NE(r.output.find("d^p"), std::string::npos);
+}
+
+TEST(Cli, HelpDocumentsTheInterface) {
+    ProcessResult r = run("--help");
+    EXPECT_EQ(r.code, 0);
+    for (const char* opt : {"--dims", "--type", "--tf", "--hmd", "--width", "--height", "--mode", "--layers", "--angle",
+                            "--reference", "--frames", "--out", "--dump-layers", "--explain"})
+        EXPECT_NE(r.output.find(opt), std::string::npos) << opt;
+}
+
+TEST(Cli, BadInputExitsWithTwo) {
+    fs::path tf = temp("broken_tf.json");
+    std::ofstream(tf) << "{ \"points\": [ {\"value\": 0.1 ";
+    expectBadInput("--width 32 --height 32 --tf " + tf.string(), {"broken_tf.json", "not valid JSON"});
+    fs::path raw = temp("short.raw");
+    std::ofstream(raw) << std::string(100, 'x');
+    expectBadInput(raw.string() + " --dims 8x8x8 --type u8", {"short.raw", "100 bytes", "512"});
+    expectBadInput(raw.string(), {"short.raw", "--dims"});
+    expectBadInput(raw.string() + " --dims 8x8x8 --type c64", {"c64"});
+    expectBadInput(raw.string() + " --dims 2000000x8x8 --type u8", {"2000000"});
+    expectBadInput("/nonexistent/volume.raw", {"volume.raw", "no such file"});
+    expectBadInput("--mode sideways", {"sideways"});
+    expectBadInput("--layers many", {"many"});
+    expectBadInput("--hmd /nonexistent/hmd.json", {"hmd.json"});
+    expectBadInput("--width 100000", {"100000"});
+    expectBadInput("--no-such-option", {"no-such-option"});
+    expectBadInput("--near -1", {"near"});
+    expectBadInput("--background 1,2", {"background"});
+}
+
+} // namespace

@@ -1,0 +1,223 @@
+// Re-projection layers (paper §3): quality against the two-pass right eye, disparity against the
+// closed form, the layer estimate against the overlap counter, determinism, guard band, and the
+// three ways of initialising the layers agreeing bit for bit.
+#include "metrics/dssim.hpp"
+#include "render/renderer.hpp"
+#include "support.hpp"
+#include <cmath>
+#include <cstring>
+
+namespace sc::test {
+namespace {
+
+struct Pair {
+    ImageRGBA left, right, reference; // reference: two-pass right eye
+    render::FrameTimes layersTimes;
+    std::uint64_t layerBytes = 0;
+};
+
+// The paper's geometry (768^2, L = 32 -> h) carried to the small test images, so that disparities
+// relative to the image width are those of the paper's experiments (L comes out near 6 at 128^2).
+double paperNearPlane() { return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32); }
+
+struct Scene {
+    std::string volume = "phantom";
+    std::string tf = "phantom";
+    std::string hmd = "paper";
+    std::uint32_t size = 128;
+    double angle = 0.0;
+    std::optional<double> distance;
+    std::optional<double> nearPlane = paperNearPlane();
+    double radius = 1.0;
+    std::optional<std::uint32_t> layers;
+    render::LayerInit init = render::LayerInit::Clear;
+    bool countOverlap = false;
+    std::uint32_t volumeSize = 64;
+};
+
+Pair renderPair(const Scene& s) {
+    Volume volume = makeBuiltinVolume(s.volume, s.volume == "box" ? 0 : s.volumeSize);
+    TransferFunction tf = TransferFunction::load(s.tf);
+    stereo::RigOptions ro;
+    ro.width = ro.height = s.size;
+    ro.distance = s.distance;
+    ro.nearPlane = s.nearPlane;
+    ro.layers = s.layers;
+    ro.radius = s.radius;
+    stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
+    render::FrameOptions fo;
+    fo.angleDeg = s.angle;
+    auto frame = render::makeFrame(rig, volume, fo);
+    auto bound = rig.boundingWindow();
+    render::Renderer r(context(), volume, tf,
+                       {.width = rig.width(), .height = rig.height(), .layers = rig.layers(),
+                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = s.init,
+                        .countOverlap = s.countOverlap});
+    Pair p;
+    r.render(render::Mode::TwoPass, frame.uniforms);
+    p.reference = r.readRight();
+    p.layersTimes = r.render(render::Mode::Layers, frame.uniforms);
+    p.left = r.readLeft();
+    p.right = r.readRight();
+    p.layerBytes = r.layerMemoryBytes();
+    return p;
+}
+
+class LayersQuality : public GpuTest, public ::testing::WithParamInterface<std::tuple<const char*, double>> {};
+
+TEST_P(LayersQuality, DssimBelowOnePercent) {
+    auto [volume, angle] = GetParam();
+    Scene s;
+    s.volume = volume;
+    s.tf = std::string(volume) == "box" ? "grayscale" : "phantom";
+    s.angle = angle;
+    Pair p = renderPair(s);
+    double d = metrics::dssim(p.right, p.reference).dssim;
+    EXPECT_LT(d, 0.01) << volume << " at " << angle << " deg";
+    // Not trivially zero: the right eye must differ from the left (it is another view).
+    EXPECT_GT(metrics::dssim(p.left, p.reference).dssim, d);
+}
+
+INSTANTIATE_TEST_SUITE_P(Phantoms, LayersQuality,
+                         ::testing::Combine(::testing::Values("phantom", "marschner-lobb", "box"),
+                                            ::testing::Values(0.0, 63.0, 151.0)));
+
+TEST_F(GpuTest, ViveProfileQuality) {
+    Scene s;
+    s.hmd = "vive";
+    s.size = 128;
+    s.angle = 30.0;
+    Pair p = renderPair(s);
+    EXPECT_LT(metrics::dssim(p.right, p.reference).dssim, 0.01);
+}
+
+// A small dense sphere at depth z appears shifted left in the right eye by k (e / z + c) pixels;
+// for the symmetric paper profile that is e w / (2 z tan a). A sphere of radius R off the axis by x
+// projects to an ellipse centred at x z / (z^2 - R^2) rather than x / z, so the expected value
+// carries that factor (2% here: R = 0.115 m, z >= 0.8 m); the sphere stays 6+ pixels wide so its
+// centroid is measured to a fraction of a pixel.
+void expectDisparity(const std::string& hmd, double z) {
+    Scene s;
+    s.volume = "sphere";
+    s.tf = "ct-bone";
+    s.hmd = hmd;
+    s.size = 128;
+    s.distance = z;
+    Pair p = renderPair(s);
+    stereo::HmdProfile prof = stereo::loadHmdProfile(hmd);
+    double k = 128.0 / (prof.eyes[0].right - prof.eyes[0].left);
+    double c = prof.eyes[1].left - prof.eyes[0].left;
+    double R = 0.2 / std::sqrt(3.0); // built-in sphere: 0.2 of the half-box, box diagonal scaled to 2 m
+    double expected = k * (0.065 * z / (z * z - R * R) + c);
+    if (hmd == "paper")
+        EXPECT_NEAR(k * 0.065 / z, 0.065 * 128 / (2 * z * std::tan(55.0 * M_PI / 180.0)), 1e-9);
+    double xl = alphaCentroidX(p.left), xr = alphaCentroidX(p.reference), xs = alphaCentroidX(p.right);
+    ASSERT_GT(xl, 0);
+    EXPECT_NEAR(xl - xr, expected, 0.5) << "two-pass right eye";
+    EXPECT_NEAR(xl - xs, expected, 0.5) << "re-projected right eye";
+}
+
+TEST_F(GpuTest, DisparityOfASphereMatchesTheClosedForm) {
+    for (double z : {0.8, 1.0, 1.3}) expectDisparity("paper", z);
+}
+
+TEST_F(GpuTest, AsymmetricProfileDisparityIncludesPrincipalShift) {
+    for (double z : {0.8, 1.1}) expectDisparity("vive", z);
+}
+
+// With L at the estimate no texel is written by two rays; below it the debug counter sees overlaps,
+// so the estimate matters. The box is dense everywhere, and rotated so its diagonal spans the depth.
+TEST_F(GpuTest, OverlapCounterValidatesTheEstimate) {
+    for (auto init : {render::LayerInit::Clear, render::LayerInit::FullWrite, render::LayerInit::Spans}) {
+        Scene s;
+        s.volume = "box";
+        s.tf = "grayscale";
+        s.size = 96;
+        s.angle = 45.0;
+        s.init = init;
+        s.countOverlap = true;
+        s.nearPlane = 0.15; // wide disparities: the estimate is about 20 layers at 96^2
+        stereo::StereoRig rig(stereo::loadHmdProfile("paper"), [&] {
+            stereo::RigOptions o;
+            o.width = o.height = 96;
+            o.nearPlane = s.nearPlane;
+            return o;
+        }());
+        ASSERT_GE(rig.estimatedLayers(), 10u);
+        s.layers = rig.estimatedLayers();
+        // The box's front edge touches the near plane: its rays span nearly the whole window.
+        s.distance = *s.nearPlane + std::sqrt(2.0 / 3.0) + 1e-3;
+        EXPECT_EQ(renderPair(s).layersTimes.overlappingWrites, 0u) << render::layerInitName(init);
+        s.layers = rig.estimatedLayers() * 2 / 3;
+        EXPECT_GT(renderPair(s).layersTimes.overlappingWrites, 0u) << render::layerInitName(init);
+    }
+}
+
+TEST_F(GpuTest, BitIdenticalAcrossRuns) {
+    Scene s;
+    s.angle = 20.0;
+    Pair a = renderPair(s), b = renderPair(s);
+    ASSERT_EQ(a.right.pixels.size(), b.right.pixels.size());
+    EXPECT_EQ(0, std::memcmp(a.right.pixels.data(), b.right.pixels.data(), a.right.pixels.size() * sizeof(glm::vec4)));
+    EXPECT_EQ(0, std::memcmp(a.left.pixels.data(), b.left.pixels.data(), a.left.pixels.size() * sizeof(glm::vec4)));
+    EXPECT_EQ(0, std::memcmp(a.reference.pixels.data(), b.reference.pixels.data(),
+                             a.reference.pixels.size() * sizeof(glm::vec4)));
+}
+
+TEST_F(GpuTest, LayerInitModesAgreeBitForBit) {
+    Scene s;
+    s.angle = 75.0;
+    s.init = render::LayerInit::Clear;
+    Pair clear = renderPair(s);
+    for (auto init : {render::LayerInit::FullWrite, render::LayerInit::Spans}) {
+        s.init = init;
+        Pair other = renderPair(s);
+        EXPECT_EQ(0, std::memcmp(clear.right.pixels.data(), other.right.pixels.data(),
+                                 clear.right.pixels.size() * sizeof(glm::vec4)))
+            << render::layerInitName(init);
+    }
+}
+
+// The guard band: rays cast beyond the left image's right edge feed the right eye's last columns.
+// The volume fills the view, so the right-most columns have content; without the guard band they
+// would be empty. They must match the reference as closely as the left-most columns do (oblique
+// rays at both edges differ a little more than the interior; the left edge needs no guard band).
+TEST_F(GpuTest, GuardBandKeepsTheRightEdge) {
+    Scene s;
+    s.volume = "box"; // dense to its faces, scaled up around the camera: it fills the view
+    s.tf = "grayscale";
+    s.radius = 2.0;
+    s.distance = 1.2;
+    s.size = 96;
+    Pair p = renderPair(s);
+    const std::uint32_t n = 6, W = p.right.width;
+    auto columnsError = [&](std::uint32_t x0, std::uint32_t x1) {
+        double err = 0;
+        for (std::uint32_t y = 0; y < p.right.height; ++y)
+            for (std::uint32_t x = x0; x < x1; ++x) {
+                for (int c = 0; c < 3; ++c) err += std::abs(p.right.at(x, y)[c] - p.reference.at(x, y)[c]);
+                EXPECT_NEAR(p.right.at(x, y).a, p.reference.at(x, y).a, 0.05) << "column " << x << " row " << y;
+            }
+        return err / double((x1 - x0) * p.right.height);
+    };
+    double content = 0;
+    for (std::uint32_t y = 0; y < p.right.height; ++y)
+        for (std::uint32_t x = W - n; x < W; ++x) content += p.reference.at(x, y).a;
+    EXPECT_GT(content / double(n * p.right.height), 0.2) << "the edge must show the volume for this test to mean anything";
+    double right = columnsError(W - n, W), left = columnsError(0, n);
+    EXPECT_LE(right, 2.0 * left + 1.0 / 255.0) << "right edge " << right << " vs left edge " << left;
+}
+
+TEST_F(GpuTest, LayerMemoryIsTheRealAllocation) {
+    Scene s;
+    s.size = 64;
+    s.layers = 16;
+    s.nearPlane = 0.3;
+    Pair p = renderPair(s);
+    std::uint64_t formula = 64ull * 64 * 16 * 8;
+    EXPECT_GE(p.layerBytes, formula);
+    EXPECT_LT(double(p.layerBytes), 1.25 * double(formula));
+}
+
+} // namespace
+} // namespace sc::test
