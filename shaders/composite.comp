@@ -12,11 +12,19 @@ layout(std140, binding = COMPOSITE_BINDING_FRAME) uniform FrameBlock { FrameUnif
 layout(binding = COMPOSITE_BINDING_LAYERS, rgba16f) uniform readonly image2DArray layers;
 layout(binding = COMPOSITE_BINDING_IMAGE, rgba16f) uniform writeonly image2D rightImage;
 layout(std430, binding = COMPOSITE_BINDING_SPANS) readonly buffer SpanBlock { uint spans[]; };
+layout(std430, binding = COMPOSITE_BINDING_ROWS) readonly buffer RowBlock { uint rows[]; };
 layout(push_constant) uniform PushBlock { CompositePush pc; };
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (p.x >= frame.size.x || p.y >= frame.size.y) return;
+    // Columns outside the row's data range see only background: no layer holds anything for them.
+    int rowBegin = frame.size.x - int(rows[2 * p.y]);
+    int rowEnd = int(rows[2 * p.y + 1]);
+    if (p.x < rowBegin || p.x >= rowEnd) {
+        imageStore(rightImage, p, vec4(frame.background.rgb, 0.0));
+        return;
+    }
     int L = frame.size.z;
     int first = min(p.x - frame.window.x, frame.window.w - 1); // front-most ray that was cast
     int last = max(p.x - frame.window.y, frame.window.z);

@@ -11,6 +11,7 @@
 #define COMPOSITE_BINDING_LAYERS 1 // image2DArray rgba16f (read)
 #define COMPOSITE_BINDING_IMAGE 2  // image2D rgba16f: the right eye image
 #define COMPOSITE_BINDING_SPANS 3  // buffer: per left ray span records (raycast.h, RAYCAST_FLAG_SPANS)
+#define COMPOSITE_BINDING_ROWS 4   // buffer: per row data range (raycast.h, RAYCAST_BINDING_ROWS)
 
 SC_SHADER_NAMESPACE_BEGIN
 struct CompositePush {

@@ -19,6 +19,7 @@ layout(std430, binding = RAYCAST_BINDING_OVERLAP) buffer OverlapBlock {
     uint owner[]; // per layer texel: 1 + index of the ray that wrote it
 };
 layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock { uint spans[]; };
+layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock { uint rows[]; };
 #endif
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
@@ -26,7 +27,8 @@ layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
 #if SC_REPROJECT
 int gI, gRow;              // this invocation's left column and row
-int gFirst = -1, gLast = -1; // right columns written so far (non-empty segments)
+int gLast = -1;               // last right column written (any texel)
+int gFirst = -1, gDataLast = -1; // first and last right columns with a non-empty segment
 
 void storeTexel(int column, vec4 value) {
     if (column < 0 || column >= frame.size.x) return;
@@ -55,8 +57,11 @@ void storeSegment(int column, vec4 segment, int windowBegin) {
         if ((pc.flags & RAYCAST_FLAG_SPANS) != 0 && gLast >= 0) fillZeros(gLast + 1, column);
     }
     storeTexel(column, segment);
-    if (gFirst < 0) gFirst = column;
     gLast = column;
+    if (!empty) {
+        if (gFirst < 0) gFirst = column;
+        gDataLast = column;
+    }
 }
 
 // Depth at which column `c` ends: floor(i + 0.5 - shift(t)) reaches c + 1 where
@@ -95,17 +100,17 @@ void main() {
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
             column = clamp(c, column + 1, windowLast);
             float tColumnEnd = column == windowLast ? 3.0e38 : columnEnd(column);
-            vec4 segment = vec4(0.0);
+            // The segment is not accumulated on its own: with acc = before over segment,
+            // segment = (acc - before) / (1 - before.a), and 1 - before.a >= 1 - ERT threshold.
+            vec4 before = acc;
             for (;; ++k) {
                 t = ray.tBegin + float(k) * ray.dt;
                 if (t > ray.tEnd) { done = true; break; }
                 if (t >= tColumnEnd) break;
-                vec4 s = classify(ray, t);
-                blendUnder(segment, s);
-                blendUnder(acc, s);
+                blendUnder(acc, classify(ray, t));
                 if (acc.a >= frame.march.z) { done = true; break; } // ERT ends the right segments too
             }
-            storeSegment(column, segment, windowBegin);
+            storeSegment(column, (acc - before) / (1.0 - before.a), windowBegin);
         }
 #else
         for (int k = 0;; ++k) {
@@ -118,9 +123,17 @@ void main() {
     }
 #if SC_REPROJECT
     if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0) fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, windowLast + 1);
+    // Clamped to the image: the composite only asks about columns inside it.
+    int dataFirst = max(gFirst, 0), dataLast = min(gDataLast, frame.size.x - 1);
+    bool hasData = gFirst >= 0 && dataFirst <= dataLast;
     if ((pc.flags & RAYCAST_FLAG_SPANS) != 0) {
-        uint record = gFirst < 0 ? SC_EMPTY_SPAN : (uint(max(gFirst, 0)) | (uint(min(gLast, frame.size.x - 1)) << 16));
+        // The span covers every texel written in [first, last]; zeros in it are real writes.
+        uint record = hasData ? uint(dataFirst) | (uint(dataLast) << 16) : SC_EMPTY_SPAN;
         spans[uint(j) * uint(frame.window.w - frame.window.z) + uint(i - frame.window.z)] = record;
+    }
+    if (hasData) {
+        atomicMax(rows[2 * j], uint(frame.size.x - dataFirst));
+        atomicMax(rows[2 * j + 1], uint(dataLast + 1));
     }
     if (i < 0 || i >= frame.size.x) return; // guard-band rays feed the right eye only
 #endif

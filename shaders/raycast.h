@@ -15,6 +15,7 @@
 #define RAYCAST_BINDING_LAYERS 4  // image2DArray rgba16f: re-projection layers (layers variant)
 #define RAYCAST_BINDING_OVERLAP 5 // buffer: overlapping-write counter (layers variant, debug)
 #define RAYCAST_BINDING_SPANS 6   // buffer: per left ray, the right columns it wrote (layers variant)
+#define RAYCAST_BINDING_ROWS 7    // buffer: per row, the right columns any ray put data in (layers variant)
 
 // RaycastPush.flags: how texels without a segment are handled (one of the first three), and debug.
 #define RAYCAST_FLAG_CLEARED 1       // the array was cleared: write non-empty segments only
@@ -22,8 +23,11 @@
 #define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
 #define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)
 
-// A ray's span record: first | last << 16 (right columns); kEmptySpan when it wrote nothing.
+// A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.
 #define SC_EMPTY_SPAN 0x0000FFFFu
+// Row records, two uints per row, zeroed each frame: [0] = max over rays of (width - first data
+// column), [1] = max over rays of (last data column + 1). Both are maxima so that zero is the
+// identity; a row with no data keeps [0] = 0, i.e. an empty range [width, 0).
 
 SC_SHADER_NAMESPACE_BEGIN
 struct RaycastPush {

@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
     CLI::App app{"stereocast-render: single-pass stereoscopic volume ray casting with re-projection layers "
                  "(Buchacher & Erdt 2017).\nWith no arguments: a Vive-profile stereo pair of the built-in phantom "
                  "in layers mode, written to out/."};
-    std::string volume = "phantom", mode = "layers", layersText, spacingText, background = "0,0,0", layerInit = "clear";
+    std::string volume = "phantom", mode = "layers", layersText, spacingText, background = "0,0,0", layerInit = "spans";
     std::optional<std::string> dims, type;
     std::optional<std::uint32_t> width, height;
     std::optional<double> nearPlane, distance, eyeDistance;

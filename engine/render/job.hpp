@@ -17,7 +17,7 @@ struct JobOptions {
     std::string hmd = "vive";
     stereo::RigOptions rig;
     Mode mode = Mode::Layers;
-    LayerInit layerInit = LayerInit::Clear;
+    LayerInit layerInit = LayerInit::Spans;
     FrameOptions frame;
     std::uint32_t frames = 1;        // frames of a 360 degree turn about y, starting at frame.angleDeg
     std::uint32_t repeat = 1;        // timed repetitions per frame and mode (medians reported)

@@ -99,6 +99,9 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     std::uint32_t columns = std::max(options.castColumns, options.width);
     spans_ = gpu::Buffer(ctx, options.layers ? 4 * vk::DeviceSize(columns) * options.height : 16,
                          vk::BufferUsageFlagBits::eStorageBuffer, false, "span-records");
+    rows_ = gpu::Buffer(ctx, 8 * vk::DeviceSize(options.height),
+                        vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, false,
+                        "row-records");
     using D = vk::DescriptorType;
     const gpu::Binding castBindings[] = {{RAYCAST_BINDING_FRAME, D::eUniformBuffer},
                                          {RAYCAST_BINDING_VOLUME, D::eCombinedImageSampler},
@@ -106,11 +109,13 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                                          {RAYCAST_BINDING_IMAGE, D::eStorageImage},
                                          {RAYCAST_BINDING_LAYERS, D::eStorageImage},
                                          {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
-                                         {RAYCAST_BINDING_SPANS, D::eStorageBuffer}};
+                                         {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
+                                         {RAYCAST_BINDING_ROWS, D::eStorageBuffer}};
     const gpu::Binding compositeBindings[] = {{COMPOSITE_BINDING_FRAME, D::eUniformBuffer},
                                               {COMPOSITE_BINDING_LAYERS, D::eStorageImage},
                                               {COMPOSITE_BINDING_IMAGE, D::eStorageImage},
-                                              {COMPOSITE_BINDING_SPANS, D::eStorageBuffer}};
+                                              {COMPOSITE_BINDING_SPANS, D::eStorageBuffer},
+                                              {COMPOSITE_BINDING_ROWS, D::eStorageBuffer}};
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, 8);
     raycast_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast", std::span(castBindings, 4), sizeof(shader::RaycastPush));
     auto castSet = [&](gpu::Image& image, const char* name) {
@@ -139,6 +144,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .storageImage(RAYCAST_BINDING_LAYERS, *layers_)
             .storageBuffer(RAYCAST_BINDING_OVERLAP, overlap_)
             .storageBuffer(RAYCAST_BINDING_SPANS, spans_)
+            .storageBuffer(RAYCAST_BINDING_ROWS, rows_)
             .commit(ctx);
         setComposite_ = pool_->allocate(*composite_, "composite");
         gpu::DescriptorWriter(setComposite_)
@@ -146,6 +152,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .storageImage(COMPOSITE_BINDING_LAYERS, *layers_)
             .storageImage(COMPOSITE_BINDING_IMAGE, right_)
             .storageBuffer(COMPOSITE_BINDING_SPANS, spans_)
+            .storageBuffer(COMPOSITE_BINDING_ROWS, rows_)
             .commit(ctx);
     }
 
@@ -218,7 +225,10 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
                                gpu::imageBarrier(right_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
                                gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral, computeReadWrite, layerFirst)});
-    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(spans_, computeRead, computeWrite)});
+    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(spans_, computeRead, computeWrite),
+                                   gpu::bufferBarrier(rows_, computeRead, gpu::access::transferWrite)});
+    cmd.fillBuffer(rows_.handle(), 0, VK_WHOLE_SIZE, 0);
+    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(rows_, gpu::access::transferWrite, computeReadWrite)});
     if (options_.countOverlap) {
         cmd.fillBuffer(overlap_.handle(), 0, VK_WHOLE_SIZE, 0);
         gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(overlap_, gpu::access::transferWrite, computeReadWrite)});
@@ -249,7 +259,8 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
             cmd.dispatch(groups(frame.window.w - frame.window.z, RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
         }
         gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
-                             {gpu::bufferBarrier(spans_, computeWrite, computeRead)});
+                             {gpu::bufferBarrier(spans_, computeWrite, computeRead),
+                              gpu::bufferBarrier(rows_, computeReadWrite, computeRead)});
         {
             auto scope = timer_.scope(cmd, "composite");
             cmd.bindPipeline(vk::PipelineBindPoint::eCompute, composite_->handle());

@@ -31,7 +31,7 @@ struct RendererOptions {
     std::uint32_t width = 0, height = 0; // per eye
     std::uint32_t layers = 0;            // 0: no layer array (two-pass only)
     std::uint32_t castColumns = 0;       // most left columns a layers frame casts (guard bands included)
-    LayerInit layerInit = LayerInit::Clear;
+    LayerInit layerInit = LayerInit::Spans;
     bool countOverlap = false;           // debug: count layer texels written by two rays
 };
 
@@ -71,7 +71,7 @@ private:
     vk::raii::Sampler sampler_{nullptr};
     gpu::Image volume_, tf_, left_, right_;
     std::optional<gpu::Image> layers_;
-    gpu::Buffer frame_, overlap_, spans_;
+    gpu::Buffer frame_, overlap_, spans_, rows_;
     std::unique_ptr<gpu::ComputePipeline> raycast_, raycastLayers_, composite_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
     vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};
