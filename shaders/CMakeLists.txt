@@ -2,11 +2,11 @@
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 stereocast_add_shader(NAME raycast SOURCE raycast.comp DEFINES SC_REPROJECT=0
-                      DEPENDS raycast.h frame.h common.h ray.glsl)
+                      DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
 stereocast_add_shader(NAME raycast_layers SOURCE raycast.comp DEFINES SC_REPROJECT=1
-                      DEPENDS raycast.h frame.h common.h ray.glsl)
+                      DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
 stereocast_add_shader(NAME composite SOURCE composite.comp
-                      DEPENDS composite.h raycast.h frame.h common.h)
+                      DEPENDS composite.h raycast.h frame.h shading.h common.h)
 
 # One translation unit that includes every generated header and exposes a lookup by name.
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)

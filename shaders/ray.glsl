@@ -1,7 +1,8 @@
 // Ray set-up and classification shared by the ray-cast variants. Requires `frame` (FrameUniforms),
-// `volumeTex` and `tfTex` to be declared by the including shader.
+// `shading` (ShadingUniforms), `volumeTex` and `tfTex` to be declared by the including shader.
 #ifndef SC_RAY_GLSL
 #define SC_RAY_GLSL
+#include "shading.glsl"
 
 struct Ray {
     vec3 origin;    // texture space, at t = 0 (the eye)
@@ -40,10 +41,12 @@ Ray setupRay(int eye, int i, int j) {
 
 // Classified sample at depth t: TF colour with opacity corrected for the step, premultiplied.
 vec4 classify(Ray r, float t) {
-    float s = texture(volumeTex, r.origin + t * r.direction).r;
-    vec4 c = texture(tfTex, s);
+    vec3 p = r.origin + t * r.direction;
+    vec4 c = texture(tfTex, texture(volumeTex, p).r);
     float a = 1.0 - pow(max(1.0 - c.a, 0.0), frame.march.w);
-    return vec4(c.rgb * a, a);
+    // Transparent samples are not shaded: they contribute nothing either way.
+    vec3 rgb = a > 0.0 ? shade(p, c.rgb) : c.rgb;
+    return vec4(rgb * a, a);
 }
 
 // Front-to-back "over": dst in front of src.

@@ -11,6 +11,7 @@ layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
 layout(binding = RAYCAST_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
+layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform writeonly image2D eyeImage;
 #if SC_REPROJECT
 layout(binding = RAYCAST_BINDING_LAYERS, rgba16f) uniform writeonly image2DArray layers;

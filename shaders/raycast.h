@@ -4,6 +4,7 @@
 #ifndef SC_SHADERS_RAYCAST_H
 #define SC_SHADERS_RAYCAST_H
 #include "frame.h"
+#include "shading.h"
 
 #define RAYCAST_WG_X 8
 #define RAYCAST_WG_Y 8
@@ -16,6 +17,7 @@
 #define RAYCAST_BINDING_OVERLAP 5 // buffer: overlapping-write counter (layers variant, debug)
 #define RAYCAST_BINDING_SPANS 6   // buffer: per left ray, the right columns it wrote (layers variant)
 #define RAYCAST_BINDING_ROWS 7    // buffer: per row, the right columns any ray put data in (layers variant)
+#define RAYCAST_BINDING_SHADING 8 // uniform ShadingUniforms
 
 // RaycastPush.flags: how texels without a segment are handled (one of the first three), and debug.
 #define RAYCAST_FLAG_CLEARED 1       // the array was cleared: write non-empty segments only

@@ -33,6 +33,7 @@ struct Scene {
     render::LayerInit init = render::LayerInit::Clear;
     bool countOverlap = false;
     std::uint32_t volumeSize = 64;
+    render::ShadingOptions shading = {};
 };
 
 Pair renderPair(const Scene& s) {
@@ -47,6 +48,7 @@ Pair renderPair(const Scene& s) {
     stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
     render::FrameOptions fo;
     fo.angleDeg = s.angle;
+    fo.shading = s.shading;
     auto frame = render::makeFrame(rig, volume, fo);
     auto bound = rig.boundingWindow();
     render::Renderer r(context(), volume, tf,
@@ -54,9 +56,9 @@ Pair renderPair(const Scene& s) {
                         .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = s.init,
                         .countOverlap = s.countOverlap});
     Pair p;
-    r.render(render::Mode::TwoPass, frame.uniforms);
+    r.render(render::Mode::TwoPass, frame);
     p.reference = r.readRight();
-    p.layersTimes = r.render(render::Mode::Layers, frame.uniforms);
+    p.layersTimes = r.render(render::Mode::Layers, frame);
     p.left = r.readLeft();
     p.right = r.readRight();
     p.layerBytes = r.layerMemoryBytes();
@@ -81,6 +83,17 @@ TEST_P(LayersQuality, DssimBelowOnePercent) {
 INSTANTIATE_TEST_SUITE_P(Phantoms, LayersQuality,
                          ::testing::Combine(::testing::Values("phantom", "marschner-lobb", "box"),
                                             ::testing::Values(0.0, 63.0, 151.0)));
+
+// The right eye reuses the left's shaded samples; with shading the result still matches.
+TEST_F(GpuTest, ShadedLayersQuality) {
+    for (auto model : {render::ShadingModel::Phong, render::ShadingModel::Shadow, render::ShadingModel::Random}) {
+        Scene s;
+        s.angle = 40.0;
+        s.shading = {model, 16};
+        Pair p = renderPair(s);
+        EXPECT_LT(metrics::dssim(p.right, p.reference).dssim, 0.01) << render::shadingModelName(model);
+    }
+}
 
 TEST_F(GpuTest, ViveProfileQuality) {
     Scene s;

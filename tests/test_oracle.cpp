@@ -23,10 +23,12 @@ struct OracleCase {
     double angle;
     std::optional<double> distance; // volume centre depth; nullopt: sphere touching the near plane
     std::uint32_t size;
+    render::ShadingOptions shading = {};
 };
 
 void PrintTo(const OracleCase& c, std::ostream* os) {
-    *os << c.volume << "/" << c.tf << "/" << c.angle << "deg/" << (c.distance ? std::to_string(*c.distance) : "touch");
+    *os << c.volume << "/" << c.tf << "/" << c.angle << "deg/" << (c.distance ? std::to_string(*c.distance) : "touch")
+        << "/" << render::shadingModelName(c.shading.model) << c.shading.samples;
 }
 
 struct Rendered {
@@ -44,14 +46,15 @@ Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f))
     render::FrameOptions fo;
     fo.angleDeg = c.angle;
     fo.background = background;
+    fo.shading = c.shading;
     auto frame = render::makeFrame(rig, volume, fo);
     render::Renderer r(context(), volume, tf, {.width = rig.width(), .height = rig.height()});
-    r.render(render::Mode::TwoPass, frame.uniforms);
+    r.render(render::Mode::TwoPass, frame);
     Rendered out;
     out.gpuLeft = r.readLeft();
     out.gpuRight = r.readRight();
-    out.cpuLeft = render::castEyeCpu(frame.uniforms, 0, volume, tf);
-    out.cpuRight = render::castEyeCpu(frame.uniforms, 1, volume, tf);
+    out.cpuLeft = render::castEyeCpu(frame, 0, volume, tf);
+    out.cpuRight = render::castEyeCpu(frame, 1, volume, tf);
     return out;
 }
 
@@ -72,6 +75,16 @@ TEST_P(OracleTest, GpuMatchesCpu) {
         EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
     }
 }
+
+using render::ShadingModel;
+INSTANTIATE_TEST_SUITE_P(
+    Shading, OracleTest,
+    ::testing::Values(OracleCase{"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Phong}},
+                      OracleCase{"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Shadow}},
+                      OracleCase{"marschner-lobb", "phantom", 50.0, 1.3, 64, {ShadingModel::AmbientOcclusion}},
+                      OracleCase{"phantom", "phantom", 80.0, 1.4, 64, {ShadingModel::Random, 0}},
+                      OracleCase{"phantom", "phantom", 80.0, 1.4, 64, {ShadingModel::Random, 16, 7}},
+                      OracleCase{"box", "grayscale", 30.0, 1.6, 64, {ShadingModel::Random, 64}}));
 
 INSTANTIATE_TEST_SUITE_P(
     Volumes, OracleTest,
@@ -131,9 +144,9 @@ TEST_F(GpuTest, EarlyRayTerminationInvariant) {
     stereo::StereoRig rig(stereo::loadHmdProfile("paper"), ro);
     auto frame = render::makeFrame(rig, box, {});
     render::Renderer r(context(), box, opaque, {.width = 64, .height = 64});
-    r.render(render::Mode::TwoPass, frame.uniforms);
+    r.render(render::Mode::TwoPass, frame);
     ImageRGBA g = r.readLeft();
-    ImageRGBA c = render::castEyeCpu(frame.uniforms, 0, box, opaque);
+    ImageRGBA c = render::castEyeCpu(frame, 0, box, opaque);
     std::size_t terminated = 0;
     for (std::size_t i = 0; i < g.pixels.size(); ++i) {
         EXPECT_LE(g.pixels[i].a, 1.0f + 1e-3f);
@@ -147,6 +160,25 @@ TEST_F(GpuTest, EarlyRayTerminationInvariant) {
         }
     }
     EXPECT_GT(terminated, g.pixels.size() / 10);
+}
+
+// Shading changes the image (so the oracle comparison above means something for it), and the
+// random directions depend on the seed only.
+TEST_F(GpuTest, ShadingModelsDifferAndAreSeeded) {
+    Rendered none = renderBoth({"phantom", "phantom", 20.0, 1.4, 64});
+    for (auto model : {ShadingModel::Phong, ShadingModel::Shadow, ShadingModel::AmbientOcclusion}) {
+        Rendered shaded = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {model}});
+        EXPECT_GT(compareImages(shaded.cpuLeft, none.cpuLeft, 0.0).meanAbs, 1e-4) << render::shadingModelName(model);
+    }
+    Rendered a = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 3}});
+    Rendered b = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 3}});
+    Rendered c = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 4}});
+    EXPECT_EQ(compareImages(a.gpuLeft, b.gpuLeft, 0.0).maxAbs, 0.0);
+    EXPECT_GT(compareImages(a.gpuLeft, c.gpuLeft, 0.0).maxAbs, 0.0);
+    EXPECT_THROW(render::extraSamples({ShadingModel::Random, 6}), Error);
+    EXPECT_EQ(render::extraSamples({ShadingModel::Random, 64}), 64u);
+    EXPECT_EQ(render::extraSamples({ShadingModel::Shadow}), 24u);
+    EXPECT_EQ(render::extraSamples({ShadingModel::AmbientOcclusion}), 14u);
 }
 
 // The step is half the smallest voxel extent, in metres after scaling to the rig radius.

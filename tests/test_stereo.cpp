@@ -126,6 +126,21 @@ TEST(Rig, LayerMemoryAt1080x1200) {
     EXPECT_EQ(rig.layerMemoryBytes(), 1080ull * 1200 * 32 * 8);
 }
 
+TEST(Profiles, OpenXrAnglesEqualOpenVrTangents) {
+    // The Vive's tangents given as OpenXR XrFovf angles (radians, left and down negative).
+    std::string text = R"({"width": 1080, "height": 1200, "eye_distance_m": 0.065, "left_eye_angles_rad": {"left": )" +
+                       std::to_string(std::atan(-1.3973)) + R"(, "right": )" + std::to_string(std::atan(1.2505)) +
+                       R"(, "up": )" + std::to_string(std::atan(1.4642)) + R"(, "down": )" +
+                       std::to_string(std::atan(-1.4775)) + "}}";
+    HmdProfile xr = hmdProfileFromJson(text, "xr.json"), vr = loadHmdProfile("vive");
+    for (int eye = 0; eye < 2; ++eye) {
+        EXPECT_NEAR(xr.eyes[eye].left, vr.eyes[eye].left, 1e-5);
+        EXPECT_NEAR(xr.eyes[eye].right, vr.eyes[eye].right, 1e-5);
+        EXPECT_NEAR(xr.eyes[eye].top, vr.eyes[eye].top, 1e-5);
+        EXPECT_NEAR(xr.eyes[eye].bottom, vr.eyes[eye].bottom, 1e-5);
+    }
+}
+
 TEST(Profiles, BadProfilesAreInputErrors) {
     auto expectInput = [](const std::string& text, const std::string& needle) {
         try {

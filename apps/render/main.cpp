@@ -53,6 +53,13 @@ int main(int argc, char** argv) {
     app.add_option("--background", background, "Background colour R,G,B in [0,1]")->capture_default_str();
     app.add_option("--step-factor", o.frame.stepFactor, "Step as a multiple of half the smallest voxel extent")
         ->capture_default_str();
+    std::string shading = "none";
+    app.add_option("--shading", shading, "Sample shading: none, phong, shadow (24 samples), ao (14), random")
+        ->capture_default_str();
+    app.add_option("--shading-samples", o.frame.shading.samples,
+                   "random: extra samples per sample (0, 4, 16, 64 as in the paper's Fig. 10; multiples of 4)")
+        ->capture_default_str();
+    app.add_option("--seed", o.frame.shading.seed, "Seed of the random shading directions")->capture_default_str();
     app.add_option("--termination", o.frame.terminationOpacity, "Early ray termination opacity (1 = off)")
         ->capture_default_str();
     app.add_option("--frames", o.frames, "Frames of a 360 degree turn about y (e.g. 50 as in the paper)")
@@ -80,6 +87,7 @@ int main(int argc, char** argv) {
         if (!spacingText.empty()) o.volume.spacing = parseTriple(spacingText, "--spacing");
         o.mode = render::parseMode(mode);
         o.layerInit = render::parseLayerInit(layerInit);
+        o.frame.shading.model = render::parseShadingModel(shading);
         if (!layersText.empty() && layersText != "auto") {
             try {
                 std::size_t used = 0;

@@ -36,7 +36,54 @@ glm::vec4 sampleTf(const TransferFunction& tf, float s) {
     return table[t.i0] + (table[t.i1] - table[t.i0]) * t.w;
 }
 
-glm::vec4 castPixel(const shader::FrameUniforms& f, int eye, int i, int j, const Volume& v, const TransferFunction& tf) {
+float probeOpacity(const shader::ShadingUniforms& sh, const Volume& v, const TransferFunction& tf, glm::vec3 p) {
+    float a = sampleTf(tf, sampleVolume(v, p)).a;
+    return 1.0f - std::pow(std::max(1.0f - a, 0.0f), sh.probe.x);
+}
+
+glm::vec3 shade(const shader::ShadingUniforms& sh, const Volume& v, const TransferFunction& tf, glm::vec3 p,
+                glm::vec3 rgb) {
+    switch (sh.model.x) {
+    case SHADING_PHONG: {
+        glm::vec3 d(sh.gradientDelta);
+        glm::vec3 g(sampleVolume(v, p + glm::vec3(d.x, 0, 0)) - sampleVolume(v, p - glm::vec3(d.x, 0, 0)),
+                    sampleVolume(v, p + glm::vec3(0, d.y, 0)) - sampleVolume(v, p - glm::vec3(0, d.y, 0)),
+                    sampleVolume(v, p + glm::vec3(0, 0, d.z)) - sampleVolume(v, p - glm::vec3(0, 0, d.z)));
+        glm::vec3 n = glm::vec3(sh.gradientToHead * glm::vec4(g, 0.0f));
+        float len = glm::length(n);
+        if (len <= 1e-6f) return rgb * sh.phong.x;
+        n /= len;
+        float diffuse = std::abs(glm::dot(n, glm::vec3(sh.lightHead)));
+        float specular = std::pow(std::abs(glm::dot(n, glm::vec3(sh.halfHead))), sh.phong.w);
+        return rgb * (sh.phong.x + sh.phong.y * diffuse) + glm::vec3(sh.phong.z * specular);
+    }
+    case SHADING_SHADOW: {
+        float transmittance = 1.0f;
+        for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
+            transmittance *= 1.0f - probeOpacity(sh, v, tf, p + float(m) * glm::vec3(sh.light));
+        return rgb * transmittance;
+    }
+    case SHADING_AO: {
+        float occlusion = 0.0f;
+        for (int m = 0; m < SHADING_AO_SAMPLES; ++m) occlusion += probeOpacity(sh, v, tf, p + glm::vec3(sh.offsets[m]));
+        return rgb * (1.0f - occlusion / float(SHADING_AO_SAMPLES));
+    }
+    case SHADING_RANDOM: {
+        glm::vec3 light(0.0f);
+        for (int d = 0; d < sh.model.y; ++d) {
+            float transmittance = 1.0f;
+            for (int m = 1; m <= sh.model.z; ++m)
+                transmittance *= 1.0f - probeOpacity(sh, v, tf, p + float(m) * glm::vec3(sh.offsets[d]));
+            light += glm::vec3(sh.colors[d]) * transmittance;
+        }
+        return rgb * light / float(sh.model.y);
+    }
+    default: return rgb;
+    }
+}
+
+glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Volume& v, const TransferFunction& tf) {
+    const shader::FrameUniforms& f = setup.uniforms;
     const glm::vec4 tg = f.eyes[eye].tangents;
     float u = (float(i) + 0.5f) / float(f.size.x);
     float w = (float(j) + 0.5f) / float(f.size.y);
@@ -58,9 +105,11 @@ glm::vec4 castPixel(const shader::FrameUniforms& f, int eye, int i, int j, const
         for (int k = 0;; ++k) {
             float t = tBegin + float(k) * dt;
             if (t > tExit) break;
-            glm::vec4 c = sampleTf(tf, sampleVolume(v, origin + t * dir));
+            glm::vec3 p = origin + t * dir;
+            glm::vec4 c = sampleTf(tf, sampleVolume(v, p));
             float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), f.march.w);
-            glm::vec4 s(glm::vec3(c) * a, a);
+            glm::vec3 rgb = a > 0.0f ? shade(setup.shading, v, tf, p, glm::vec3(c)) : glm::vec3(c);
+            glm::vec4 s(rgb * a, a);
             acc += (1.0f - acc.a) * s;
             if (acc.a >= f.march.z) break;
         }
@@ -71,9 +120,9 @@ glm::vec4 castPixel(const shader::FrameUniforms& f, int eye, int i, int j, const
 
 } // namespace
 
-ImageRGBA castEyeCpu(const shader::FrameUniforms& f, int eye, const Volume& volume, const TransferFunction& tf,
+ImageRGBA castEyeCpu(const FrameSetup& f, int eye, const Volume& volume, const TransferFunction& tf,
                      unsigned threads) {
-    ImageRGBA img(std::uint32_t(f.size.x), std::uint32_t(f.size.y));
+    ImageRGBA img(std::uint32_t(f.uniforms.size.x), std::uint32_t(f.uniforms.size.y));
     if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
     std::vector<std::thread> pool;
     for (unsigned t = 0; t < threads; ++t)

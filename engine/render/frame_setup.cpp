@@ -50,6 +50,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.reproject = glm::vec4(float(k * rig.eyeDistance()), float(k * rig.principalShift()), 0.0f, 0.0f);
     u.size = glm::ivec4(int(rig.width()), int(rig.height()), int(rig.layers()), 0);
     u.window = glm::ivec4(f.window.lo, f.window.hi, f.window.castBegin, f.window.castEnd);
+    f.shading = makeShading(o.shading, f.textureToHead, f.stepMetres, volume);
     return f;
 }
 

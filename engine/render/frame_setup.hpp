@@ -1,5 +1,6 @@
 // Builds the per-frame uniforms (shaders/frame.h) from the rig, the volume and its pose.
 #pragma once
+#include "render/shading.hpp"
 #include "shaders/frame.h"
 #include "stereo/rig.hpp"
 #include "volume/volume.hpp"
@@ -12,10 +13,12 @@ struct FrameOptions {
     glm::vec3 background{0.0f};         // composited behind the volume
     double stepFactor = 1.0;            // step = stepFactor * (half the smallest voxel extent)
     double terminationOpacity = 0.99;   // early ray termination threshold
+    ShadingOptions shading;
 };
 
 struct FrameSetup {
     shader::FrameUniforms uniforms{};
+    shader::ShadingUniforms shading{};
     stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
     glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)
     double stepMetres = 0.0;

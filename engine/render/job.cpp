@@ -79,20 +79,20 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         fo.angleDeg = o.frame.angleDeg + 360.0 * double(f) / double(o.frames);
         FrameSetup setup = makeFrame(rig, volume, fo);
         if (f == 0) { // warm-up: first dispatches pay for lazy driver work
-            renderer.render(Mode::TwoPass, setup.uniforms);
-            if (layers) renderer.render(Mode::Layers, setup.uniforms);
+            renderer.render(Mode::TwoPass, setup);
+            if (layers) renderer.render(Mode::Layers, setup);
         }
         std::vector<FrameTimes> two, lay;
         ImageRGBA left, right, reference;
         // Interleave the variants run by run so drift in the machine's speed hits both alike.
         for (std::uint32_t r = 0; r < o.repeat; ++r) {
-            two.push_back(renderer.render(Mode::TwoPass, setup.uniforms));
+            two.push_back(renderer.render(Mode::TwoPass, setup));
             if (r == 0) {
                 reference = renderer.readRight();
                 left = renderer.readLeft();
             }
             if (layers) {
-                lay.push_back(renderer.render(Mode::Layers, setup.uniforms));
+                lay.push_back(renderer.render(Mode::Layers, setup));
                 if (r == 0) {
                     right = renderer.readRight();
                     left = renderer.readLeft();
@@ -195,6 +195,8 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
                     {"spacing", {volume.spacing.x, volume.spacing.y, volume.spacing.z}},
                     {"type", voxelTypeName(volume.sourceType)}, {"value_range", {volume.valueMin, volume.valueMax}}}},
         {"transfer_function", tf.name()},
+        {"shading", shadingModelName(o.frame.shading.model)},
+        {"shading_samples", extraSamples(o.frame.shading)},
         {"volume_center_m", {centre.x, centre.y, centre.z}},
         {"volume_radius_m", rig.radius()},
         {"step_m", makeFrame(rig, volume, o.frame).stepMetres},

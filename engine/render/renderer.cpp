@@ -90,6 +90,8 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     }
     frame_ = gpu::Buffer(ctx, sizeof(shader::FrameUniforms), vk::BufferUsageFlagBits::eUniformBuffer, true,
                          "frame-uniforms");
+    shading_ = gpu::Buffer(ctx, sizeof(shader::ShadingUniforms), vk::BufferUsageFlagBits::eUniformBuffer, true,
+                           "shading-uniforms");
     vk::DeviceSize overlapBytes =
         options.countOverlap && options.layers ? 4 + 4 * vk::DeviceSize(options.width) * options.height * options.layers : 16;
     overlap_ = gpu::Buffer(ctx, overlapBytes,
@@ -110,14 +112,18 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                                          {RAYCAST_BINDING_LAYERS, D::eStorageImage},
                                          {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
                                          {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
-                                         {RAYCAST_BINDING_ROWS, D::eStorageBuffer}};
+                                         {RAYCAST_BINDING_ROWS, D::eStorageBuffer},
+                                         {RAYCAST_BINDING_SHADING, D::eUniformBuffer}};
     const gpu::Binding compositeBindings[] = {{COMPOSITE_BINDING_FRAME, D::eUniformBuffer},
                                               {COMPOSITE_BINDING_LAYERS, D::eStorageImage},
                                               {COMPOSITE_BINDING_IMAGE, D::eStorageImage},
                                               {COMPOSITE_BINDING_SPANS, D::eStorageBuffer},
                                               {COMPOSITE_BINDING_ROWS, D::eStorageBuffer}};
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, 8);
-    raycast_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast", std::span(castBindings, 4), sizeof(shader::RaycastPush));
+    // The plain variant uses the first four bindings and the shading block.
+    const gpu::Binding plainBindings[] = {castBindings[0], castBindings[1], castBindings[2], castBindings[3],
+                                          castBindings[8]};
+    raycast_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast", plainBindings, sizeof(shader::RaycastPush));
     auto castSet = [&](gpu::Image& image, const char* name) {
         vk::DescriptorSet set = pool_->allocate(*raycast_, name);
         gpu::DescriptorWriter(set)
@@ -125,6 +131,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .sampled(RAYCAST_BINDING_VOLUME, volume_, *sampler_)
             .sampled(RAYCAST_BINDING_TF, tf_, *sampler_)
             .storageImage(RAYCAST_BINDING_IMAGE, image)
+            .uniform(RAYCAST_BINDING_SHADING, shading_)
             .commit(ctx);
         return set;
     };
@@ -145,6 +152,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .storageBuffer(RAYCAST_BINDING_OVERLAP, overlap_)
             .storageBuffer(RAYCAST_BINDING_SPANS, spans_)
             .storageBuffer(RAYCAST_BINDING_ROWS, rows_)
+            .uniform(RAYCAST_BINDING_SHADING, shading_)
             .commit(ctx);
         setComposite_ = pool_->allocate(*composite_, "composite");
         gpu::DescriptorWriter(setComposite_)
@@ -172,12 +180,14 @@ void Renderer::setTransferFunction(const TransferFunction& tf) {
     gpu::uploadImage(ctx_, tf_, std::as_bytes(std::span(table)));
 }
 
-FrameTimes Renderer::render(Mode mode, const shader::FrameUniforms& frame) {
+FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
+    const shader::FrameUniforms& frame = setup.uniforms;
     if (mode == Mode::Layers && !layers_) throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
     if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
     frame_.write(&frame, sizeof(frame));
+    shading_.write(&setup.shading, sizeof(setup.shading));
     vk::CommandBuffer cmd = *cmds_[0];
     cmd.reset();
     cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});

@@ -51,7 +51,7 @@ public:
     Renderer& operator=(const Renderer&) = delete;
 
     void setTransferFunction(const TransferFunction& tf);
-    FrameTimes render(Mode mode, const shader::FrameUniforms& frame);
+    FrameTimes render(Mode mode, const FrameSetup& frame);
 
     ImageRGBA readLeft();
     ImageRGBA readRight();
@@ -71,7 +71,7 @@ private:
     vk::raii::Sampler sampler_{nullptr};
     gpu::Image volume_, tf_, left_, right_;
     std::optional<gpu::Image> layers_;
-    gpu::Buffer frame_, overlap_, spans_, rows_;
+    gpu::Buffer frame_, shading_, overlap_, spans_, rows_;
     std::unique_ptr<gpu::ComputePipeline> raycast_, raycastLayers_, composite_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
     vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};

@@ -48,6 +48,18 @@ Tangents tangentsFromJson(const nlohmann::json& j, const std::string& source, co
     return t;
 }
 
+// OpenXR style: XrFovf angles in radians (left and down negative) -> eye space tangents.
+Tangents anglesFromJson(const nlohmann::json& j, const std::string& source, const std::string& key) {
+    if (!j.is_object()) inputError(source + ": \"" + key + "\" must be an object {left, right, up, down} in radians");
+    std::string s = source + " " + key;
+    const double lim = 1.55; // just under 90 degrees
+    nlohmann::json t = {{"left", std::tan(positive(j, "left", s, -lim, lim))},
+                        {"right", std::tan(positive(j, "right", s, -lim, lim))},
+                        {"up", std::tan(positive(j, "up", s, -lim, lim))},
+                        {"down", std::tan(positive(j, "down", s, -lim, lim))}};
+    return tangentsFromJson(t, source, key);
+}
+
 } // namespace
 
 std::vector<std::string> hmdProfileNames() {
@@ -88,8 +100,17 @@ HmdProfile hmdProfileFromJson(const std::string& text, const std::string& source
             p.eyes[1].left = -p.eyes[0].right;
             p.eyes[1].right = -p.eyes[0].left;
         }
+    } else if (j.contains("left_eye_angles_rad")) {
+        p.eyes[0] = anglesFromJson(j["left_eye_angles_rad"], source, "left_eye_angles_rad");
+        if (j.contains("right_eye_angles_rad")) {
+            p.eyes[1] = anglesFromJson(j["right_eye_angles_rad"], source, "right_eye_angles_rad");
+        } else {
+            p.eyes[1] = p.eyes[0];
+            p.eyes[1].left = -p.eyes[0].right;
+            p.eyes[1].right = -p.eyes[0].left;
+        }
     } else {
-        inputError(source + ": needs \"fov_deg\" or \"left_eye\" tangents");
+        inputError(source + ": needs \"fov_deg\", \"left_eye\" tangents (OpenVR) or \"left_eye_angles_rad\" (OpenXR)");
     }
     // The method needs one image plane: equal pixel pitch and the same rows in both eyes.
     const auto &a = p.eyes[0], &b = p.eyes[1];

@@ -1,0 +1,52 @@
+// Shading of one classified sample. Requires `shading` (ShadingUniforms), `volumeTex`, `tfTex`.
+#ifndef SC_SHADING_GLSL
+#define SC_SHADING_GLSL
+
+// Opacity of a probe sample, corrected for the probe's step length.
+float probeOpacity(vec3 p) {
+    float a = texture(tfTex, texture(volumeTex, p).r).a;
+    return 1.0 - pow(max(1.0 - a, 0.0), shading.probe.x);
+}
+
+vec3 shade(vec3 p, vec3 rgb) {
+    int model = shading.model.x;
+    if (model == SHADING_PHONG) {
+        vec3 d = shading.gradientDelta.xyz;
+        vec3 g = vec3(texture(volumeTex, p + vec3(d.x, 0, 0)).r - texture(volumeTex, p - vec3(d.x, 0, 0)).r,
+                      texture(volumeTex, p + vec3(0, d.y, 0)).r - texture(volumeTex, p - vec3(0, d.y, 0)).r,
+                      texture(volumeTex, p + vec3(0, 0, d.z)).r - texture(volumeTex, p - vec3(0, 0, d.z)).r);
+        vec3 n = (shading.gradientToHead * vec4(g, 0.0)).xyz;
+        float len = length(n);
+        if (len <= 1e-6) return rgb * shading.phong.x;
+        n /= len;
+        float diffuse = abs(dot(n, shading.lightHead.xyz));
+        float specular = pow(abs(dot(n, shading.halfHead.xyz)), shading.phong.w);
+        return rgb * (shading.phong.x + shading.phong.y * diffuse) + vec3(shading.phong.z * specular);
+    }
+    if (model == SHADING_SHADOW) {
+        float transmittance = 1.0;
+        [[dont_unroll]] for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
+            transmittance *= 1.0 - probeOpacity(p + float(m) * shading.light.xyz);
+        return rgb * transmittance;
+    }
+    if (model == SHADING_AO) {
+        float occlusion = 0.0;
+        [[dont_unroll]] for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
+            occlusion += probeOpacity(p + shading.offsets[m].xyz);
+        return rgb * (1.0 - occlusion / float(SHADING_AO_SAMPLES));
+    }
+    if (model == SHADING_RANDOM) {
+        vec3 light = vec3(0.0);
+        int directions = shading.model.y, steps = shading.model.z;
+        [[dont_unroll]] for (int d = 0; d < directions; ++d) {
+            float transmittance = 1.0;
+            [[dont_unroll]] for (int m = 1; m <= steps; ++m)
+                transmittance *= 1.0 - probeOpacity(p + float(m) * shading.offsets[d].xyz);
+            light += shading.colors[d].rgb * transmittance;
+        }
+        return rgb * light / float(directions);
+    }
+    return rgb;
+}
+
+#endif
