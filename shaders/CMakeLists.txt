@@ -1,10 +1,13 @@
 # GLSL compute shaders -> SPIR-V headers in the build tree, embedded by the sc_shaders library.
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
-stereocast_add_shader(NAME raycast SOURCE raycast.comp DEFINES SC_REPROJECT=0
-                      DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
-stereocast_add_shader(NAME raycast_layers SOURCE raycast.comp DEFINES SC_REPROJECT=1
-                      DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+# One variant per shading model (SHADING_* in shading.h): raycast_sN and raycast_layers_sN.
+foreach(model RANGE 0 4)
+  stereocast_add_shader(NAME raycast_s${model} SOURCE raycast.comp DEFINES SC_REPROJECT=0 SC_SHADING=${model}
+                        DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+  stereocast_add_shader(NAME raycast_layers_s${model} SOURCE raycast.comp DEFINES SC_REPROJECT=1 SC_SHADING=${model}
+                        DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+endforeach()
 stereocast_add_shader(NAME composite SOURCE composite.comp
                       DEPENDS composite.h raycast.h frame.h shading.h common.h)
 

@@ -44,9 +44,13 @@ vec4 classify(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
     vec4 c = texture(tfTex, texture(volumeTex, p).r);
     float a = 1.0 - pow(max(1.0 - c.a, 0.0), frame.march.w);
+#if SC_SHADING != SHADING_NONE
     // Transparent samples are not shaded: they contribute nothing either way.
     vec3 rgb = a > 0.0 ? shade(p, c.rgb) : c.rgb;
     return vec4(rgb * a, a);
+#else
+    return vec4(c.rgb * a, a);
+#endif
 }
 
 // Front-to-back "over": dst in front of src.

@@ -8,9 +8,11 @@ float probeOpacity(vec3 p) {
     return 1.0 - pow(max(1.0 - a, 0.0), shading.probe.x);
 }
 
+// SC_SHADING selects the model at compile time: one pipeline per model keeps the unshaded march free
+// of the probe loops (with them merely present, llvmpipe ran the layers variant 7x slower).
 vec3 shade(vec3 p, vec3 rgb) {
-    int model = shading.model.x;
-    if (model == SHADING_PHONG) {
+#if SC_SHADING == SHADING_PHONG
+    {
         vec3 d = shading.gradientDelta.xyz;
         vec3 g = vec3(texture(volumeTex, p + vec3(d.x, 0, 0)).r - texture(volumeTex, p - vec3(d.x, 0, 0)).r,
                       texture(volumeTex, p + vec3(0, d.y, 0)).r - texture(volumeTex, p - vec3(0, d.y, 0)).r,
@@ -23,19 +25,22 @@ vec3 shade(vec3 p, vec3 rgb) {
         float specular = pow(abs(dot(n, shading.halfHead.xyz)), shading.phong.w);
         return rgb * (shading.phong.x + shading.phong.y * diffuse) + vec3(shading.phong.z * specular);
     }
-    if (model == SHADING_SHADOW) {
+#elif SC_SHADING == SHADING_SHADOW
+    {
         float transmittance = 1.0;
         [[dont_unroll]] for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
             transmittance *= 1.0 - probeOpacity(p + float(m) * shading.light.xyz);
         return rgb * transmittance;
     }
-    if (model == SHADING_AO) {
+#elif SC_SHADING == SHADING_AO
+    {
         float occlusion = 0.0;
         [[dont_unroll]] for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
             occlusion += probeOpacity(p + shading.offsets[m].xyz);
         return rgb * (1.0 - occlusion / float(SHADING_AO_SAMPLES));
     }
-    if (model == SHADING_RANDOM) {
+#elif SC_SHADING == SHADING_RANDOM
+    {
         vec3 light = vec3(0.0);
         int directions = shading.model.y, steps = shading.model.z;
         [[dont_unroll]] for (int d = 0; d < directions; ++d) {
@@ -46,7 +51,9 @@ vec3 shade(vec3 p, vec3 rgb) {
         }
         return rgb * light / float(directions);
     }
+#else
     return rgb;
+#endif
 }
 
 #endif

@@ -105,27 +105,15 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                         vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, false,
                         "row-records");
     using D = vk::DescriptorType;
-    const gpu::Binding castBindings[] = {{RAYCAST_BINDING_FRAME, D::eUniformBuffer},
-                                         {RAYCAST_BINDING_VOLUME, D::eCombinedImageSampler},
-                                         {RAYCAST_BINDING_TF, D::eCombinedImageSampler},
-                                         {RAYCAST_BINDING_IMAGE, D::eStorageImage},
-                                         {RAYCAST_BINDING_LAYERS, D::eStorageImage},
-                                         {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
-                                         {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
-                                         {RAYCAST_BINDING_ROWS, D::eStorageBuffer},
-                                         {RAYCAST_BINDING_SHADING, D::eUniformBuffer}};
     const gpu::Binding compositeBindings[] = {{COMPOSITE_BINDING_FRAME, D::eUniformBuffer},
                                               {COMPOSITE_BINDING_LAYERS, D::eStorageImage},
                                               {COMPOSITE_BINDING_IMAGE, D::eStorageImage},
                                               {COMPOSITE_BINDING_SPANS, D::eStorageBuffer},
                                               {COMPOSITE_BINDING_ROWS, D::eStorageBuffer}};
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, 8);
-    // The plain variant uses the first four bindings and the shading block.
-    const gpu::Binding plainBindings[] = {castBindings[0], castBindings[1], castBindings[2], castBindings[3],
-                                          castBindings[8]};
-    raycast_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast", plainBindings, sizeof(shader::RaycastPush));
+    auto& none = castPipelines(SHADING_NONE); // every model's set layouts are defined identically
     auto castSet = [&](gpu::Image& image, const char* name) {
-        vk::DescriptorSet set = pool_->allocate(*raycast_, name);
+        vk::DescriptorSet set = pool_->allocate(*none.plain, name);
         gpu::DescriptorWriter(set)
             .uniform(RAYCAST_BINDING_FRAME, frame_)
             .sampled(RAYCAST_BINDING_VOLUME, volume_, *sampler_)
@@ -138,11 +126,9 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     setLeft_ = castSet(left_, "cast-left");
     setRight_ = castSet(right_, "cast-right");
     if (layers_) {
-        raycastLayers_ = std::make_unique<gpu::ComputePipeline>(ctx, "raycast_layers", castBindings,
-                                                                sizeof(shader::RaycastPush));
         composite_ = std::make_unique<gpu::ComputePipeline>(ctx, "composite", compositeBindings,
                                                             sizeof(shader::CompositePush));
-        setLayers_ = pool_->allocate(*raycastLayers_, "cast-layers");
+        setLayers_ = pool_->allocate(*none.layers, "cast-layers");
         gpu::DescriptorWriter(setLayers_)
             .uniform(RAYCAST_BINDING_FRAME, frame_)
             .sampled(RAYCAST_BINDING_VOLUME, volume_, *sampler_)
@@ -175,6 +161,30 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
 
 Renderer::~Renderer() { ctx_.device().waitIdle(); }
 
+Renderer::CastPipelines& Renderer::castPipelines(int model) {
+    auto it = cast_.find(model);
+    if (it != cast_.end()) return it->second;
+    using D = vk::DescriptorType;
+    const gpu::Binding bindings[] = {{RAYCAST_BINDING_FRAME, D::eUniformBuffer},
+                                     {RAYCAST_BINDING_VOLUME, D::eCombinedImageSampler},
+                                     {RAYCAST_BINDING_TF, D::eCombinedImageSampler},
+                                     {RAYCAST_BINDING_IMAGE, D::eStorageImage},
+                                     {RAYCAST_BINDING_SHADING, D::eUniformBuffer},
+                                     {RAYCAST_BINDING_LAYERS, D::eStorageImage},
+                                     {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
+                                     {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
+                                     {RAYCAST_BINDING_ROWS, D::eStorageBuffer}};
+    std::string suffix = "_s" + std::to_string(model);
+    CastPipelines p;
+    // The plain variant uses the first five bindings.
+    p.plain = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast" + suffix, std::span(bindings, 5),
+                                                     sizeof(shader::RaycastPush));
+    if (options_.layers > 0)
+        p.layers = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast_layers" + suffix, bindings,
+                                                          sizeof(shader::RaycastPush));
+    return cast_.emplace(model, std::move(p)).first->second;
+}
+
 void Renderer::setTransferFunction(const TransferFunction& tf) {
     auto table = tf.halfTable();
     gpu::uploadImage(ctx_, tf_, std::as_bytes(std::span(table)));
@@ -186,6 +196,8 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
+    model_ = setup.shading.model.x;
+    castPipelines(model_);
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
     vk::CommandBuffer cmd = *cmds_[0];
@@ -218,13 +230,14 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
 void Renderer::recordTwoPass(vk::CommandBuffer cmd) {
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
                                gpu::imageBarrier(right_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
-    cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycast_->handle());
+    const auto& raycast = *castPipelines(model_).plain;
+    cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycast.handle());
     const std::pair<const char*, vk::DescriptorSet> eyes[] = {{"left", setLeft_}, {"right", setRight_}};
     for (int eye = 0; eye < 2; ++eye) {
         auto scope = timer_.scope(cmd, eyes[eye].first);
         shader::RaycastPush push{.eye = eye, .firstColumn = 0, .flags = 0, .pad = 0};
-        cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycast_->layout(), 0, eyes[eye].second, {});
-        cmd.pushConstants(raycast_->layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
+        cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycast.layout(), 0, eyes[eye].second, {});
+        cmd.pushConstants(raycast.layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
         cmd.dispatch(groups(int(options_.width), RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
     }
 }
@@ -263,9 +276,10 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
             case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
             }
             shader::RaycastPush push{.eye = 0, .firstColumn = frame.window.z, .flags = flags, .pad = 0};
-            cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycastLayers_->handle());
-            cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycastLayers_->layout(), 0, setLayers_, {});
-            cmd.pushConstants(raycastLayers_->layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
+            const auto& raycastLayers = *castPipelines(model_).layers;
+            cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycastLayers.handle());
+            cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycastLayers.layout(), 0, setLayers_, {});
+            cmd.pushConstants(raycastLayers.layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
             cmd.dispatch(groups(frame.window.w - frame.window.z, RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
         }
         gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral, computeWrite, computeRead)},

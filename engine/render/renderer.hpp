@@ -9,6 +9,7 @@
 #include "vk/pipeline.hpp"
 #include "vk/timer.hpp"
 #include "volume/transfer_function.hpp"
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -72,7 +73,14 @@ private:
     gpu::Image volume_, tf_, left_, right_;
     std::optional<gpu::Image> layers_;
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;
-    std::unique_ptr<gpu::ComputePipeline> raycast_, raycastLayers_, composite_;
+    // Ray-cast pipelines per shading model (SHADING_*), created on first use.
+    struct CastPipelines {
+        std::unique_ptr<gpu::ComputePipeline> plain, layers;
+    };
+    CastPipelines& castPipelines(int shadingModel);
+    std::map<int, CastPipelines> cast_;
+    int model_ = 0; // shading model of the frame being recorded
+    std::unique_ptr<gpu::ComputePipeline> composite_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
     vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};
     gpu::GpuTimer timer_;
