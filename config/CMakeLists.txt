@@ -7,6 +7,8 @@ set(STEREOCAST_CONFIG_FILES
   tf/mri.json
   hmd/vive.json
   hmd/paper.json
+  bench/quick.json
+  bench/paper.json
 )
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/config_embedded.cpp)
 stereocast_embed_files(OUTPUT ${gen} FUNCTION configFiles FILES ${STEREOCAST_CONFIG_FILES})

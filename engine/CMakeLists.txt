@@ -18,6 +18,7 @@ add_library(stereocast::vk ALIAS sc_vk)
 
 add_library(sc_io STATIC
   io/image_io.cpp
+  io/svg_plot.cpp
 )
 target_include_directories(sc_io PRIVATE ${STB_INCLUDE_DIR})
 target_link_libraries(sc_io PUBLIC sc_core sc_config PRIVATE OpenEXR::OpenEXR)
@@ -51,8 +52,11 @@ add_library(sc_render STATIC
   render/cpu_oracle.cpp
   render/renderer.cpp
   render/job.cpp
+  render/profiler.cpp
 )
 find_package(Threads REQUIRED)
 target_link_libraries(sc_render PUBLIC sc_vk sc_volume sc_stereo sc_metrics sc_io nlohmann_json::nlohmann_json
                       PRIVATE Threads::Threads)
 add_library(stereocast::render ALIAS sc_render)
+# Relative volume paths in benchmark configs also resolve against the source tree.
+target_compile_definitions(sc_render PRIVATE STEREOCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

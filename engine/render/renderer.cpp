@@ -214,8 +214,10 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
     ctx_.device().resetFences(*fence_);
 
-    auto t = timer_.results();
     FrameTimes out;
+    out.sections = timer_.sections();
+    std::map<std::string, double> t;
+    for (const auto& sec : out.sections) t[sec.name] += sec.endMs - sec.beginMs;
     out.leftMs = t["left"];
     out.rightMs = t["right"];
     out.clearMs = t["clear"];

@@ -42,6 +42,7 @@ struct FrameTimes {
     double clearMs = 0, castMs = 0, compositeMs = 0; // layers
     double stereoMs = 0;                             // layers: clear + cast + composite, end to end
     std::uint32_t overlappingWrites = 0;
+    std::vector<gpu::GpuTimer::Section> sections; // for traces
 };
 
 class Renderer {

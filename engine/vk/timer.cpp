@@ -1,4 +1,5 @@
 #include "vk/timer.hpp"
+#include <algorithm>
 
 namespace sc::gpu {
 
@@ -33,17 +34,23 @@ GpuTimer::Scope::~Scope() {
 
 std::map<std::string, double> GpuTimer::results() {
     std::map<std::string, double> out;
+    for (const auto& s : sections()) out[s.name] += s.endMs - s.beginMs;
+    return out;
+}
+
+std::vector<GpuTimer::Section> GpuTimer::sections() {
+    std::vector<Section> out;
     if (names_.empty()) return out;
     std::uint32_t count = 2 * std::uint32_t(names_.size());
     std::vector<std::uint64_t> ticks(count);
     SC_VK_CHECK(vkGetQueryPoolResults(*ctx_.device(), *pool_, 0, count, ticks.size() * sizeof(std::uint64_t),
                                       ticks.data(), sizeof(std::uint64_t),
                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-    std::uint64_t mask = ctx_.limits().timestampComputeAndGraphics ? ~0ull : 0ull;
-    for (std::size_t i = 0; i < names_.size(); ++i) {
-        double ms = double((ticks[2 * i + 1] - ticks[2 * i]) & mask) * periodNs_ * 1e-6;
-        out[names_[i]] += ms;
-    }
+    std::uint64_t first = ticks[0];
+    for (auto t : ticks) first = std::min(first, t);
+    for (std::size_t i = 0; i < names_.size(); ++i)
+        out.push_back({names_[i], double(ticks[2 * i] - first) * periodNs_ * 1e-6,
+                       double(ticks[2 * i + 1] - first) * periodNs_ * 1e-6});
     return out;
 }
 

@@ -29,8 +29,14 @@ public:
     // Resets the query pool; record before the first scope of a submission.
     void reset(vk::CommandBuffer cmd);
     [[nodiscard]] Scope scope(vk::CommandBuffer cmd, const std::string& name);
+    struct Section {
+        std::string name;
+        double beginMs, endMs; // relative to the first timestamp of the submission
+    };
     // Waits for and returns the sections recorded since reset(), in milliseconds.
     std::map<std::string, double> results();
+    // The same, with start and end times (for traces).
+    std::vector<Section> sections();
 
 private:
     const Context& ctx_;

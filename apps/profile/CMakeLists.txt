@@ -1,0 +1,2 @@
+add_executable(stereocast-profile main.cpp)
+target_link_libraries(stereocast-profile PRIVATE sc_render CLI11::CLI11)

@@ -1,0 +1,381 @@
+#include "render/profiler.hpp"
+#include "io/embedded.hpp"
+#include "io/svg_plot.hpp"
+#include "metrics/dssim.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <sstream>
+
+namespace sc::render {
+namespace {
+
+std::uint32_t uintField(const nlohmann::json& j, const char* key, std::uint32_t def, std::uint32_t lo,
+                        std::uint32_t hi, const std::string& src) {
+    if (!j.contains(key)) return def;
+    if (!j[key].is_number_unsigned() || j[key].get<std::uint64_t>() < lo || j[key].get<std::uint64_t>() > hi)
+        inputError(src + ": \"" + key + "\" must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi));
+    return j[key].get<std::uint32_t>();
+}
+
+std::vector<std::uint32_t> uintList(const nlohmann::json& j, const char* key, std::vector<std::uint32_t> def,
+                                    std::uint32_t lo, std::uint32_t hi, const std::string& src) {
+    if (!j.contains(key)) return def;
+    if (!j[key].is_array() || j[key].empty()) inputError(src + ": \"" + key + "\" must be a non-empty array");
+    std::vector<std::uint32_t> out;
+    for (const auto& v : j[key]) {
+        if (!v.is_number_unsigned() || v.get<std::uint64_t>() < lo || v.get<std::uint64_t>() > hi)
+            inputError(src + ": \"" + key + "\" entries must be integers in " + std::to_string(lo) + ".." +
+                       std::to_string(hi));
+        out.push_back(v.get<std::uint32_t>());
+    }
+    return out;
+}
+
+// Relative volume paths resolve against the working directory, then the source tree.
+std::string resolveVolume(const std::string& spec) {
+    if (isBuiltinVolume(spec) || std::filesystem::path(spec).is_absolute() || std::filesystem::exists(spec)) return spec;
+    auto p = std::filesystem::path(STEREOCAST_SOURCE_DIR) / spec;
+    return std::filesystem::exists(p) ? p.string() : spec;
+}
+
+struct Stat {
+    double median = 0, min = 0, max = 0;
+};
+Stat stat(std::vector<double> v) {
+    Stat s;
+    if (v.empty()) return s;
+    std::sort(v.begin(), v.end());
+    std::size_t n = v.size();
+    s.median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    s.min = v.front();
+    s.max = v.back();
+    return s;
+}
+
+std::string shadingLabel(const ShadingOptions& s) {
+    return std::string(shadingModelName(s.model)) + (s.model == ShadingModel::Random ? "-" + std::to_string(s.samples) : "");
+}
+
+void progress(bool quiet, std::size_t done, std::size_t total, const std::string& what) {
+    if (quiet) return;
+    int width = 30, filled = total ? int(double(done) / double(total) * width) : width;
+    std::fprintf(stderr, "\r[%s%s] %3zu/%zu %-48s", std::string(std::size_t(filled), '#').c_str(),
+                 std::string(std::size_t(width - filled), '.').c_str(), done, total, what.c_str());
+    std::fflush(stderr);
+}
+
+} // namespace
+
+BenchConfig loadBenchConfig(const std::string& nameOrPath) {
+    std::string text, src = nameOrPath;
+    if (const auto* f = embedded::findConfig("bench/" + nameOrPath + ".json")) {
+        text = f->text;
+    } else {
+        std::ifstream in(nameOrPath);
+        if (!in) inputError(nameOrPath + ": neither a benchmark config file nor a preset (quick, paper)");
+        std::stringstream ss;
+        ss << in.rdbuf();
+        text = ss.str();
+    }
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+        inputError(src + ": not valid JSON (" + e.what() + ")");
+    }
+    if (!j.is_object()) inputError(src + ": a benchmark config must be a JSON object");
+    BenchConfig c;
+    c.name = j.value("name", src);
+    c.hmd = j.value("hmd", "paper");
+    c.frames = uintField(j, "frames", 50, 1, 10000, src);
+    c.warmup = uintField(j, "warmup", 1, 0, 100, src);
+    c.layerInit = parseLayerInit(j.value("layer_init", "spans"));
+    c.resolutions = uintList(j, "resolutions", {512}, 16, 8192, src);
+    c.layers = uintList(j, "layers", {32}, 2, 2048, src);
+    if (j.contains("shading")) {
+        if (!j["shading"].is_array() || j["shading"].empty()) inputError(src + ": \"shading\" must be a non-empty array");
+        c.shading.clear();
+        for (const auto& s : j["shading"]) {
+            if (!s.is_object()) inputError(src + ": \"shading\" entries must be {\"model\": ..., \"samples\": ...}");
+            ShadingOptions o;
+            o.model = parseShadingModel(s.value("model", "none"));
+            o.samples = uintField(s, "samples", 0, 0, 64, src);
+            o.seed = uintField(s, "seed", 1, 0, 0xFFFFFFFFu, src);
+            extraSamples(o); // validates
+            c.shading.push_back(o);
+        }
+    }
+    if (!j.contains("datasets") || !j["datasets"].is_array() || j["datasets"].empty())
+        inputError(src + ": needs a non-empty \"datasets\" array");
+    for (const auto& d : j["datasets"]) {
+        if (!d.is_object() || !d.contains("volume") || !d["volume"].is_string())
+            inputError(src + ": each dataset needs a \"volume\" (built-in name or file)");
+        BenchDataset b;
+        b.source.spec = resolveVolume(d["volume"].get<std::string>());
+        b.name = d.value("name", d["volume"].get<std::string>());
+        b.tf = d.value("tf", "");
+        b.optional = d.value("optional", false);
+        if (d.contains("size")) b.source.builtinSize = uintField(d, "size", 0, 2, 1024, src);
+        c.datasets.push_back(b);
+    }
+    if (j.contains("overhead")) {
+        const auto& o = j["overhead"];
+        c.overheadResolutions = uintList(o, "resolutions", {}, 16, 8192, src);
+        c.overheadLayers = uintList(o, "layers", {}, 2, 2048, src);
+        c.overheadFrames = uintField(o, "frames", 3, 1, 1000, src);
+    }
+    return c;
+}
+
+nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
+    const BenchConfig& c = po.config;
+    std::error_code ec;
+    std::filesystem::create_directories(po.out, ec);
+    if (ec) inputError(po.out.string() + ": cannot create the output folder (" + ec.message() + ")");
+    gpu::Context ctx({.validation = po.validation, .device = po.device, .quiet = po.quiet});
+    stereo::HmdProfile profile = stereo::loadHmdProfile(c.hmd);
+
+    std::vector<BenchDataset> datasets;
+    for (const auto& d : c.datasets) {
+        if (d.optional && !isBuiltinVolume(d.source.spec) && !std::filesystem::exists(d.source.spec)) {
+            log << "stereocast-profile: skipping " << d.name << " (" << d.source.spec << " not found)\n";
+            continue;
+        }
+        datasets.push_back(d);
+    }
+    if (datasets.empty()) inputError(c.name + ": no dataset is available");
+
+    std::size_t total = datasets.size() * c.resolutions.size() * c.layers.size() * c.shading.size() * c.frames +
+                        c.overheadResolutions.size() * c.overheadLayers.size() * c.overheadFrames;
+    std::size_t done = 0;
+    std::ofstream frames(po.out / "frames.csv");
+    frames << "dataset,width,layers,shading,samples,frame,angle_deg,t_left_ms,t_right_ms,t_clear_ms,t_cast_layers_ms,"
+              "t_composite_ms,t_stereo_ms,dssim\n";
+    nlohmann::json runs = nlohmann::json::array();
+    nlohmann::json trace = nlohmann::json::array();
+    const char* threads = std::getenv("LP_NUM_THREADS");
+
+    for (const auto& d : datasets) {
+        Volume volume = loadVolume(d.source);
+        TransferFunction tf = TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf);
+        for (std::uint32_t res : c.resolutions)
+            for (std::uint32_t L : c.layers) {
+                stereo::RigOptions ro;
+                ro.width = ro.height = res;
+                ro.layers = L;
+                stereo::StereoRig rig(profile, ro);
+                auto bound = rig.boundingWindow();
+                Renderer renderer(ctx, volume, tf,
+                                  {.width = res, .height = res, .layers = L,
+                                   .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
+                                   .layerInit = c.layerInit});
+                for (const auto& sh : c.shading) {
+                    std::map<std::string, std::vector<double>> t;
+                    std::vector<double> dssims;
+                    for (std::uint32_t f = 0; f < c.frames; ++f) {
+                        FrameOptions fo;
+                        fo.angleDeg = 360.0 * f / c.frames;
+                        fo.shading = sh;
+                        FrameSetup setup = makeFrame(rig, volume, fo);
+                        if (f == 0)
+                            for (std::uint32_t w = 0; w < c.warmup; ++w) {
+                                renderer.render(Mode::TwoPass, setup);
+                                renderer.render(Mode::Layers, setup);
+                            }
+                        // Alternate which variant runs first, frame by frame.
+                        FrameTimes two, lay;
+                        ImageRGBA reference, right;
+                        if (f % 2 == 0) {
+                            two = renderer.render(Mode::TwoPass, setup);
+                            reference = renderer.readRight();
+                            lay = renderer.render(Mode::Layers, setup);
+                            right = renderer.readRight();
+                        } else {
+                            lay = renderer.render(Mode::Layers, setup);
+                            right = renderer.readRight();
+                            two = renderer.render(Mode::TwoPass, setup);
+                            reference = renderer.readRight();
+                        }
+                        double ds = metrics::dssim(right, reference).dssim;
+                        t["left"].push_back(two.leftMs);
+                        t["right"].push_back(two.rightMs);
+                        t["clear"].push_back(lay.clearMs);
+                        t["cast"].push_back(lay.castMs);
+                        t["composite"].push_back(lay.compositeMs);
+                        t["stereo"].push_back(lay.stereoMs);
+                        dssims.push_back(ds);
+                        frames << d.name << "," << res << "," << L << "," << shadingModelName(sh.model) << ","
+                               << extraSamples(sh) << "," << f << "," << fo.angleDeg << "," << two.leftMs << ","
+                               << two.rightMs << "," << lay.clearMs << "," << lay.castMs << "," << lay.compositeMs
+                               << "," << lay.stereoMs << "," << ds << "\n";
+                        if (trace.empty()) { // one frame of each variant, one after the other
+                            double offset = 0;
+                            int tid = 1;
+                            for (const auto* ft : {&two, &lay}) {
+                                double end = 0;
+                                for (const auto& s : ft->sections) {
+                                    trace.push_back({{"name", s.name}, {"ph", "X"}, {"pid", 1}, {"tid", tid},
+                                                     {"ts", (offset + s.beginMs) * 1000.0},
+                                                     {"dur", (s.endMs - s.beginMs) * 1000.0},
+                                                     {"args", {{"dataset", d.name}, {"width", res}, {"layers", L}}}});
+                                    end = std::max(end, s.endMs);
+                                }
+                                offset += end + 1.0;
+                                ++tid;
+                            }
+                        }
+                        progress(po.quiet, ++done, total,
+                                 d.name + " " + std::to_string(res) + " L" + std::to_string(L) + " " +
+                                     shadingLabel(sh) + " frame " + std::to_string(f + 1));
+                    }
+                    Stat left = stat(t["left"]), right = stat(t["right"]), stereo = stat(t["stereo"]);
+                    double v = speedup(stereo.median, left.median, right.median);
+                    auto js = [](const Stat& s) { return nlohmann::json{{"median", s.median}, {"min", s.min}, {"max", s.max}}; };
+                    double dmean = 0, dmax = 0;
+                    for (double x : dssims) dmean += x / dssims.size(), dmax = std::max(dmax, x);
+                    runs.push_back({{"dataset", d.name}, {"width", res}, {"height", res}, {"layers", L},
+                                    {"near_plane_m", rig.nearPlane()}, {"shading", shadingModelName(sh.model)},
+                                    {"shading_samples", extraSamples(sh)}, {"frames", c.frames},
+                                    {"t_left_ms", js(left)}, {"t_right_ms", js(right)}, {"t_stereo_ms", js(stereo)},
+                                    {"t_clear_ms", js(stat(t["clear"]))}, {"t_cast_layers_ms", js(stat(t["cast"]))},
+                                    {"t_composite_ms", js(stat(t["composite"]))}, {"speedup_v", v},
+                                    {"dssim_mean", dmean}, {"dssim_max", dmax},
+                                    {"layer_memory_bytes", renderer.layerMemoryBytes()},
+                                    {"span_memory_bytes", renderer.spanMemoryBytes()}});
+                }
+            }
+    }
+
+    // Fig. 11: overhead of clear and composite against L (clear init so the clear is measured).
+    nlohmann::json overhead = nlohmann::json::array();
+    if (!c.overheadLayers.empty()) {
+        Volume volume = loadVolume(datasets.front().source);
+        TransferFunction tf = TransferFunction::load(datasets.front().tf.empty() ? defaultTransferFunction(volume)
+                                                                                  : datasets.front().tf);
+        for (std::uint32_t res : c.overheadResolutions)
+            for (std::uint32_t L : c.overheadLayers) {
+                stereo::RigOptions ro;
+                ro.width = ro.height = res;
+                ro.layers = L;
+                stereo::StereoRig rig(profile, ro);
+                auto bound = rig.boundingWindow();
+                Renderer renderer(ctx, volume, tf,
+                                  {.width = res, .height = res, .layers = L,
+                                   .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
+                                   .layerInit = LayerInit::Clear});
+                std::vector<double> clear, composite;
+                for (std::uint32_t f = 0; f < c.overheadFrames; ++f) {
+                    FrameOptions fo;
+                    fo.angleDeg = 360.0 * f / c.overheadFrames;
+                    FrameSetup setup = makeFrame(rig, volume, fo);
+                    if (f == 0) renderer.render(Mode::Layers, setup);
+                    auto lay = renderer.render(Mode::Layers, setup);
+                    clear.push_back(lay.clearMs);
+                    composite.push_back(lay.compositeMs);
+                    progress(po.quiet, ++done, total, "overhead " + std::to_string(res) + " L" + std::to_string(L));
+                }
+                overhead.push_back({{"width", res}, {"layers", L}, {"t_clear_ms", stat(clear).median},
+                                    {"t_composite_ms", stat(composite).median},
+                                    {"layer_memory_bytes", renderer.layerMemoryBytes()}});
+            }
+    }
+    if (!po.quiet) std::fprintf(stderr, "\n");
+
+    nlohmann::json summary = {{"config", c.name},       {"device", ctx.deviceName()}, {"driver", ctx.driverInfo()},
+                              {"lp_num_threads", threads ? threads : ""}, {"hmd", c.hmd},
+                              {"layer_init", layerInitName(c.layerInit)}, {"runs", runs}, {"overhead", overhead}};
+    std::ofstream(po.out / "summary.json") << std::setw(2) << summary << "\n";
+    std::ofstream(po.out / "trace.json") << nlohmann::json{{"traceEvents", trace}, {"displayTimeUnit", "ms"}} << "\n";
+    {
+        std::ofstream s(po.out / "summary.csv");
+        s << "dataset,width,layers,shading,samples,t_left_ms,t_right_ms,t_stereo_ms,t_stereo_min_ms,t_stereo_max_ms,"
+             "t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,dssim_mean,dssim_max\n";
+        for (const auto& r : runs)
+            s << r["dataset"].get<std::string>() << "," << r["width"] << "," << r["layers"] << ","
+              << r["shading"].get<std::string>() << "," << r["shading_samples"] << "," << r["t_left_ms"]["median"] << ","
+              << r["t_right_ms"]["median"] << "," << r["t_stereo_ms"]["median"] << "," << r["t_stereo_ms"]["min"] << ","
+              << r["t_stereo_ms"]["max"] << "," << r["t_clear_ms"]["median"] << "," << r["t_cast_layers_ms"]["median"]
+              << "," << r["t_composite_ms"]["median"] << "," << r["speedup_v"] << "," << r["dssim_mean"] << ","
+              << r["dssim_max"] << "\n";
+        std::ofstream o(po.out / "overhead.csv");
+        o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
+        for (const auto& r : overhead)
+            o << r["width"] << "," << r["layers"] << "," << r["t_clear_ms"] << "," << r["t_composite_ms"] << ","
+              << r["layer_memory_bytes"] << "\n";
+    }
+
+    // Plots.
+    io::Plot fig10{"V against shading samples (Fig. 10)", "additional samples per sample", "speed-up V", {}};
+    std::map<std::string, io::PlotSeries> bySeries;
+    for (const auto& r : runs) {
+        std::string key = r["dataset"].get<std::string>() + " " + std::to_string(r["width"].get<int>()) + "^2 L" +
+                          std::to_string(r["layers"].get<int>()) + " " + r["shading"].get<std::string>();
+        bySeries[key].label = key;
+        bySeries[key].points.push_back({r["shading_samples"].get<double>(), r["speedup_v"].get<double>()});
+    }
+    for (auto& [k, s] : bySeries) fig10.series.push_back(s);
+    io::writeSvgPlot(po.out / "fig10_speedup_vs_samples.svg", fig10);
+    if (!overhead.empty()) {
+        io::Plot fig11{"Overhead against layers (Fig. 11)", "layers L", "GPU time (ms)", {}};
+        for (std::uint32_t res : c.overheadResolutions) {
+            io::PlotSeries clear{"clear " + std::to_string(res) + "^2", {}}, comp{"composite " + std::to_string(res) + "^2", {}};
+            for (const auto& r : overhead)
+                if (r["width"] == res) {
+                    clear.points.push_back({r["layers"].get<double>(), r["t_clear_ms"].get<double>()});
+                    comp.points.push_back({r["layers"].get<double>(), r["t_composite_ms"].get<double>()});
+                }
+            fig11.series.push_back(clear);
+            fig11.series.push_back(comp);
+        }
+        io::writeSvgPlot(po.out / "fig11_overhead_vs_layers.svg", fig11);
+    }
+    io::Plot table2{"Layer memory (Table 2)", "layers L", "MiB (RGBA16F)", {}};
+    for (std::uint32_t w : {512u, 768u, 1080u, 1512u}) {
+        io::PlotSeries s{std::to_string(w) + "^2", {}};
+        for (std::uint32_t L : {32u, 64u, 96u}) s.points.push_back({double(L), double(stereo::eq::layerBytes(w, w, L)) / 1048576.0});
+        table2.series.push_back(s);
+    }
+    io::writeSvgPlot(po.out / "table2_memory.svg", table2);
+    io::Plot fig6{"Pixel range against focal length (Fig. 6)", "focal length h (m)", "d^p (px)", {}};
+    double tanA = std::tan(55.0 * M_PI / 180.0);
+    for (double size : {0.5, 1.0, 2.0, 4.0, 0.0}) {
+        io::PlotSeries s{size > 0 ? "2r = " + std::to_string(size).substr(0, 3) + " m" : "infinite", {}};
+        for (double h = 0.1; h <= 2.0001; h += 0.1) {
+            double d = size > 0 ? stereo::eq::dRadius(0.065, h, size / 2) : stereo::eq::dInfinity(0.065);
+            s.points.push_back({h, stereo::eq::pixelRange(d, stereo::eq::pixelScale(768, h, tanA))});
+        }
+        fig6.series.push_back(s);
+    }
+    io::writeSvgPlot(po.out / "fig6_pixel_range_vs_h.svg", fig6);
+
+    if (!po.quiet) {
+        log << std::fixed << std::setprecision(2) << "\nstereocast-profile: " << c.name << " on " << ctx.deviceName()
+            << (threads ? std::string(", LP_NUM_THREADS=") + threads : "") << " (medians of " << c.frames
+            << " frames; [min-max] for the stereo frame)\n";
+        log << "dataset          size    L  shading      samples  T_left   T_right  T_stereo [min-max]        clear   "
+               "cast    comp     V      DSSIM\n";
+        for (const auto& r : runs) {
+            char line[400];
+            std::snprintf(line, sizeof line,
+                          "%-16s %4d %4d  %-12s %4d  %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f %7.4f%%\n",
+                          r["dataset"].get<std::string>().c_str(), r["width"].get<int>(), r["layers"].get<int>(),
+                          r["shading"].get<std::string>().c_str(), r["shading_samples"].get<int>(),
+                          r["t_left_ms"]["median"].get<double>(), r["t_right_ms"]["median"].get<double>(),
+                          r["t_stereo_ms"]["median"].get<double>(), r["t_stereo_ms"]["min"].get<double>(),
+                          r["t_stereo_ms"]["max"].get<double>(), r["t_clear_ms"]["median"].get<double>(),
+                          r["t_cast_layers_ms"]["median"].get<double>(), r["t_composite_ms"]["median"].get<double>(),
+                          r["speedup_v"].get<double>(), 100.0 * r["dssim_mean"].get<double>());
+            log << line;
+        }
+        log << "wrote " << po.out.string()
+            << "/{summary.json,summary.csv,frames.csv,overhead.csv,trace.json,fig10_*.svg,fig11_*.svg,table2_memory.svg,"
+               "fig6_*.svg}\n";
+    }
+    return summary;
+}
+
+} // namespace sc::render

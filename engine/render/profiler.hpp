@@ -1,0 +1,49 @@
+// The benchmark behind stereocast-profile: sweeps of datasets x resolutions x layer counts x shading
+// over a turn about y, with two-pass and layers interleaved frame by frame, GPU timestamps per pass,
+// medians with min/max, and the paper's figures (Fig. 6, 10, 11, Table 2) as CSV, JSON and SVG.
+#pragma once
+#include "render/job.hpp"
+#include <filesystem>
+#include <ostream>
+
+namespace sc::render {
+
+struct BenchDataset {
+    std::string name;
+    VolumeSource source;
+    std::string tf;
+    bool optional = false; // skipped (with a note) when its file is missing
+};
+
+struct BenchConfig {
+    std::string name;
+    std::string hmd = "paper";
+    std::uint32_t frames = 50;     // steps of the 360 degree turn
+    std::uint32_t warmup = 1;      // untimed frames per configuration
+    LayerInit layerInit = LayerInit::Spans;
+    std::vector<std::uint32_t> resolutions{512};
+    std::vector<std::uint32_t> layers{32}; // h from eq. 9 for each L
+    std::vector<ShadingOptions> shading{{}};
+    std::vector<BenchDataset> datasets;
+    // Fig. 11: clear and composite overhead against L per resolution (first dataset, clear init).
+    std::vector<std::uint32_t> overheadResolutions;
+    std::vector<std::uint32_t> overheadLayers;
+    std::uint32_t overheadFrames = 3;
+};
+
+// A preset name (config/bench/NAME.json, embedded) or a JSON file path.
+BenchConfig loadBenchConfig(const std::string& nameOrPath);
+
+struct ProfileOptions {
+    BenchConfig config;
+    std::filesystem::path out = "out/profile";
+    std::string device;
+    bool validation = false;
+    bool quiet = false;
+};
+
+// Runs the sweep; writes frames.csv, summary.csv, summary.json, overhead.csv, trace.json and the
+// plots into options.out; prints a table. Returns the summary JSON.
+nlohmann::json runProfile(const ProfileOptions& options, std::ostream& log);
+
+} // namespace sc::render
