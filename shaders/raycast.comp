@@ -95,6 +95,7 @@ void main() {
         // the same depths) store together instead of every sample paying for a divergent store.
         int k = 0;
         bool done = false;
+        float tAfterEnd = uintBitsToFloat(floatBitsToUint(ray.tEnd) + 1u); // tEnd > 0: the next float up
         int column = windowBegin - 1;
         while (!done) {
             float t = ray.tBegin + float(k) * ray.dt;
@@ -104,10 +105,12 @@ void main() {
             // The segment is not accumulated on its own: with acc = before over segment,
             // segment = (acc - before) / (1 - before.a), and 1 - before.a >= 1 - ERT threshold.
             vec4 before = acc;
+            // One compare per sample: t >= tStop covers both the column's end and the ray's exit
+            // (t > tEnd is t >= the next float above tEnd).
+            float tStop = min(tColumnEnd, tAfterEnd);
             for (;; ++k) {
                 t = ray.tBegin + float(k) * ray.dt;
-                if (t > ray.tEnd) { done = true; break; }
-                if (t >= tColumnEnd) break;
+                if (t >= tStop) { done = t > ray.tEnd; break; }
                 blendUnder(acc, classify(ray, t));
                 if (acc.a >= frame.march.z) { done = true; break; } // ERT ends the right segments too
             }

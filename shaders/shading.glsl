@@ -2,6 +2,13 @@
 #ifndef SC_SHADING_GLSL
 #define SC_SHADING_GLSL
 
+#if SC_SHADING == SHADING_RANDOM
+// Direction count and steps are specialization constants: the JIT then sees fixed trip counts (with
+// counts read from the uniform block, llvmpipe ran even the 0-sample case 2.5x slower than no shading).
+layout(constant_id = 0) const int kRandomDirections = 1;
+layout(constant_id = 1) const int kRandomSteps = 0;
+#endif
+
 // Opacity of a probe sample, corrected for the probe's step length.
 float probeOpacity(vec3 p) {
     float a = texture(tfTex, texture(volumeTex, p).r).a;
@@ -42,8 +49,9 @@ vec3 shade(vec3 p, vec3 rgb) {
 #elif SC_SHADING == SHADING_RANDOM
     {
         vec3 light = vec3(0.0);
-        int directions = shading.model.y, steps = shading.model.z;
-        [[dont_unroll]] for (int d = 0; d < directions; ++d) {
+        const int directions = kRandomDirections, steps = kRandomSteps;
+        if (steps == 0) return rgb * shading.colors[0].rgb; // 0 samples: one unoccluded light
+        for (int d = 0; d < directions; ++d) {
             float transmittance = 1.0;
             [[dont_unroll]] for (int m = 1; m <= steps; ++m)
                 transmittance *= 1.0 - probeOpacity(p + float(m) * shading.offsets[d].xyz);

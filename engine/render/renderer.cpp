@@ -111,7 +111,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                                               {COMPOSITE_BINDING_SPANS, D::eStorageBuffer},
                                               {COMPOSITE_BINDING_ROWS, D::eStorageBuffer}};
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, 8);
-    auto& none = castPipelines(SHADING_NONE); // every model's set layouts are defined identically
+    auto& none = castPipelines({SHADING_NONE, 1, 0}); // every variant's set layouts are defined identically
     auto castSet = [&](gpu::Image& image, const char* name) {
         vk::DescriptorSet set = pool_->allocate(*none.plain, name);
         gpu::DescriptorWriter(set)
@@ -161,8 +161,8 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
 
 Renderer::~Renderer() { ctx_.device().waitIdle(); }
 
-Renderer::CastPipelines& Renderer::castPipelines(int model) {
-    auto it = cast_.find(model);
+Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
+    auto it = cast_.find(key);
     if (it != cast_.end()) return it->second;
     using D = vk::DescriptorType;
     const gpu::Binding bindings[] = {{RAYCAST_BINDING_FRAME, D::eUniformBuffer},
@@ -174,15 +174,16 @@ Renderer::CastPipelines& Renderer::castPipelines(int model) {
                                      {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
                                      {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
                                      {RAYCAST_BINDING_ROWS, D::eStorageBuffer}};
-    std::string suffix = "_s" + std::to_string(model);
+    std::string suffix = "_s" + std::to_string(key[0]);
+    const std::int32_t spec[] = {key[1], key[2]}; // random directions, steps (shading.glsl)
     CastPipelines p;
     // The plain variant uses the first five bindings.
     p.plain = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast" + suffix, std::span(bindings, 5),
-                                                     sizeof(shader::RaycastPush));
+                                                     sizeof(shader::RaycastPush), spec);
     if (options_.layers > 0)
         p.layers = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast_layers" + suffix, bindings,
-                                                          sizeof(shader::RaycastPush));
-    return cast_.emplace(model, std::move(p)).first->second;
+                                                          sizeof(shader::RaycastPush), spec);
+    return cast_.emplace(key, std::move(p)).first->second;
 }
 
 void Renderer::setTransferFunction(const TransferFunction& tf) {
@@ -196,8 +197,9 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
-    model_ = setup.shading.model.x;
-    castPipelines(model_);
+    const auto& m = setup.shading.model;
+    shadingKey_ = m.x == SHADING_RANDOM ? ShadingKey{m.x, m.y, m.z} : ShadingKey{m.x, 1, 0};
+    castPipelines(shadingKey_);
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
     vk::CommandBuffer cmd = *cmds_[0];
@@ -232,7 +234,7 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
 void Renderer::recordTwoPass(vk::CommandBuffer cmd) {
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
                                gpu::imageBarrier(right_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
-    const auto& raycast = *castPipelines(model_).plain;
+    const auto& raycast = *castPipelines(shadingKey_).plain;
     cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycast.handle());
     const std::pair<const char*, vk::DescriptorSet> eyes[] = {{"left", setLeft_}, {"right", setRight_}};
     for (int eye = 0; eye < 2; ++eye) {
@@ -278,7 +280,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
             case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
             }
             shader::RaycastPush push{.eye = 0, .firstColumn = frame.window.z, .flags = flags, .pad = 0};
-            const auto& raycastLayers = *castPipelines(model_).layers;
+            const auto& raycastLayers = *castPipelines(shadingKey_).layers;
             cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycastLayers.handle());
             cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycastLayers.layout(), 0, setLayers_, {});
             cmd.pushConstants(raycastLayers.layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);

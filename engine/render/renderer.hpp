@@ -9,6 +9,7 @@
 #include "vk/pipeline.hpp"
 #include "vk/timer.hpp"
 #include "volume/transfer_function.hpp"
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -74,13 +75,14 @@ private:
     gpu::Image volume_, tf_, left_, right_;
     std::optional<gpu::Image> layers_;
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;
-    // Ray-cast pipelines per shading model (SHADING_*), created on first use.
+    // Ray-cast pipelines per shading variant (model, random directions, steps), created on first use.
     struct CastPipelines {
         std::unique_ptr<gpu::ComputePipeline> plain, layers;
     };
-    CastPipelines& castPipelines(int shadingModel);
-    std::map<int, CastPipelines> cast_;
-    int model_ = 0; // shading model of the frame being recorded
+    using ShadingKey = std::array<int, 3>;
+    CastPipelines& castPipelines(const ShadingKey& key);
+    std::map<ShadingKey, CastPipelines> cast_;
+    ShadingKey shadingKey_{0, 1, 0}; // variant of the frame being recorded
     std::unique_ptr<gpu::ComputePipeline> composite_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
     vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};

@@ -4,7 +4,8 @@
 namespace sc::gpu {
 
 ComputePipeline::ComputePipeline(const Context& ctx, const std::string& shaderName,
-                                 std::span<const Binding> bindings, std::uint32_t pushConstantBytes)
+                                 std::span<const Binding> bindings, std::uint32_t pushConstantBytes,
+                                 std::span<const std::int32_t> specialization)
     : bindings_(bindings.begin(), bindings.end()) {
     auto code = shaders::spirv(shaderName);
     if (code.empty()) throw Error(ErrorKind::Internal, "no embedded SPIR-V named '" + shaderName + "'");
@@ -26,8 +27,18 @@ ComputePipeline::ComputePipeline(const Context& ctx, const std::string& shaderNa
                                                        .pPushConstantRanges = &range}));
     vk::raii::ShaderModule module = SC_VK(ctx.device().createShaderModule(
         {.codeSize = code.size_bytes(), .pCode = code.data()}));
+    std::vector<vk::SpecializationMapEntry> entries;
+    for (std::uint32_t i = 0; i < specialization.size(); ++i)
+        entries.push_back({.constantID = i, .offset = 4 * i, .size = 4});
+    vk::SpecializationInfo spec{.mapEntryCount = std::uint32_t(entries.size()),
+                                .pMapEntries = entries.data(),
+                                .dataSize = specialization.size_bytes(),
+                                .pData = specialization.data()};
     vk::ComputePipelineCreateInfo info{
-        .stage = {.stage = vk::ShaderStageFlagBits::eCompute, .module = *module, .pName = "main"},
+        .stage = {.stage = vk::ShaderStageFlagBits::eCompute,
+                  .module = *module,
+                  .pName = "main",
+                  .pSpecializationInfo = specialization.empty() ? nullptr : &spec},
         .layout = *layout_};
     pipeline_ = SC_VK(ctx.device().createComputePipeline(nullptr, info));
     ctx.name(*pipeline_, shaderName);

@@ -15,8 +15,9 @@ struct Binding {
 
 class ComputePipeline {
 public:
+    // specialization: values of constant_id 0, 1, ... (32-bit ints).
     ComputePipeline(const Context& ctx, const std::string& shaderName, std::span<const Binding> bindings,
-                    std::uint32_t pushConstantBytes);
+                    std::uint32_t pushConstantBytes, std::span<const std::int32_t> specialization = {});
     vk::Pipeline handle() const { return *pipeline_; }
     vk::PipelineLayout layout() const { return *layout_; }
     vk::DescriptorSetLayout setLayout() const { return *setLayout_; }

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Run ON THE DEVICE MACHINE (NVIDIA GPU) with .gpu/ carried (see prepare.sh). Runs the paper sweep
+# (config/bench/paper.json: 768^2, 32 layers, 50 steps, shading 0/4/16/64, shadow, AO; overhead up to
+# 1512^2 x 96 layers) through Vulkan on the NVIDIA driver, within a time limit, and leaves the
+# results in $OUT (or out/gpu). Budget: under 8 minutes.
+set -uo pipefail
+cd "$(dirname "$0")/../.."
+out="${OUT:-out/gpu}"
+mkdir -p "$out"
+for f in .gpu/deb/*.deb; do dpkg -x "$f" /; done
+ldconfig
+export LD_LIBRARY_PATH="$PWD/.gpu/lib:${LD_LIBRARY_PATH:-}"
+if [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ]; then
+  export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+fi
+nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv > "$out/gpu.txt" 2>&1 || true
+# The sweep; a short render first proves the device works and names it.
+timeout 60 .gpu/bin/stereocast-render --hmd paper --width 768 --height 768 --out "$out/render" 2>&1 | tee "$out/render.log"
+timeout 420 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
+rc=${PIPESTATUS[0]}
+# Only files two levels down come back: flatten the sweep's outputs.
+for f in summary.json summary.csv overhead.csv; do cp "$out/paper/$f" "$out/paper_$f" 2>/dev/null; done
+exit "$rc"

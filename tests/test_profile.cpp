@@ -1,0 +1,92 @@
+// stereocast-profile: configs are validated, a tiny sweep writes every output, and the figures'
+// math (Fig. 6) is the paper's.
+#include "core/error.hpp"
+#include "render/profiler.hpp"
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+int runProfile(const std::string& args, std::string& output) {
+    std::string cmd = std::string(STEREOCAST_BIN_DIR) + "/stereocast-profile " + args + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    char buf[4096];
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) output.append(buf, n);
+    int status = pclose(p);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path temp(const std::string& name) {
+    fs::path d = fs::temp_directory_path() / ("stereocast-profile-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d / name;
+}
+
+TEST(Profile, PresetsParse) {
+    for (const char* name : {"quick", "paper"}) {
+        auto c = sc::render::loadBenchConfig(name);
+        EXPECT_FALSE(c.datasets.empty()) << name;
+        EXPECT_FALSE(c.shading.empty()) << name;
+    }
+    auto paper = sc::render::loadBenchConfig("paper");
+    EXPECT_EQ(paper.frames, 50u);
+    EXPECT_EQ(paper.resolutions, std::vector<std::uint32_t>{768});
+    EXPECT_EQ(paper.layers, std::vector<std::uint32_t>{32});
+}
+
+TEST(Profile, BadConfigsExitWithTwo) {
+    auto bad = [](const std::string& text, const std::string& needle) {
+        fs::path f = temp("bad.json");
+        std::ofstream(f) << text;
+        std::string out;
+        EXPECT_EQ(runProfile(f.string() + " --out " + temp("bad-out").string(), out), 2) << text << "\n" << out;
+        EXPECT_NE(out.find(needle), std::string::npos) << out;
+    };
+    bad("{", "not valid JSON");
+    bad(R"({"datasets": []})", "datasets");
+    bad(R"({"datasets": [{"volume": "phantom"}], "resolutions": [0]})", "resolutions");
+    bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "random", "samples": 6}]})", "multiple of 4");
+    bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "toon"}]})", "toon");
+    bad(R"({"datasets": [{"volume": "/nonexistent/v.raw"}]})", "v.raw");
+    std::string out;
+    EXPECT_EQ(runProfile("no-such-sweep", out), 2);
+}
+
+TEST(Profile, TinySweepWritesAllOutputs) {
+    fs::path cfg = temp("tiny.json"), out = temp("tiny-out");
+    std::ofstream(cfg) << R"({"name": "tiny", "frames": 2, "resolutions": [64], "layers": [6],
+        "shading": [{"model": "random", "samples": 0}, {"model": "random", "samples": 4}],
+        "datasets": [{"name": "phantom", "volume": "phantom", "size": 32}],
+        "overhead": {"resolutions": [64], "layers": [4, 8], "frames": 1}})";
+    std::string log;
+    ASSERT_EQ(runProfile(cfg.string() + " --validation --out " + out.string(), log), 0) << log;
+    EXPECT_EQ(log.find("validation:"), std::string::npos) << log;
+    for (const char* f : {"summary.json", "summary.csv", "frames.csv", "overhead.csv", "trace.json",
+                          "fig10_speedup_vs_samples.svg", "fig11_overhead_vs_layers.svg", "table2_memory.svg",
+                          "fig6_pixel_range_vs_h.svg"})
+        EXPECT_TRUE(fs::exists(out / f)) << f;
+    std::ifstream frames(out / "frames.csv");
+    int lines = 0;
+    for (std::string line; std::getline(frames, line);) ++lines;
+    EXPECT_EQ(lines, 1 + 2 * 2) << "header + frames x shading runs";
+    auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    ASSERT_EQ(summary["runs"].size(), 2u);
+    EXPECT_EQ(summary["overhead"].size(), 2u);
+    for (const auto& r : summary["runs"]) {
+        EXPECT_GT(r["t_left_ms"]["median"].get<double>(), 0.0);
+        EXPECT_LE(r["t_stereo_ms"]["min"].get<double>(), r["t_stereo_ms"]["median"].get<double>());
+        EXPECT_LT(r["dssim_mean"].get<double>(), 0.01);
+    }
+    auto trace = nlohmann::json::parse(std::ifstream(out / "trace.json"));
+    std::set<std::string> names;
+    for (const auto& e : trace["traceEvents"]) names.insert(e["name"].get<std::string>());
+    for (const char* n : {"left", "right", "clear", "cast-layers", "composite", "stereo"}) EXPECT_TRUE(names.count(n)) << n;
+}
+
+} // namespace
