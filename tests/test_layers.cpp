@@ -12,6 +12,7 @@ namespace {
 
 struct Pair {
     ImageRGBA left, right, reference; // reference: two-pass right eye
+    ImageRGBA leftTwoPass;
     render::FrameTimes layersTimes;
     std::uint64_t layerBytes = 0;
 };
@@ -57,10 +58,11 @@ Pair renderPair(const Scene& s) {
                         .countOverlap = s.countOverlap});
     Pair p;
     r.render(render::Mode::TwoPass, frame);
-    p.reference = r.readRight();
+    p.leftTwoPass = r.readLeft();
     p.layersTimes = r.render(render::Mode::Layers, frame);
     p.left = r.readLeft();
-    p.right = r.readRight();
+    p.right = r.readRight(render::Mode::Layers);
+    p.reference = r.readRight(render::Mode::TwoPass);
     p.layerBytes = r.layerMemoryBytes();
     return p;
 }
@@ -164,6 +166,15 @@ TEST_F(GpuTest, OverlapCounterValidatesTheEstimate) {
         s.layers = rig.estimatedLayers() * 2 / 3;
         EXPECT_GT(renderPair(s).layersTimes.overlappingWrites, 0u) << render::layerInitName(init);
     }
+}
+
+// The layers pass casts the same left rays as the two-pass baseline: its left eye is the same image.
+TEST_F(GpuTest, LayersLeftEyeEqualsTwoPassLeftEye) {
+    Scene s;
+    s.angle = 33.0;
+    s.shading = {render::ShadingModel::Phong};
+    Pair p = renderPair(s);
+    EXPECT_EQ(0, std::memcmp(p.left.pixels.data(), p.leftTwoPass.pixels.data(), p.left.pixels.size() * sizeof(glm::vec4)));
 }
 
 TEST_F(GpuTest, BitIdenticalAcrossRuns) {

@@ -52,7 +52,7 @@ Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f))
     r.render(render::Mode::TwoPass, frame);
     Rendered out;
     out.gpuLeft = r.readLeft();
-    out.gpuRight = r.readRight();
+    out.gpuRight = r.readRight(render::Mode::TwoPass);
     out.cpuLeft = render::castEyeCpu(frame, 0, volume, tf);
     out.cpuRight = render::castEyeCpu(frame, 1, volume, tf);
     return out;

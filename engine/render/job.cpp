@@ -83,22 +83,16 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
             if (layers) renderer.render(Mode::Layers, setup);
         }
         std::vector<FrameTimes> two, lay;
-        ImageRGBA left, right, reference;
-        // Interleave the variants run by run so drift in the machine's speed hits both alike.
+        // Interleave the variants run by run, alternating which goes first from frame to frame, so
+        // drift in the machine's speed and the first-dispatch penalty hit both alike.
         for (std::uint32_t r = 0; r < o.repeat; ++r) {
-            two.push_back(renderer.render(Mode::TwoPass, setup));
-            if (r == 0) {
-                reference = renderer.readRight();
-                left = renderer.readLeft();
-            }
-            if (layers) {
-                lay.push_back(renderer.render(Mode::Layers, setup));
-                if (r == 0) {
-                    right = renderer.readRight();
-                    left = renderer.readLeft();
-                }
-            }
+            bool twoFirst = (f + r) % 2 == 0 || !layers;
+            if (twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
+            if (layers) lay.push_back(renderer.render(Mode::Layers, setup));
+            if (!twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
         }
+        ImageRGBA left = renderer.readLeft(), reference = renderer.readRight(Mode::TwoPass), right;
+        if (layers) right = renderer.readRight(Mode::Layers);
         FrameRecord rec;
         rec.angleDeg = fo.angleDeg;
         rec.twoPass = medianTimes(two);

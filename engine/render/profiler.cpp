@@ -93,6 +93,7 @@ BenchConfig loadBenchConfig(const std::string& nameOrPath) {
     c.hmd = j.value("hmd", "paper");
     c.frames = uintField(j, "frames", 50, 1, 10000, src);
     c.warmup = uintField(j, "warmup", 1, 0, 100, src);
+    c.repeat = uintField(j, "repeat", 2, 1, 100, src);
     c.layerInit = parseLayerInit(j.value("layer_init", "spans"));
     c.resolutions = uintList(j, "resolutions", {512}, 16, 8192, src);
     c.layers = uintList(j, "layers", {32}, 2, 2048, src);
@@ -186,20 +187,19 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                                 renderer.render(Mode::TwoPass, setup);
                                 renderer.render(Mode::Layers, setup);
                             }
-                        // Alternate which variant runs first, frame by frame.
+                        // Each variant runs `repeat` times, interleaved, the order alternating from frame
+                        // to frame; a frame keeps each pass's fastest run (interference only adds time).
                         FrameTimes two, lay;
-                        ImageRGBA reference, right;
-                        if (f % 2 == 0) {
-                            two = renderer.render(Mode::TwoPass, setup);
-                            reference = renderer.readRight();
-                            lay = renderer.render(Mode::Layers, setup);
-                            right = renderer.readRight();
-                        } else {
-                            lay = renderer.render(Mode::Layers, setup);
-                            right = renderer.readRight();
-                            two = renderer.render(Mode::TwoPass, setup);
-                            reference = renderer.readRight();
+                        for (std::uint32_t r = 0; r < c.repeat; ++r) {
+                            bool twoFirst = (f + r) % 2 == 0;
+                            FrameTimes a = renderer.render(twoFirst ? Mode::TwoPass : Mode::Layers, setup);
+                            FrameTimes b = renderer.render(twoFirst ? Mode::Layers : Mode::TwoPass, setup);
+                            const FrameTimes& t2 = twoFirst ? a : b;
+                            const FrameTimes& tl = twoFirst ? b : a;
+                            if (r == 0 || t2.leftMs + t2.rightMs < two.leftMs + two.rightMs) two = t2;
+                            if (r == 0 || tl.stereoMs < lay.stereoMs) lay = tl;
                         }
+                        ImageRGBA reference = renderer.readRight(Mode::TwoPass), right = renderer.readRight(Mode::Layers);
                         double ds = metrics::dssim(right, reference).dssim;
                         t["left"].push_back(two.leftMs);
                         t["right"].push_back(two.rightMs);
@@ -207,6 +207,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                         t["cast"].push_back(lay.castMs);
                         t["composite"].push_back(lay.compositeMs);
                         t["stereo"].push_back(lay.stereoMs);
+                        t["v"].push_back(speedup(lay.stereoMs, two.leftMs, two.rightMs));
                         dssims.push_back(ds);
                         frames << d.name << "," << res << "," << L << "," << shadingModelName(sh.model) << ","
                                << extraSamples(sh) << "," << f << "," << fo.angleDeg << "," << two.leftMs << ","
@@ -234,6 +235,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                     }
                     Stat left = stat(t["left"]), right = stat(t["right"]), stereo = stat(t["stereo"]);
                     double v = speedup(stereo.median, left.median, right.median);
+                    Stat vFrames = stat(t["v"]); // paired: V of each frame, then the median
                     auto js = [](const Stat& s) { return nlohmann::json{{"median", s.median}, {"min", s.min}, {"max", s.max}}; };
                     double dmean = 0, dmax = 0;
                     for (double x : dssims) dmean += x / dssims.size(), dmax = std::max(dmax, x);
@@ -243,6 +245,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                                     {"t_left_ms", js(left)}, {"t_right_ms", js(right)}, {"t_stereo_ms", js(stereo)},
                                     {"t_clear_ms", js(stat(t["clear"]))}, {"t_cast_layers_ms", js(stat(t["cast"]))},
                                     {"t_composite_ms", js(stat(t["composite"]))}, {"speedup_v", v},
+                                    {"speedup_v_frames", js(vFrames)},
                                     {"dssim_mean", dmean}, {"dssim_max", dmax},
                                     {"layer_memory_bytes", renderer.layerMemoryBytes()},
                                     {"span_memory_bytes", renderer.spanMemoryBytes()}});
@@ -293,13 +296,14 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     {
         std::ofstream s(po.out / "summary.csv");
         s << "dataset,width,layers,shading,samples,t_left_ms,t_right_ms,t_stereo_ms,t_stereo_min_ms,t_stereo_max_ms,"
-             "t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,dssim_mean,dssim_max\n";
+             "t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,speedup_v_frames_median,dssim_mean,dssim_max\n";
         for (const auto& r : runs)
             s << r["dataset"].get<std::string>() << "," << r["width"] << "," << r["layers"] << ","
               << r["shading"].get<std::string>() << "," << r["shading_samples"] << "," << r["t_left_ms"]["median"] << ","
               << r["t_right_ms"]["median"] << "," << r["t_stereo_ms"]["median"] << "," << r["t_stereo_ms"]["min"] << ","
               << r["t_stereo_ms"]["max"] << "," << r["t_clear_ms"]["median"] << "," << r["t_cast_layers_ms"]["median"]
-              << "," << r["t_composite_ms"]["median"] << "," << r["speedup_v"] << "," << r["dssim_mean"] << ","
+              << "," << r["t_composite_ms"]["median"] << "," << r["speedup_v"] << "," << r["speedup_v_frames"]["median"]
+              << "," << r["dssim_mean"] << ","
               << r["dssim_max"] << "\n";
         std::ofstream o(po.out / "overhead.csv");
         o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
@@ -357,18 +361,19 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
             << (threads ? std::string(", LP_NUM_THREADS=") + threads : "") << " (medians of " << c.frames
             << " frames; [min-max] for the stereo frame)\n";
         log << "dataset          size    L  shading      samples  T_left   T_right  T_stereo [min-max]        clear   "
-               "cast    comp     V      DSSIM\n";
+               "cast    comp     V   V(frames)  DSSIM\n";
         for (const auto& r : runs) {
             char line[400];
             std::snprintf(line, sizeof line,
-                          "%-16s %4d %4d  %-12s %4d  %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f %7.4f%%\n",
+                          "%-16s %4d %4d  %-12s %4d  %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f %7.3f %7.4f%%\n",
                           r["dataset"].get<std::string>().c_str(), r["width"].get<int>(), r["layers"].get<int>(),
                           r["shading"].get<std::string>().c_str(), r["shading_samples"].get<int>(),
                           r["t_left_ms"]["median"].get<double>(), r["t_right_ms"]["median"].get<double>(),
                           r["t_stereo_ms"]["median"].get<double>(), r["t_stereo_ms"]["min"].get<double>(),
                           r["t_stereo_ms"]["max"].get<double>(), r["t_clear_ms"]["median"].get<double>(),
                           r["t_cast_layers_ms"]["median"].get<double>(), r["t_composite_ms"]["median"].get<double>(),
-                          r["speedup_v"].get<double>(), 100.0 * r["dssim_mean"].get<double>());
+                          r["speedup_v"].get<double>(), r["speedup_v_frames"]["median"].get<double>(),
+                          100.0 * r["dssim_mean"].get<double>());
             log << line;
         }
         log << "wrote " << po.out.string()

@@ -73,7 +73,8 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     vk::Extent3D eyeExtent{options.width, options.height, 1};
     auto eyeUsage = U::eStorage | U::eTransferSrc;
     left_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "left-eye");
-    right_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye");
+    right_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-layers");
+    reference_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
     if (options.layers > 0) {
         std::uint64_t bytes = stereo::eq::layerBytes(options.width, options.height, options.layers);
         auto heaps = ctx.physicalDevice().getMemoryProperties().memoryHeaps;
@@ -124,7 +125,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
         return set;
     };
     setLeft_ = castSet(left_, "cast-left");
-    setRight_ = castSet(right_, "cast-right");
+    setRight_ = castSet(reference_, "cast-right");
     if (layers_) {
         composite_ = std::make_unique<gpu::ComputePipeline>(ctx, "composite", compositeBindings,
                                                             sizeof(shader::CompositePush));
@@ -233,7 +234,7 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
 
 void Renderer::recordTwoPass(vk::CommandBuffer cmd) {
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
-                               gpu::imageBarrier(right_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
+                               gpu::imageBarrier(reference_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
     const auto& raycast = *castPipelines(shadingKey_).plain;
     cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycast.handle());
     const std::pair<const char*, vk::DescriptorSet> eyes[] = {{"left", setLeft_}, {"right", setRight_}};
@@ -315,7 +316,7 @@ ImageRGBA Renderer::read(gpu::Image& image) {
 }
 
 ImageRGBA Renderer::readLeft() { return read(left_); }
-ImageRGBA Renderer::readRight() { return read(right_); }
+ImageRGBA Renderer::readRight(Mode mode) { return read(mode == Mode::Layers ? right_ : reference_); }
 
 std::vector<ImageRGBA> Renderer::readLayers() {
     if (!layers_) return {};

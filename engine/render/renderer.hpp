@@ -56,8 +56,10 @@ public:
     void setTransferFunction(const TransferFunction& tf);
     FrameTimes render(Mode mode, const FrameSetup& frame);
 
-    ImageRGBA readLeft();
-    ImageRGBA readRight();
+    ImageRGBA readLeft(); // the left eye of the last frame (the same rays in both modes)
+    // The right eye of the last frame rendered in `mode`: two-pass and layers keep separate images,
+    // so a frame can render both and read both afterwards.
+    ImageRGBA readRight(Mode mode);
     std::vector<ImageRGBA> readLayers();       // one image per layer (layers mode)
     std::uint64_t layerMemoryBytes() const;    // the layer array's real allocation
     std::uint64_t spanMemoryBytes() const;     // the span records' allocation (spans mode)
@@ -72,7 +74,7 @@ private:
     const gpu::Context& ctx_;
     RendererOptions options_;
     vk::raii::Sampler sampler_{nullptr};
-    gpu::Image volume_, tf_, left_, right_;
+    gpu::Image volume_, tf_, left_, right_, reference_;
     std::optional<gpu::Image> layers_;
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;
     // Ray-cast pipelines per shading variant (model, random directions, steps), created on first use.
