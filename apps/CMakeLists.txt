@@ -1,2 +1,3 @@
 add_subdirectory(render)
 add_subdirectory(profile)
+add_subdirectory(preview)

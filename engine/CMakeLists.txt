@@ -12,6 +12,7 @@ add_library(sc_vk STATIC
   vk/resources.cpp
   vk/pipeline.cpp
   vk/timer.cpp
+  vk/swapchain.cpp
 )
 target_link_libraries(sc_vk PUBLIC sc_core sc_shaders Vulkan::Vulkan)
 add_library(stereocast::vk ALIAS sc_vk)
@@ -60,3 +61,9 @@ target_link_libraries(sc_render PUBLIC sc_vk sc_volume sc_stereo sc_metrics sc_i
 add_library(stereocast::render ALIAS sc_render)
 # Relative volume paths in benchmark configs also resolve against the source tree.
 target_compile_definitions(sc_render PRIVATE STEREOCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_library(sc_present STATIC
+  present/preview.cpp
+)
+target_link_libraries(sc_present PUBLIC sc_render PRIVATE glfw)
+add_library(stereocast::present ALIAS sc_present)

@@ -7,7 +7,7 @@ want=(cmake ninja-build g++ pkg-config
       libglm-dev libglfw3-dev libopenexr-dev nlohmann-json3-dev libstb-dev
       libcli11-dev zlib1g-dev)
 if [[ "${1:-build}" == test ]]; then
-  want+=(libgtest-dev)
+  want+=(libgtest-dev xvfb xauth)
 fi
 missing=()
 for p in "${want[@]}"; do

@@ -18,6 +18,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     double scale = volumeScale(volume, rig.radius());
     glm::dmat4 m(1.0);
     m = glm::translate(m, glm::dvec3(0.0, 0.0, rig.distance()));
+    m = glm::rotate(m, glm::radians(o.pitchDeg), glm::dvec3(1.0, 0.0, 0.0));
     m = glm::rotate(m, glm::radians(o.angleDeg), glm::dvec3(0.0, 1.0, 0.0));
     m = glm::scale(m, glm::dvec3(scale));
     m = glm::translate(m, -0.5 * extent);

@@ -10,6 +10,7 @@ namespace sc::render {
 
 struct FrameOptions {
     double angleDeg = 0.0;              // rotation of the volume about the y axis
+    double pitchDeg = 0.0;              // then about the x axis (the preview's vertical drag)
     glm::vec3 background{0.0f};         // composited behind the volume
     double stepFactor = 1.0;            // step = stepFactor * (half the smallest voxel extent)
     double terminationOpacity = 0.99;   // early ray termination threshold

@@ -192,7 +192,7 @@ void Renderer::setTransferFunction(const TransferFunction& tf) {
     gpu::uploadImage(ctx_, tf_, std::as_bytes(std::span(table)));
 }
 
-FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
+void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup) {
     const shader::FrameUniforms& frame = setup.uniforms;
     if (mode == Mode::Layers && !layers_) throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
     if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
@@ -203,20 +203,14 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     castPipelines(shadingKey_);
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
-    vk::CommandBuffer cmd = *cmds_[0];
-    cmd.reset();
-    cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
     timer_.reset(cmd);
     if (mode == Mode::TwoPass)
         recordTwoPass(cmd);
     else
         recordLayers(cmd, frame);
-    cmd.end();
-    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_));
-    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
-    ctx_.device().resetFences(*fence_);
+}
 
+FrameTimes Renderer::times(Mode mode) {
     FrameTimes out;
     out.sections = timer_.sections();
     std::map<std::string, double> t;
@@ -230,6 +224,19 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     if (mode == Mode::Layers && options_.countOverlap)
         std::memcpy(&out.overlappingWrites, overlap_.mapped(), sizeof(std::uint32_t));
     return out;
+}
+
+FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
+    vk::CommandBuffer cmd = *cmds_[0];
+    cmd.reset();
+    cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
+    record(cmd, mode, setup);
+    cmd.end();
+    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
+    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_));
+    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    ctx_.device().resetFences(*fence_);
+    return times(mode);
 }
 
 void Renderer::recordTwoPass(vk::CommandBuffer cmd) {

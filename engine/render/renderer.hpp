@@ -54,7 +54,15 @@ public:
     Renderer& operator=(const Renderer&) = delete;
 
     void setTransferFunction(const TransferFunction& tf);
+    // Records, submits and waits; returns the frame's GPU times.
     FrameTimes render(Mode mode, const FrameSetup& frame);
+    // For callers that submit themselves (the preview): writes the frame's uniforms and records the
+    // passes into `cmd`; the previous frame must have completed. After completion, times() reads the
+    // timestamps. The eye images stay in GENERAL layout.
+    void record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& frame);
+    FrameTimes times(Mode mode);
+    gpu::Image& leftImage() { return left_; }
+    gpu::Image& rightImage(Mode mode) { return mode == Mode::Layers ? right_ : reference_; }
 
     ImageRGBA readLeft(); // the left eye of the last frame (the same rays in both modes)
     // The right eye of the last frame rendered in `mode`: two-pass and layers keep separate images,

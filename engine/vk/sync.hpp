@@ -41,6 +41,21 @@ inline vk::ImageMemoryBarrier2 imageBarrier(Image& image, vk::ImageLayout newLay
     return b;
 }
 
+// For images the engine does not own (swapchain images): layouts are the caller's to track.
+inline vk::ImageMemoryBarrier2 rawImageBarrier(vk::Image image, vk::ImageLayout oldLayout, vk::ImageLayout newLayout,
+                                               Access src, Access dst) {
+    return {.srcStageMask = src.stage,
+            .srcAccessMask = src.access,
+            .dstStageMask = dst.stage,
+            .dstAccessMask = dst.access,
+            .oldLayout = oldLayout,
+            .newLayout = newLayout,
+            .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+            .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+            .image = image,
+            .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}};
+}
+
 inline vk::BufferMemoryBarrier2 bufferBarrier(const Buffer& buffer, Access src, Access dst) {
     return {.srcStageMask = src.stage,
             .srcAccessMask = src.access,

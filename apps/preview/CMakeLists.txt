@@ -1,0 +1,2 @@
+add_executable(stereocast-preview main.cpp)
+target_link_libraries(stereocast-preview PRIVATE sc_present CLI11::CLI11)

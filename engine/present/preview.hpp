@@ -1,0 +1,29 @@
+// The live side-by-side stereo view: a GLFW window with a Vulkan swapchain twice the per-eye width,
+// each frame rendered in the chosen mode and blitted into the swapchain image (no CPU round trip).
+#pragma once
+#include "render/job.hpp"
+#include <filesystem>
+
+namespace sc::present {
+
+struct PreviewOptions {
+    VolumeSource volume;
+    std::string tf;
+    std::string hmd = "vive";
+    render::Mode mode = render::Mode::Layers;
+    std::optional<std::uint32_t> layers; // nullopt: the estimate
+    render::ShadingOptions shading;
+    double scale = 1.0;                  // eye images at scale x the profile's size, upscaled by the blit
+    std::string present = "fifo";
+    std::uint32_t frames = 0;            // 0: until the window closes
+    std::filesystem::path screenshot;    // with frames: the last presented image as PNG
+    bool resizeTest = false;             // resize the window during the run (tests)
+    bool autoRotate = true;
+    std::string device;
+    bool validation = false;
+};
+
+// Returns the number of validation messages seen (0 when validation is off).
+std::uint32_t runPreview(const PreviewOptions& options);
+
+} // namespace sc::present

@@ -1,0 +1,81 @@
+// stereocast-preview under Xvfb: a few frames, a resize during the run, and the screenshot checked:
+// 2160x1200, both halves rendered, not identical, and the right eye's view shifted left (disparity).
+#include "io/image_io.hpp"
+#include <cstdio>
+#include <filesystem>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Shot {
+    int code = -1;
+    std::string output;
+};
+
+Shot runPreview(const std::string& args) {
+    // xvfb-run starts a private X server (-a: a free display number) for the command.
+    std::string cmd = "xvfb-run -a -s '-screen 0 2400x1400x24' " + std::string(STEREOCAST_BIN_DIR) +
+                      "/stereocast-preview " + args + " 2>&1";
+    Shot s;
+    FILE* p = popen(cmd.c_str(), "r");
+    char buf[4096];
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) s.output.append(buf, n);
+    int status = pclose(p);
+    s.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return s;
+}
+
+bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
+
+// Brightness-weighted centroid column of one half of the screenshot, in that half's coordinates.
+double centroid(const sc::ImageRGBA& img, std::uint32_t x0, std::uint32_t x1, double& mass) {
+    double sx = 0;
+    mass = 0;
+    for (std::uint32_t y = 0; y < img.height; ++y)
+        for (std::uint32_t x = x0; x < x1; ++x) {
+            const auto& p = img.at(x, y);
+            double w = p.r + p.g + p.b;
+            mass += w;
+            sx += w * (x - x0 + 0.5);
+        }
+    return mass > 0 ? sx / mass : -1;
+}
+
+TEST(Preview, ScreenshotUnderXvfb) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed (./test.sh installs it)";
+    fs::path shot = fs::temp_directory_path() / ("stereocast-preview-" + std::to_string(::getpid()) + ".png");
+    Shot s = runPreview("--frames 6 --scale 0.125 --no-rotate --resize-test --validation --screenshot " + shot.string());
+    ASSERT_EQ(s.code, 0) << s.output;
+    EXPECT_EQ(s.output.find("validation:"), std::string::npos) << s.output;
+    ASSERT_TRUE(fs::exists(shot)) << s.output;
+    sc::ImageRGBA img = sc::io::readPng(shot);
+    ASSERT_EQ(img.width, 2160u);
+    ASSERT_EQ(img.height, 1200u);
+    double massL = 0, massR = 0;
+    double xl = centroid(img, 0, 1080, massL), xr = centroid(img, 1080, 2160, massR);
+    EXPECT_GT(massL, 1000.0) << "left half empty";
+    EXPECT_GT(massR, 1000.0) << "right half empty";
+    double diff = 0;
+    for (std::uint32_t y = 0; y < img.height; ++y)
+        for (std::uint32_t x = 0; x < 1080; ++x) diff += std::abs(img.at(x, y).g - img.at(x + 1080, y).g);
+    EXPECT_GT(diff, 100.0) << "the halves are identical";
+    // The Vive's right eye sees the volume further left: principal-point shift plus e / z.
+    EXPECT_GT(xl - xr, 20.0) << "left centroid " << xl << ", right centroid " << xr;
+}
+
+TEST(Preview, TwoPassModeAndBadOptions) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    Shot s = runPreview("--frames 2 --scale 0.1 --mode two-pass --shading phong --validation");
+    EXPECT_EQ(s.code, 0) << s.output;
+    EXPECT_EQ(s.output.find("validation:"), std::string::npos) << s.output;
+    Shot bad = runPreview("--frames 1 --present sometimes");
+    EXPECT_EQ(bad.code, 2) << bad.output;
+    EXPECT_NE(bad.output.find("sometimes"), std::string::npos) << bad.output;
+    Shot noFrames = runPreview("--screenshot /tmp/x.png");
+    EXPECT_EQ(noFrames.code, 2) << noFrames.output;
+}
+
+} // namespace
