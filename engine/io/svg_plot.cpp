@@ -38,7 +38,7 @@ void writeSvgPlot(const std::filesystem::path& path, const Plot& plot) {
     double xs = niceStep(x1 - x0, 6), ys = niceStep(y1 - y0, 6);
     x0 = std::floor(x0 / xs) * xs, x1 = std::ceil(x1 / xs) * xs;
     y0 = std::floor(y0 / ys) * ys, y1 = std::ceil(y1 / ys) * ys;
-    const double W = 640, H = 420, L = 70, R = 190, T = 40, B = 55;
+    const double W = 700, H = 420, L = 70, R = 230, T = 40, B = 55;
     auto px = [&](double x) { return L + (x - x0) / (x1 - x0) * (W - L - R); };
     auto py = [&](double y) { return H - B - (y - y0) / (y1 - y0) * (H - T - B); };
     std::ostringstream o;

@@ -316,8 +316,9 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     io::Plot fig10{"V against shading samples (Fig. 10)", "additional samples per sample", "speed-up V", {}};
     std::map<std::string, io::PlotSeries> bySeries;
     for (const auto& r : runs) {
-        std::string key = r["dataset"].get<std::string>() + " " + std::to_string(r["width"].get<int>()) + "^2 L" +
-                          std::to_string(r["layers"].get<int>()) + " " + r["shading"].get<std::string>();
+        std::string key = r["dataset"].get<std::string>() + " " + std::to_string(r["width"].get<int>()) + " L" +
+                          std::to_string(r["layers"].get<int>()) +
+                          (r["shading"].get<std::string>() == "random" ? "" : " " + r["shading"].get<std::string>());
         bySeries[key].label = key;
         bySeries[key].points.push_back({r["shading_samples"].get<double>(), r["speedup_v"].get<double>()});
     }
