@@ -177,6 +177,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                 for (const auto& sh : c.shading) {
                     std::map<std::string, std::vector<double>> t;
                     std::vector<double> dssims;
+                    nlohmann::json perFrame = nlohmann::json::array();
                     for (std::uint32_t f = 0; f < c.frames; ++f) {
                         FrameOptions fo;
                         fo.angleDeg = 360.0 * f / c.frames;
@@ -209,6 +210,12 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                         t["stereo"].push_back(lay.stereoMs);
                         t["v"].push_back(speedup(lay.stereoMs, two.leftMs, two.rightMs));
                         dssims.push_back(ds);
+                        perFrame.push_back({{"frame", f}, {"angle_deg", fo.angleDeg}, {"t_left_ms", two.leftMs},
+                                            {"t_right_ms", two.rightMs}, {"t_clear_ms", lay.clearMs},
+                                            {"t_cast_layers_ms", lay.castMs}, {"t_composite_ms", lay.compositeMs},
+                                            {"t_stereo_ms", lay.stereoMs},
+                                            {"speedup_v", speedup(lay.stereoMs, two.leftMs, two.rightMs)},
+                                            {"dssim", ds}});
                         frames << d.name << "," << res << "," << L << "," << shadingModelName(sh.model) << ","
                                << extraSamples(sh) << "," << f << "," << fo.angleDeg << "," << two.leftMs << ","
                                << two.rightMs << "," << lay.clearMs << "," << lay.castMs << "," << lay.compositeMs
@@ -248,7 +255,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                                     {"speedup_v_frames", js(vFrames)},
                                     {"dssim_mean", dmean}, {"dssim_max", dmax},
                                     {"layer_memory_bytes", renderer.layerMemoryBytes()},
-                                    {"span_memory_bytes", renderer.spanMemoryBytes()}});
+                                    {"span_memory_bytes", renderer.spanMemoryBytes()}, {"per_frame", perFrame}});
                 }
             }
     }
@@ -288,7 +295,13 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     }
     if (!po.quiet) std::fprintf(stderr, "\n");
 
-    nlohmann::json summary = {{"config", c.name},       {"device", ctx.deviceName()}, {"driver", ctx.driverInfo()},
+    nlohmann::json config = {{"name", c.name}, {"hmd", c.hmd}, {"frames", c.frames}, {"warmup", c.warmup},
+                             {"repeat", c.repeat}, {"layer_init", layerInitName(c.layerInit)},
+                             {"resolutions", c.resolutions}, {"layers", c.layers}};
+    for (const auto& d : datasets) config["datasets"].push_back({{"name", d.name}, {"volume", d.source.spec}, {"tf", d.tf}});
+    for (const auto& sh : c.shading)
+        config["shading"].push_back({{"model", shadingModelName(sh.model)}, {"samples", sh.samples}, {"seed", sh.seed}});
+    nlohmann::json summary = {{"config", c.name}, {"configuration", config},       {"device", ctx.deviceName()}, {"driver", ctx.driverInfo()},
                               {"lp_num_threads", threads ? threads : ""}, {"hmd", c.hmd},
                               {"layer_init", layerInitName(c.layerInit)}, {"runs", runs}, {"overhead", overhead}};
     std::ofstream(po.out / "summary.json") << std::setw(2) << summary << "\n";
