@@ -5,11 +5,11 @@
 #include "shading.glsl"
 
 struct Ray {
-    vec3 origin;    // texture space, at t = 0 (the eye)
-    vec3 direction; // texture space per unit eye depth
-    float tBegin;   // first sample's depth (>= near plane h)
-    float tEnd;     // exit depth; tBegin > tEnd means the ray misses
-    float dt;       // depth increment per step
+    vec3 origin;         // texture space, at t = 0 (the eye)
+    vec3 direction;      // texture space per unit eye depth
+    int kBegin, kEnd;    // samples at depths t = k * dt for k in [kBegin, kEnd]; empty when the ray misses
+    float dt;            // depth increment per step
+    float alphaExponent; // opacity correction for this ray's step
 };
 
 // Eye-space direction of column i (may lie outside [0, width) for guard-band rays) and row j.
@@ -20,6 +20,10 @@ vec3 eyeDirection(int eye, int i, int j) {
     return vec3(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0);
 }
 
+// Samples lie on a grid of depths shared by the rays of an 8x8 tile (columns i & ~7 .. +7): the
+// depth step is the world step over the tile's longest direction (a corner's: |d| is convex), so no
+// ray of the tile steps further than the nominal step, and rays of a tile cross right-pixel
+// boundaries at the same sample indices (raycast.comp keeps the SIMD lanes of a tile in step).
 Ray setupRay(int eye, int i, int j) {
     vec3 d = eyeDirection(eye, i, j);
     mat4 eyeToTexture = frame.eyes[eye].eyeToTexture;
@@ -32,10 +36,19 @@ Ray setupRay(int eye, int i, int j) {
     vec3 t1 = (vec3(1.0) - r.origin) * inv;
     vec3 tmin = min(t0, t1);
     vec3 tmax = max(t0, t1);
-    float tEnter = max(max(tmin.x, tmin.y), tmin.z);
-    r.tEnd = min(min(tmax.x, tmax.y), tmax.z);
-    r.tBegin = max(tEnter, frame.march.x);
-    r.dt = frame.march.y / length(d);
+    float tEnter = max(max(max(tmin.x, tmin.y), tmin.z), frame.march.x);
+    float tExit = min(min(tmax.x, tmax.y), tmax.z);
+    int i0 = i & ~7, j0 = j & ~7;
+    float longest = max(max(length(eyeDirection(eye, i0, j0)), length(eyeDirection(eye, i0 + 7, j0))),
+                        max(length(eyeDirection(eye, i0, j0 + 7)), length(eyeDirection(eye, i0 + 7, j0 + 7))));
+    r.dt = frame.march.y / longest;
+    r.alphaExponent = frame.march.w * length(d) / longest;
+    r.kBegin = 1;
+    r.kEnd = 0;
+    if (tEnter <= tExit) {
+        r.kBegin = int(ceil(tEnter / r.dt));
+        r.kEnd = int(floor(tExit / r.dt));
+    }
     return r;
 }
 
@@ -43,7 +56,7 @@ Ray setupRay(int eye, int i, int j) {
 vec4 classify(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
     vec4 c = texture(tfTex, texture(volumeTex, p).r);
-    float a = 1.0 - pow(max(1.0 - c.a, 0.0), frame.march.w);
+    float a = 1.0 - pow(max(1.0 - c.a, 0.0), r.alphaExponent);
 #if SC_SHADING != SHADING_NONE
     // Transparent samples are not shaded: they contribute nothing either way.
     vec3 rgb = a > 0.0 ? shade(p, c.rgb) : c.rgb;

@@ -1,6 +1,10 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
+#if SC_REPROJECT
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_vote : require
+#endif
 // Front-to-back emission-absorption ray caster (paper §4). With SC_REPROJECT the left rays also
 // composite consecutive samples that fall into one right-eye pixel into a segment and store each
 // segment in layer (i mod L) at that right pixel (paper §3.1-3.2).
@@ -65,11 +69,13 @@ void storeSegment(int column, vec4 segment, int windowBegin) {
     }
 }
 
-// Depth at which column `c` ends: floor(i + 0.5 - shift(t)) reaches c + 1 where
-// shift(t) = i - 0.5 - c, i.e. t = k e / (i - 0.5 - c - k c); never when that is not positive.
-float columnEnd(int c) {
+// First sample index past column c: floor(i + 0.5 - shift(t)) reaches c + 1 where
+// shift(t) = i - 0.5 - c, i.e. at depth t = k e / (i - 0.5 - c - k c) (never when that is not
+// positive), so samples k < ceil(t / dt) belong to c. Capped at `limit`.
+int columnEndSample(int c, float dt, int limit) {
     float d = float(gI) - 0.5 - float(c) - frame.reproject.y;
-    return d > 0.0 ? frame.reproject.x / d : 3.0e38;
+    if (d <= 0.0) return limit;
+    return int(min(ceil(frame.reproject.x / d / dt), float(limit)));
 }
 #endif
 
@@ -77,7 +83,7 @@ void main() {
     int i = int(gl_GlobalInvocationID.x) + pc.firstColumn;
     int j = int(gl_GlobalInvocationID.y);
 #if SC_REPROJECT
-    if (i >= frame.window.w || j >= frame.size.y) return;
+    if (i < frame.window.z || i >= frame.window.w || j >= frame.size.y) return;
     gI = i;
     gRow = j;
     int windowBegin = i + frame.window.x;
@@ -88,43 +94,49 @@ void main() {
 
     Ray ray = setupRay(pc.eye, i, j);
     vec4 acc = vec4(0.0);
-    if (ray.tBegin <= ray.tEnd) {
 #if SC_REPROJECT
-        // One segment per right column: march to the depth where the column ends, then store. The
-        // store sits outside the sample loop, so neighbouring rays (which cross column boundaries at
-        // the same depths) store together instead of every sample paying for a divergent store.
-        int k = 0;
-        bool done = false;
-        float tAfterEnd = uintBitsToFloat(floatBitsToUint(ray.tEnd) + 1u); // tEnd > 0: the next float up
-        int column = windowBegin - 1;
-        while (!done) {
-            float t = ray.tBegin + float(k) * ray.dt;
+    // Segments, one per right column, marched in rounds that keep the subgroup's lanes in step: each
+    // round runs the sample indices [kFrom, kTo) with kFrom the earliest pending sample and kTo the
+    // earliest segment end among the lanes, so loop bounds are uniform, and the lanes whose segment
+    // ended store together after the round. With the tile's shared depth grid, neighbouring rays end
+    // their segments at the same index and a ray costs no more rounds than it has segments. Each
+    // lane still takes exactly its own samples in order, whatever the subgroup holds.
+    bool live = ray.kBegin <= ray.kEnd;
+    bool startSegment = true, terminated = false;
+    int k = ray.kBegin, kStop = 0, column = windowBegin - 1;
+    vec4 before = vec4(0.0);
+    while (subgroupAny(live)) {
+        if (live && startSegment) {
+            float t = float(k) * ray.dt;
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
             column = clamp(c, column + 1, windowLast);
-            float tColumnEnd = column == windowLast ? 3.0e38 : columnEnd(column);
+            kStop = column == windowLast ? ray.kEnd + 1 : columnEndSample(column, ray.dt, ray.kEnd + 1);
+            before = acc;
+            startSegment = false;
+        }
+        int kFrom = subgroupMin(live ? k : 0x7fffffff);
+        int kTo = subgroupMin(live ? kStop : 0x7fffffff);
+        for (int kk = kFrom; kk < kTo; ++kk) {
+            if (live && !terminated && kk >= k) {
+                blendUnder(acc, classify(ray, float(kk) * ray.dt));
+                k = kk + 1;
+                terminated = acc.a >= frame.march.z; // ERT ends the right segments too
+            }
+        }
+        if (live && (terminated || k >= kStop)) {
             // The segment is not accumulated on its own: with acc = before over segment,
             // segment = (acc - before) / (1 - before.a), and 1 - before.a >= 1 - ERT threshold.
-            vec4 before = acc;
-            // One compare per sample: t >= tStop covers both the column's end and the ray's exit
-            // (t > tEnd is t >= the next float above tEnd).
-            float tStop = min(tColumnEnd, tAfterEnd);
-            for (;; ++k) {
-                t = ray.tBegin + float(k) * ray.dt;
-                if (t >= tStop) { done = t > ray.tEnd; break; }
-                blendUnder(acc, classify(ray, t));
-                if (acc.a >= frame.march.z) { done = true; break; } // ERT ends the right segments too
-            }
             storeSegment(column, (acc - before) / (1.0 - before.a), windowBegin);
+            startSegment = true;
+            live = !terminated && k <= ray.kEnd;
         }
-#else
-        for (int k = 0;; ++k) {
-            float t = ray.tBegin + float(k) * ray.dt;
-            if (t > ray.tEnd) break;
-            blendUnder(acc, classify(ray, t));
-            if (acc.a >= frame.march.z) break; // early ray termination
-        }
-#endif
     }
+#else
+    for (int k = ray.kBegin; k <= ray.kEnd; ++k) {
+        blendUnder(acc, classify(ray, float(k) * ray.dt));
+        if (acc.a >= frame.march.z) break; // early ray termination
+    }
+#endif
 #if SC_REPROJECT
     if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0) fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, windowLast + 1);
     // Clamped to the image: the composite only asks about columns inside it.

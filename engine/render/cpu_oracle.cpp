@@ -85,9 +85,12 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Volume& v, const Transf
 glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Volume& v, const TransferFunction& tf) {
     const shader::FrameUniforms& f = setup.uniforms;
     const glm::vec4 tg = f.eyes[eye].tangents;
-    float u = (float(i) + 0.5f) / float(f.size.x);
-    float w = (float(j) + 0.5f) / float(f.size.y);
-    glm::vec3 d(tg.x + (tg.y - tg.x) * u, tg.z + (tg.w - tg.z) * w, 1.0f);
+    auto direction = [&](int x, int y) {
+        float u = (float(x) + 0.5f) / float(f.size.x);
+        float w = (float(y) + 0.5f) / float(f.size.y);
+        return glm::vec3(tg.x + (tg.y - tg.x) * u, tg.z + (tg.w - tg.z) * w, 1.0f);
+    };
+    glm::vec3 d = direction(i, j);
     const glm::mat4& m = f.eyes[eye].eyeToTexture;
     glm::vec3 origin = glm::vec3(m * glm::vec4(0, 0, 0, 1));
     glm::vec3 dir = glm::vec3(m * glm::vec4(d, 0));
@@ -98,16 +101,21 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Volume
         tEnter = std::max(tEnter, std::min(t0, t1));
         tExit = std::min(tExit, std::max(t0, t1));
     }
-    float tBegin = std::max(tEnter, f.march.x);
-    float dt = f.march.y / glm::length(d);
+    tEnter = std::max(tEnter, f.march.x);
+    // The depth grid of the ray's 8x8 tile: step over the tile's longest direction (its corners).
+    int i0 = i & ~7, j0 = j & ~7;
+    float longest = std::max(std::max(glm::length(direction(i0, j0)), glm::length(direction(i0 + 7, j0))),
+                             std::max(glm::length(direction(i0, j0 + 7)), glm::length(direction(i0 + 7, j0 + 7))));
+    float dt = f.march.y / longest;
+    float exponent = f.march.w * glm::length(d) / longest;
     glm::vec4 acc(0.0f);
-    if (tBegin <= tExit) {
-        for (int k = 0;; ++k) {
-            float t = tBegin + float(k) * dt;
-            if (t > tExit) break;
+    if (tEnter <= tExit) {
+        int kEnd = int(std::floor(tExit / dt));
+        for (int k = int(std::ceil(tEnter / dt)); k <= kEnd; ++k) {
+            float t = float(k) * dt;
             glm::vec3 p = origin + t * dir;
             glm::vec4 c = sampleTf(tf, sampleVolume(v, p));
-            float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), f.march.w);
+            float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), exponent);
             glm::vec3 rgb = a > 0.0f ? shade(setup.shading, v, tf, p, glm::vec3(c)) : glm::vec3(c);
             glm::vec4 s(rgb * a, a);
             acc += (1.0f - acc.a) * s;

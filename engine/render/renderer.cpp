@@ -49,6 +49,13 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     requireFormat(ctx, volumeFormat, F::eSampledImage | F::eSampledImageFilterLinear, "the volume texture");
     requireFormat(ctx, vk::Format::eR16G16B16A16Sfloat, F::eStorageImage | F::eSampledImageFilterLinear,
                   "storage images and the transfer function");
+    auto subgroups = ctx.physicalDevice()
+                         .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
+                         .get<vk::PhysicalDeviceSubgroupProperties>();
+    auto needOps = vk::SubgroupFeatureFlagBits::eArithmetic | vk::SubgroupFeatureFlagBits::eVote;
+    if ((subgroups.supportedOperations & needOps) != needOps ||
+        !(subgroups.supportedStages & vk::ShaderStageFlagBits::eCompute))
+        deviceLimitError(ctx.deviceName() + " lacks subgroup arithmetic and vote operations in compute shaders");
 
     sampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eLinear,
                                                  .minFilter = vk::Filter::eLinear,
@@ -287,12 +294,15 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
             case LayerInit::FullWrite: flags |= RAYCAST_FLAG_FULL_WRITE; break;
             case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
             }
-            shader::RaycastPush push{.eye = 0, .firstColumn = frame.window.z, .flags = flags, .pad = 0};
+            // Workgroups start on a multiple of 8 so that they coincide with the 8x8 tiles whose rays
+            // share a depth grid (ray.glsl); columns before window.z return at once.
+            int first = frame.window.z & ~7;
+            shader::RaycastPush push{.eye = 0, .firstColumn = first, .flags = flags, .pad = 0};
             const auto& raycastLayers = *castPipelines(shadingKey_).layers;
             cmd.bindPipeline(vk::PipelineBindPoint::eCompute, raycastLayers.handle());
             cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, raycastLayers.layout(), 0, setLayers_, {});
             cmd.pushConstants(raycastLayers.layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
-            cmd.dispatch(groups(frame.window.w - frame.window.z, RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
+            cmd.dispatch(groups(frame.window.w - first, RAYCAST_WG_X), groups(int(options_.height), RAYCAST_WG_Y), 1);
         }
         gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*layers_, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
                              {gpu::bufferBarrier(spans_, computeWrite, computeRead),
