@@ -12,6 +12,7 @@ set(STEREOCAST_CONFIG_FILES
 )
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/config_embedded.cpp)
 stereocast_embed_files(OUTPUT ${gen} FUNCTION configFiles FILES ${STEREOCAST_CONFIG_FILES})
-add_library(sc_config STATIC ${gen})
+add_library(sc_config STATIC ${gen} ${PROJECT_SOURCE_DIR}/engine/io/config.cpp)
 target_include_directories(sc_config PUBLIC ${PROJECT_SOURCE_DIR}/engine)
+target_link_libraries(sc_config PUBLIC nlohmann_json::nlohmann_json)
 add_library(stereocast::config ALIAS sc_config)

@@ -2,7 +2,7 @@
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 # One variant per shading model (SHADING_* in shading.h): raycast_sN and raycast_layers_sN.
-foreach(model RANGE 0 4)
+foreach(model RANGE 0 5)
   stereocast_add_shader(NAME raycast_s${model} SOURCE raycast.comp DEFINES SC_REPROJECT=0 SC_SHADING=${model}
                         DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
   stereocast_add_shader(NAME raycast_layers_s${model} SOURCE raycast.comp DEFINES SC_REPROJECT=1 SC_SHADING=${model}

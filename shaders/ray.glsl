@@ -57,12 +57,18 @@ vec4 classify(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
     vec4 c = texture(tfTex, texture(volumeTex, p).r);
     float a = 1.0 - pow(max(1.0 - c.a, 0.0), r.alphaExponent);
-#if SC_SHADING != SHADING_NONE
-    // Transparent samples are not shaded: they contribute nothing either way.
-    vec3 rgb = a > 0.0 ? shade(p, c.rgb) : c.rgb;
-    return vec4(rgb * a, a);
-#else
+#if SC_SHADING == SHADING_NONE
     return vec4(c.rgb * a, a);
+#else
+    // Transparent samples are not shaded: they contribute nothing either way. One unoccluded light
+    // is a single multiply, cheaper than the branch.
+#if SC_SHADING == SHADING_RANDOM_UNOCCLUDED
+    bool shaded = true;
+#else
+    bool shaded = a > 0.0;
+#endif
+    vec3 rgb = shaded ? shade(p, c.rgb) : c.rgb;
+    return vec4(rgb * a, a);
 #endif
 }
 

@@ -59,6 +59,8 @@ vec3 shade(vec3 p, vec3 rgb) {
         }
         return rgb * light / float(directions);
     }
+#elif SC_SHADING == SHADING_RANDOM_UNOCCLUDED
+    return rgb * shading.colors[0].rgb;
 #else
     return rgb;
 #endif

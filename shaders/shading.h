@@ -11,6 +11,9 @@
 #define SHADING_SHADOW 2 // 24 samples towards a parallel light
 #define SHADING_AO 3     // 14 samples on a sphere around the sample
 #define SHADING_RANDOM 4 // N random directions x up to 4 steps, light colour = |direction|
+// Pipeline variant only (the uniform block says SHADING_RANDOM): random directions with 0 steps, one
+// unoccluded light; compiled without the probe loops, which cost llvmpipe 20% even when skipped.
+#define SHADING_RANDOM_UNOCCLUDED 5
 
 #define SHADING_MAX_DIRECTIONS 16
 #define SHADING_SHADOW_SAMPLES 24

@@ -1,6 +1,8 @@
 #include "support.hpp"
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <sys/wait.h>
 
 namespace sc::test {
 
@@ -40,6 +42,17 @@ double alphaCentroidX(const ImageRGBA& image) {
             sx += w * (double(x) + 0.5);
         }
     return sw > 0 ? sx / sw : -1.0;
+}
+
+CommandResult runCommand(const std::string& command) {
+    CommandResult r;
+    FILE* p = popen((command + " 2>&1").c_str(), "r");
+    if (!p) return r;
+    char buf[4096];
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
+    int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
 }
 
 std::string sharedDataDir() {

@@ -33,6 +33,13 @@ ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold
 // Alpha-weighted centroid column of an image (the object's horizontal position), in pixels.
 double alphaCentroidX(const ImageRGBA& image);
 
+// Runs a shell command, capturing stdout and stderr together.
+struct CommandResult {
+    int code = -1; // exit status, -1 when the command did not exit normally
+    std::string output;
+};
+CommandResult runCommand(const std::string& command);
+
 // Path of ../shared/data when it exists (tests that need it skip otherwise).
 std::string sharedDataDir();
 

@@ -1,31 +1,19 @@
 // stereocast-render as a user runs it: the default job's files, and bad input ending with a clear
 // message and exit code 2.
-#include <cstdio>
+#include "support.hpp"
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ProcessResult {
-    int code = -1;
-    std::string output;
-};
+using sc::test::CommandResult;
 
-ProcessResult run(const std::string& args) {
-    std::string cmd = std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + args + " 2>&1";
-    ProcessResult r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
-    int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+CommandResult run(const std::string& args) {
+    return sc::test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + args);
 }
 
 fs::path temp(const std::string& name) {
@@ -35,7 +23,7 @@ fs::path temp(const std::string& name) {
 }
 
 void expectBadInput(const std::string& args, std::initializer_list<std::string> needles) {
-    ProcessResult r = run(args);
+    CommandResult r = run(args);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
     for (const auto& n : needles) EXPECT_NE(r.output.find(n), std::string::npos) << args << "\n" << r.output;
     EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
@@ -43,7 +31,7 @@ void expectBadInput(const std::string& args, std::initializer_list<std::string> 
 
 TEST(Cli, SmallJobWritesImagesAndSummary) {
     fs::path out = temp("job");
-    ProcessResult r = run("--width 64 --height 64 --validation --reference --out " + out.string());
+    CommandResult r = run("--width 64 --height 64 --validation --reference --out " + out.string());
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_EQ(r.output.find("validation:"), std::string::npos) << r.output;
     for (const char* f : {"left.png", "right.png", "sbs.png", "dssim.png", "right_reference.png", "left.exr",
@@ -62,14 +50,14 @@ TEST(Cli, SmallJobWritesImagesAndSummary) {
 }
 
 TEST(Cli, ExplainPrintsTheEstimate) {
-    ProcessResult r = run("--hmd paper --explain --width 64 --height 64 --out " + temp("explain").string());
+    CommandResult r = run("--hmd paper --explain --width 64 --height 64 --out " + temp("explain").string());
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_NE(r.output.find("near plane h"), std::string::npos);
     EXPECT_NE(r.output.find("d^p"), std::string::npos);
 }
 
 TEST(Cli, HelpDocumentsTheInterface) {
-    ProcessResult r = run("--help");
+    CommandResult r = run("--help");
     EXPECT_EQ(r.code, 0);
     for (const char* opt : {"--dims", "--type", "--tf", "--hmd", "--width", "--height", "--mode", "--layers", "--angle",
                             "--reference", "--frames", "--out", "--dump-layers", "--explain"})

@@ -1,31 +1,20 @@
 // stereocast-preview under Xvfb: a few frames, a resize during the run, and the screenshot checked:
 // 2160x1200, both halves rendered, not identical, and the right eye's view shifted left (disparity).
 #include "io/image_io.hpp"
-#include <cstdio>
+#include "support.hpp"
 #include <filesystem>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Shot {
-    int code = -1;
-    std::string output;
-};
+using Shot = sc::test::CommandResult;
 
 Shot runPreview(const std::string& args) {
     // xvfb-run starts a private X server (-a: a free display number) for the command.
-    std::string cmd = "xvfb-run -a -s '-screen 0 2400x1400x24' " + std::string(STEREOCAST_BIN_DIR) +
-                      "/stereocast-preview " + args + " 2>&1";
-    Shot s;
-    FILE* p = popen(cmd.c_str(), "r");
-    char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) s.output.append(buf, n);
-    int status = pclose(p);
-    s.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return s;
+    return sc::test::runCommand("xvfb-run -a -s '-screen 0 2400x1400x24' " + std::string(STEREOCAST_BIN_DIR) +
+                                "/stereocast-preview " + args);
 }
 
 bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }

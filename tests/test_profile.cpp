@@ -2,24 +2,20 @@
 // math (Fig. 6) is the paper's.
 #include "core/error.hpp"
 #include "render/profiler.hpp"
-#include <cstdio>
+#include "support.hpp"
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 namespace {
 
 namespace fs = std::filesystem;
 
 int runProfile(const std::string& args, std::string& output) {
-    std::string cmd = std::string(STEREOCAST_BIN_DIR) + "/stereocast-profile " + args + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) output.append(buf, n);
-    int status = pclose(p);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    auto r = sc::test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-profile " + args);
+    output = r.output;
+    return r.code;
 }
 
 fs::path temp(const std::string& name) {

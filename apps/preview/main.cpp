@@ -1,59 +1,42 @@
 // stereocast-preview: the stereo pair live in a window, side by side as an HMD shows it.
 // Thin: options -> sc::present::runPreview.
-#include "core/error.hpp"
+#include "common/run_app.hpp"
 #include "present/preview.hpp"
-#include <CLI/CLI.hpp>
-#include <iostream>
 
 int main(int argc, char** argv) {
     using namespace sc;
     present::PreviewOptions o;
-    CLI::App app{"stereocast-preview: live side-by-side stereo (window = 2 x per-eye width, 2160x1200 for the Vive).\n"
+    CLI::App cli{"stereocast-preview: live side-by-side stereo (window = 2 x per-eye width, 2160x1200 for the Vive).\n"
                  "Mouse: drag to orbit, wheel to zoom. Keys: Space auto-rotate, M mode (layers/two-pass), S shading,\n"
                  "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, Esc/Q quit.\n"
                  "The title shows per-pass GPU times, V, L, h and the device."};
     std::string volume = "phantom", mode = "layers", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
-    app.add_option("--volume", volume, "Built-in volume or raw file (as stereocast-render)")->capture_default_str();
-    app.add_option("--dims", dims, "Raw volume dimensions XxYxZ");
-    app.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32");
-    app.add_option("--tf", o.tf, "Transfer function preset or JSON file");
-    app.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
-    app.add_option("--mode", mode, "layers or two-pass")->capture_default_str();
-    app.add_option("--layers", layers, "Layer count L, or auto (the estimate)")->capture_default_str();
-    app.add_option("--shading", shading, "none, phong, shadow, ao, random")->capture_default_str();
-    app.add_option("--shading-samples", o.shading.samples, "random: extra samples per sample")->capture_default_str();
-    app.add_option("--scale", o.scale, "Render the eyes at this fraction of the panel size and upscale (lavapipe: 0.25)")
+    cli.add_option("--volume", volume, "Built-in volume or raw file (as stereocast-render)")->capture_default_str();
+    cli.add_option("--dims", dims, "Raw volume dimensions XxYxZ");
+    cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32");
+    cli.add_option("--tf", o.tf, "Transfer function preset or JSON file");
+    cli.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
+    cli.add_option("--mode", mode, "layers or two-pass")->capture_default_str();
+    cli.add_option("--layers", layers, "Layer count L, or auto (the estimate)")->capture_default_str();
+    cli.add_option("--shading", shading, "none, phong, shadow, ao, random")->capture_default_str();
+    cli.add_option("--shading-samples", o.shading.samples, "random: extra samples per sample")->capture_default_str();
+    cli.add_option("--scale", o.scale, "Render the eyes at this fraction of the panel size and upscale (lavapipe: 0.25)")
         ->capture_default_str();
-    app.add_option("--present", o.present, "Present mode: fifo, mailbox, immediate")->capture_default_str();
-    app.add_option("--frames", o.frames, "Render this many frames, then exit (0: until closed)")->capture_default_str();
-    app.add_option("--screenshot", o.screenshot, "With --frames: save the last presented image as PNG");
-    app.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
-    app.add_flag("!--no-rotate", o.autoRotate, "Start with auto-rotation off");
-    app.add_option("--device", o.device, "Vulkan device: substring of its name");
-    app.add_flag("--validation", o.validation, "Enable the Khronos validation layer");
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::ParseError& e) {
-        int code = app.exit(e);
-        return code == 0 ? 0 : 2;
-    }
-    try {
+    cli.add_option("--present", o.present, "Present mode: fifo, mailbox, immediate")->capture_default_str();
+    cli.add_option("--frames", o.frames, "Render this many frames, then exit (0: until closed)")->capture_default_str();
+    cli.add_option("--screenshot", o.screenshot, "With --frames: save the last presented image as PNG");
+    cli.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
+    cli.add_flag("!--no-rotate", o.autoRotate, "Start with auto-rotation off");
+    cli.add_option("--device", o.device, "Vulkan device: substring of its name");
+    cli.add_flag("--validation", o.validation, "Enable the Khronos validation layer");
+    return app::run("stereocast-preview", cli, argc, argv, [&] {
         o.volume.spec = volume;
         o.volume.dims = dims;
         o.volume.type = type;
         o.mode = render::parseMode(mode);
         o.shading.model = render::parseShadingModel(shading);
-        if (layers != "auto") {
-            try {
-                std::size_t used = 0;
-                long v = std::stol(layers, &used);
-                if (used != layers.size() || v < 2 || v > 2048) throw std::invalid_argument("range");
-                o.layers = std::uint32_t(v);
-            } catch (const std::logic_error&) {
-                inputError("--layers '" + layers + "' is not 'auto' or a number in 2..2048");
-            }
-        }
+        o.layers = app::parseLayers(layers);
         if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");
         std::uint32_t messages = present::runPreview(o);
         if (o.validation && messages > 0) {
@@ -61,11 +44,5 @@ int main(int argc, char** argv) {
             return 1;
         }
         return 0;
-    } catch (const Error& e) {
-        std::cerr << "stereocast-preview: error: " << e.what() << "\n";
-        return e.exitCode();
-    } catch (const std::exception& e) {
-        std::cerr << "stereocast-preview: internal error: " << e.what() << "\n";
-        return 1;
-    }
+    });
 }

@@ -1,5 +1,5 @@
 #include "render/profiler.hpp"
-#include "io/embedded.hpp"
+#include "io/config.hpp"
 #include "io/svg_plot.hpp"
 #include "metrics/dssim.hpp"
 #include <algorithm>
@@ -68,26 +68,31 @@ void progress(bool quiet, std::size_t done, std::size_t total, const std::string
     std::fflush(stderr);
 }
 
+// A rig for res^2 and L layers (h from eq. 9) and a renderer sized for it.
+struct Bench {
+    stereo::StereoRig rig;
+    std::unique_ptr<Renderer> renderer;
+};
+Bench makeBench(const gpu::Context& ctx, const stereo::HmdProfile& profile, const Volume& volume,
+                const TransferFunction& tf, std::uint32_t res, std::uint32_t L, LayerInit init) {
+    stereo::RigOptions ro;
+    ro.width = ro.height = res;
+    ro.layers = L;
+    stereo::StereoRig rig(profile, ro);
+    auto bound = rig.boundingWindow();
+    auto renderer = std::make_unique<Renderer>(
+        ctx, volume, tf,
+        RendererOptions{.width = res, .height = res, .layers = L,
+                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = init});
+    return {std::move(rig), std::move(renderer)};
+}
+
 } // namespace
 
 BenchConfig loadBenchConfig(const std::string& nameOrPath) {
-    std::string text, src = nameOrPath;
-    if (const auto* f = embedded::findConfig("bench/" + nameOrPath + ".json")) {
-        text = f->text;
-    } else {
-        std::ifstream in(nameOrPath);
-        if (!in) inputError(nameOrPath + ": neither a benchmark config file nor a preset (quick, paper)");
-        std::stringstream ss;
-        ss << in.rdbuf();
-        text = ss.str();
-    }
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        inputError(src + ": not valid JSON (" + e.what() + ")");
-    }
-    if (!j.is_object()) inputError(src + ": a benchmark config must be a JSON object");
+    const std::string& src = nameOrPath;
+    nlohmann::json j = config::parseObject(config::loadText("bench", nameOrPath, "benchmark config"), src,
+                                           "benchmark config");
     BenchConfig c;
     c.name = j.value("name", src);
     c.hmd = j.value("hmd", "paper");
@@ -165,15 +170,8 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
         TransferFunction tf = TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf);
         for (std::uint32_t res : c.resolutions)
             for (std::uint32_t L : c.layers) {
-                stereo::RigOptions ro;
-                ro.width = ro.height = res;
-                ro.layers = L;
-                stereo::StereoRig rig(profile, ro);
-                auto bound = rig.boundingWindow();
-                Renderer renderer(ctx, volume, tf,
-                                  {.width = res, .height = res, .layers = L,
-                                   .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
-                                   .layerInit = c.layerInit});
+                auto [rig, rendererPtr] = makeBench(ctx, profile, volume, tf, res, L, c.layerInit);
+                Renderer& renderer = *rendererPtr;
                 for (const auto& sh : c.shading) {
                     std::map<std::string, std::vector<double>> t;
                     std::vector<double> dssims;
@@ -268,15 +266,8 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                                                                                   : datasets.front().tf);
         for (std::uint32_t res : c.overheadResolutions)
             for (std::uint32_t L : c.overheadLayers) {
-                stereo::RigOptions ro;
-                ro.width = ro.height = res;
-                ro.layers = L;
-                stereo::StereoRig rig(profile, ro);
-                auto bound = rig.boundingWindow();
-                Renderer renderer(ctx, volume, tf,
-                                  {.width = res, .height = res, .layers = L,
-                                   .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
-                                   .layerInit = LayerInit::Clear});
+                auto [rig, rendererPtr] = makeBench(ctx, profile, volume, tf, res, L, LayerInit::Clear);
+                Renderer& renderer = *rendererPtr;
                 std::vector<double> clear, composite;
                 for (std::uint32_t f = 0; f < c.overheadFrames; ++f) {
                     FrameOptions fo;

@@ -206,7 +206,10 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
     const auto& m = setup.shading.model;
-    shadingKey_ = m.x == SHADING_RANDOM ? ShadingKey{m.x, m.y, m.z} : ShadingKey{m.x, 1, 0};
+    if (m.x == SHADING_RANDOM)
+        shadingKey_ = m.z == 0 ? ShadingKey{SHADING_RANDOM_UNOCCLUDED, 1, 0} : ShadingKey{m.x, m.y, m.z};
+    else
+        shadingKey_ = ShadingKey{m.x, 1, 0};
     castPipelines(shadingKey_);
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));

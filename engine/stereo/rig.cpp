@@ -1,8 +1,7 @@
 #include "stereo/rig.hpp"
 #include "core/error.hpp"
-#include "io/embedded.hpp"
+#include "io/config.hpp"
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -62,23 +61,10 @@ Tangents anglesFromJson(const nlohmann::json& j, const std::string& source, cons
 
 } // namespace
 
-std::vector<std::string> hmdProfileNames() {
-    std::vector<std::string> names;
-    for (const auto& f : embedded::configFiles()) {
-        std::string p = f.path;
-        if (p.rfind("hmd/", 0) == 0) names.push_back(p.substr(4, p.size() - 4 - 5));
-    }
-    return names;
-}
+std::vector<std::string> hmdProfileNames() { return config::presetNames("hmd"); }
 
 HmdProfile hmdProfileFromJson(const std::string& text, const std::string& source) {
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        inputError(source + ": not valid JSON (" + e.what() + ")");
-    }
-    if (!j.is_object()) inputError(source + ": an HMD profile must be a JSON object");
+    nlohmann::json j = config::parseObject(text, source, "HMD profile");
     HmdProfile p;
     p.name = j.value("name", source);
     p.description = j.value("description", "");
@@ -122,16 +108,7 @@ HmdProfile hmdProfileFromJson(const std::string& text, const std::string& source
 }
 
 HmdProfile loadHmdProfile(const std::string& nameOrPath) {
-    if (const auto* f = embedded::findConfig("hmd/" + nameOrPath + ".json")) return hmdProfileFromJson(f->text, nameOrPath);
-    std::ifstream in(nameOrPath);
-    if (!in) {
-        std::string names;
-        for (const auto& n : hmdProfileNames()) names += (names.empty() ? "" : ", ") + n;
-        inputError(nameOrPath + ": neither an HMD profile file nor a built-in profile (built-ins: " + names + ")");
-    }
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return hmdProfileFromJson(ss.str(), nameOrPath);
+    return hmdProfileFromJson(config::loadText("hmd", nameOrPath, "HMD profile"), nameOrPath);
 }
 
 static double kOf(const HmdProfile& p) { return double(p.width) / (p.eyes[0].right - p.eyes[0].left); }

@@ -25,25 +25,9 @@ inline vk::ImageSubresourceRange wholeImage(const Image& image) {
     return {vk::ImageAspectFlagBits::eColor, 0, 1, 0, image.desc().layers};
 }
 
-// Transition `image` to `newLayout`, ordering `src` before `dst`; updates image.layout.
-inline vk::ImageMemoryBarrier2 imageBarrier(Image& image, vk::ImageLayout newLayout, Access src, Access dst) {
-    vk::ImageMemoryBarrier2 b{.srcStageMask = src.stage,
-                              .srcAccessMask = src.access,
-                              .dstStageMask = dst.stage,
-                              .dstAccessMask = dst.access,
-                              .oldLayout = image.layout,
-                              .newLayout = newLayout,
-                              .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
-                              .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
-                              .image = image.handle(),
-                              .subresourceRange = wholeImage(image)};
-    image.layout = newLayout;
-    return b;
-}
-
 // For images the engine does not own (swapchain images): layouts are the caller's to track.
 inline vk::ImageMemoryBarrier2 rawImageBarrier(vk::Image image, vk::ImageLayout oldLayout, vk::ImageLayout newLayout,
-                                               Access src, Access dst) {
+                                               Access src, Access dst, std::uint32_t layers = 1) {
     return {.srcStageMask = src.stage,
             .srcAccessMask = src.access,
             .dstStageMask = dst.stage,
@@ -53,7 +37,14 @@ inline vk::ImageMemoryBarrier2 rawImageBarrier(vk::Image image, vk::ImageLayout 
             .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
             .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
             .image = image,
-            .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}};
+            .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0, layers}};
+}
+
+// Transition `image` to `newLayout`, ordering `src` before `dst`; updates image.layout.
+inline vk::ImageMemoryBarrier2 imageBarrier(Image& image, vk::ImageLayout newLayout, Access src, Access dst) {
+    auto b = rawImageBarrier(image.handle(), image.layout, newLayout, src, dst, image.desc().layers);
+    image.layout = newLayout;
+    return b;
 }
 
 inline vk::BufferMemoryBarrier2 bufferBarrier(const Buffer& buffer, Access src, Access dst) {

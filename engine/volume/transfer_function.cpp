@@ -1,11 +1,9 @@
 #include "volume/transfer_function.hpp"
 #include "core/error.hpp"
-#include "io/embedded.hpp"
+#include "io/config.hpp"
 #include <cmath>
-#include <fstream>
 #include <glm/gtc/packing.hpp>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 namespace sc {
 namespace {
@@ -19,39 +17,14 @@ float number(const nlohmann::json& j, const std::string& source, const std::stri
 
 } // namespace
 
-std::vector<std::string> TransferFunction::presetNames() {
-    std::vector<std::string> names;
-    for (const auto& f : embedded::configFiles()) {
-        std::string p = f.path;
-        if (p.rfind("tf/", 0) == 0 && p.size() > 8) names.push_back(p.substr(3, p.size() - 3 - 5));
-    }
-    return names;
-}
+std::vector<std::string> TransferFunction::presetNames() { return config::presetNames("tf"); }
 
 TransferFunction TransferFunction::load(const std::string& presetOrPath) {
-    if (const auto* f = embedded::findConfig("tf/" + presetOrPath + ".json")) return fromJson(f->text, presetOrPath);
-    std::filesystem::path path(presetOrPath);
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) {
-        std::string names;
-        for (const auto& n : presetNames()) names += (names.empty() ? "" : ", ") + n;
-        inputError(presetOrPath + ": neither a transfer-function file nor a preset (presets: " + names + ")");
-    }
-    std::ifstream in(path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    if (!in.good() && !in.eof()) inputError(presetOrPath + ": cannot read");
-    return fromJson(ss.str(), presetOrPath);
+    return fromJson(config::loadText("tf", presetOrPath, "transfer-function"), presetOrPath);
 }
 
 TransferFunction TransferFunction::fromJson(const std::string& text, const std::string& source) {
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        inputError(source + ": not valid JSON (" + e.what() + ")");
-    }
-    if (!j.is_object()) inputError(source + ": a transfer function must be a JSON object");
+    nlohmann::json j = config::parseObject(text, source, "transfer function");
     if (!j.contains("points") || !j["points"].is_array())
         inputError(source + ": missing \"points\" (an array of {value, color, alpha})");
     TransferFunction tf;

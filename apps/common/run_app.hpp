@@ -1,0 +1,41 @@
+// What every stereocast app's main() does around its body: CLI11 parse errors exit with 2 (--help
+// with 0), sc::Error with its exit code (2 for bad input and device limits), anything else with 1.
+#pragma once
+#include "core/error.hpp"
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <optional>
+#include <string>
+
+namespace sc::app {
+
+template <class Body> int run(const char* name, CLI::App& cli, int argc, char** argv, Body&& body) {
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return cli.exit(e) == 0 ? 0 : 2;
+    }
+    try {
+        return body();
+    } catch (const Error& e) {
+        std::cerr << name << ": error: " << e.what() << "\n";
+        return e.exitCode();
+    } catch (const std::exception& e) {
+        std::cerr << name << ": internal error: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+// "--layers N|auto": nothing for auto, else N in 2..2048.
+inline std::optional<std::uint32_t> parseLayers(const std::string& text) {
+    if (text.empty() || text == "auto") return std::nullopt;
+    try {
+        std::size_t used = 0;
+        long v = std::stol(text, &used);
+        if (used == text.size() && v >= 2 && v <= 2048) return std::uint32_t(v);
+    } catch (const std::logic_error&) {
+    }
+    inputError("--layers '" + text + "' is not 'auto' or a number in 2..2048");
+}
+
+} // namespace sc::app
