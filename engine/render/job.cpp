@@ -111,6 +111,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
             io::writePng(o.out / name, io::sideBySide(left, right));
         }
         if (f == 0) {
+            if (layers && o.dumpLayers && o.writeImages) io::writeMultiPartExr(o.out / "layers.exr", renderer.readLayers());
             firstLeft = std::move(left);
             firstRight = std::move(right);
             firstReference = std::move(reference);
@@ -134,7 +135,6 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         }
         if (layers) {
             io::writePng(o.out / "dssim.png", metrics::dssimHeatmap(firstDssim));
-            if (o.dumpLayers) io::writeMultiPartExr(o.out / "layers.exr", renderer.readLayers());
         }
     }
 
