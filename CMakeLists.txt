@@ -21,6 +21,15 @@ find_package(OpenEXR CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(glfw3 CONFIG REQUIRED)
+# Debian 12's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which the packages install under
+# the multiarch directory: find niftilib's libraries directly.
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_package(GDCM CONFIG REQUIRED)
+# Teem (NRRD) ships no usable CMake package in Debian: its library and headers directly.
+find_library(TEEM_LIBRARY teem REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 

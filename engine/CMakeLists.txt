@@ -30,9 +30,14 @@ add_library(sc_volume STATIC
   volume/procedural.cpp
   volume/raw.cpp
   volume/load.cpp
+  volume/formats.cpp
+  volume/formats_libs.cpp
   volume/transfer_function.cpp
 )
-target_link_libraries(sc_volume PUBLIC sc_core sc_config PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)
+target_link_libraries(sc_volume PUBLIC sc_core sc_config
+                      PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB ${TEEM_LIBRARY} ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY}
+                      gdcmMSFF)
+target_include_directories(sc_volume PRIVATE ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
 add_library(stereocast::volume ALIAS sc_volume)
 
 add_library(sc_stereo STATIC

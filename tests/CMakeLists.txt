@@ -27,3 +27,5 @@ target_link_libraries(test_preview PRIVATE sc_test_support GTest::gtest_main)
 # One X server at a time: xvfb-run -a can race for a display number.
 gtest_discover_tests(test_preview DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK xvfb ENVIRONMENT "LP_NUM_THREADS=2")
 add_dependencies(test_preview stereocast-preview)
+stereocast_test(test_formats test_formats.cpp)
+add_dependencies(test_formats stereocast-render)

@@ -1,5 +1,6 @@
 #include "volume/load.hpp"
 #include "core/error.hpp"
+#include "volume/formats.hpp"
 
 namespace sc {
 
@@ -12,13 +13,23 @@ Volume loadVolume(const VolumeSource& s) {
         for (const auto& n : builtinVolumeNames()) names += (names.empty() ? "" : ", ") + n;
         inputError(s.spec + ": no such file, and not a built-in volume (" + names + ")");
     }
+    switch (detectVolumeFormat(path)) {
+    case VolumeFormat::Nrrd: return loadNrrd(path);
+    case VolumeFormat::Nifti: return loadNifti(path);
+    case VolumeFormat::Dicom: return loadDicom(path, s.progress);
+    case VolumeFormat::MetaImage: return loadMetaImage(path);
+    case VolumeFormat::Vtk: return loadVtk(path);
+    case VolumeFormat::Slc: return loadSlc(path);
+    case VolumeFormat::Raw: break;
+    }
     RawDesc desc;
     bool named = rawDescFromName(path, desc);
     if (s.dims) desc.dims = parseDims(*s.dims, s.spec);
     if (s.type) desc.type = parseVoxelType(*s.type);
     if (s.spacing) desc.spacing = *s.spacing;
     if (!s.dims && !named)
-        inputError(s.spec + ": raw volume without dimensions: pass --dims XxYxZ and --type u8|u16|i16|f32");
+        inputError(s.spec + ": not a known format (NRRD, NIfTI, DICOM, MetaImage, VTK, SLC) and a raw volume without "
+                            "dimensions: pass --dims XxYxZ and --type u8|u16|i16|f32");
     return loadRaw(path, desc);
 }
 

@@ -1,0 +1,296 @@
+// NRRD through Teem's nrrd, NIfTI through niftilib, DICOM through GDCM. Headers are read and their
+// sizes checked before any voxel is allocated; the libraries' own messages end up in ours.
+#include "core/error.hpp"
+#include "volume/formats.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <fstream>
+#include <iostream>
+#include <set>
+
+#include <teem/nrrd.h>
+#include <nifti2_io.h>
+#include <gdcmDirectory.h>
+#include <gdcmIPPSorter.h>
+#include <gdcmImageReader.h>
+#include <gdcmScanner.h>
+#include <gdcmTrace.h>
+#include <sstream>
+
+namespace sc {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string biffMessage() {
+    char* err = biffGetDone(NRRD);
+    std::string msg = err ? err : "unknown error";
+    free(err);
+    for (auto& c : msg)
+        if (c == '\n') c = ' ';
+    while (!msg.empty() && msg.back() == ' ') msg.pop_back();
+    return msg;
+}
+
+struct NrrdDeleter {
+    void operator()(Nrrd* n) const { nrrdNuke(n); }
+};
+struct NrrdIoDeleter {
+    void operator()(NrrdIoState* n) const { nrrdIoStateNix(n); }
+};
+
+ScalarType nrrdScalar(int type, const std::string& what) {
+    switch (type) {
+    case nrrdTypeChar: return ScalarType::I8;
+    case nrrdTypeUChar: return ScalarType::U8;
+    case nrrdTypeShort: return ScalarType::I16;
+    case nrrdTypeUShort: return ScalarType::U16;
+    case nrrdTypeInt: return ScalarType::I32;
+    case nrrdTypeUInt: return ScalarType::U32;
+    case nrrdTypeFloat: return ScalarType::F32;
+    case nrrdTypeDouble: return ScalarType::F64;
+    default: inputError(what + ": unsupported NRRD type " + std::string(airEnumStr(nrrdType, type)));
+    }
+}
+
+
+// Teem reads an explicit "nan" spacing as unset: look for it in the header text.
+void rejectNanSpacing(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    for (int n = 0; n < 256 && std::getline(in, line) && !line.empty(); ++n) {
+        std::string lower = line;
+        std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        if ((lower.rfind("spacings:", 0) == 0 || lower.rfind("space directions:", 0) == 0) &&
+            lower.find("nan") != std::string::npos && lower.find("none") == std::string::npos)
+            inputError(path.string() + ": NaN voxel spacing (" + line + ")");
+    }
+}
+
+} // namespace
+
+Volume loadNrrd(const fs::path& path) {
+    const std::string what = path.string();
+    rejectNanSpacing(path);
+    std::unique_ptr<Nrrd, NrrdDeleter> nrrd(nrrdNew());
+    // Header first (skipData), so absurd sizes are refused before Teem allocates them.
+    {
+        std::unique_ptr<NrrdIoState, NrrdIoDeleter> nio(nrrdIoStateNew());
+        nio->skipData = AIR_TRUE;
+        if (nrrdLoad(nrrd.get(), path.c_str(), nio.get())) inputError(what + ": " + biffMessage());
+    }
+    if (nrrd->dim != 3) inputError(what + ": only 3-dimensional NRRDs are supported (dimension " + std::to_string(nrrd->dim) + ")");
+    glm::uvec3 dims;
+    glm::vec3 spacing(1.0f);
+    for (int i = 0; i < 3; ++i) {
+        std::size_t s = nrrd->axis[i].size;
+        if (s == 0 || s > 16384) inputError(what + ": size " + std::to_string(s) + " of axis " + std::to_string(i) + " is outside 1..16384");
+        dims[i] = std::uint32_t(s);
+        double sp = nrrd->axis[i].spacing;
+        if (nrrd->spaceDim > 0 && !std::isnan(nrrd->axis[i].spaceDirection[0])) {
+            // Space directions: the voxel extent is the direction's length.
+            double len = 0;
+            for (unsigned k = 0; k < nrrd->spaceDim; ++k) len += nrrd->axis[i].spaceDirection[k] * nrrd->axis[i].spaceDirection[k];
+            sp = std::sqrt(len);
+        }
+        if (std::isnan(sp)) sp = 1.0;
+        spacing[i] = float(sp);
+    }
+    ScalarType type = nrrdScalar(nrrd->type, what);
+    checkGeometry(what, dims, spacing, scalarBytes(type));
+    nrrd.reset(nrrdNew());
+    if (nrrdLoad(nrrd.get(), path.c_str(), nullptr)) inputError(what + ": " + biffMessage());
+    std::size_t bytes = std::size_t(dims.x) * dims.y * dims.z * scalarBytes(type);
+    if (nrrdElementNumber(nrrd.get()) * nrrdElementSize(nrrd.get()) < bytes) inputError(what + ": fewer voxels than its header says");
+    // Teem has already converted to host byte order.
+    return volumeFromScalars(path.filename().string(), dims, spacing, type, false,
+                             static_cast<const std::uint8_t*>(nrrd->data), bytes);
+}
+
+Volume loadNifti(const fs::path& path) {
+    const std::string what = path.string();
+    nifti_set_debug_level(0);
+    struct Free {
+        void operator()(nifti_image* n) const { nifti_image_free(n); }
+    };
+    std::unique_ptr<nifti_image, Free> header(nifti_image_read(path.c_str(), 0));
+    if (!header) inputError(what + ": not a readable NIfTI-1/2 file");
+    if (header->ndim < 3 || header->nx < 1 || header->ny < 1 || header->nz < 1)
+        inputError(what + ": a NIfTI volume needs 3 dimensions (ndim " + std::to_string(header->ndim) + ")");
+    // More than one volume (4th to 7th dimension): a vector or tensor field (DTI eigenvectors, say) is
+    // rendered as the magnitude over its components; time series are refused.
+    std::int64_t components = std::max<std::int64_t>(1, header->nt) * std::max<std::int64_t>(1, header->nu) *
+                              std::max<std::int64_t>(1, header->nv) * std::max<std::int64_t>(1, header->nw);
+    bool vector = header->nu > 1 || (header->nt > 1 && header->intent_code == NIFTI_INTENT_VECTOR) ||
+                  (header->nt > 1 && header->nt <= 9);
+    if (components > 1 && !vector)
+        inputError(what + ": has " + std::to_string(components) + " volumes; stereocast renders one scalar volume");
+    if (components > 64) inputError(what + ": " + std::to_string(components) + " components per voxel");
+    for (auto n : {header->nx, header->ny, header->nz})
+        if (n > 16384) inputError(what + ": dimension " + std::to_string(n) + " is outside 1..16384");
+    glm::uvec3 dims(std::uint32_t(header->nx), std::uint32_t(header->ny), std::uint32_t(header->nz));
+    glm::vec3 spacing(float(std::abs(header->dx)), float(std::abs(header->dy)), float(std::abs(header->dz)));
+    ScalarType type;
+    switch (header->datatype) {
+    case NIFTI_TYPE_INT8: type = ScalarType::I8; break;
+    case NIFTI_TYPE_UINT8: type = ScalarType::U8; break;
+    case NIFTI_TYPE_INT16: type = ScalarType::I16; break;
+    case NIFTI_TYPE_UINT16: type = ScalarType::U16; break;
+    case NIFTI_TYPE_INT32: type = ScalarType::I32; break;
+    case NIFTI_TYPE_UINT32: type = ScalarType::U32; break;
+    case NIFTI_TYPE_FLOAT32: type = ScalarType::F32; break;
+    case NIFTI_TYPE_FLOAT64: type = ScalarType::F64; break;
+    default: inputError(what + ": unsupported NIfTI datatype " + std::to_string(header->datatype));
+    }
+    checkGeometry(what, dims, spacing, scalarBytes(type));
+    std::unique_ptr<nifti_image, Free> image(nifti_image_read(path.c_str(), 1));
+    if (!image || !image->data) inputError(what + ": truncated or corrupt NIfTI data");
+    double slope = image->scl_slope, inter = image->scl_inter;
+    if (slope == 0.0 || !std::isfinite(slope)) slope = 1.0, inter = 0.0; // NIfTI: 0 means unscaled
+    std::size_t n = std::size_t(dims.x) * dims.y * dims.z, bytes = n * scalarBytes(type);
+    // niftilib swaps to host byte order while reading.
+    if (components == 1)
+        return volumeFromScalars(path.filename().string(), dims, spacing, type, false,
+                                 static_cast<const std::uint8_t*>(image->data), bytes, slope, inter);
+    std::vector<float> magnitude(n, 0.0f);
+    for (std::int64_t c = 0; c < components; ++c) {
+        Volume part = volumeFromScalars("component", dims, spacing, type, false,
+                                        static_cast<const std::uint8_t*>(image->data) + std::size_t(c) * bytes, bytes, slope, inter);
+        double lo = part.valueMin, range = part.valueMax - part.valueMin;
+        for (std::size_t i = 0; i < n; ++i) {
+            double v = part.format == TexelFormat::R8 ? part.texels8[i] : lo + part.texels16[i] / 65535.0 * range;
+            magnitude[i] += float(v * v);
+        }
+    }
+    for (auto& m : magnitude) m = std::sqrt(m);
+    return volumeFromScalars(path.filename().string() + " (|" + std::to_string(components) + " components|)", dims, spacing,
+                             ScalarType::F32, false, reinterpret_cast<const std::uint8_t*>(magnitude.data()), n * 4);
+}
+
+Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
+    const std::string what = input.string();
+    // GDCM reports problems (a file cut short inside its pixel data, say) only as warnings on a
+    // stream: capture them, so they become our errors instead of stderr noise.
+    std::ostringstream gdcmLog;
+    struct TraceGuard {
+        explicit TraceGuard(std::ostream& s) {
+            gdcm::Trace::SetWarningStream(s);
+            gdcm::Trace::SetErrorStream(s);
+        }
+        ~TraceGuard() {
+            gdcm::Trace::SetWarningStream(std::cerr);
+            gdcm::Trace::SetErrorStream(std::cerr);
+        }
+    } traceGuard(gdcmLog);
+    std::vector<std::string> files;
+    std::error_code ec;
+    if (fs::is_directory(input, ec)) {
+        gdcm::Directory dir;
+        dir.Load(input.string(), false);
+        files = dir.GetFilenames();
+        if (files.empty()) inputError(what + ": an empty folder (no DICOM files)");
+        if (files.size() > 16384) inputError(what + ": " + std::to_string(files.size()) + " files; at most 16384 slices");
+        gdcm::Scanner scanner;
+        const gdcm::Tag seriesUid(0x0020, 0x000e);
+        scanner.AddTag(seriesUid);
+        if (!scanner.Scan(files)) inputError(what + ": cannot scan the folder's DICOM files");
+        std::set<std::string> series;
+        std::vector<std::string> dicom;
+        for (const auto& f : files) {
+            const char* uid = scanner.GetValue(f.c_str(), seriesUid);
+            if (!scanner.IsKey(f.c_str())) continue; // not DICOM
+            dicom.push_back(f);
+            series.insert(uid ? uid : "(none)");
+        }
+        if (dicom.empty()) inputError(what + ": holds no DICOM files");
+        if (series.size() > 1) {
+            std::string list;
+            for (const auto& s : series) list += "\n  " + s + " (" + std::to_string(scanner.GetAllFilenamesFromTagToValue(seriesUid, s.c_str()).size()) + " files)";
+            inputError(what + ": holds " + std::to_string(series.size()) + " series; pass a folder with one:" + list);
+        }
+        files = dicom;
+    } else {
+        files = {input.string()};
+    }
+    double zSpacing = 0;
+    if (files.size() > 1) {
+        gdcm::IPPSorter sorter;
+        sorter.SetComputeZSpacing(true);
+        sorter.SetZSpacingTolerance(1e-3);
+        if (!sorter.Sort(files))
+            inputError(what + ": the slices cannot be ordered along one normal with uniform spacing "
+                              "(missing or inconsistent ImagePositionPatient/ImageOrientationPatient)");
+        files = sorter.GetFilenames();
+        zSpacing = sorter.GetZSpacing();
+        if (!(zSpacing > 0)) inputError(what + ": the slice positions are not uniformly spaced");
+    }
+    glm::uvec3 dims(0);
+    glm::vec3 spacing(1.0f);
+    ScalarType type = ScalarType::U16;
+    double slope = 1, intercept = 0;
+    std::vector<std::uint8_t> data;
+    std::size_t sliceBytes = 0;
+    for (std::size_t k = 0; k < files.size(); ++k) {
+        gdcm::ImageReader reader;
+        reader.SetFileName(files[k].c_str());
+        gdcmLog.str("");
+        if (!reader.Read()) inputError(files[k] + ": not a readable DICOM image");
+        if (gdcmLog.str().find("Incomplete Pixel Data") != std::string::npos)
+            inputError(files[k] + ": truncated: its pixel data ends early");
+        const gdcm::Image& img = reader.GetImage();
+        const unsigned* d = img.GetDimensions();
+        glm::uvec3 fd(d[0], d[1], img.GetNumberOfDimensions() > 2 ? d[2] : 1);
+        if (img.GetPixelFormat().GetSamplesPerPixel() != 1) inputError(files[k] + ": colour DICOM images are not supported");
+        ScalarType t;
+        switch (img.GetPixelFormat().GetScalarType()) {
+        case gdcm::PixelFormat::UINT8: t = ScalarType::U8; break;
+        case gdcm::PixelFormat::INT8: t = ScalarType::I8; break;
+        case gdcm::PixelFormat::UINT12:
+        case gdcm::PixelFormat::UINT16: t = ScalarType::U16; break;
+        case gdcm::PixelFormat::INT12:
+        case gdcm::PixelFormat::INT16: t = ScalarType::I16; break;
+        case gdcm::PixelFormat::UINT32: t = ScalarType::U32; break;
+        case gdcm::PixelFormat::INT32: t = ScalarType::I32; break;
+        case gdcm::PixelFormat::FLOAT32: t = ScalarType::F32; break;
+        case gdcm::PixelFormat::FLOAT64: t = ScalarType::F64; break;
+        default: inputError(files[k] + ": unsupported DICOM pixel format");
+        }
+        if (k == 0) {
+            if (files.size() > 1 && fd.z != 1) inputError(files[k] + ": a multi-frame file inside a series folder");
+            dims = glm::uvec3(fd.x, fd.y, files.size() > 1 ? std::uint32_t(files.size()) : fd.z);
+            double z = files.size() > 1 ? zSpacing : img.GetSpacing(2);
+            if (files.size() == 1 && fd.z == 1) { // one slice: its thickness is its extent
+                const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+                const gdcm::Tag thickness(0x0018, 0x0050);
+                if (ds.FindDataElement(thickness) && !ds.GetDataElement(thickness).IsEmpty()) {
+                    const gdcm::ByteValue* bv = ds.GetDataElement(thickness).GetByteValue();
+                    if (bv) {
+                        double t = std::atof(std::string(bv->GetPointer(), bv->GetLength()).c_str());
+                        if (t > 0 && std::isfinite(t)) z = t;
+                    }
+                }
+            }
+            spacing = glm::vec3(float(img.GetSpacing(0)), float(img.GetSpacing(1)), float(z));
+            type = t;
+            slope = img.GetSlope();
+            intercept = img.GetIntercept();
+            checkGeometry(what, dims, spacing, scalarBytes(type));
+            sliceBytes = std::size_t(fd.x) * fd.y * fd.z * scalarBytes(type);
+            data.resize(sliceBytes * (files.size() > 1 ? files.size() : 1));
+        } else if (fd.x != dims.x || fd.y != dims.y || t != type || img.GetSlope() != slope || img.GetIntercept() != intercept) {
+            inputError(files[k] + ": differs from the first slice in size, pixel format or rescale");
+        }
+        if (img.GetBufferLength() != sliceBytes) inputError(files[k] + ": pixel data has an unexpected length");
+        if (!reader.GetFile().GetDataSet().FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
+            inputError(files[k] + ": has no pixel data");
+        if (!img.GetBuffer(reinterpret_cast<char*>(data.data() + k * sliceBytes))) inputError(files[k] + ": cannot decode pixel data");
+        if (progress) progress(k + 1, files.size());
+    }
+    return volumeFromScalars(input.filename().string(), dims, spacing, type, false, data.data(), data.size(), slope,
+                             intercept);
+}
+
+} // namespace sc
