@@ -5,6 +5,8 @@ set(STEREOCAST_CONFIG_FILES
   tf/ct-bone.json
   tf/ct-soft-tissue.json
   tf/mri.json
+  tf/ct-bone-hu.json
+  tf/ct-soft-tissue-hu.json
   hmd/vive.json
   hmd/paper.json
   bench/quick.json

@@ -18,6 +18,9 @@ struct EyeUniforms {
 struct FrameUniforms {
     EyeUniforms eyes[2];  // 0: left, 1: right
     vec4 background;      // rgb composited behind the volume; a unused
+    // Texel value s (normalised over the data's range) -> TF coordinate x * s + y: the window
+    // (level/width) a radiologist sets; identity shows the whole range. zw unused.
+    vec4 classifyMap;
     vec4 march;           // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
     // Re-projection of a left sample at depth z to the right image row: the right pixel column is
     // floor(i + 0.5 - shift(z)) with shift(z) = reproject.x / z + reproject.y, i the left column.
@@ -32,7 +35,7 @@ SC_SHADER_NAMESPACE_END
 
 #ifdef __cplusplus
 static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
-static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 5 * 16, "std140 layout of FrameUniforms");
+static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 6 * 16, "std140 layout of FrameUniforms");
 #endif
 
 #endif

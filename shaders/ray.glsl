@@ -55,7 +55,7 @@ Ray setupRay(int eye, int i, int j) {
 // Classified sample at depth t: TF colour with opacity corrected for the step, premultiplied.
 vec4 classify(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
-    vec4 c = texture(tfTex, texture(volumeTex, p).r);
+    vec4 c = texture(tfTex, frame.classifyMap.x * texture(volumeTex, p).r + frame.classifyMap.y);
     float a = 1.0 - pow(max(1.0 - c.a, 0.0), r.alphaExponent);
 #if SC_SHADING == SHADING_NONE
     return vec4(c.rgb * a, a);

@@ -11,7 +11,7 @@ layout(constant_id = 1) const int kRandomSteps = 0;
 
 // Opacity of a probe sample, corrected for the probe's step length.
 float probeOpacity(vec3 p) {
-    float a = texture(tfTex, texture(volumeTex, p).r).a;
+    float a = texture(tfTex, frame.classifyMap.x * texture(volumeTex, p).r + frame.classifyMap.y).a;
     return 1.0 - pow(max(1.0 - a, 0.0), shading.probe.x);
 }
 

@@ -35,6 +35,9 @@ int main(int argc, char** argv) {
     cli.add_option("--spacing", spacingText, "Raw voxel spacing SX,SY,SZ (default 1,1,1)");
     cli.add_option("--size", o.volume.builtinSize, "Grid size of a built-in volume (default: its own)");
     cli.add_option("--tf", o.tf, "Transfer function: preset (grayscale, phantom, ct-bone, ct-soft-tissue, mri) or JSON file");
+    std::string windowText;
+    cli.add_option("--window", windowText, "Display window LEVEL,WIDTH in data units (CT: HU), e.g. 400,1800");
+    cli.add_option("--max-dim", o.maxDim, "Downsample volumes larger than this per axis (box filter)");
     cli.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
     cli.add_option("--width", width, "Per-eye width in pixels (default: the profile's)");
     cli.add_option("--height", height, "Per-eye height in pixels (default: the profile's)");
@@ -81,6 +84,13 @@ int main(int argc, char** argv) {
         o.layerInit = render::parseLayerInit(layerInit);
         o.frame.shading.model = render::parseShadingModel(shading);
         o.rig.layers = app::parseLayers(layersText);
+        if (!windowText.empty()) {
+            double level = 0, width = 0;
+            char tail;
+            if (std::sscanf(windowText.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0))
+                inputError("--window '" + windowText + "' is not LEVEL,WIDTH with a positive width");
+            o.window = glm::dvec2(level, width);
+        }
         o.rig.width = width;
         o.rig.height = height;
         o.rig.nearPlane = nearPlane;

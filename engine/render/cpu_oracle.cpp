@@ -36,13 +36,21 @@ glm::vec4 sampleTf(const TransferFunction& tf, float s) {
     return table[t.i0] + (table[t.i1] - table[t.i0]) * t.w;
 }
 
-float probeOpacity(const shader::ShadingUniforms& sh, const Volume& v, const TransferFunction& tf, glm::vec3 p) {
-    float a = sampleTf(tf, sampleVolume(v, p)).a;
+// The volume, its transfer function and the frame's window (classifyMap) together.
+struct Classifier {
+    const Volume& v;
+    const TransferFunction& tf;
+    glm::vec2 map;
+    glm::vec4 at(glm::vec3 p) const { return sampleTf(tf, map.x * sampleVolume(v, p) + map.y); }
+};
+
+float probeOpacity(const shader::ShadingUniforms& sh, const Classifier& c, glm::vec3 p) {
+    float a = c.at(p).a;
     return 1.0f - std::pow(std::max(1.0f - a, 0.0f), sh.probe.x);
 }
 
-glm::vec3 shade(const shader::ShadingUniforms& sh, const Volume& v, const TransferFunction& tf, glm::vec3 p,
-                glm::vec3 rgb) {
+glm::vec3 shade(const shader::ShadingUniforms& sh, const Classifier& cl, glm::vec3 p, glm::vec3 rgb) {
+    const Volume& v = cl.v;
     switch (sh.model.x) {
     case SHADING_PHONG: {
         glm::vec3 d(sh.gradientDelta);
@@ -60,12 +68,12 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Volume& v, const Transf
     case SHADING_SHADOW: {
         float transmittance = 1.0f;
         for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
-            transmittance *= 1.0f - probeOpacity(sh, v, tf, p + float(m) * glm::vec3(sh.light));
+            transmittance *= 1.0f - probeOpacity(sh, cl, p + float(m) * glm::vec3(sh.light));
         return rgb * transmittance;
     }
     case SHADING_AO: {
         float occlusion = 0.0f;
-        for (int m = 0; m < SHADING_AO_SAMPLES; ++m) occlusion += probeOpacity(sh, v, tf, p + glm::vec3(sh.offsets[m]));
+        for (int m = 0; m < SHADING_AO_SAMPLES; ++m) occlusion += probeOpacity(sh, cl, p + glm::vec3(sh.offsets[m]));
         return rgb * (1.0f - occlusion / float(SHADING_AO_SAMPLES));
     }
     case SHADING_RANDOM: {
@@ -73,7 +81,7 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Volume& v, const Transf
         for (int d = 0; d < sh.model.y; ++d) {
             float transmittance = 1.0f;
             for (int m = 1; m <= sh.model.z; ++m)
-                transmittance *= 1.0f - probeOpacity(sh, v, tf, p + float(m) * glm::vec3(sh.offsets[d]));
+                transmittance *= 1.0f - probeOpacity(sh, cl, p + float(m) * glm::vec3(sh.offsets[d]));
             light += glm::vec3(sh.colors[d]) * transmittance;
         }
         return rgb * light / float(sh.model.y);
@@ -82,7 +90,7 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Volume& v, const Transf
     }
 }
 
-glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Volume& v, const TransferFunction& tf) {
+glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classifier& cl) {
     const shader::FrameUniforms& f = setup.uniforms;
     const glm::vec4 tg = f.eyes[eye].tangents;
     auto direction = [&](int x, int y) {
@@ -114,9 +122,9 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Volume
         for (int k = int(std::ceil(tEnter / dt)); k <= kEnd; ++k) {
             float t = float(k) * dt;
             glm::vec3 p = origin + t * dir;
-            glm::vec4 c = sampleTf(tf, sampleVolume(v, p));
+            glm::vec4 c = cl.at(p);
             float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), exponent);
-            glm::vec3 rgb = a > 0.0f ? shade(setup.shading, v, tf, p, glm::vec3(c)) : glm::vec3(c);
+            glm::vec3 rgb = a > 0.0f ? shade(setup.shading, cl, p, glm::vec3(c)) : glm::vec3(c);
             glm::vec4 s(rgb * a, a);
             acc += (1.0f - acc.a) * s;
             if (acc.a >= f.march.z) break;
@@ -131,12 +139,13 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Volume
 ImageRGBA castEyeCpu(const FrameSetup& f, int eye, const Volume& volume, const TransferFunction& tf,
                      unsigned threads) {
     ImageRGBA img(std::uint32_t(f.uniforms.size.x), std::uint32_t(f.uniforms.size.y));
+    Classifier cl{volume, tf, glm::vec2(f.uniforms.classifyMap)};
     if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
     std::vector<std::thread> pool;
     for (unsigned t = 0; t < threads; ++t)
         pool.emplace_back([&, t] {
             for (std::uint32_t y = t; y < img.height; y += threads)
-                for (std::uint32_t x = 0; x < img.width; ++x) img.at(x, y) = castPixel(f, eye, int(x), int(y), volume, tf);
+                for (std::uint32_t x = 0; x < img.width; ++x) img.at(x, y) = castPixel(f, eye, int(x), int(y), cl);
         });
     for (auto& th : pool) th.join();
     return img;

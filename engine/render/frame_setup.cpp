@@ -21,6 +21,12 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     m = glm::rotate(m, glm::radians(o.pitchDeg), glm::dvec3(1.0, 0.0, 0.0));
     m = glm::rotate(m, glm::radians(o.angleDeg), glm::dvec3(0.0, 1.0, 0.0));
     m = glm::scale(m, glm::dvec3(scale));
+    if (volume.oriented) {
+        // LPS patient space -> eye space (x right, y down, z forward): the patient faces the viewer,
+        // left on the viewer's right (radiological convention), superior up.
+        const glm::dmat3 lpsToView(1, 0, 0, 0, 0, 1, 0, -1, 0); // columns: images of L, P, S
+        m = m * glm::dmat4(lpsToView * glm::dmat3(volume.axes));
+    }
     m = glm::translate(m, -0.5 * extent);
     m = glm::scale(m, extent);
     f.textureToHead = m;
@@ -35,6 +41,13 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     }
     f.stepMetres = 0.5 * double(volume.smallestVoxel()) * scale * o.stepFactor;
     u.background = glm::vec4(o.background, 1.0f);
+    u.classifyMap = glm::vec4(1.0f, 0.0f, 0.0f, 0.0f);
+    if (o.window) {
+        double level = (*o.window)[0], width = (*o.window)[1];
+        if (!(width > 0) || !std::isfinite(level)) inputError("window width must be positive and the level finite");
+        double range = volume.valueMax - volume.valueMin, lo = level - 0.5 * width;
+        u.classifyMap = glm::vec4(float(range / width), float((volume.valueMin - lo) / width), 0.0f, 0.0f);
+    }
     u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity), float(o.stepFactor));
 
     // Depth range of this pose: the rotated box's corners (always inside the bounding sphere).

@@ -5,6 +5,7 @@
 #include "stereo/rig.hpp"
 #include "volume/volume.hpp"
 #include <glm/mat4x4.hpp>
+#include <optional>
 
 namespace sc::render {
 
@@ -14,6 +15,7 @@ struct FrameOptions {
     glm::vec3 background{0.0f};         // composited behind the volume
     double stepFactor = 1.0;            // step = stepFactor * (half the smallest voxel extent)
     double terminationOpacity = 0.99;   // early ray termination threshold
+    std::optional<glm::dvec2> window;   // level, width in data units; nothing: the whole value range
     ShadingOptions shading;
 };
 

@@ -47,12 +47,32 @@ nlohmann::json tangentsJson(const stereo::Tangents& t) {
 
 } // namespace
 
+Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet) {
+    if (!quiet && !source.progress)
+        source.progress = [](std::size_t done, std::size_t total) {
+            if (total < 16) return;
+            std::fprintf(stderr, "\rstereocast: loading %zu/%zu", done, total);
+            if (done == total) std::fprintf(stderr, "\n");
+        };
+    Volume v = loadVolume(source);
+    return maxDim ? downsample(v, maxDim) : v;
+}
+
+std::optional<glm::dvec2> chooseWindow(const std::optional<glm::dvec2>& given, const TransferFunction& tf,
+                                       const Volume& volume) {
+    if (given) return given;
+    if (tf.window()) return tf.window();
+    return volume.window;
+}
+
 JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     if (o.frames < 1 || o.frames > 100000) inputError("--frames must lie in 1..100000");
     if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
-    Volume volume = loadVolume(o.volume);
+    Volume volume = loadJobVolume(o.volume, o.maxDim, o.quiet);
     std::string tfName = o.tf.empty() ? defaultTransferFunction(volume) : o.tf;
     TransferFunction tf = TransferFunction::load(tfName);
+    FrameOptions frameOptions = o.frame;
+    frameOptions.window = chooseWindow(o.window, tf, volume);
     stereo::StereoRig rig(stereo::loadHmdProfile(o.hmd), o.rig);
     if (o.explain) log << rig.explain();
     if (!rig.layersFromEstimate() && rig.layers() < rig.estimatedLayers())
@@ -75,7 +95,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     ImageRGBA firstLeft, firstRight, firstReference;
     metrics::DssimResult firstDssim;
     for (std::uint32_t f = 0; f < o.frames; ++f) {
-        FrameOptions fo = o.frame;
+        FrameOptions fo = frameOptions;
         fo.angleDeg = o.frame.angleDeg + 360.0 * double(f) / double(o.frames);
         FrameSetup setup = makeFrame(rig, volume, fo);
         if (f == 0) { // warm-up: first dispatches pay for lazy driver work
@@ -193,7 +213,9 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"shading_samples", extraSamples(o.frame.shading)},
         {"volume_center_m", {centre.x, centre.y, centre.z}},
         {"volume_radius_m", rig.radius()},
-        {"step_m", makeFrame(rig, volume, o.frame).stepMetres},
+        {"step_m", makeFrame(rig, volume, frameOptions).stepMetres},
+        {"display_window", frameOptions.window ? nlohmann::json{(*frameOptions.window)[0], (*frameOptions.window)[1]} : nlohmann::json()},
+        {"oriented", volume.oriented},
         {"frames", o.frames},
         {"repeat", o.repeat},
         {"t_left_ms", tLeft},

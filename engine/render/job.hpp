@@ -14,6 +14,8 @@ namespace sc::render {
 struct JobOptions {
     VolumeSource volume;
     std::string tf;                  // preset or file; empty: the volume's default
+    std::optional<glm::dvec2> window; // level, width in data units; else the TF's, the file's, or the whole range
+    std::uint32_t maxDim = 0;        // downsample so no side exceeds this (0: never)
     std::string hmd = "vive";
     stereo::RigOptions rig;
     Mode mode = Mode::Layers;
@@ -54,5 +56,12 @@ std::string defaultTransferFunction(const Volume& volume);
 inline double speedup(double tStereo, double tLeft, double tRight) { return 1.0 - (tStereo - tLeft) / tRight; }
 
 JobResult runRenderJob(const JobOptions& options, std::ostream& log);
+
+// The volume of a job: loaded (with progress for long loads) and downsampled to maxDim.
+Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet);
+
+// The display window: the given one, else the TF's (HU presets), else the file's, else none.
+std::optional<glm::dvec2> chooseWindow(const std::optional<glm::dvec2>& given, const TransferFunction& tf,
+                                       const Volume& volume);
 
 } // namespace sc::render

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <glm/glm.hpp>
 #include <memory>
+#include <optional>
 #include <fstream>
 #include <iostream>
 #include <set>
@@ -101,13 +103,28 @@ Volume loadNrrd(const fs::path& path) {
     }
     ScalarType type = nrrdScalar(nrrd->type, what);
     checkGeometry(what, dims, spacing, scalarBytes(type));
+    // Orientation from space directions (3-D spaces only), converted to LPS.
+    glm::mat3 axes(1.0f);
+    bool oriented = nrrd->spaceDim == 3 && !std::isnan(nrrd->axis[0].spaceDirection[0]);
+    if (oriented) {
+        bool ras = nrrd->space == nrrdSpaceRightAnteriorSuperior || nrrd->space == nrrdSpaceRightAnteriorSuperiorTime;
+        for (int i = 0; i < 3; ++i) {
+            glm::vec3 d(float(nrrd->axis[i].spaceDirection[0]), float(nrrd->axis[i].spaceDirection[1]),
+                        float(nrrd->axis[i].spaceDirection[2]));
+            if (ras) d.x = -d.x, d.y = -d.y;
+            axes[i] = glm::normalize(d);
+        }
+    }
     nrrd.reset(nrrdNew());
     if (nrrdLoad(nrrd.get(), path.c_str(), nullptr)) inputError(what + ": " + biffMessage());
     std::size_t bytes = std::size_t(dims.x) * dims.y * dims.z * scalarBytes(type);
     if (nrrdElementNumber(nrrd.get()) * nrrdElementSize(nrrd.get()) < bytes) inputError(what + ": fewer voxels than its header says");
     // Teem has already converted to host byte order.
-    return volumeFromScalars(path.filename().string(), dims, spacing, type, false,
-                             static_cast<const std::uint8_t*>(nrrd->data), bytes);
+    Volume v = volumeFromScalars(path.filename().string(), dims, spacing, type, false,
+                                 static_cast<const std::uint8_t*>(nrrd->data), bytes);
+    v.oriented = oriented;
+    v.axes = axes;
+    return v;
 }
 
 Volume loadNifti(const fs::path& path) {
@@ -151,10 +168,21 @@ Volume loadNifti(const fs::path& path) {
     double slope = image->scl_slope, inter = image->scl_inter;
     if (slope == 0.0 || !std::isfinite(slope)) slope = 1.0, inter = 0.0; // NIfTI: 0 means unscaled
     std::size_t n = std::size_t(dims.x) * dims.y * dims.z, bytes = n * scalarBytes(type);
+    // Orientation: sform, else qform (both RAS), converted to LPS.
+    auto orient = [&](Volume v) {
+        const nifti_dmat44* m = image->sform_code > 0 ? &image->sto_xyz : image->qform_code > 0 ? &image->qto_xyz : nullptr;
+        if (!m) return v;
+        for (int i = 0; i < 3; ++i) {
+            glm::vec3 d(-float(m->m[0][i]), -float(m->m[1][i]), float(m->m[2][i]));
+            if (glm::length(d) > 0) v.axes[i] = glm::normalize(d);
+        }
+        v.oriented = true;
+        return v;
+    };
     // niftilib swaps to host byte order while reading.
     if (components == 1)
-        return volumeFromScalars(path.filename().string(), dims, spacing, type, false,
-                                 static_cast<const std::uint8_t*>(image->data), bytes, slope, inter);
+        return orient(volumeFromScalars(path.filename().string(), dims, spacing, type, false,
+                                        static_cast<const std::uint8_t*>(image->data), bytes, slope, inter));
     std::vector<float> magnitude(n, 0.0f);
     for (std::int64_t c = 0; c < components; ++c) {
         Volume part = volumeFromScalars("component", dims, spacing, type, false,
@@ -166,8 +194,9 @@ Volume loadNifti(const fs::path& path) {
         }
     }
     for (auto& m : magnitude) m = std::sqrt(m);
-    return volumeFromScalars(path.filename().string() + " (|" + std::to_string(components) + " components|)", dims, spacing,
-                             ScalarType::F32, false, reinterpret_cast<const std::uint8_t*>(magnitude.data()), n * 4);
+    return orient(volumeFromScalars(path.filename().string() + " (|" + std::to_string(components) + " components|)", dims,
+                                    spacing, ScalarType::F32, false, reinterpret_cast<const std::uint8_t*>(magnitude.data()),
+                                    n * 4));
 }
 
 Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
@@ -233,6 +262,9 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
     double slope = 1, intercept = 0;
     std::vector<std::uint8_t> data;
     std::size_t sliceBytes = 0;
+    glm::mat3 axes(1.0f);
+    bool oriented = false;
+    std::optional<glm::dvec2> window;
     for (std::size_t k = 0; k < files.size(); ++k) {
         gdcm::ImageReader reader;
         reader.SetFileName(files[k].c_str());
@@ -274,6 +306,24 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
                 }
             }
             spacing = glm::vec3(float(img.GetSpacing(0)), float(img.GetSpacing(1)), float(z));
+            const double* dc = img.GetDirectionCosines();
+            glm::vec3 row{float(dc[0]), float(dc[1]), float(dc[2])}, col{float(dc[3]), float(dc[4]), float(dc[5])};
+            if (glm::length(row) > 0.5f && glm::length(col) > 0.5f) {
+                axes = glm::mat3(glm::normalize(row), glm::normalize(col), glm::normalize(glm::cross(row, col)));
+                oriented = true;
+            }
+            const gdcm::DataSet& header = reader.GetFile().GetDataSet();
+            auto number = [&](std::uint16_t g, std::uint16_t e) -> std::optional<double> {
+                const gdcm::Tag tag(g, e);
+                if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return std::nullopt;
+                const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
+                if (!bv) return std::nullopt;
+                std::string text(bv->GetPointer(), bv->GetLength()); // "c1\\c2": the first value
+                double x = std::atof(text.c_str());
+                return std::isfinite(x) ? std::optional<double>(x) : std::nullopt;
+            };
+            auto center = number(0x0028, 0x1050), width = number(0x0028, 0x1051);
+            if (center && width && *width > 0) window = glm::dvec2(*center, *width);
             type = t;
             slope = img.GetSlope();
             intercept = img.GetIntercept();
@@ -289,8 +339,12 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
         if (!img.GetBuffer(reinterpret_cast<char*>(data.data() + k * sliceBytes))) inputError(files[k] + ": cannot decode pixel data");
         if (progress) progress(k + 1, files.size());
     }
-    return volumeFromScalars(input.filename().string(), dims, spacing, type, false, data.data(), data.size(), slope,
-                             intercept);
+    Volume v = volumeFromScalars(input.filename().string(), dims, spacing, type, false, data.data(), data.size(), slope,
+                                 intercept);
+    v.oriented = oriented;
+    v.axes = axes;
+    v.window = window;
+    return v;
 }
 
 } // namespace sc

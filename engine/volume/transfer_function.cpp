@@ -29,6 +29,13 @@ TransferFunction TransferFunction::fromJson(const std::string& text, const std::
         inputError(source + ": missing \"points\" (an array of {value, color, alpha})");
     TransferFunction tf;
     tf.name_ = j.value("name", source);
+    if (j.contains("window")) {
+        const auto& w = j["window"];
+        if (!w.is_object() || !w.contains("level") || !w.contains("width") || !w["level"].is_number() ||
+            !w["width"].is_number() || !(w["width"].get<double>() > 0) || !std::isfinite(w["level"].get<double>()))
+            inputError(source + ": \"window\" must be {\"level\": number, \"width\": positive number}");
+        tf.window_ = glm::dvec2(w["level"].get<double>(), w["width"].get<double>());
+    }
     const auto& pts = j["points"];
     if (pts.size() < 2) inputError(source + ": needs at least 2 control points");
     if (pts.size() > 4096) inputError(source + ": more than 4096 control points");

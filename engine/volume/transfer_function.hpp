@@ -3,7 +3,9 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <optional>
 #include <glm/vec4.hpp>
 #include <string>
 #include <vector>
@@ -28,6 +30,8 @@ public:
 
     const std::string& name() const { return name_; }
     const std::vector<TfPoint>& points() const { return points_; }
+    // A TF made for data units (HU for CT presets) names the window its [0,1] domain spans.
+    const std::optional<glm::dvec2>& window() const { return window_; }
     // Table entries exactly as the GPU holds them (already rounded to half precision).
     const std::vector<glm::vec4>& table() const { return table_; }
     std::vector<std::uint16_t> halfTable() const;
@@ -36,6 +40,7 @@ private:
     std::string name_;
     std::vector<TfPoint> points_;
     std::vector<glm::vec4> table_;
+    std::optional<glm::dvec2> window_;
 };
 
 } // namespace sc

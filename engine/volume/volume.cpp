@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include <algorithm>
 #include <cmath>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -77,6 +78,36 @@ Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, Vo
     for (std::size_t i = 0; i < n; ++i)
         v.texels16[i] = std::uint16_t(std::lround(std::clamp((value(i) - v.valueMin) * scale, 0.0, 65535.0)));
     return v;
+}
+
+Volume downsample(const Volume& v, std::uint32_t maxDim) {
+    if (maxDim < 2) inputError("--max-dim must be at least 2");
+    glm::uvec3 f(1);
+    for (int a = 0; a < 3; ++a) f[a] = (v.dims[a] + maxDim - 1) / maxDim;
+    if (f == glm::uvec3(1)) return v;
+    Volume out = v;
+    out.dims = glm::max(glm::uvec3(1), v.dims / f);
+    out.spacing = v.spacing * glm::vec3(f);
+    out.name = v.name + " (downsampled " + std::to_string(f.x) + "x" + std::to_string(f.y) + "x" + std::to_string(f.z) + ")";
+    std::size_t n = out.voxelCount();
+    out.texels8.assign(v.format == TexelFormat::R8 ? n : 0, 0);
+    out.texels16.assign(v.format == TexelFormat::R16 ? n : 0, 0);
+    for (std::uint32_t z = 0; z < out.dims.z; ++z)
+        for (std::uint32_t y = 0; y < out.dims.y; ++y)
+            for (std::uint32_t x = 0; x < out.dims.x; ++x) {
+                double sum = 0;
+                for (std::uint32_t dz = 0; dz < f.z; ++dz)
+                    for (std::uint32_t dy = 0; dy < f.y; ++dy)
+                        for (std::uint32_t dx = 0; dx < f.x; ++dx)
+                            sum += v.texel(x * f.x + dx, y * f.y + dy, z * f.z + dz);
+                double mean = sum / double(f.x * f.y * f.z);
+                std::size_t i = out.index(x, y, z);
+                if (v.format == TexelFormat::R8)
+                    out.texels8[i] = std::uint8_t(std::lround(mean * 255.0));
+                else
+                    out.texels16[i] = std::uint16_t(std::lround(mean * 65535.0));
+            }
+    return out;
 }
 
 } // namespace sc

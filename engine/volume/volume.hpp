@@ -3,7 +3,10 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <glm/mat3x3.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +28,12 @@ struct Volume {
     // Data value of texel 0 and of texel full-scale (255 or 65535): the TF's [0,1] domain.
     double valueMin = 0.0;
     double valueMax = 255.0;
+    // Patient orientation when the file gives one: unit directions (columns) of the i, j, k index
+    // axes in LPS patient space (DICOM's convention; NIfTI's RAS and NRRD spaces are converted).
+    bool oriented = false;
+    glm::mat3 axes{1.0f};
+    // Display window (level, width) in data units when the file suggests one (DICOM window tags).
+    std::optional<glm::dvec2> window;
     std::vector<std::uint8_t> texels8;   // format R8
     std::vector<std::uint16_t> texels16; // format R16
 
@@ -62,6 +71,10 @@ glm::uvec3 parseDims(const std::string& text, const std::string& what);
 // Dims and type from a name like engine_256x256x128_uint8.raw.gz; false if the name has none.
 bool rawDescFromName(const std::filesystem::path& path, RawDesc& out);
 Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc);
+
+// Box-filters the volume by the smallest integer factor per axis that brings every side to at most
+// maxDim (spacing grows by the same factor); returns it unchanged when it already fits.
+Volume downsample(const Volume& v, std::uint32_t maxDim);
 
 // Converts voxels of any type to texels: U8 stays R8 over [0,255]; other types become R16 over the
 // data's [min,max]. Rejects NaN and infinite values.
