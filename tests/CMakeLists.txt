@@ -29,3 +29,4 @@ gtest_discover_tests(test_preview DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK 
 add_dependencies(test_preview stereocast-preview)
 stereocast_test(test_formats test_formats.cpp)
 add_dependencies(test_formats stereocast-render)
+stereocast_test(test_geometry test_geometry.cpp)
