@@ -2,6 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(stereocast VERSION 0.1.0 LANGUAGES CXX)
 
 option(STEREOCAST_TESTS "Build the GoogleTest suite" OFF)
+option(STEREOCAST_FUZZ "Build the libFuzzer targets (clang; sanitizers on everything)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -34,6 +35,13 @@ find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+if(STEREOCAST_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "STEREOCAST_FUZZ needs clang (CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 # vulkan.hpp: construct through the loader's exported symbols; errors surface as exceptions that
 # engine/vk/check.hpp turns into sc::Error with file and line.
 add_compile_definitions(VULKAN_HPP_NO_CONSTRUCTORS VULKAN_HPP_NO_SPACESHIP_OPERATOR)
@@ -43,6 +51,10 @@ add_subdirectory(shaders)
 add_subdirectory(config)
 add_subdirectory(engine)
 add_subdirectory(apps)
+
+if(STEREOCAST_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(STEREOCAST_TESTS)
   enable_testing()

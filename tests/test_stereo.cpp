@@ -153,6 +153,8 @@ TEST(Profiles, BadProfilesAreInputErrors) {
         }
     };
     expectInput("{", "not valid JSON");
+    expectInput(R"({"width": 666e666666665})", "not valid JSON"); // found by fuzz_hmd: number overflow
+    expectInput(R"({"name": 5, "width": 10, "height": 10, "eye_distance_m": 0.06, "fov_deg": 90})", "bad.json");
     expectInput(R"({"height": 10, "eye_distance_m": 0.06, "fov_deg": 90})", "width");
     expectInput(R"({"width": 0, "height": 10, "eye_distance_m": 0.06, "fov_deg": 90})", "width");
     expectInput(R"({"width": 10, "height": 10, "eye_distance_m": 0.06})", "fov_deg");

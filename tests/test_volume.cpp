@@ -152,6 +152,7 @@ TEST(TransferFunction, BadFilesAreClearErrors) {
         expectInputError([&] { TransferFunction::fromJson(text, "my_tf.json"); }, needles);
     };
     bad("{ not json", {"my_tf.json", "not valid JSON"});
+    bad(R"({"name": [1], "points": []})", {"my_tf.json"});
     bad("[1,2]", {"my_tf.json", "object"});
     bad(R"({"name":"x"})", {"my_tf.json", "points"});
     bad(R"({"points":[{"value":0,"color":[0,0,0],"alpha":0}]})", {"at least 2"});

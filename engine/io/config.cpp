@@ -7,6 +7,8 @@
 
 namespace sc::config {
 
+void throwInputError(const std::string& message) { inputError(message); }
+
 std::vector<std::string> presetNames(const std::string& folder) {
     std::vector<std::string> names;
     std::string prefix = folder + "/", suffix = ".json";
@@ -38,7 +40,7 @@ nlohmann::json parseObject(const std::string& text, const std::string& source, c
     nlohmann::json j;
     try {
         j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) { // parse_error, and out_of_range for huge numbers
         inputError(source + ": not valid JSON (" + e.what() + ")");
     }
     if (!j.is_object()) inputError(source + ": a " + kind + " must be a JSON object");

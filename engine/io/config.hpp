@@ -17,4 +17,16 @@ std::string loadText(const std::string& folder, const std::string& nameOrPath, c
 // Parses `text` as a JSON object; input errors name `source` and `kind`.
 nlohmann::json parseObject(const std::string& text, const std::string& source, const std::string& kind);
 
+[[noreturn]] void throwInputError(const std::string& message);
+
+// Runs `read` (which interprets a parsed config) and turns the JSON library's exceptions (a field of
+// the wrong type, a number out of range) into input errors naming `source`.
+template <class F> auto interpret(const std::string& source, F&& read) -> decltype(read()) {
+    try {
+        return read();
+    } catch (const nlohmann::json::exception& e) {
+        throwInputError(source + ": " + e.what());
+    }
+}
+
 } // namespace sc::config

@@ -89,10 +89,16 @@ Bench makeBench(const gpu::Context& ctx, const stereo::HmdProfile& profile, cons
 
 } // namespace
 
+BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& src);
+
 BenchConfig loadBenchConfig(const std::string& nameOrPath) {
     const std::string& src = nameOrPath;
     nlohmann::json j = config::parseObject(config::loadText("bench", nameOrPath, "benchmark config"), src,
                                            "benchmark config");
+    return config::interpret(src, [&] { return benchConfigFromParsed(j, src); });
+}
+
+BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& src) {
     BenchConfig c;
     c.name = j.value("name", src);
     c.hmd = j.value("hmd", "paper");

@@ -63,8 +63,14 @@ Tangents anglesFromJson(const nlohmann::json& j, const std::string& source, cons
 
 std::vector<std::string> hmdProfileNames() { return config::presetNames("hmd"); }
 
+static HmdProfile hmdProfileFromParsed(const nlohmann::json& j, const std::string& source);
+
 HmdProfile hmdProfileFromJson(const std::string& text, const std::string& source) {
     nlohmann::json j = config::parseObject(text, source, "HMD profile");
+    return config::interpret(source, [&] { return hmdProfileFromParsed(j, source); });
+}
+
+static HmdProfile hmdProfileFromParsed(const nlohmann::json& j, const std::string& source) {
     HmdProfile p;
     p.name = j.value("name", source);
     p.description = j.value("description", "");

@@ -25,6 +25,10 @@ TransferFunction TransferFunction::load(const std::string& presetOrPath) {
 
 TransferFunction TransferFunction::fromJson(const std::string& text, const std::string& source) {
     nlohmann::json j = config::parseObject(text, source, "transfer function");
+    return config::interpret(source, [&] { return fromParsed(j, source); });
+}
+
+TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std::string& source) {
     if (!j.contains("points") || !j["points"].is_array())
         inputError(source + ": missing \"points\" (an array of {value, color, alpha})");
     TransferFunction tf;

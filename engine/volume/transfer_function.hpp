@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json_fwd.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 #include <optional>
@@ -37,6 +38,7 @@ public:
     std::vector<std::uint16_t> halfTable() const;
 
 private:
+    static TransferFunction fromParsed(const nlohmann::json& j, const std::string& source);
     std::string name_;
     std::vector<TfPoint> points_;
     std::vector<glm::vec4> table_;

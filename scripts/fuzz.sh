@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan + UBSan) in build-fuzz/ and runs each for SECONDS
+# (default 60), seeded from ../shared/data where present. Not part of ./test.sh.
+# Usage: scripts/fuzz.sh [SECONDS] [target ...]   (targets: nrrd nifti dicom metaimage vtk slc raw tf hmd)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"; shift || true
+targets=("$@"); [ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti dicom metaimage vtk slc raw tf hmd)
+scripts/deps.sh build
+for p in clang libfuzzer-14-dev libclang-rt-14-dev; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing="${missing:-} $p"
+done
+if [ -n "${missing:-}" ]; then DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing; fi
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTEREOCAST_FUZZ=ON >/dev/null
+cmake --build build-fuzz --target fuzz
+data=../shared/data
+seed() { # target -> seed files
+  case "$1" in
+    nrrd) ls $data/*/*.nrrd $data/*/*.nhdr 2>/dev/null ;;
+    nifti) ls $data/*/*.nii.gz 2>/dev/null ;;
+    dicom) ls $data/dicom_single/*.dcm $data/ct_chest_pancreas_dicom/series/1-00[1-3].dcm 2>/dev/null ;;
+    metaimage) ls $data/*/*.mhd 2>/dev/null ;;
+    vtk) ls $data/*/*.vtk 2>/dev/null ;;
+    slc) ls $data/*/*.slc 2>/dev/null ;;
+    raw) ls $data/sim_classic/Bucky.raw 2>/dev/null ;;
+    tf) ls config/tf/*.json ;;
+    hmd) ls config/hmd/*.json ;;
+  esac
+}
+mkdir -p build-fuzz/findings
+for t in "${targets[@]}"; do
+  corpus=build-fuzz/corpus/$t; mkdir -p "$corpus"
+  for f in $(seed "$t"); do cp -n "$f" "$corpus/" 2>/dev/null || true; done
+  echo "== fuzz_$t: ${seconds}s"
+  (cd build-fuzz/findings && ASAN_OPTIONS=detect_leaks=0 ../bin/fuzz_$t -max_total_time="$seconds" -rss_limit_mb=4096 \
+      -max_len=1048576 -timeout=10 -print_final_stats=1 "../corpus/$t" 2>&1 | tail -25 | grep -E "stat::number_of_executed_units|stat::peak_rss|ERROR|SUMMARY|crash-|timeout-|oom-" || true)
+done
