@@ -2,6 +2,7 @@
 // and value range its README gives; malformed files are input errors naming the file; one volume
 // written in four formats by this test loads identically from each.
 #include "core/error.hpp"
+#include "io/image_io.hpp"
 #include "support.hpp"
 #include "volume/formats.hpp"
 #include "volume/load.hpp"
@@ -89,12 +90,26 @@ TEST(SharedData, EveryDatasetLoadsAsItsReadmeSays) {
 TEST(SharedData, EveryDatasetRenders) {
     std::string root = test::sharedDataDir();
     if (root.empty()) GTEST_SKIP() << "../shared/data is not present";
-    for (const char* p : {"ct_chest_pancreas_dicom/series", "mri_brain/FLAIR.nrrd", "sim_classic/neghip.slc",
-                          "sim_classic/ironProt.vtk", "mri_head_vtk_small/HeadMRVolume.mhd", "dti_brain/FA.nii.gz",
-                          "ct_head_vtk_headsq/quarter.nhdr", "dicom_single/emri_small.dcm"}) {
+    for (const char* p :
+         {"engine/engine_256x256x128_uint8.nhdr", "engine/engine_256x256x128_uint8.raw.gz",
+          "ct_head_invesalius_0051/ct0051_head_256x256x108_int16.nhdr", "ct_chest_pancreas_dicom/series",
+          "mri_brain/ch2.nii.gz", "mri_brain/mni_icbm152_t1_tal_nlin_sym_09a_converted.nii.gz", "mri_brain/FLAIR.nrrd",
+          "dti_brain/FA.nii.gz", "dti_brain/V1.nii.gz", "microct_walnut/walnut.nhdr", "sim_classic/nucleon.nrrd",
+          "sim_classic/neghip.slc", "sim_classic/ironProt.vtk", "sim_classic/Bucky.nhdr", "ct_head_vtk_headsq/quarter.nhdr",
+          "mri_head_vtk_small/HeadMRVolume.mhd", "dicom_single/CT_small.dcm", "dicom_single/MR_small.dcm",
+          "dicom_single/emri_small.dcm"}) {
         auto r = test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + root + "/" + p +
-                                  " --hmd paper --width 64 --height 64 --quiet --out " + (tempDir() / "render").string());
+                                  // The paper's geometry (h for 768^2 and 32 layers) at the test size.
+                                  " --hmd paper --width 64 --height 64 --near 0.4586 --quiet --out " +
+                                  (tempDir() / "render").string());
         EXPECT_EQ(r.code, 0) << p << "\n" << r.output;
+        // Something of the volume is on screen in both eyes.
+        for (const char* eye : {"left.png", "right.png"}) {
+            ImageRGBA img = io::readPng(tempDir() / "render" / eye);
+            double lit = 0;
+            for (const auto& px : img.pixels) lit += (px.r + px.g + px.b) > 0.05f;
+            EXPECT_GT(lit, 20.0) << p << " " << eye;
+        }
     }
 }
 
@@ -192,6 +207,23 @@ TEST(Formats, MalformedFilesAreClearErrors) {
         fs::resize_file(d / "cut.dcm", bytes / 2);
         expectInputError(load("cut.dcm"), {"cut.dcm"});
     }
+}
+
+TEST(Formats, DeviceLimitOrDownsample) {
+    fs::path d = tempDir();
+    // One voxel longer than the device allows (4096 on lavapipe).
+    std::uint32_t n = test::context().limits().maxImageDimension3D + 1;
+    std::vector<std::uint8_t> line(std::size_t(n) * 2, 100);
+    std::string name = "long_" + std::to_string(n) + "x2x1_uint8.raw";
+    writeBytes(d / name, "", line.data(), line.size());
+    std::string exe = std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + (d / name).string() +
+                      " --width 32 --height 32 --quiet --out " + (d / "out").string();
+    auto r = test::runCommand(exe);
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("maxImageDimension3D"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("--max-dim"), std::string::npos) << r.output;
+    auto ok = test::runCommand(exe + " --max-dim " + std::to_string(n / 2));
+    EXPECT_EQ(ok.code, 0) << ok.output;
 }
 
 TEST(Formats, BadFileViaTheCliExitsWithTwo) {

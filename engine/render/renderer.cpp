@@ -66,6 +66,12 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                                                  .maxLod = 0.0f}));
     ctx.name(*sampler_, "linear-clamp");
 
+    std::uint32_t largest = std::max({volume.dims.x, volume.dims.y, volume.dims.z});
+    if (largest > ctx.limits().maxImageDimension3D)
+        deviceLimitError(volume.name + ": " + std::to_string(volume.dims.x) + "x" + std::to_string(volume.dims.y) + "x" +
+                         std::to_string(volume.dims.z) + " exceeds the 3D image limit of " + ctx.deviceName() + " (" +
+                         std::to_string(ctx.limits().maxImageDimension3D) +
+                         " per side, maxImageDimension3D); pass --max-dim N to downsample");
     using U = vk::ImageUsageFlagBits;
     volume_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = volumeFormat,
                                .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
