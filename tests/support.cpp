@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace sc::test {
 
@@ -53,6 +54,12 @@ CommandResult runCommand(const std::string& command) {
     int status = pclose(p);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
+}
+
+std::filesystem::path tempDir(const std::string& name) {
+    auto d = std::filesystem::temp_directory_path() / ("stereocast-" + name + "-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(d);
+    return d;
 }
 
 std::string sharedDataDir() {

@@ -1,7 +1,9 @@
 // Shared test support: one validated Vulkan context per test binary (lavapipe in ./test.sh), a
 // check that no test produced a validation message, and image comparison statistics.
 #pragma once
+#include "core/error.hpp"
 #include "core/image.hpp"
+#include <filesystem>
 #include "vk/context.hpp"
 #include <optional>
 #include <gtest/gtest.h>
@@ -39,6 +41,21 @@ struct CommandResult {
     std::string output;
 };
 CommandResult runCommand(const std::string& command);
+
+// A per-process scratch folder under the system's temporary directory.
+std::filesystem::path tempDir(const std::string& name);
+
+// Runs f and expects an input error (exit code 2) whose message contains every needle.
+template <class F> void expectInputError(F f, std::initializer_list<std::string> needles) {
+    try {
+        f();
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+        EXPECT_EQ(e.exitCode(), 2);
+        for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+    }
+}
 
 // Path of ../shared/data when it exists (tests that need it skip otherwise).
 std::string sharedDataDir();

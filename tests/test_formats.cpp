@@ -17,11 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tempDir() {
-    fs::path d = fs::temp_directory_path() / ("stereocast-formats-" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return d;
-}
+fs::path tempDir() { return test::tempDir("formats"); }
 
 void writeBytes(const fs::path& p, const std::string& header, const void* data, std::size_t n) {
     std::ofstream f(p, std::ios::binary);
@@ -29,15 +25,7 @@ void writeBytes(const fs::path& p, const std::string& header, const void* data, 
     f.write(static_cast<const char*>(data), std::streamsize(n));
 }
 
-template <class F> void expectInputError(F f, std::initializer_list<std::string> needles) {
-    try {
-        f();
-        ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
-        for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
-    }
-}
+using test::expectInputError;
 
 struct Expect {
     const char* path;

@@ -1,5 +1,6 @@
 // Volume sources and transfer functions: built-ins, raw files (plain and gzip), bad input.
 #include "core/error.hpp"
+#include "support.hpp"
 #include "volume/load.hpp"
 #include "volume/transfer_function.hpp"
 #include <cmath>
@@ -13,11 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tempDir() {
-    fs::path d = fs::temp_directory_path() / ("stereocast-test-" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return d;
-}
+fs::path tempDir() { return test::tempDir("volume"); }
 
 void writeFile(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
     std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
@@ -29,17 +26,7 @@ void writeGzip(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
     gzclose(f);
 }
 
-// Runs f, expects an input error whose message contains every needle.
-template <class F> void expectInputError(F f, std::initializer_list<std::string> needles) {
-    try {
-        f();
-        ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
-        EXPECT_EQ(e.exitCode(), 2);
-        for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
-    }
-}
+using test::expectInputError;
 
 TEST(Builtins, AllGenerate) {
     for (const auto& name : builtinVolumeNames()) {
