@@ -82,6 +82,8 @@ TEST(Cli, BadInputExitsWithTwo) {
     expectBadInput("--no-such-option", {"no-such-option"});
     expectBadInput("--near -1", {"near"});
     expectBadInput("--background 1,2", {"background"});
+    expectBadInput("--window 40", {"--window"});
+    expectBadInput("--window 40,-5", {"--window"});
 }
 
 } // namespace

@@ -3,6 +3,9 @@
 #pragma once
 #include "core/error.hpp"
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <glm/vec2.hpp>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -36,6 +39,16 @@ inline std::optional<std::uint32_t> parseLayers(const std::string& text) {
     } catch (const std::logic_error&) {
     }
     inputError("--layers '" + text + "' is not 'auto' or a number in 2..2048");
+}
+
+// "--window LEVEL,WIDTH": nothing when empty.
+inline std::optional<glm::dvec2> parseWindow(const std::string& text) {
+    if (text.empty()) return std::nullopt;
+    double level = 0, width = 0;
+    char tail;
+    if (std::sscanf(text.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0) || !std::isfinite(level))
+        inputError("--window '" + text + "' is not LEVEL,WIDTH with a positive width");
+    return glm::dvec2(level, width);
 }
 
 } // namespace sc::app

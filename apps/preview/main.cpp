@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
     cli.add_option("--dims", dims, "Raw volume dimensions XxYxZ");
     cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32");
     cli.add_option("--tf", o.tf, "Transfer function preset or JSON file");
+    std::string windowText;
+    cli.add_option("--window", windowText, "Display window LEVEL,WIDTH in data units (CT: HU)");
+    cli.add_option("--max-dim", o.maxDim, "Downsample volumes larger than this per axis");
     cli.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
     cli.add_option("--mode", mode, "layers or two-pass")->capture_default_str();
     cli.add_option("--layers", layers, "Layer count L, or auto (the estimate)")->capture_default_str();
@@ -37,6 +40,7 @@ int main(int argc, char** argv) {
         o.mode = render::parseMode(mode);
         o.shading.model = render::parseShadingModel(shading);
         o.layers = app::parseLayers(layers);
+        o.window = app::parseWindow(windowText);
         if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");
         std::uint32_t messages = present::runPreview(o);
         if (o.validation && messages > 0) {

@@ -84,13 +84,7 @@ int main(int argc, char** argv) {
         o.layerInit = render::parseLayerInit(layerInit);
         o.frame.shading.model = render::parseShadingModel(shading);
         o.rig.layers = app::parseLayers(layersText);
-        if (!windowText.empty()) {
-            double level = 0, width = 0;
-            char tail;
-            if (std::sscanf(windowText.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0))
-                inputError("--window '" + windowText + "' is not LEVEL,WIDTH with a positive width");
-            o.window = glm::dvec2(level, width);
-        }
+        o.window = app::parseWindow(windowText);
         o.rig.width = width;
         o.rig.height = height;
         o.rig.nearPlane = nearPlane;

@@ -49,7 +49,7 @@ const render::ShadingOptions kShadings[] = {{render::ShadingModel::None},
 
 std::uint32_t runPreview(const PreviewOptions& o) {
     if (!(o.scale > 0.0 && o.scale <= 4.0)) inputError("--scale must lie in (0, 4]");
-    Volume volume = loadVolume(o.volume);
+    Volume volume = render::loadJobVolume(o.volume, o.maxDim, false);
     stereo::HmdProfile profile = stereo::loadHmdProfile(o.hmd);
     std::vector<std::string> tfs = TransferFunction::presetNames();
     std::string tfName = o.tf.empty() ? render::defaultTransferFunction(volume) : o.tf;
@@ -234,6 +234,7 @@ std::uint32_t runPreview(const PreviewOptions& o) {
         fo.angleDeg = view.angle;
         fo.pitchDeg = view.pitch;
         fo.shading = shading;
+        fo.window = render::chooseWindow(o.window, tf, volume);
         render::FrameSetup setup = render::makeFrame(*rig, volume, fo);
         // In layers mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
         render::Mode mode = view.mode;

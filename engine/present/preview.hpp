@@ -9,6 +9,8 @@ namespace sc::present {
 struct PreviewOptions {
     VolumeSource volume;
     std::string tf;
+    std::optional<glm::dvec2> window; // display window (level, width); else the TF's or the file's
+    std::uint32_t maxDim = 0;         // downsample larger volumes (0: never)
     std::string hmd = "vive";
     render::Mode mode = render::Mode::Layers;
     std::optional<std::uint32_t> layers; // nullopt: the estimate
