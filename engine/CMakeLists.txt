@@ -55,6 +55,7 @@ add_library(stereocast::metrics ALIAS sc_metrics)
 add_library(sc_render STATIC
   render/frame_setup.cpp
   render/shading.cpp
+  render/cells.cpp
   render/cpu_oracle.cpp
   render/renderer.cpp
   render/job.cpp

@@ -16,6 +16,7 @@ layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock { FrameUnifor
 layout(binding = RAYCAST_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
 layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
+layout(binding = RAYCAST_BINDING_CELLS) uniform usampler3D cellsTex;
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform writeonly image2D eyeImage;
 #if SC_REPROJECT
 layout(binding = RAYCAST_BINDING_LAYERS, rgba16f) uniform writeonly image2DArray layers;
@@ -30,6 +31,27 @@ layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
 #include "ray.glsl"
 
+// Empty-space skipping. Returns the first sample index at or after k that may lie in an occupied
+// macro cell: while sample k's cell is empty, jump to the last sample before the cell's exit (at
+// least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
+// every skipped sample would have had opacity exactly 0: the image is unchanged.
+int skipEmpty(Ray ray, int k) {
+    if (frame.classifyMap.z == 0.0) return k;
+    ivec3 cellCount = textureSize(cellsTex, 0);
+    vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);
+    for (int guard = 0; guard < 4096 && k <= ray.kEnd; ++guard) {
+        vec3 p = ray.origin + float(k) * ray.dt * ray.direction;
+        ivec3 cell = clamp(ivec3(floor(p * cellsPerUnit)), ivec3(0), cellCount - 1);
+        if (texelFetch(cellsTex, cell, 0).r != 0u) return k;
+        // Leave the cell: the nearest far face along the ray (texture space).
+        vec3 lo = vec3(cell) / cellsPerUnit, hi = vec3(cell + 1) / cellsPerUnit;
+        vec3 inv = 1.0 / ray.direction;
+        vec3 tFar = max((lo - ray.origin) * inv, (hi - ray.origin) * inv);
+        float tExit = min(min(tFar.x, tFar.y), tFar.z);
+        k = max(k + 1, int(floor(tExit / ray.dt)));
+    }
+    return k;
+}
 #if SC_REPROJECT
 int gI, gRow;              // this invocation's left column and row
 int gLast = -1;               // last right column written (any texel)
@@ -106,6 +128,10 @@ void main() {
     int k = ray.kBegin, kStop = 0, column = windowBegin - 1;
     vec4 before = vec4(0.0);
     while (subgroupAny(live)) {
+        if (live) {
+            k = skipEmpty(ray, k);
+            if (k > ray.kEnd && startSegment) live = false; // only empty cells remain, nothing to store
+        }
         if (live && startSegment) {
             float t = float(k) * ray.dt;
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
@@ -119,11 +145,11 @@ void main() {
         for (int kk = kFrom; kk < kTo; ++kk) {
             if (live && !terminated && kk >= k) {
                 blendUnder(acc, classify(ray, float(kk) * ray.dt));
-                k = kk + 1;
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
+                k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
         }
-        if (live && (terminated || k >= kStop)) {
+        if (live && (terminated || k >= kStop || k > ray.kEnd)) {
             // The segment is not accumulated on its own: with acc = before over segment,
             // segment = (acc - before) / (1 - before.a), and 1 - before.a >= 1 - ERT threshold.
             storeSegment(column, (acc - before) / (1.0 - before.a), windowBegin);
@@ -132,7 +158,7 @@ void main() {
         }
     }
 #else
-    for (int k = ray.kBegin; k <= ray.kEnd; ++k) {
+    for (int k = skipEmpty(ray, ray.kBegin); k <= ray.kEnd; k = skipEmpty(ray, k + 1)) {
         blendUnder(acc, classify(ray, float(k) * ray.dt));
         if (acc.a >= frame.march.z) break; // early ray termination
     }

@@ -18,6 +18,10 @@
 #define RAYCAST_BINDING_SPANS 6   // buffer: per left ray, the right columns it wrote (layers variant)
 #define RAYCAST_BINDING_ROWS 7    // buffer: per row, the right columns any ray put data in (layers variant)
 #define RAYCAST_BINDING_SHADING 8 // uniform ShadingUniforms
+#define RAYCAST_BINDING_CELLS 9   // usampler3D: 1 where a macro cell can hold a visible sample
+
+// Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (frame.h: classifyMap.z enables it).
+#define SC_CELL_SIZE 8
 
 // RaycastPush.flags: how texels without a segment are handled (one of the first three), and debug.
 #define RAYCAST_FLAG_CLEARED 1       // the array was cleared: write non-empty segments only

@@ -1,6 +1,7 @@
 // Physical geometry and display windows: anisotropic voxels keep the physical aspect, patient
 // orientation puts a structure where the file says it is, windows map data units to the TF, and
 // --max-dim downsampling averages.
+#include "render/cells.hpp"
 #include "render/cpu_oracle.hpp"
 #include "render/job.hpp"
 #include "support.hpp"
@@ -112,6 +113,25 @@ TEST(Window, PriorityGivenThenTfThenFile) {
     v.window.reset();
     EXPECT_FALSE(render::chooseWindow({}, plain, v).has_value());
     EXPECT_THROW(TransferFunction::fromJson(R"({"window": {"level": 1, "width": 0}, "points": []})", "w.json"), Error);
+}
+
+// The occupancy grid is conservative: a cell is empty only when no TF entry a lookup could touch
+// has opacity.
+TEST(Cells, ClassificationIsConservative) {
+    Volume v = makeBuiltinVolume("box", 24);
+    for (std::uint32_t z = 0; z < 24; ++z)
+        for (std::uint32_t i = 0; i < 24 * 24; ++i) v.texels8[z * 24 * 24 + i] = z < 10 ? 10 : 200;
+    auto cells = render::buildCellRanges(v);
+    ASSERT_EQ(cells.dims, glm::uvec3(3));
+    TransferFunction tf = TransferFunction::fromJson(
+        R"({"points":[{"value":0,"color":[1,1,1],"alpha":0},{"value":0.5,"color":[1,1,1],"alpha":0},{"value":0.52,"color":[1,1,1],"alpha":0.5},{"value":1,"color":[1,1,1],"alpha":0.5}]})",
+        "t.json");
+    auto occ = render::classifyCells(cells, tf, {1.0f, 0.0f});
+    EXPECT_EQ(occ[0], 0) << "cell z = 0 with its apron (voxels 0..8): values 10/255, transparent";
+    EXPECT_EQ(occ[9], 1) << "cell z = 1 (voxels 7..16) reaches the opaque part through its apron";
+    EXPECT_EQ(occ[18], 1) << "cell z = 2: values 200/255, opaque";
+    auto all = render::classifyCells(cells, tf, {0.0f, 0.9f}); // a window that maps everything to 0.9
+    for (auto o : all) EXPECT_EQ(o, 1);
 }
 
 TEST(Downsample, AveragesBlocks) {

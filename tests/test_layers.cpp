@@ -35,6 +35,7 @@ struct Scene {
     bool countOverlap = false;
     std::uint32_t volumeSize = 64;
     render::ShadingOptions shading = {};
+    bool skipEmpty = false;
 };
 
 Pair renderPair(const Scene& s) {
@@ -50,6 +51,7 @@ Pair renderPair(const Scene& s) {
     render::FrameOptions fo;
     fo.angleDeg = s.angle;
     fo.shading = s.shading;
+    fo.skipEmpty = s.skipEmpty;
     auto frame = render::makeFrame(rig, volume, fo);
     auto bound = rig.boundingWindow();
     render::Renderer r(context(), volume, tf,
@@ -175,6 +177,23 @@ TEST_F(GpuTest, LayersLeftEyeEqualsTwoPassLeftEye) {
     s.shading = {render::ShadingModel::Phong};
     Pair p = renderPair(s);
     EXPECT_EQ(0, std::memcmp(p.left.pixels.data(), p.leftTwoPass.pixels.data(), p.left.pixels.size() * sizeof(glm::vec4)));
+}
+
+// Empty-space skipping leaps only over samples of opacity exactly 0: both eyes, both modes, shaded
+// or not, the images are bit-identical with and without it.
+TEST_F(GpuTest, EmptySpaceSkippingChangesNothing) {
+    for (auto shading : {render::ShadingOptions{}, render::ShadingOptions{render::ShadingModel::Shadow}}) {
+        Scene s;
+        s.angle = 40.0;
+        s.shading = shading;
+        s.skipEmpty = false;
+        Pair off = renderPair(s);
+        s.skipEmpty = true;
+        Pair on = renderPair(s);
+        for (auto [a, b] : {std::pair{&off.left, &on.left}, {&off.right, &on.right}, {&off.reference, &on.reference}})
+            EXPECT_EQ(0, std::memcmp(a->pixels.data(), b->pixels.data(), a->pixels.size() * sizeof(glm::vec4)))
+                << render::shadingModelName(shading.model);
+    }
 }
 
 TEST_F(GpuTest, BitIdenticalAcrossRuns) {

@@ -61,6 +61,8 @@ int main(int argc, char** argv) {
                    "random: extra samples per sample (0, 4, 16, 64 as in the paper's Fig. 10; multiples of 4)")
         ->capture_default_str();
     cli.add_option("--seed", o.frame.shading.seed, "Seed of the random shading directions")->capture_default_str();
+    cli.add_flag("--skip-empty", o.frame.skipEmpty,
+                 "Empty-space skipping: leap over macro cells the transfer function makes transparent (same image)");
     cli.add_option("--termination", o.frame.terminationOpacity, "Early ray termination opacity (1 = off)")
         ->capture_default_str();
     cli.add_option("--frames", o.frames, "Frames of a 360 degree turn about y (e.g. 50 as in the paper)")

@@ -16,6 +16,10 @@ struct FrameOptions {
     double stepFactor = 1.0;            // step = stepFactor * (half the smallest voxel extent)
     double terminationOpacity = 0.99;   // early ray termination threshold
     std::optional<glm::dvec2> window;   // level, width in data units; nothing: the whole value range
+    // Leap over macro cells the transfer function makes transparent. Off by default: the figures in
+    // docs/results.md were measured without it, and the layers pass gains less from it than the
+    // plain cast (docs/notes.md §10).
+    bool skipEmpty = false;
     ShadingOptions shading;
 };
 

@@ -65,6 +65,14 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                                                  .addressModeW = vk::SamplerAddressMode::eClampToEdge,
                                                  .maxLod = 0.0f}));
     ctx.name(*sampler_, "linear-clamp");
+    nearest_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eNearest,
+                                                 .minFilter = vk::Filter::eNearest,
+                                                 .mipmapMode = vk::SamplerMipmapMode::eNearest,
+                                                 .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                                 .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                                 .addressModeW = vk::SamplerAddressMode::eClampToEdge,
+                                                 .maxLod = 0.0f}));
+    ctx.name(*nearest_, "nearest-clamp");
 
     std::uint32_t largest = std::max({volume.dims.x, volume.dims.y, volume.dims.z});
     if (largest > ctx.limits().maxImageDimension3D)
@@ -81,6 +89,11 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     tf_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e1D, .format = vk::Format::eR16G16B16A16Sfloat,
                            .extent = {TransferFunction::kTableSize, 1, 1}, .usage = U::eSampled | U::eTransferDst},
                      "transfer-function");
+    cellRanges_ = buildCellRanges(volume);
+    cells_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = vk::Format::eR8Uint,
+                              .extent = {cellRanges_.dims.x, cellRanges_.dims.y, cellRanges_.dims.z},
+                              .usage = U::eSampled | U::eTransferDst},
+                        "macro-cells");
     setTransferFunction(tf);
 
     vk::Extent3D eyeExtent{options.width, options.height, 1};
@@ -134,6 +147,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .sampled(RAYCAST_BINDING_TF, tf_, *sampler_)
             .storageImage(RAYCAST_BINDING_IMAGE, image)
             .uniform(RAYCAST_BINDING_SHADING, shading_)
+            .sampled(RAYCAST_BINDING_CELLS, cells_, *nearest_)
             .commit(ctx);
         return set;
     };
@@ -153,6 +167,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .storageBuffer(RAYCAST_BINDING_SPANS, spans_)
             .storageBuffer(RAYCAST_BINDING_ROWS, rows_)
             .uniform(RAYCAST_BINDING_SHADING, shading_)
+            .sampled(RAYCAST_BINDING_CELLS, cells_, *nearest_)
             .commit(ctx);
         setComposite_ = pool_->allocate(*composite_, "composite");
         gpu::DescriptorWriter(setComposite_)
@@ -184,6 +199,7 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
                                      {RAYCAST_BINDING_TF, D::eCombinedImageSampler},
                                      {RAYCAST_BINDING_IMAGE, D::eStorageImage},
                                      {RAYCAST_BINDING_SHADING, D::eUniformBuffer},
+                                     {RAYCAST_BINDING_CELLS, D::eCombinedImageSampler},
                                      {RAYCAST_BINDING_LAYERS, D::eStorageImage},
                                      {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
                                      {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
@@ -191,8 +207,8 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
     std::string suffix = "_s" + std::to_string(key[0]);
     const std::int32_t spec[] = {key[1], key[2]}; // random directions, steps (shading.glsl)
     CastPipelines p;
-    // The plain variant uses the first five bindings.
-    p.plain = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast" + suffix, std::span(bindings, 5),
+    // The plain variant uses the first six bindings.
+    p.plain = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast" + suffix, std::span(bindings, 6),
                                                      sizeof(shader::RaycastPush), spec);
     if (options_.layers > 0)
         p.layers = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast_layers" + suffix, bindings,
@@ -203,6 +219,15 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
 void Renderer::setTransferFunction(const TransferFunction& tf) {
     auto table = tf.halfTable();
     gpu::uploadImage(ctx_, tf_, std::as_bytes(std::span(table)));
+    tfCopy_ = tf;
+    cellsMap_.reset(); // re-classify the macro cells for the new TF on the next frame
+}
+
+void Renderer::updateCells(glm::vec2 map) {
+    if (cellsMap_ && *cellsMap_ == map) return;
+    auto occupancy = classifyCells(cellRanges_, tfCopy_, map);
+    gpu::uploadImage(ctx_, cells_, std::as_bytes(std::span(occupancy)));
+    cellsMap_ = map;
 }
 
 void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup) {
@@ -217,6 +242,7 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     else
         shadingKey_ = ShadingKey{m.x, 1, 0};
     castPipelines(shadingKey_);
+    updateCells(glm::vec2(frame.classifyMap));
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
     timer_.reset(cmd);

@@ -4,6 +4,7 @@
 //             re-projecting segments into the layers, composite the right eye from the layers.
 #pragma once
 #include "core/image.hpp"
+#include "render/cells.hpp"
 #include "render/frame_setup.hpp"
 #include "shaders/frame.h"
 #include "vk/pipeline.hpp"
@@ -81,7 +82,12 @@ private:
 
     const gpu::Context& ctx_;
     RendererOptions options_;
-    vk::raii::Sampler sampler_{nullptr};
+    vk::raii::Sampler sampler_{nullptr}, nearest_{nullptr};
+    void updateCells(glm::vec2 classifyMap);
+    CellRanges cellRanges_;
+    TransferFunction tfCopy_;
+    std::optional<glm::vec2> cellsMap_; // the map the occupancy grid was classified for
+    gpu::Image cells_;
     gpu::Image volume_, tf_, left_, right_, reference_;
     std::optional<gpu::Image> layers_;
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;

@@ -45,6 +45,7 @@ void Buffer::write(const void* data, vk::DeviceSize bytes, vk::DeviceSize offset
 std::uint32_t texelBytes(vk::Format format) {
     switch (format) {
     case vk::Format::eR8Unorm: return 1;
+    case vk::Format::eR8Uint: return 1;
     case vk::Format::eR16Unorm: return 2;
     case vk::Format::eR32Sfloat: return 4;
     case vk::Format::eR32Uint: return 4;
