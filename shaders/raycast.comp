@@ -142,12 +142,15 @@ void main() {
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-        for (int kk = kFrom; kk < kTo; ++kk) {
+        bool skipping = frame.classifyMap.z != 0.0;
+        for (int kk = kFrom; kk < kTo;) {
             if (live && !terminated && kk >= k) {
                 blendUnder(acc, classify(ray, float(kk) * ray.dt));
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
+            // With skipping, the round leaps together to the next index any lane still needs.
+            kk = skipping ? max(kk + 1, subgroupMin(live && !terminated && k < kTo ? k : kTo)) : kk + 1;
         }
         if (live && (terminated || k >= kStop || k > ray.kEnd)) {
             // The segment is not accumulated on its own: with acc = before over segment,
