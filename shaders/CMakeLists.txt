@@ -2,11 +2,20 @@
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 # One variant per shading model (SHADING_* in shading.h): raycast_sN and raycast_layers_sN.
+# ... and with empty-space skipping compiled in or out (suffix _skip).
 foreach(model RANGE 0 5)
-  stereocast_add_shader(NAME raycast_s${model} SOURCE raycast.comp DEFINES SC_REPROJECT=0 SC_SHADING=${model}
-                        DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
-  stereocast_add_shader(NAME raycast_layers_s${model} SOURCE raycast.comp DEFINES SC_REPROJECT=1 SC_SHADING=${model}
-                        DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+  foreach(skip 0 1)
+    set(suffix "")
+    if(skip)
+      set(suffix "_skip")
+    endif()
+    stereocast_add_shader(NAME raycast_s${model}${suffix} SOURCE raycast.comp
+                          DEFINES SC_REPROJECT=0 SC_SHADING=${model} SC_SKIP=${skip}
+                          DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+    stereocast_add_shader(NAME raycast_layers_s${model}${suffix} SOURCE raycast.comp
+                          DEFINES SC_REPROJECT=1 SC_SHADING=${model} SC_SKIP=${skip}
+                          DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+  endforeach()
 endforeach()
 stereocast_add_shader(NAME composite SOURCE composite.comp
                       DEPENDS composite.h raycast.h frame.h shading.h common.h)

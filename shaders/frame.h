@@ -20,7 +20,7 @@ struct FrameUniforms {
     vec4 background;      // rgb composited behind the volume; a unused
     // Texel value s (normalised over the data's range) -> TF coordinate x * s + y: the window
     // (level/width) a radiologist sets; identity shows the whole range. z: 1 to skip macro cells the
-    // transfer function makes transparent (empty-space skipping), 0 not to. w unused.
+    // transfer function makes transparent (selects the `_skip` pipeline variant), 0 not to. w unused.
     vec4 classifyMap;
     vec4 march;           // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
     // Re-projection of a left sample at depth z to the right image row: the right pixel column is

@@ -35,8 +35,8 @@ layout(push_constant) uniform PushBlock { RaycastPush pc; };
 // macro cell: while sample k's cell is empty, jump to the last sample before the cell's exit (at
 // least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
 // every skipped sample would have had opacity exactly 0: the image is unchanged.
+#if SC_SKIP
 int skipEmpty(Ray ray, int k) {
-    if (frame.classifyMap.z == 0.0) return k;
     ivec3 cellCount = textureSize(cellsTex, 0);
     vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);
     for (int guard = 0; guard < 4096 && k <= ray.kEnd; ++guard) {
@@ -52,6 +52,10 @@ int skipEmpty(Ray ray, int k) {
     }
     return k;
 }
+#else
+// Compiled out: even a call that returns at once slowed llvmpipe's march by 15-35% (notes §10).
+#define skipEmpty(ray, k) (k)
+#endif
 #if SC_REPROJECT
 int gI, gRow;              // this invocation's left column and row
 int gLast = -1;               // last right column written (any texel)
@@ -128,10 +132,12 @@ void main() {
     int k = ray.kBegin, kStop = 0, column = windowBegin - 1;
     vec4 before = vec4(0.0);
     while (subgroupAny(live)) {
+#if SC_SKIP
         if (live) {
             k = skipEmpty(ray, k);
             if (k > ray.kEnd && startSegment) live = false; // only empty cells remain, nothing to store
         }
+#endif
         if (live && startSegment) {
             float t = float(k) * ray.dt;
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
@@ -142,15 +148,18 @@ void main() {
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-        bool skipping = frame.classifyMap.z != 0.0;
         for (int kk = kFrom; kk < kTo;) {
             if (live && !terminated && kk >= k) {
                 blendUnder(acc, classify(ray, float(kk) * ray.dt));
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
-            // With skipping, the round leaps together to the next index any lane still needs.
-            kk = skipping ? max(kk + 1, subgroupMin(live && !terminated && k < kTo ? k : kTo)) : kk + 1;
+#if SC_SKIP
+            // The round leaps together to the next index any lane still needs.
+            kk = max(kk + 1, subgroupMin(live && !terminated && k < kTo ? k : kTo));
+#else
+            ++kk;
+#endif
         }
         if (live && (terminated || k >= kStop || k > ray.kEnd)) {
             // The segment is not accumulated on its own: with acc = before over segment,

@@ -138,7 +138,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                                               {COMPOSITE_BINDING_SPANS, D::eStorageBuffer},
                                               {COMPOSITE_BINDING_ROWS, D::eStorageBuffer}};
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, 8);
-    auto& none = castPipelines({SHADING_NONE, 1, 0}); // every variant's set layouts are defined identically
+    auto& none = castPipelines({SHADING_NONE, 1, 0, 0}); // every variant's set layouts are defined identically
     auto castSet = [&](gpu::Image& image, const char* name) {
         vk::DescriptorSet set = pool_->allocate(*none.plain, name);
         gpu::DescriptorWriter(set)
@@ -204,7 +204,7 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
                                      {RAYCAST_BINDING_OVERLAP, D::eStorageBuffer},
                                      {RAYCAST_BINDING_SPANS, D::eStorageBuffer},
                                      {RAYCAST_BINDING_ROWS, D::eStorageBuffer}};
-    std::string suffix = "_s" + std::to_string(key[0]);
+    std::string suffix = "_s" + std::to_string(key[0]) + (key[3] ? "_skip" : "");
     const std::int32_t spec[] = {key[1], key[2]}; // random directions, steps (shading.glsl)
     CastPipelines p;
     // The plain variant uses the first six bindings.
@@ -237,12 +237,13 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
     const auto& m = setup.shading.model;
+    int skip = frame.classifyMap.z != 0.0f ? 1 : 0;
     if (m.x == SHADING_RANDOM)
-        shadingKey_ = m.z == 0 ? ShadingKey{SHADING_RANDOM_UNOCCLUDED, 1, 0} : ShadingKey{m.x, m.y, m.z};
+        shadingKey_ = m.z == 0 ? ShadingKey{SHADING_RANDOM_UNOCCLUDED, 1, 0, skip} : ShadingKey{m.x, m.y, m.z, skip};
     else
-        shadingKey_ = ShadingKey{m.x, 1, 0};
+        shadingKey_ = ShadingKey{m.x, 1, 0, skip};
     castPipelines(shadingKey_);
-    updateCells(glm::vec2(frame.classifyMap));
+    if (frame.classifyMap.z != 0.0f) updateCells(glm::vec2(frame.classifyMap));
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
     timer_.reset(cmd);

@@ -95,10 +95,10 @@ private:
     struct CastPipelines {
         std::unique_ptr<gpu::ComputePipeline> plain, layers;
     };
-    using ShadingKey = std::array<int, 3>;
+    using ShadingKey = std::array<int, 4>; // model, random directions, steps, empty-space skipping
     CastPipelines& castPipelines(const ShadingKey& key);
     std::map<ShadingKey, CastPipelines> cast_;
-    ShadingKey shadingKey_{0, 1, 0}; // variant of the frame being recorded
+    ShadingKey shadingKey_{0, 1, 0, 0}; // variant of the frame being recorded
     std::unique_ptr<gpu::ComputePipeline> composite_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
     vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};
