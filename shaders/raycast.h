@@ -23,8 +23,8 @@
 // Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (frame.h: classifyMap.z enables it).
 #define SC_CELL_SIZE 8
 
-// RaycastPush.flags: how texels without a segment are handled (one of the first three), and debug.
-#define RAYCAST_FLAG_CLEARED 1       // the array was cleared: write non-empty segments only
+// RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE
+// nor SPANS the array was cleared: rays write non-empty segments only.
 #define RAYCAST_FLAG_FULL_WRITE 2    // write every texel of the ray's window, zeros where no segment
 #define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
 #define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)

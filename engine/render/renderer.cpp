@@ -19,6 +19,27 @@ void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags
         deviceLimitError(ctx.deviceName() + " cannot use " + vk::to_string(f) + " for " + what);
 }
 
+vk::raii::Sampler clampSampler(const gpu::Context& ctx, vk::Filter filter, const char* name) {
+    vk::raii::Sampler sampler = SC_VK(ctx.device().createSampler({.magFilter = filter,
+                                                                  .minFilter = filter,
+                                                                  .mipmapMode = vk::SamplerMipmapMode::eNearest,
+                                                                  .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                                                  .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                                                  .addressModeW = vk::SamplerAddressMode::eClampToEdge,
+                                                                  .maxLod = 0.0f}));
+    ctx.name(*sampler, name);
+    return sampler;
+}
+
+// RGBA16F texels, tightly packed, to a float image.
+ImageRGBA imageFromHalves(const std::uint16_t* h, std::uint32_t width, std::uint32_t height) {
+    ImageRGBA out(width, height);
+    for (std::size_t i = 0; i < out.pixels.size(); ++i)
+        out.pixels[i] = glm::vec4(gpu::halfToFloat(h[4 * i]), gpu::halfToFloat(h[4 * i + 1]),
+                                  gpu::halfToFloat(h[4 * i + 2]), gpu::halfToFloat(h[4 * i + 3]));
+    return out;
+}
+
 } // namespace
 
 const char* modeName(Mode m) { return m == Mode::TwoPass ? "two-pass" : "layers"; }
@@ -57,22 +78,8 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
         !(subgroups.supportedStages & vk::ShaderStageFlagBits::eCompute))
         deviceLimitError(ctx.deviceName() + " lacks subgroup arithmetic and vote operations in compute shaders");
 
-    sampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eLinear,
-                                                 .minFilter = vk::Filter::eLinear,
-                                                 .mipmapMode = vk::SamplerMipmapMode::eNearest,
-                                                 .addressModeU = vk::SamplerAddressMode::eClampToEdge,
-                                                 .addressModeV = vk::SamplerAddressMode::eClampToEdge,
-                                                 .addressModeW = vk::SamplerAddressMode::eClampToEdge,
-                                                 .maxLod = 0.0f}));
-    ctx.name(*sampler_, "linear-clamp");
-    nearest_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eNearest,
-                                                 .minFilter = vk::Filter::eNearest,
-                                                 .mipmapMode = vk::SamplerMipmapMode::eNearest,
-                                                 .addressModeU = vk::SamplerAddressMode::eClampToEdge,
-                                                 .addressModeV = vk::SamplerAddressMode::eClampToEdge,
-                                                 .addressModeW = vk::SamplerAddressMode::eClampToEdge,
-                                                 .maxLod = 0.0f}));
-    ctx.name(*nearest_, "nearest-clamp");
+    sampler_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
+    nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
 
     std::uint32_t largest = std::max({volume.dims.x, volume.dims.y, volume.dims.z});
     if (largest > ctx.limits().maxImageDimension3D)
@@ -326,7 +333,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
             auto scope = timer_.scope(cmd, "cast-layers");
             int flags = options_.countOverlap ? RAYCAST_FLAG_COUNT_OVERLAP : 0;
             switch (options_.layerInit) {
-            case LayerInit::Clear: flags |= RAYCAST_FLAG_CLEARED; break;
+            case LayerInit::Clear: break; // non-empty segments only, into a cleared array
             case LayerInit::FullWrite: flags |= RAYCAST_FLAG_FULL_WRITE; break;
             case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
             }
@@ -359,13 +366,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
 ImageRGBA Renderer::read(gpu::Image& image) {
     auto bytes = gpu::downloadImage(ctx_, image);
     const auto& d = image.desc();
-    std::size_t texels = std::size_t(d.extent.width) * d.extent.height;
-    ImageRGBA out(d.extent.width, d.extent.height);
-    const auto* h = reinterpret_cast<const std::uint16_t*>(bytes.data());
-    for (std::size_t i = 0; i < texels; ++i)
-        out.pixels[i] = glm::vec4(gpu::halfToFloat(h[4 * i]), gpu::halfToFloat(h[4 * i + 1]),
-                                  gpu::halfToFloat(h[4 * i + 2]), gpu::halfToFloat(h[4 * i + 3]));
-    return out;
+    return imageFromHalves(reinterpret_cast<const std::uint16_t*>(bytes.data()), d.extent.width, d.extent.height);
 }
 
 ImageRGBA Renderer::readLeft() { return read(left_); }
@@ -377,15 +378,8 @@ std::vector<ImageRGBA> Renderer::readLayers() {
     std::size_t texels = std::size_t(options_.width) * options_.height;
     const auto* h = reinterpret_cast<const std::uint16_t*>(bytes.data());
     std::vector<ImageRGBA> out;
-    for (std::uint32_t l = 0; l < options_.layers; ++l) {
-        ImageRGBA img(options_.width, options_.height);
-        for (std::size_t i = 0; i < texels; ++i) {
-            const std::uint16_t* p = h + 4 * (l * texels + i);
-            img.pixels[i] = glm::vec4(gpu::halfToFloat(p[0]), gpu::halfToFloat(p[1]), gpu::halfToFloat(p[2]),
-                                      gpu::halfToFloat(p[3]));
-        }
-        out.push_back(std::move(img));
-    }
+    for (std::uint32_t l = 0; l < options_.layers; ++l)
+        out.push_back(imageFromHalves(h + 4 * l * texels, options_.width, options_.height));
     return out;
 }
 
@@ -393,6 +387,5 @@ std::uint64_t Renderer::layerMemoryBytes() const { return layers_ ? layers_->all
 std::uint64_t Renderer::spanMemoryBytes() const {
     return layers_ && options_.layerInit == LayerInit::Spans ? spans_.allocationSize() : 0;
 }
-std::uint64_t Renderer::debugMemoryBytes() const { return options_.countOverlap ? overlap_.allocationSize() : 0; }
 
 } // namespace sc::render

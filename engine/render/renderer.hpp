@@ -72,7 +72,6 @@ public:
     std::vector<ImageRGBA> readLayers();       // one image per layer (layers mode)
     std::uint64_t layerMemoryBytes() const;    // the layer array's real allocation
     std::uint64_t spanMemoryBytes() const;     // the span records' allocation (spans mode)
-    std::uint64_t debugMemoryBytes() const;    // the overlap counter's allocation (0 when off)
     const RendererOptions& options() const { return options_; }
 
 private:

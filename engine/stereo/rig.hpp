@@ -82,7 +82,6 @@ public:
 
     double pixelsPerTangent() const; // k
     double principalShift() const;   // c
-    double focalLengthPixels() const { return pixelsPerTangent(); }
     double shiftPixels(double z) const; // k (e / z + c)
 
     ReprojectionWindow window(double zNear, double zFar) const;
