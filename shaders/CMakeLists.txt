@@ -15,6 +15,9 @@ foreach(model RANGE 0 5)
     stereocast_add_shader(NAME raycast_layers_s${model}${suffix} SOURCE raycast.comp
                           DEFINES SC_REPROJECT=1 SC_SHADING=${model} SC_SKIP=${skip}
                           DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+    stereocast_add_shader(NAME fused_s${model}${suffix} SOURCE fused.comp
+                          DEFINES SC_SHADING=${model} SC_SKIP=${skip}
+                          DEPENDS fused.h raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
   endforeach()
 endforeach()
 stereocast_add_shader(NAME composite SOURCE composite.comp

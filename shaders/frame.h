@@ -4,6 +4,9 @@
 #define SC_SHADERS_FRAME_H
 #include "common.h"
 
+// Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (classifyMap.z below enables it).
+#define SC_CELL_SIZE 8
+
 SC_SHADER_NAMESPACE_BEGIN
 
 // Eye space: metres, x right, y down, z forward (view direction). A pixel (i, j) of an eye image

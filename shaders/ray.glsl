@@ -1,5 +1,5 @@
 // Ray set-up and classification shared by the ray-cast variants. Requires `frame` (FrameUniforms),
-// `shading` (ShadingUniforms), `volumeTex` and `tfTex` to be declared by the including shader.
+// `shading` (ShadingUniforms), `volumeTex`, `tfTex` and `cellsTex` to be declared by the including shader.
 #ifndef SC_RAY_GLSL
 #define SC_RAY_GLSL
 #include "shading.glsl"
@@ -70,6 +70,51 @@ vec4 classify(Ray r, float t) {
     vec3 rgb = shaded ? shade(p, c.rgb) : c.rgb;
     return vec4(rgb * a, a);
 #endif
+}
+
+// A segment composited along left ray (i, j) holds the opacity of the left ray's path through its
+// depth interval; right ray (c, j) crosses the same interval on a path |d_right| / |d_left| as long.
+// Opacity correction for that ratio; the colour keeps its chromaticity (premultiplied, scaled with a).
+// Branch-free: early returns around the pow cost llvmpipe time in the fused march.
+vec4 pathCorrected(vec4 segment, int i, int c, int j) {
+    float ratio = length(eyeDirection(1, c, j)) / length(eyeDirection(0, i, j));
+    float a = 1.0 - exp2(ratio * log2(max(1.0 - segment.a, 1e-7)));
+    return segment * (segment.a > 0.0 ? a / segment.a : 1.0);
+}
+
+// Empty-space skipping. Returns the first sample index at or after k that may lie in an occupied
+// macro cell: while sample k's cell is empty, jump to the last sample before the cell's exit (at
+// least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
+// every skipped sample would have had opacity exactly 0: the image is unchanged.
+#if SC_SKIP
+int skipEmpty(Ray ray, int k) {
+    ivec3 cellCount = textureSize(cellsTex, 0);
+    vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);
+    for (int guard = 0; guard < 4096 && k <= ray.kEnd; ++guard) {
+        vec3 p = ray.origin + float(k) * ray.dt * ray.direction;
+        ivec3 cell = clamp(ivec3(floor(p * cellsPerUnit)), ivec3(0), cellCount - 1);
+        if (texelFetch(cellsTex, cell, 0).r != 0u) return k;
+        // Leave the cell: the nearest far face along the ray (texture space).
+        vec3 lo = vec3(cell) / cellsPerUnit, hi = vec3(cell + 1) / cellsPerUnit;
+        vec3 inv = 1.0 / ray.direction;
+        vec3 tFar = max((lo - ray.origin) * inv, (hi - ray.origin) * inv);
+        float tExit = min(min(tFar.x, tFar.y), tFar.z);
+        k = max(k + 1, int(floor(tExit / ray.dt)));
+    }
+    return k;
+}
+#else
+// Compiled out: even a call that returns at once slowed llvmpipe's march by 15-35% (notes §10).
+#define skipEmpty(ray, k) (k)
+#endif
+
+// First sample index of left ray i past right column c: floor(i + 0.5 - shift(t)) reaches c + 1 where
+// shift(t) = i - 0.5 - c, i.e. at depth t = k e / (i - 0.5 - c - k c) (never when that is not
+// positive), so samples k < ceil(t / dt) belong to c. Capped at `limit`.
+int columnEnd(int i, int c, float dt, int limit) {
+    float d = float(i) - 0.5 - float(c) - frame.reproject.y;
+    if (d <= 0.0) return limit;
+    return int(min(ceil(frame.reproject.x / d / dt), float(limit)));
 }
 
 // Front-to-back "over": dst in front of src.

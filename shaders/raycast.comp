@@ -31,31 +31,6 @@ layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
 #include "ray.glsl"
 
-// Empty-space skipping. Returns the first sample index at or after k that may lie in an occupied
-// macro cell: while sample k's cell is empty, jump to the last sample before the cell's exit (at
-// least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
-// every skipped sample would have had opacity exactly 0: the image is unchanged.
-#if SC_SKIP
-int skipEmpty(Ray ray, int k) {
-    ivec3 cellCount = textureSize(cellsTex, 0);
-    vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);
-    for (int guard = 0; guard < 4096 && k <= ray.kEnd; ++guard) {
-        vec3 p = ray.origin + float(k) * ray.dt * ray.direction;
-        ivec3 cell = clamp(ivec3(floor(p * cellsPerUnit)), ivec3(0), cellCount - 1);
-        if (texelFetch(cellsTex, cell, 0).r != 0u) return k;
-        // Leave the cell: the nearest far face along the ray (texture space).
-        vec3 lo = vec3(cell) / cellsPerUnit, hi = vec3(cell + 1) / cellsPerUnit;
-        vec3 inv = 1.0 / ray.direction;
-        vec3 tFar = max((lo - ray.origin) * inv, (hi - ray.origin) * inv);
-        float tExit = min(min(tFar.x, tFar.y), tFar.z);
-        k = max(k + 1, int(floor(tExit / ray.dt)));
-    }
-    return k;
-}
-#else
-// Compiled out: even a call that returns at once slowed llvmpipe's march by 15-35% (notes §10).
-#define skipEmpty(ray, k) (k)
-#endif
 #if SC_REPROJECT
 int gI, gRow;              // this invocation's left column and row
 int gLast = -1;               // last right column written (any texel)
@@ -81,6 +56,7 @@ void fillZeros(int from, int to) {
 
 void storeSegment(int column, vec4 segment, int windowBegin) {
     bool empty = segment.a <= 0.0;
+    if (!empty && (pc.flags & RAYCAST_FLAG_PATH_CORRECTION) != 0) segment = pathCorrected(segment, gI, column, gRow);
     if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0) {
         fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, column);
     } else {
@@ -95,14 +71,6 @@ void storeSegment(int column, vec4 segment, int windowBegin) {
     }
 }
 
-// First sample index past column c: floor(i + 0.5 - shift(t)) reaches c + 1 where
-// shift(t) = i - 0.5 - c, i.e. at depth t = k e / (i - 0.5 - c - k c) (never when that is not
-// positive), so samples k < ceil(t / dt) belong to c. Capped at `limit`.
-int columnEndSample(int c, float dt, int limit) {
-    float d = float(gI) - 0.5 - float(c) - frame.reproject.y;
-    if (d <= 0.0) return limit;
-    return int(min(ceil(frame.reproject.x / d / dt), float(limit)));
-}
 #endif
 
 void main() {
@@ -142,7 +110,7 @@ void main() {
             float t = float(k) * ray.dt;
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
             column = clamp(c, column + 1, windowLast);
-            kStop = column == windowLast ? ray.kEnd + 1 : columnEndSample(column, ray.dt, ray.kEnd + 1);
+            kStop = column == windowLast ? ray.kEnd + 1 : columnEnd(i, column, ray.dt, ray.kEnd + 1);
             before = acc;
             startSegment = false;
         }

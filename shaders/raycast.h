@@ -20,14 +20,12 @@
 #define RAYCAST_BINDING_SHADING 8 // uniform ShadingUniforms
 #define RAYCAST_BINDING_CELLS 9   // usampler3D: 1 where a macro cell can hold a visible sample
 
-// Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (frame.h: classifyMap.z enables it).
-#define SC_CELL_SIZE 8
-
 // RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE
 // nor SPANS the array was cleared: rays write non-empty segments only.
 #define RAYCAST_FLAG_FULL_WRITE 2    // write every texel of the ray's window, zeros where no segment
 #define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
 #define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)
+#define RAYCAST_FLAG_PATH_CORRECTION 16 // segment opacity corrected for the right ray's path length (ray.glsl)
 
 // A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.
 #define SC_EMPTY_SPAN 0x0000FFFFu

@@ -2,6 +2,7 @@
 // with 0), sc::Error with its exit code (2 for bad input and device limits), anything else with 1.
 #pragma once
 #include "core/error.hpp"
+#include "render/renderer.hpp"
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
@@ -49,6 +50,18 @@ inline std::optional<glm::dvec2> parseWindow(const std::string& text) {
     if (std::sscanf(text.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0) || !std::isfinite(level))
         inputError("--window '" + text + "' is not LEVEL,WIDTH with a positive width");
     return glm::dvec2(level, width);
+}
+
+// The switches beyond the paper, shared by the render tool and the preview.
+inline void addImprovementOptions(CLI::App& cli, render::Improvements& im) {
+    cli.add_flag("!--no-stereo-ert", im.stereoErt,
+                 "fused: stop a ray when its own pixel is opaque (the paper's rule) instead of when its pixel and "
+                 "the right pixels it feeds are");
+    cli.add_flag("--path-correction", im.pathCorrection,
+                 "layers, fused: correct segment opacity for the right ray's path length through it");
+    cli.add_option("--fused-span", im.fusedSpan,
+                   "fused: right columns per workgroup, rays reaching them from outside cast as halo (0: whole rows)")
+        ->capture_default_str();
 }
 
 } // namespace sc::app

@@ -41,8 +41,11 @@ int main(int argc, char** argv) {
     cli.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
     cli.add_option("--width", width, "Per-eye width in pixels (default: the profile's)");
     cli.add_option("--height", height, "Per-eye height in pixels (default: the profile's)");
-    cli.add_option("--mode", mode, "two-pass (both eyes ray cast) or layers (left cast + re-projection)")
+    cli.add_option("--mode", mode,
+                   "two-pass (both eyes ray cast), layers (left cast + re-projection layers + composite) or fused "
+                   "(one dispatch, right-eye accumulators in shared memory)")
         ->capture_default_str();
+    app::addImprovementOptions(cli, o.improvements);
     cli.add_option("--layers", layersText, "Layer count L, or 'auto' for the estimate (eq. 4-9); default: auto with h for 32");
     cli.add_option("--layer-init", layerInit, "clear (clear the array each frame), full-write (rays write every window texel) or spans (rays record the columns they wrote; no clear)")
         ->capture_default_str();

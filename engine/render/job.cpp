@@ -80,11 +80,14 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
             << " for h = " << rig.nearPlane() << " m: rays will overwrite each other's segments\n";
 
     gpu::Context ctx({.validation = o.validation, .device = o.device, .quiet = o.quiet});
-    bool layers = o.mode == Mode::Layers;
+    bool layers = o.mode == Mode::Layers, stereo = o.mode != Mode::TwoPass;
+    auto bound = rig.boundingWindow();
     Renderer renderer(ctx, volume, tf,
                       {.width = rig.width(), .height = rig.height(), .layers = layers ? rig.layers() : 0,
-                       .castColumns = std::uint32_t(rig.boundingWindow().castEnd - rig.boundingWindow().castBegin),
-                       .layerInit = o.layerInit, .countOverlap = o.countOverlap});
+                       .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
+                       .layerInit = o.layerInit, .countOverlap = o.countOverlap,
+                       .maxWindow = o.mode == Mode::Fused ? std::uint32_t(bound.hi - bound.lo + 1) : 0u});
+    renderer.setImprovements(o.improvements);
     if (o.writeImages) {
         std::error_code ec;
         std::filesystem::create_directories(o.out, ec);
@@ -100,25 +103,25 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         FrameSetup setup = makeFrame(rig, volume, fo);
         if (f == 0) { // warm-up: first dispatches pay for lazy driver work
             renderer.render(Mode::TwoPass, setup);
-            if (layers) renderer.render(Mode::Layers, setup);
+            if (stereo) renderer.render(o.mode, setup);
         }
         std::vector<FrameTimes> two, lay;
         // Interleave the variants run by run, alternating which goes first from frame to frame, so
         // drift in the machine's speed and the first-dispatch penalty hit both alike.
         for (std::uint32_t r = 0; r < o.repeat; ++r) {
-            bool twoFirst = (f + r) % 2 == 0 || !layers;
+            bool twoFirst = (f + r) % 2 == 0 || !stereo;
             if (twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
-            if (layers) lay.push_back(renderer.render(Mode::Layers, setup));
+            if (stereo) lay.push_back(renderer.render(o.mode, setup));
             if (!twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
         }
         ImageRGBA left = renderer.readLeft(), reference = renderer.readRight(Mode::TwoPass), right;
-        if (layers) right = renderer.readRight(Mode::Layers);
+        if (stereo) right = renderer.readRight(o.mode);
         FrameRecord rec;
         rec.angleDeg = fo.angleDeg;
         rec.twoPass = medianTimes(two);
-        if (layers) {
-            rec.layers = medianTimes(lay);
-            rec.overlappingWrites = rec.layers.overlappingWrites;
+        if (stereo) {
+            rec.stereo = medianTimes(lay);
+            rec.overlappingWrites = rec.stereo.overlappingWrites;
             auto d = metrics::dssim(right, reference);
             rec.dssim = d.dssim;
             if (f == 0) firstDssim = std::move(d);
@@ -153,9 +156,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
             io::writePng(o.out / "right_reference.png", firstReference);
             io::writeExr(o.out / "right_reference.exr", firstReference);
         }
-        if (layers) {
-            io::writePng(o.out / "dssim.png", metrics::dssimHeatmap(firstDssim));
-        }
+        if (stereo) io::writePng(o.out / "dssim.png", metrics::dssimHeatmap(firstDssim));
     }
 
     // Summary: means over frames of the per-frame medians.
@@ -166,7 +167,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     };
     double tLeft = mean([](const FrameRecord& r) { return r.twoPass.leftMs; });
     double tRight = mean([](const FrameRecord& r) { return r.twoPass.rightMs; });
-    double tStereo = layers ? mean([](const FrameRecord& r) { return r.layers.stereoMs; }) : tLeft + tRight;
+    double tStereo = stereo ? mean([](const FrameRecord& r) { return r.stereo.stereoMs; }) : tLeft + tRight;
     double dssimMean = mean([](const FrameRecord& r) { return r.dssim; });
     double dssimMax = 0;
     std::uint32_t overlaps = 0;
@@ -175,15 +176,14 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     for (const auto& r : result.frames) {
         dssimMax = std::max(dssimMax, r.dssim);
         overlaps = std::max(overlaps, r.overlappingWrites);
-        double st = layers ? r.layers.stereoMs : r.twoPass.leftMs + r.twoPass.rightMs;
+        double st = stereo ? r.stereo.stereoMs : r.twoPass.leftMs + r.twoPass.rightMs;
         double v = speedup(st, r.twoPass.leftMs, r.twoPass.rightMs);
         vs.push_back(v);
         frames.push_back({{"angle_deg", r.angleDeg}, {"t_left_ms", r.twoPass.leftMs}, {"t_right_ms", r.twoPass.rightMs},
-                          {"t_stereo_ms", st}, {"t_clear_ms", r.layers.clearMs}, {"t_cast_layers_ms", r.layers.castMs},
-                          {"t_composite_ms", r.layers.compositeMs}, {"speedup_v", v}, {"dssim", r.dssim},
+                          {"t_stereo_ms", st}, {"t_clear_ms", r.stereo.clearMs}, {"t_cast_layers_ms", r.stereo.castMs},
+                          {"t_composite_ms", r.stereo.compositeMs}, {"speedup_v", v}, {"dssim", r.dssim},
                           {"overlapping_writes", r.overlappingWrites}});
     }
-    auto bound = rig.boundingWindow();
     glm::dvec3 centre(0.0, 0.0, rig.distance());
     const char* threads = std::getenv("LP_NUM_THREADS");
     nlohmann::json s = {
@@ -192,6 +192,10 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"lp_num_threads", threads ? threads : ""},
         {"mode", modeName(o.mode)},
         {"layer_init", layerInitName(o.layerInit)},
+        {"stereo_ert", o.improvements.stereoErt},
+        {"path_correction", o.improvements.pathCorrection},
+        {"fused_span", o.mode == Mode::Fused ? (o.improvements.fusedSpan ? o.improvements.fusedSpan : rig.width()) : 0},
+        {"fused_shared_bytes", renderer.fusedSharedBytes()},
         {"hmd", rig.profile().name},
         {"width", rig.width()},
         {"height", rig.height()},
@@ -221,9 +225,9 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"t_left_ms", tLeft},
         {"t_right_ms", tRight},
         {"t_stereo_ms", tStereo},
-        {"t_clear_ms", mean([](const FrameRecord& r) { return r.layers.clearMs; })},
-        {"t_cast_layers_ms", mean([](const FrameRecord& r) { return r.layers.castMs; })},
-        {"t_composite_ms", mean([](const FrameRecord& r) { return r.layers.compositeMs; })},
+        {"t_clear_ms", mean([](const FrameRecord& r) { return r.stereo.clearMs; })},
+        {"t_cast_layers_ms", mean([](const FrameRecord& r) { return r.stereo.castMs; })},
+        {"t_composite_ms", mean([](const FrameRecord& r) { return r.stereo.compositeMs; })},
         {"speedup_v", speedup(tStereo, tLeft, tRight)},
         {"speedup_v_frame_mean", std::accumulate(vs.begin(), vs.end(), 0.0) / double(vs.size())},
         {"speedup_v_frame_median", median(vs)},
@@ -232,6 +236,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"overlapping_writes", overlaps},
         {"layer_memory_bytes", renderer.layerMemoryBytes()},
         {"span_memory_bytes", renderer.spanMemoryBytes()},
+        {"extra_memory_bytes", renderer.extraMemoryBytes()},
         {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0},
         {"validation_messages", ctx.validationMessages()},
         {"per_frame", frames},
@@ -246,6 +251,12 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         log << "stereocast: " << modeName(o.mode) << ", " << rig.width() << "x" << rig.height() << " per eye, "
             << volume.name << ", " << o.frames << " frame(s)\n";
         log << "  two-pass   left " << tLeft << " ms   right " << tRight << " ms\n";
+        if (o.mode == Mode::Fused) {
+            log << "  fused      " << tStereo << " ms (one dispatch, " << renderer.fusedSharedBytes()
+                << " B shared memory per workgroup, no layer array)\n";
+            log << std::setprecision(4) << "  V = " << speedup(tStereo, tLeft, tRight) << "   DSSIM mean " << dssimMean
+                << " max " << dssimMax << "\n";
+        }
         if (layers) {
             log << "  layers     clear " << result.summary["t_clear_ms"].get<double>() << " ms   cast+reproject "
                 << result.summary["t_cast_layers_ms"].get<double>() << " ms   composite "

@@ -20,6 +20,7 @@ struct JobOptions {
     stereo::RigOptions rig;
     Mode mode = Mode::Layers;
     LayerInit layerInit = LayerInit::Spans;
+    Improvements improvements;
     FrameOptions frame;
     std::uint32_t frames = 1;        // frames of a 360 degree turn about y, starting at frame.angleDeg
     std::uint32_t repeat = 1;        // timed repetitions per frame and mode (medians reported)
@@ -38,7 +39,7 @@ struct JobOptions {
 // Per-frame record (medians over `repeat`).
 struct FrameRecord {
     double angleDeg = 0;
-    FrameTimes twoPass, layers;
+    FrameTimes twoPass, stereo; // stereo: the job's mode (layers or fused)
     double dssim = 0;
     std::uint32_t overlappingWrites = 0;
 };

@@ -1,5 +1,6 @@
 #include "render/renderer.hpp"
 #include "shaders/composite.h"
+#include "shaders/fused.h"
 #include "shaders/raycast.h"
 #include "vk/sync.hpp"
 #include <cstring>
@@ -42,11 +43,18 @@ ImageRGBA imageFromHalves(const std::uint16_t* h, std::uint32_t width, std::uint
 
 } // namespace
 
-const char* modeName(Mode m) { return m == Mode::TwoPass ? "two-pass" : "layers"; }
+const char* modeName(Mode m) {
+    switch (m) {
+    case Mode::TwoPass: return "two-pass";
+    case Mode::Layers: return "layers";
+    case Mode::Fused: return "fused";
+    }
+    return "?";
+}
 Mode parseMode(const std::string& t) {
-    if (t == "two-pass") return Mode::TwoPass;
-    if (t == "layers") return Mode::Layers;
-    inputError("unknown mode '" + t + "' (modes: two-pass, layers)");
+    for (Mode m : {Mode::TwoPass, Mode::Layers, Mode::Fused})
+        if (t == modeName(m)) return m;
+    inputError("unknown mode '" + t + "' (modes: two-pass, layers, fused)");
 }
 const char* layerInitName(LayerInit i) {
     switch (i) {
@@ -78,6 +86,21 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
         !(subgroups.supportedStages & vk::ShaderStageFlagBits::eCompute))
         deviceLimitError(ctx.deviceName() + " lacks subgroup arithmetic and vote operations in compute shaders");
 
+    if (options.maxWindow > 0) {
+        // fused.comp relies on its 8 invocations forming one subgroup (workgroup-uniform rounds).
+        if (subgroups.subgroupSize < FUSED_WG_X)
+            deviceLimitError(ctx.deviceName() + " has subgroups of " + std::to_string(subgroups.subgroupSize) +
+                             " invocations; fused mode needs at least " + std::to_string(FUSED_WG_X));
+        // Accumulators for the columns a chunk of 8 rays reaches plus those still pending.
+        fusedRing_ = 16;
+        while (fusedRing_ < options.maxWindow + 2 * FUSED_WG_X) fusedRing_ *= 2;
+        std::uint32_t limit = ctx.limits().maxComputeSharedMemorySize;
+        fusedHalfSlots_ = fusedRing_ * 16u > limit;
+        if (fusedSharedBytes() > limit)
+            deviceLimitError("fused mode needs " + std::to_string(fusedSharedBytes()) + " bytes of shared memory for a " +
+                             std::to_string(options.maxWindow) + "-column re-projection window but " + ctx.deviceName() +
+                             " allows " + std::to_string(limit) + " (maxComputeSharedMemorySize); use fewer layers");
+    }
     sampler_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
     nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
 
@@ -108,6 +131,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
     left_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "left-eye");
     right_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-layers");
     reference_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
+    if (fusedRing_) fusedRight_ = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-fused");
     if (options.layers > 0) {
         std::uint64_t bytes = stereo::eq::layerBytes(options.width, options.height, options.layers);
         auto heaps = ctx.physicalDevice().getMemoryProperties().memoryHeaps;
@@ -126,18 +150,19 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                          "frame-uniforms");
     shading_ = gpu::Buffer(ctx, sizeof(shader::ShadingUniforms), vk::BufferUsageFlagBits::eUniformBuffer, true,
                            "shading-uniforms");
-    vk::DeviceSize overlapBytes =
-        options.countOverlap && options.layers ? 4 + 4 * vk::DeviceSize(options.width) * options.height * options.layers : 16;
-    overlap_ = gpu::Buffer(ctx, overlapBytes,
-                           vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, true,
-                           "overlap-counter");
-
-    std::uint32_t columns = std::max(options.castColumns, options.width);
-    spans_ = gpu::Buffer(ctx, options.layers ? 4 * vk::DeviceSize(columns) * options.height : 16,
-                         vk::BufferUsageFlagBits::eStorageBuffer, false, "span-records");
-    rows_ = gpu::Buffer(ctx, 8 * vk::DeviceSize(options.height),
-                        vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, false,
-                        "row-records");
+    if (layers_) { // the layers mode's bookkeeping; a renderer without layers allocates none of it
+        vk::DeviceSize overlapBytes =
+            options.countOverlap ? 4 + 4 * vk::DeviceSize(options.width) * options.height * options.layers : 16;
+        overlap_ = gpu::Buffer(ctx, overlapBytes,
+                               vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, true,
+                               "overlap-counter");
+        std::uint32_t columns = std::max(options.castColumns, options.width);
+        spans_ = gpu::Buffer(ctx, 4 * vk::DeviceSize(columns) * options.height, vk::BufferUsageFlagBits::eStorageBuffer,
+                             false, "span-records");
+        rows_ = gpu::Buffer(ctx, 8 * vk::DeviceSize(options.height),
+                            vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferDst, false,
+                            "row-records");
+    }
     using D = vk::DescriptorType;
     const gpu::Binding compositeBindings[] = {{COMPOSITE_BINDING_FRAME, D::eUniformBuffer},
                                               {COMPOSITE_BINDING_LAYERS, D::eStorageImage},
@@ -185,6 +210,18 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
             .storageBuffer(COMPOSITE_BINDING_ROWS, rows_)
             .commit(ctx);
     }
+    if (fusedRing_) {
+        setFused_ = pool_->allocate(*none.fused, "fused");
+        gpu::DescriptorWriter(setFused_)
+            .uniform(FUSED_BINDING_FRAME, frame_)
+            .sampled(FUSED_BINDING_VOLUME, volume_, *sampler_)
+            .sampled(FUSED_BINDING_TF, tf_, *sampler_)
+            .storageImage(FUSED_BINDING_LEFT, left_)
+            .uniform(FUSED_BINDING_SHADING, shading_)
+            .sampled(FUSED_BINDING_CELLS, cells_, *nearest_)
+            .storageImage(FUSED_BINDING_RIGHT, fusedRight_)
+            .commit(ctx);
+    }
 
     cmdPool_ = SC_VK(ctx.device().createCommandPool(
         {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = ctx.queueFamily()}));
@@ -220,6 +257,18 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
     if (options_.layers > 0)
         p.layers = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast_layers" + suffix, bindings,
                                                           sizeof(shader::RaycastPush), spec);
+    if (fusedRing_) {
+        const gpu::Binding fusedBindings[] = {{FUSED_BINDING_FRAME, D::eUniformBuffer},
+                                              {FUSED_BINDING_VOLUME, D::eCombinedImageSampler},
+                                              {FUSED_BINDING_TF, D::eCombinedImageSampler},
+                                              {FUSED_BINDING_LEFT, D::eStorageImage},
+                                              {FUSED_BINDING_SHADING, D::eUniformBuffer},
+                                              {FUSED_BINDING_CELLS, D::eCombinedImageSampler},
+                                              {FUSED_BINDING_RIGHT, D::eStorageImage}};
+        const std::int32_t fusedSpec[] = {key[1], key[2], std::int32_t(fusedRing_), fusedHalfSlots_ ? 1 : 0};
+        p.fused = std::make_unique<gpu::ComputePipeline>(ctx_, "fused" + suffix, fusedBindings,
+                                                         sizeof(shader::FusedPush), fusedSpec);
+    }
     return cast_.emplace(key, std::move(p)).first->second;
 }
 
@@ -240,6 +289,8 @@ void Renderer::updateCells(glm::vec2 map) {
 void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup) {
     const shader::FrameUniforms& frame = setup.uniforms;
     if (mode == Mode::Layers && !layers_) throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
+    if (mode == Mode::Fused && (!fusedRing_ || frame.window.y - frame.window.x + 1 > int(options_.maxWindow)))
+        throw Error(ErrorKind::Internal, "fused mode on a renderer without it, or a window wider than maxWindow");
     if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
@@ -254,10 +305,11 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
     timer_.reset(cmd);
-    if (mode == Mode::TwoPass)
-        recordTwoPass(cmd);
-    else
-        recordLayers(cmd, frame);
+    switch (mode) {
+    case Mode::TwoPass: recordTwoPass(cmd); break;
+    case Mode::Layers: recordLayers(cmd, frame); break;
+    case Mode::Fused: recordFused(cmd); break;
+    }
 }
 
 FrameTimes Renderer::times(Mode mode) {
@@ -337,6 +389,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
             case LayerInit::FullWrite: flags |= RAYCAST_FLAG_FULL_WRITE; break;
             case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
             }
+            if (improvements_.pathCorrection) flags |= RAYCAST_FLAG_PATH_CORRECTION;
             // Workgroups start on a multiple of 8 so that they coincide with the 8x8 tiles whose rays
             // share a depth grid (ray.glsl); columns before window.z return at once.
             int first = frame.window.z & ~7;
@@ -363,6 +416,31 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
         gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(overlap_, computeReadWrite, gpu::access::hostRead)});
 }
 
+void Renderer::recordFused(vk::CommandBuffer cmd) {
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+                               gpu::imageBarrier(fusedRight_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
+    auto stereo = timer_.scope(cmd, "stereo");
+    auto scope = timer_.scope(cmd, "fused");
+    int span = improvements_.fusedSpan ? int(std::min(improvements_.fusedSpan, options_.width)) : int(options_.width);
+    int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
+                (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
+    shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};
+    const auto& fused = *castPipelines(shadingKey_).fused;
+    cmd.bindPipeline(vk::PipelineBindPoint::eCompute, fused.handle());
+    cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, fused.layout(), 0, setFused_, {});
+    cmd.pushConstants(fused.layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
+    cmd.dispatch(groups(int(options_.width), span), options_.height, 1);
+}
+
+gpu::Image& Renderer::rightImage(Mode mode) {
+    switch (mode) {
+    case Mode::Layers: return right_;
+    case Mode::Fused: return fusedRight_;
+    case Mode::TwoPass: break;
+    }
+    return reference_;
+}
+
 ImageRGBA Renderer::read(gpu::Image& image) {
     auto bytes = gpu::downloadImage(ctx_, image);
     const auto& d = image.desc();
@@ -370,7 +448,7 @@ ImageRGBA Renderer::read(gpu::Image& image) {
 }
 
 ImageRGBA Renderer::readLeft() { return read(left_); }
-ImageRGBA Renderer::readRight(Mode mode) { return read(mode == Mode::Layers ? right_ : reference_); }
+ImageRGBA Renderer::readRight(Mode mode) { return read(rightImage(mode)); }
 
 std::vector<ImageRGBA> Renderer::readLayers() {
     if (!layers_) return {};
@@ -386,6 +464,9 @@ std::vector<ImageRGBA> Renderer::readLayers() {
 std::uint64_t Renderer::layerMemoryBytes() const { return layers_ ? layers_->allocationSize() : 0; }
 std::uint64_t Renderer::spanMemoryBytes() const {
     return layers_ && options_.layerInit == LayerInit::Spans ? spans_.allocationSize() : 0;
+}
+std::uint64_t Renderer::extraMemoryBytes() const {
+    return layerMemoryBytes() + spans_.allocationSize() + rows_.allocationSize() + overlap_.allocationSize();
 }
 
 } // namespace sc::render

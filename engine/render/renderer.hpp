@@ -1,7 +1,9 @@
 // The GPU side of a stereo frame, and the only place that knows the order of passes:
 //   two-pass: ray cast the left eye, ray cast the right eye (the baseline, V = 0);
 //   layers:   clear the layer array (or let the rays write every texel), ray cast the left eye while
-//             re-projecting segments into the layers, composite the right eye from the layers.
+//             re-projecting segments into the layers, composite the right eye from the layers;
+//   fused:    one dispatch: left rays re-project into right-pixel accumulators in shared memory and
+//             write the right eye directly (no layer array, no composite).
 #pragma once
 #include "core/image.hpp"
 #include "render/cells.hpp"
@@ -17,7 +19,7 @@
 
 namespace sc::render {
 
-enum class Mode { TwoPass, Layers };
+enum class Mode { TwoPass, Layers, Fused };
 const char* modeName(Mode m);
 Mode parseMode(const std::string& text);
 
@@ -36,13 +38,25 @@ struct RendererOptions {
     std::uint32_t castColumns = 0;       // most left columns a layers frame casts (guard bands included)
     LayerInit layerInit = LayerInit::Spans;
     bool countOverlap = false;           // debug: count layer texels written by two rays
+    // Fused mode: created when maxWindow > 0, the widest re-projection window (window.y - window.x + 1)
+    // a frame may have; it sizes the shared-memory accumulators.
+    std::uint32_t maxWindow = 0;
+};
+
+// Switches beyond the paper, per frame.
+struct Improvements {
+    bool stereoErt = true;       // fused: a ray stops when its pixel and the right pixels it feeds are opaque
+    // layers, fused: segment opacity corrected for the right ray's path length. Off by default: it
+    // changed DSSIM by under 0.005 percentage points on every dataset (docs/notes.md §11).
+    bool pathCorrection = false;
+    std::uint32_t fusedSpan = 0; // fused: right columns per workgroup (0: the whole row, no halo rays)
 };
 
 // GPU times of one frame in milliseconds (from timestamps), and the debug counter.
 struct FrameTimes {
     double leftMs = 0, rightMs = 0;                  // two-pass
     double clearMs = 0, castMs = 0, compositeMs = 0; // layers
-    double stereoMs = 0;                             // layers: clear + cast + composite, end to end
+    double stereoMs = 0; // layers: clear + cast + composite, end to end; fused: its one dispatch
     std::uint32_t overlappingWrites = 0;
     std::vector<gpu::GpuTimer::Section> sections; // for traces
 };
@@ -55,6 +69,8 @@ public:
     Renderer& operator=(const Renderer&) = delete;
 
     void setTransferFunction(const TransferFunction& tf);
+    void setImprovements(const Improvements& improvements) { improvements_ = improvements; }
+    const Improvements& improvements() const { return improvements_; }
     // Records, submits and waits; returns the frame's GPU times.
     FrameTimes render(Mode mode, const FrameSetup& frame);
     // For callers that submit themselves (the preview): writes the frame's uniforms and records the
@@ -63,20 +79,27 @@ public:
     void record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& frame);
     FrameTimes times(Mode mode);
     gpu::Image& leftImage() { return left_; }
-    gpu::Image& rightImage(Mode mode) { return mode == Mode::Layers ? right_ : reference_; }
+    gpu::Image& rightImage(Mode mode);
 
     ImageRGBA readLeft(); // the left eye of the last frame (the same rays in both modes)
-    // The right eye of the last frame rendered in `mode`: two-pass and layers keep separate images,
-    // so a frame can render both and read both afterwards.
+    // The right eye of the last frame rendered in `mode`: each mode keeps its own image, so a frame
+    // can render several modes and read them all afterwards.
     ImageRGBA readRight(Mode mode);
     std::vector<ImageRGBA> readLayers();       // one image per layer (layers mode)
     std::uint64_t layerMemoryBytes() const;    // the layer array's real allocation
     std::uint64_t spanMemoryBytes() const;     // the span records' allocation (spans mode)
+    // Device memory a stereo mode adds to the two-pass renderer's (layers, spans, row and debug
+    // records; zero for fused mode), from the real allocations.
+    std::uint64_t extraMemoryBytes() const;
+    // Fused mode: shared memory per workgroup (no device memory beyond the eye images).
+    std::uint32_t fusedSharedBytes() const { return fusedRing_ * (fusedHalfSlots_ ? 8u : 16u); }
+    std::uint32_t fusedRing() const { return fusedRing_; }
     const RendererOptions& options() const { return options_; }
 
 private:
     void recordTwoPass(vk::CommandBuffer cmd);
     void recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& frame);
+    void recordFused(vk::CommandBuffer cmd);
     ImageRGBA read(gpu::Image& image);
 
     const gpu::Context& ctx_;
@@ -87,12 +110,15 @@ private:
     TransferFunction tfCopy_;
     std::optional<glm::vec2> cellsMap_; // the map the occupancy grid was classified for
     gpu::Image cells_;
-    gpu::Image volume_, tf_, left_, right_, reference_;
+    gpu::Image volume_, tf_, left_, right_, reference_, fusedRight_;
+    Improvements improvements_;
+    std::uint32_t fusedRing_ = 0;
+    bool fusedHalfSlots_ = false;
     std::optional<gpu::Image> layers_;
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;
     // Ray-cast pipelines per shading variant (model, random directions, steps), created on first use.
     struct CastPipelines {
-        std::unique_ptr<gpu::ComputePipeline> plain, layers;
+        std::unique_ptr<gpu::ComputePipeline> plain, layers, fused;
     };
     using ShadingKey = std::array<int, 4>; // model, random directions, steps, empty-space skipping
     CastPipelines& castPipelines(const ShadingKey& key);
@@ -100,7 +126,7 @@ private:
     ShadingKey shadingKey_{0, 1, 0, 0}; // variant of the frame being recorded
     std::unique_ptr<gpu::ComputePipeline> composite_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
-    vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{};
+    vk::DescriptorSet setLeft_{}, setRight_{}, setLayers_{}, setComposite_{}, setFused_{};
     gpu::GpuTimer timer_;
     vk::raii::CommandPool cmdPool_{nullptr}; // before cmds_: destroyed after them
     vk::raii::CommandBuffers cmds_{nullptr};

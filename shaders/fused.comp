@@ -1,0 +1,180 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_vote : require
+#extension GL_KHR_shader_subgroup_basic : require
+// Fused stereo ray casting: the left rays of a row span are cast from right to left in chunks of 8;
+// each finished right-eye segment is blended at once into that right pixel's accumulator in shared
+// memory, and a right pixel is written out as soon as no ray still to come can reach it. There is no
+// layer array, no clear and no composite pass.
+//
+// Why blending at once is front to back: right column c is reached by the left rays
+// i in [c - window.y, c - window.x], and of two such rays the one further right sees c nearer (its
+// samples project further left). Chunks go right to left, so earlier chunks are in front. Inside a
+// chunk the rays share one depth grid and the rounds below keep them in step: ray i + 1 covers
+// column c + 1 over exactly the samples where ray i covers c, so ray i + 1 has finished its segment
+// of c one segment before ray i starts its own.
+//
+// Why no two rays of a chunk blend into one accumulator in the same round: segments are chosen by
+// relative column r = c - i from one lane-independent, monotone table end(r) (the first sample past
+// r): a segment starting at sample k is the smallest r after the previous one with end(r) > k. A
+// round ends at the smallest end(r) among the lanes, K; a lane that ends its segment then, or stops
+// inside it (opaque, or out of the volume), holds a segment containing sample K - 1 whose end is at
+// least K, and with that rule every such lane holds the same r. Their columns i + r then differ.
+#include "fused.h"
+
+layout(local_size_x = FUSED_WG_X) in;
+
+layout(std140, binding = FUSED_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
+layout(binding = FUSED_BINDING_VOLUME) uniform sampler3D volumeTex;
+layout(binding = FUSED_BINDING_TF) uniform sampler1D tfTex;
+layout(std140, binding = FUSED_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
+layout(binding = FUSED_BINDING_CELLS) uniform usampler3D cellsTex;
+layout(binding = FUSED_BINDING_LEFT, rgba16f) uniform writeonly image2D leftImage;
+layout(binding = FUSED_BINDING_RIGHT, rgba16f) uniform writeonly image2D rightImage;
+layout(push_constant) uniform PushBlock { FusedPush pc; };
+
+layout(constant_id = FUSED_SPEC_RING) const int kRing = 64;
+layout(constant_id = FUSED_SPEC_HALF_SLOTS) const int kHalfSlots = 0;
+// Accumulator of right column c at words [(c mod kRing) * stride, +stride): 4 floats, or 2 words of
+// packed halves where the floats would not fit the device's shared memory.
+const int kStride = 4 >> kHalfSlots;
+shared uint ring[kRing * kStride];
+
+vec4 loadSlot(int c) {
+    int base = (c & (kRing - 1)) * kStride;
+    if (kHalfSlots != 0) return vec4(unpackHalf2x16(ring[base]), unpackHalf2x16(ring[base + 1]));
+    return uintBitsToFloat(uvec4(ring[base], ring[base + 1], ring[base + 2], ring[base + 3]));
+}
+
+void storeSlot(int c, vec4 v) {
+    int base = (c & (kRing - 1)) * kStride;
+    if (kHalfSlots != 0) {
+        ring[base] = packHalf2x16(v.xy);
+        ring[base + 1] = packHalf2x16(v.zw);
+    } else {
+        uvec4 u = floatBitsToUint(v);
+        ring[base] = u.x;
+        ring[base + 1] = u.y;
+        ring[base + 2] = u.z;
+        ring[base + 3] = u.w;
+    }
+}
+
+#include "ray.glsl"
+
+// The workgroup is one subgroup (fused.h), so a subgroup barrier orders the accumulators for all of
+// it. llvmpipe turns a workgroup barrier into a coroutine suspension that spills the march's state.
+void syncRing() {
+    subgroupMemoryBarrierShared();
+    subgroupBarrier();
+}
+
+void main() {
+    int lane = int(gl_LocalInvocationID.x);
+    int j = int(gl_WorkGroupID.y);
+    int width = frame.size.x;
+    int lo = frame.window.x, hi = frame.window.y;
+    float threshold = frame.march.z;
+    bool stereoErt = (pc.flags & FUSED_FLAG_STEREO_ERT) != 0;
+    // Right columns [s0, s1) are this workgroup's; rays [rayLo, rayHi] reach them or are its left pixels.
+    int s0 = int(gl_WorkGroupID.x) * pc.span, s1 = min(s0 + pc.span, width);
+    int rayLo = max(min(s0, s0 - hi), frame.window.z);
+    int rayHi = min(max(s1 - 1, s1 - 1 - lo), frame.window.w - 1);
+    int top = s1;     // columns >= top are written out
+    int zeroed = s1;  // columns >= zeroed have an accumulator
+    for (int b = rayHi & ~7; b + 7 >= rayLo; b -= 8) {
+        int i = b + lane;
+        // Accumulators for the columns this chunk is the first to reach.
+        int newLow = max(b + lo, s0);
+        for (int c = newLow + lane; c < zeroed; c += FUSED_WG_X) storeSlot(c, vec4(0.0));
+        zeroed = min(zeroed, newLow);
+        syncRing();
+
+        Ray ray = setupRay(0, i, j);
+        bool own = i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
+        bool live = i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;
+        // The left accumulator runs for own rays; without stereo-aware ERT every ray runs it and
+        // stops when it is opaque (the layers mode's rule), which ends its right segments too.
+        bool accActive = own || !stereoErt;
+        bool terminated = false, startSegment = true, sampling = false, feeds = false;
+        const int kInf = 0x3fffffff;
+        int k = ray.kBegin, kStop = 0, r = lo - 1, column = i + r;
+        float segLimit = 2.0; // stereo ERT: the segment's opacity at which its right pixel is opaque
+        vec4 acc = vec4(0.0), seg = vec4(0.0);
+        while (subgroupAny(live)) {
+            if (live && startSegment) {
+                k = skipEmpty(ray, k);
+                // The next right column this ray has to sample for (without stereo ERT: the next one).
+                for (int guard = 0; guard <= hi - lo + 1; ++guard) {
+                    // Start from the projection of sample k, then settle on the table (columnEnd of
+                    // ray 0 is end(r) for every lane: it depends on r = c - i alone).
+                    float shift = frame.reproject.x / (float(k) * ray.dt) + frame.reproject.y;
+                    int rr = clamp(int(floor(0.5 - shift)), r + 1, hi);
+                    while (rr > r + 1 && columnEnd(0, rr - 1, ray.dt, kInf) > k) --rr;
+                    while (rr < hi && columnEnd(0, rr, ray.dt, kInf) <= k) ++rr;
+                    r = rr;
+                    column = i + r;
+                    kStop = r == hi ? kInf : columnEnd(0, r, ray.dt, kInf);
+                    feeds = column >= s0 && column < s1;
+                    float ringAlpha = feeds ? loadSlot(column).a : 0.0;
+                    feeds = feeds && ringAlpha < threshold;
+                    segLimit = stereoErt && !accActive ? (threshold - ringAlpha) / (1.0 - ringAlpha) : 2.0;
+                    if (feeds || accActive || k > ray.kEnd) break;
+                    if (column >= s1) { k = ray.kEnd + 1; break; } // columns only grow with depth
+                    k = kStop;
+                }
+                sampling = (feeds || accActive) && k <= ray.kEnd;
+                live = sampling;
+                seg = vec4(0.0);
+                startSegment = false;
+            }
+            int kFrom = subgroupMin(live ? k : 0x7fffffff);
+            int kTo = min(subgroupMin(live ? kStop : 0x7fffffff), subgroupMax(live ? ray.kEnd + 1 : 0));
+            for (int kk = kFrom; kk < kTo;) {
+                if (sampling && kk >= k) {
+                    vec4 s = classify(ray, float(kk) * ray.dt);
+                    blendUnder(seg, s);
+                    if (accActive) {
+                        blendUnder(acc, s);
+                        if (acc.a >= threshold) {
+                            accActive = false;
+                            terminated = !stereoErt || !own;
+                        }
+                    }
+                    k = kk + 1;
+                    sampling = !terminated && k <= ray.kEnd && (accActive || seg.a < segLimit);
+                    if (sampling) k = skipEmpty(ray, k);
+                }
+#if SC_SKIP
+                kk = max(kk + 1, subgroupMin(sampling && k < kTo ? k : kTo));
+#else
+                ++kk;
+#endif
+            }
+            bool ending = live && (!sampling || k >= kStop);
+            bool blend = ending && feeds && seg.a > 0.0;
+            if (blend && (pc.flags & FUSED_FLAG_PATH_CORRECTION) != 0) seg = pathCorrected(seg, i, column, j);
+            if (blend) { // distinct columns (see the top of the file)
+                vec4 a = loadSlot(column);
+                storeSlot(column, a + (1.0 - a.a) * seg);
+            }
+            syncRing();
+            if (ending) {
+                startSegment = true;
+                k = max(k, kStop);
+                live = !terminated && k <= ray.kEnd && (accActive || column + 1 < s1);
+            }
+        }
+        if (own) imageStore(leftImage, ivec2(i, j), vec4(acc.rgb + (1.0 - acc.a) * frame.background.rgb, acc.a));
+        // Columns >= b + window.y are reached only by rays >= b, all cast now.
+        int newTop = b - 8 + 7 < rayLo ? s0 : max(b + hi, s0);
+        for (int c = newTop + lane; c < top; c += FUSED_WG_X) {
+            vec4 a = loadSlot(c);
+            imageStore(rightImage, ivec2(c, j), vec4(a.rgb + (1.0 - a.a) * frame.background.rgb, a.a));
+        }
+        top = newTop;
+        syncRing();
+    }
+}

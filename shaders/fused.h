@@ -1,0 +1,42 @@
+// Fused pipeline (fused.comp): the left eye ray cast and the right eye re-projected in one dispatch,
+// with the right-eye accumulators in workgroup shared memory instead of a global layer array.
+#ifndef SC_SHADERS_FUSED_H
+#define SC_SHADERS_FUSED_H
+#include "frame.h"
+#include "shading.h"
+
+// A workgroup of 8 invocations walks one row span from right to left, 8 rays (a chunk) at a time. A
+// chunk is the columns of an 8x8 depth-grid tile (ray.glsl), so its rays cross right-pixel boundaries
+// at the same sample indices. The device must run the 8 invocations as one subgroup (checked on the
+// host: subgroupSize >= 8), so subgroup-uniform control flow is workgroup-uniform.
+#define FUSED_WG_X 8
+
+#define FUSED_BINDING_FRAME 0   // uniform FrameUniforms
+#define FUSED_BINDING_VOLUME 1  // sampler3D
+#define FUSED_BINDING_TF 2      // sampler1D
+#define FUSED_BINDING_LEFT 3    // image2D rgba16f: the left eye
+#define FUSED_BINDING_SHADING 4 // uniform ShadingUniforms
+#define FUSED_BINDING_CELLS 5   // usampler3D: macro-cell occupancy (empty-space skipping)
+#define FUSED_BINDING_RIGHT 6   // image2D rgba16f: the right eye
+
+// Specialization constants (after shading.glsl's 0 and 1).
+#define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup, a power of two
+#define FUSED_SPEC_HALF_SLOTS 3 // 1: accumulators as packed halves (8 bytes), 0: floats (16 bytes)
+
+// FusedPush.flags
+#define FUSED_FLAG_STEREO_ERT 1      // a ray stops when its pixel and the right pixels it feeds are opaque
+#define FUSED_FLAG_PATH_CORRECTION 2 // segment opacity corrected for the right ray's path length
+
+SC_SHADER_NAMESPACE_BEGIN
+struct FusedPush {
+    int span;  // right columns per workgroup; rays that reach them from outside are cast too (halo)
+    int flags; // FUSED_FLAG_*
+    int pad0, pad1;
+};
+SC_SHADER_NAMESPACE_END
+
+#ifdef __cplusplus
+static_assert(sizeof(sc::shader::FusedPush) <= SC_MAX_PUSH_CONSTANT_BYTES);
+#endif
+
+#endif
