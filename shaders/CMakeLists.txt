@@ -16,8 +16,13 @@ foreach(model RANGE 0 5)
                           DEFINES SC_REPROJECT=1 SC_SHADING=${model} SC_SKIP=${skip}
                           DEPENDS raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
     stereocast_add_shader(NAME fused_s${model}${suffix} SOURCE fused.comp
-                          DEFINES SC_SHADING=${model} SC_SKIP=${skip}
-                          DEPENDS fused.h raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+                          DEFINES SC_SHADING=${model} SC_SKIP=${skip} SC_SUBPIXEL=0
+                          DEPENDS fused.h frame.h shading.h common.h ray.glsl shading.glsl)
+    if(NOT skip) # sub-pixel skipping would have to skip only where the neighbour ray is empty too
+      stereocast_add_shader(NAME fused_s${model}_subpixel SOURCE fused.comp
+                            DEFINES SC_SHADING=${model} SC_SKIP=0 SC_SUBPIXEL=1
+                            DEPENDS fused.h frame.h shading.h common.h ray.glsl shading.glsl)
+    endif()
   endforeach()
 endforeach()
 stereocast_add_shader(NAME composite SOURCE composite.comp

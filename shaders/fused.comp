@@ -4,6 +4,9 @@
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_vote : require
 #extension GL_KHR_shader_subgroup_basic : require
+#if SC_SUBPIXEL
+#extension GL_KHR_shader_subgroup_shuffle_relative : require
+#endif
 // Fused stereo ray casting: the left rays of a row span are cast from right to left in chunks of 8;
 // each finished right-eye segment is blended at once into that right pixel's accumulator in shared
 // memory, and a right pixel is written out as soon as no ray still to come can reach it. There is no
@@ -22,6 +25,13 @@
 // round ends at the smallest end(r) among the lanes, K; a lane that ends its segment then, or stops
 // inside it (opaque, or out of the volume), holds a segment containing sample K - 1 whose end is at
 // least K, and with that rule every such lane holds the same r. Their columns i + r then differ.
+//
+// SC_SUBPIXEL: instead of giving a left sample wholly to the right pixel it falls into, right column
+// c at each depth takes the sample interpolated between the two left rays whose projections bracket
+// its centre (He & Kaufman 1996), weighted by the sub-pixel distance. The rays i and i + 1 are
+// neighbouring lanes on one depth grid, so the neighbour's sample is one shuffle away; lane 7 re-casts
+// the previous chunk's first ray as that neighbour (chunks advance by 7 and each chunk's 8 rays form
+// the depth-grid tile). Every column still takes one sample per depth, from one lane: front to back.
 #include "fused.h"
 
 layout(local_size_x = FUSED_WG_X) in;
@@ -64,6 +74,23 @@ void storeSlot(int c, vec4 v) {
 
 #include "ray.glsl"
 
+#if SC_SUBPIXEL
+#define FUSED_STRIDE (FUSED_WG_X - 1)
+const float kHalf = 0.5; // segment r of ray i: columns i + r whose centre lies in (x_i, x_i + 1]
+#else
+#define FUSED_STRIDE FUSED_WG_X
+const float kHalf = 0.0; // segment r of ray i: the column i + r that x_i falls into
+#endif
+const int kInf = 0x3fffffff;
+
+// First sample index past relative column r: lane-independent (raycast.comp's columnEnd for ray 0
+// when kHalf = 0). x_i = i + 0.5 - shift(t) is where left ray i's sample at depth t projects.
+int segmentEnd(int r, float dt) {
+    float d = (kHalf - 0.5) - float(r) - frame.reproject.y;
+    if (d <= 0.0) return kInf;
+    return int(min(ceil(frame.reproject.x / d / dt), float(kInf)));
+}
+
 // The workgroup is one subgroup (fused.h), so a subgroup barrier orders the accumulators for all of
 // it. llvmpipe turns a workgroup barrier into a coroutine suspension that spills the march's state.
 void syncRing() {
@@ -75,7 +102,7 @@ void main() {
     int lane = int(gl_LocalInvocationID.x);
     int j = int(gl_WorkGroupID.y);
     int width = frame.size.x;
-    int lo = frame.window.x, hi = frame.window.y;
+    int lo = frame.window.x, hi = frame.window.y + (kHalf > 0.0 ? 1 : 0);
     float threshold = frame.march.z;
     bool stereoErt = (pc.flags & FUSED_FLAG_STEREO_ERT) != 0;
     // Right columns [s0, s1) are this workgroup's; rays [rayLo, rayHi] reach them or are its left pixels.
@@ -84,22 +111,23 @@ void main() {
     int rayHi = min(max(s1 - 1, s1 - 1 - lo), frame.window.w - 1);
     int top = s1;     // columns >= top are written out
     int zeroed = s1;  // columns >= zeroed have an accumulator
-    for (int b = rayHi & ~7; b + 7 >= rayLo; b -= 8) {
+    int first = kHalf > 0.0 ? rayHi - (FUSED_STRIDE - 1) : rayHi & ~7;
+    for (int b = first; b + FUSED_STRIDE - 1 >= rayLo; b -= FUSED_STRIDE) {
         int i = b + lane;
+        bool helper = lane >= FUSED_STRIDE; // sub-pixel: ray i feeds its left neighbour only
         // Accumulators for the columns this chunk is the first to reach.
         int newLow = max(b + lo, s0);
         for (int c = newLow + lane; c < zeroed; c += FUSED_WG_X) storeSlot(c, vec4(0.0));
         zeroed = min(zeroed, newLow);
         syncRing();
 
-        Ray ray = setupRay(0, i, j);
-        bool own = i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
-        bool live = i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;
+        Ray ray = setupRayTile(0, i, j, b);
+        bool own = !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
+        bool live = !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;
         // The left accumulator runs for own rays; without stereo-aware ERT every ray runs it and
         // stops when it is opaque (the layers mode's rule), which ends its right segments too.
         bool accActive = own || !stereoErt;
         bool terminated = false, startSegment = true, sampling = false, feeds = false;
-        const int kInf = 0x3fffffff;
         int k = ray.kBegin, kStop = 0, r = lo - 1, column = i + r;
         float segLimit = 2.0; // stereo ERT: the segment's opacity at which its right pixel is opaque
         vec4 acc = vec4(0.0), seg = vec4(0.0);
@@ -108,15 +136,14 @@ void main() {
                 k = skipEmpty(ray, k);
                 // The next right column this ray has to sample for (without stereo ERT: the next one).
                 for (int guard = 0; guard <= hi - lo + 1; ++guard) {
-                    // Start from the projection of sample k, then settle on the table (columnEnd of
-                    // ray 0 is end(r) for every lane: it depends on r = c - i alone).
+                    // Start from the projection of sample k, then settle on the table.
                     float shift = frame.reproject.x / (float(k) * ray.dt) + frame.reproject.y;
-                    int rr = clamp(int(floor(0.5 - shift)), r + 1, hi);
-                    while (rr > r + 1 && columnEnd(0, rr - 1, ray.dt, kInf) > k) --rr;
-                    while (rr < hi && columnEnd(0, rr, ray.dt, kInf) <= k) ++rr;
+                    int rr = clamp(int(floor(0.5 + kHalf - shift)), r + 1, hi);
+                    while (rr > r + 1 && segmentEnd(rr - 1, ray.dt) > k) --rr;
+                    while (rr < hi && segmentEnd(rr, ray.dt) <= k) ++rr;
                     r = rr;
                     column = i + r;
-                    kStop = r == hi ? kInf : columnEnd(0, r, ray.dt, kInf);
+                    kStop = r == hi ? kInf : segmentEnd(r, ray.dt);
                     feeds = column >= s0 && column < s1;
                     float ringAlpha = feeds ? loadSlot(column).a : 0.0;
                     feeds = feeds && ringAlpha < threshold;
@@ -133,9 +160,20 @@ void main() {
             int kFrom = subgroupMin(live ? k : 0x7fffffff);
             int kTo = min(subgroupMin(live ? kStop : 0x7fffffff), subgroupMax(live ? ray.kEnd + 1 : 0));
             for (int kk = kFrom; kk < kTo;) {
+#if SC_SUBPIXEL
+                // Every lane samples its ray where it is in the volume: its left neighbour may need it.
+                vec4 s = vec4(0.0);
+                if (kk >= ray.kBegin && kk <= ray.kEnd) s = classify(ray, float(kk) * ray.dt);
+                vec4 next = subgroupShuffleDown(s, 1);
+                if (sampling && kk >= k) {
+                    // Weight of ray i + 1: the distance from x_i to the centre of column i + r.
+                    float w = clamp(float(r) + frame.reproject.x / (float(kk) * ray.dt) + frame.reproject.y, 0.0, 1.0);
+                    blendUnder(seg, mix(s, next, w));
+#else
                 if (sampling && kk >= k) {
                     vec4 s = classify(ray, float(kk) * ray.dt);
                     blendUnder(seg, s);
+#endif
                     if (accActive) {
                         blendUnder(acc, s);
                         if (acc.a >= threshold) {
@@ -169,7 +207,7 @@ void main() {
         }
         if (own) imageStore(leftImage, ivec2(i, j), vec4(acc.rgb + (1.0 - acc.a) * frame.background.rgb, acc.a));
         // Columns >= b + window.y are reached only by rays >= b, all cast now.
-        int newTop = b - 8 + 7 < rayLo ? s0 : max(b + hi, s0);
+        int newTop = b - 1 < rayLo ? s0 : max(b + hi, s0);
         for (int c = newTop + lane; c < top; c += FUSED_WG_X) {
             vec4 a = loadSlot(c);
             imageStore(rightImage, ivec2(c, j), vec4(a.rgb + (1.0 - a.a) * frame.background.rgb, a.a));

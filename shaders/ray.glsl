@@ -24,7 +24,8 @@ vec3 eyeDirection(int eye, int i, int j) {
 // depth step is the world step over the tile's longest direction (a corner's: |d| is convex), so no
 // ray of the tile steps further than the nominal step, and rays of a tile cross right-pixel
 // boundaries at the same sample indices (raycast.comp keeps the SIMD lanes of a tile in step).
-Ray setupRay(int eye, int i, int j) {
+// setupRayTile: the same with the tile's first column given (fused.comp's sub-pixel chunks).
+Ray setupRayTile(int eye, int i, int j, int i0) {
     vec3 d = eyeDirection(eye, i, j);
     mat4 eyeToTexture = frame.eyes[eye].eyeToTexture;
     Ray r;
@@ -38,7 +39,7 @@ Ray setupRay(int eye, int i, int j) {
     vec3 tmax = max(t0, t1);
     float tEnter = max(max(max(tmin.x, tmin.y), tmin.z), frame.march.x);
     float tExit = min(min(tmax.x, tmax.y), tmax.z);
-    int i0 = i & ~7, j0 = j & ~7;
+    int j0 = j & ~7;
     float longest = max(max(length(eyeDirection(eye, i0, j0)), length(eyeDirection(eye, i0 + 7, j0))),
                         max(length(eyeDirection(eye, i0, j0 + 7)), length(eyeDirection(eye, i0 + 7, j0 + 7))));
     r.dt = frame.march.y / longest;
@@ -51,6 +52,8 @@ Ray setupRay(int eye, int i, int j) {
     }
     return r;
 }
+
+Ray setupRay(int eye, int i, int j) { return setupRayTile(eye, i, j, i & ~7); }
 
 // Classified sample at depth t: TF colour with opacity corrected for the step, premultiplied.
 vec4 classify(Ray r, float t) {

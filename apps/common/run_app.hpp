@@ -59,6 +59,8 @@ inline void addImprovementOptions(CLI::App& cli, render::Improvements& im) {
                  "the right pixels it feeds are");
     cli.add_flag("--path-correction", im.pathCorrection,
                  "layers, fused: correct segment opacity for the right ray's path length through it");
+    cli.add_flag("--subpixel", im.subpixel,
+                 "fused: each right pixel takes samples interpolated between the two left rays around its centre");
     cli.add_option("--fused-span", im.fusedSpan,
                    "fused: right columns per workgroup, rays reaching them from outside cast as halo (0: whole rows)")
         ->capture_default_str();

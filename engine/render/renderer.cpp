@@ -268,6 +268,9 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
         const std::int32_t fusedSpec[] = {key[1], key[2], std::int32_t(fusedRing_), fusedHalfSlots_ ? 1 : 0};
         p.fused = std::make_unique<gpu::ComputePipeline>(ctx_, "fused" + suffix, fusedBindings,
                                                          sizeof(shader::FusedPush), fusedSpec);
+        if (!key[3])
+            p.fusedSubpixel = std::make_unique<gpu::ComputePipeline>(
+                ctx_, "fused_s" + std::to_string(key[0]) + "_subpixel", fusedBindings, sizeof(shader::FusedPush), fusedSpec);
     }
     return cast_.emplace(key, std::move(p)).first->second;
 }
@@ -291,6 +294,9 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     if (mode == Mode::Layers && !layers_) throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
     if (mode == Mode::Fused && (!fusedRing_ || frame.window.y - frame.window.x + 1 > int(options_.maxWindow)))
         throw Error(ErrorKind::Internal, "fused mode on a renderer without it, or a window wider than maxWindow");
+    if (mode == Mode::Fused && improvements_.subpixel && frame.classifyMap.z != 0.0f)
+        inputError("sub-pixel re-projection and empty-space skipping cannot be combined: a ray's empty stretch "
+                   "may be its neighbour's visible one");
     if (std::uint32_t(frame.size.x) != options_.width || std::uint32_t(frame.size.y) != options_.height ||
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != options_.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
@@ -425,11 +431,12 @@ void Renderer::recordFused(vk::CommandBuffer cmd) {
     int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
                 (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
     shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};
-    const auto& fused = *castPipelines(shadingKey_).fused;
+    auto& pipelines = castPipelines(shadingKey_);
+    const auto& fused = improvements_.subpixel ? *pipelines.fusedSubpixel : *pipelines.fused;
     cmd.bindPipeline(vk::PipelineBindPoint::eCompute, fused.handle());
     cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, fused.layout(), 0, setFused_, {});
     cmd.pushConstants(fused.layout(), vk::ShaderStageFlagBits::eCompute, 0, sizeof(push), &push);
-    cmd.dispatch(groups(int(options_.width), span), options_.height, 1);
+    cmd.dispatch(std::uint32_t(groups(int(options_.width), span)), options_.height, 1);
 }
 
 gpu::Image& Renderer::rightImage(Mode mode) {

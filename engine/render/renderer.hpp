@@ -50,6 +50,7 @@ struct Improvements {
     // changed DSSIM by under 0.005 percentage points on every dataset (docs/notes.md §11).
     bool pathCorrection = false;
     std::uint32_t fusedSpan = 0; // fused: right columns per workgroup (0: the whole row, no halo rays)
+    bool subpixel = false;       // fused: right samples interpolated between neighbouring left rays
 };
 
 // GPU times of one frame in milliseconds (from timestamps), and the debug counter.
@@ -118,7 +119,7 @@ private:
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;
     // Ray-cast pipelines per shading variant (model, random directions, steps), created on first use.
     struct CastPipelines {
-        std::unique_ptr<gpu::ComputePipeline> plain, layers, fused;
+        std::unique_ptr<gpu::ComputePipeline> plain, layers, fused, fusedSubpixel;
     };
     using ShadingKey = std::array<int, 4>; // model, random directions, steps, empty-space skipping
     CastPipelines& castPipelines(const ShadingKey& key);
