@@ -11,6 +11,7 @@ set(STEREOCAST_CONFIG_FILES
   hmd/paper.json
   bench/quick.json
   bench/paper.json
+  bench/beyond.json
 )
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/config_embedded.cpp)
 stereocast_embed_files(OUTPUT ${gen} FUNCTION configFiles FILES ${STEREOCAST_CONFIG_FILES})

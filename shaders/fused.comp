@@ -183,7 +183,10 @@ void main() {
                     }
                     k = kk + 1;
                     sampling = !terminated && k <= ray.kEnd && (accActive || seg.a < segLimit);
-                    if (sampling) k = skipEmpty(ray, k);
+                    if (sampling) {
+                        k = skipEmpty(ray, k);
+                        sampling = k <= ray.kEnd;
+                    }
                 }
 #if SC_SKIP
                 kk = max(kk + 1, subgroupMin(sampling && k < kTo ? k : kTo));

@@ -49,6 +49,29 @@ TEST(Cli, SmallJobWritesImagesAndSummary) {
     EXPECT_GE(s["layer_memory_bytes"].get<std::uint64_t>(), 64ull * 64 * s["layers"].get<std::uint64_t>() * 8);
 }
 
+// summary.json's memory figures are the real allocations: the layers mode's array, spans and rows
+// at least the formula's bytes; fused mode none (its accumulators live in shared memory).
+TEST(Cli, FusedJobReportsNoExtraMemory) {
+    fs::path fused = temp("fused"), layers = temp("layers");
+    CommandResult r = run("--mode fused --subpixel --width 64 --height 64 --validation --out " + fused.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(r.output.find("validation:"), std::string::npos) << r.output;
+    ASSERT_EQ(run("--width 64 --height 64 --out " + layers.string()).code, 0);
+    nlohmann::json f = nlohmann::json::parse(std::ifstream(fused / "summary.json"));
+    nlohmann::json l = nlohmann::json::parse(std::ifstream(layers / "summary.json"));
+    EXPECT_EQ(f["mode"], "fused");
+    EXPECT_TRUE(f["subpixel"].get<bool>());
+    EXPECT_EQ(f["extra_memory_bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_EQ(f["layer_memory_bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_GT(f["fused_shared_bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_LE(f["fused_shared_bytes"].get<std::uint64_t>(), 32768u);
+    EXPECT_LT(f["dssim"].get<double>(), 0.01);
+    std::uint64_t formula = l["layer_memory_bytes_formula"].get<std::uint64_t>();
+    EXPECT_GE(l["layer_memory_bytes"].get<std::uint64_t>(), formula);
+    EXPECT_GE(l["extra_memory_bytes"].get<std::uint64_t>(),
+              l["layer_memory_bytes"].get<std::uint64_t>() + l["span_memory_bytes"].get<std::uint64_t>());
+}
+
 TEST(Cli, ExplainPrintsTheEstimate) {
     CommandResult r = run("--hmd paper --explain --width 64 --height 64 --out " + temp("explain").string());
     ASSERT_EQ(r.code, 0) << r.output;
@@ -60,7 +83,8 @@ TEST(Cli, HelpDocumentsTheInterface) {
     CommandResult r = run("--help");
     EXPECT_EQ(r.code, 0);
     for (const char* opt : {"--dims", "--type", "--tf", "--hmd", "--width", "--height", "--mode", "--layers", "--angle",
-                            "--reference", "--frames", "--out", "--dump-layers", "--explain"})
+                            "--reference", "--frames", "--out", "--dump-layers", "--explain", "fused", "--subpixel",
+                            "--no-stereo-ert", "--path-correction", "--fused-span"})
         EXPECT_NE(r.output.find(opt), std::string::npos) << opt;
 }
 

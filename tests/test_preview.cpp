@@ -33,10 +33,11 @@ double centroid(const sc::ImageRGBA& img, std::uint32_t x0, std::uint32_t x1, do
     return mass > 0 ? sx / mass : -1;
 }
 
-TEST(Preview, ScreenshotUnderXvfb) {
-    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed (./test.sh installs it)";
-    fs::path shot = fs::temp_directory_path() / ("stereocast-preview-" + std::to_string(::getpid()) + ".png");
-    Shot s = runPreview("--frames 6 --scale 0.125 --no-rotate --resize-test --validation --screenshot " + shot.string());
+// A 2160x1200 screenshot with both halves rendered, different, and the right eye's content further
+// left (disparity).
+void checkScreenshot(const std::string& args, const std::string& tag) {
+    fs::path shot = fs::temp_directory_path() / ("stereocast-preview-" + tag + std::to_string(::getpid()) + ".png");
+    Shot s = runPreview("--frames 6 --scale 0.125 --no-rotate --validation --screenshot " + shot.string() + " " + args);
     ASSERT_EQ(s.code, 0) << s.output;
     EXPECT_EQ(s.output.find("validation:"), std::string::npos) << s.output;
     ASSERT_TRUE(fs::exists(shot)) << s.output;
@@ -53,6 +54,16 @@ TEST(Preview, ScreenshotUnderXvfb) {
     EXPECT_GT(diff, 100.0) << "the halves are identical";
     // The Vive's right eye sees the volume further left: principal-point shift plus e / z.
     EXPECT_GT(xl - xr, 20.0) << "left centroid " << xl << ", right centroid " << xr;
+}
+
+TEST(Preview, ScreenshotUnderXvfb) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed (./test.sh installs it)";
+    checkScreenshot("--resize-test", "layers");
+}
+
+TEST(Preview, FusedModeScreenshot) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed (./test.sh installs it)";
+    checkScreenshot("--mode fused --subpixel", "fused");
 }
 
 TEST(Preview, TwoPassModeAndBadOptions) {

@@ -50,6 +50,9 @@ TEST(Profile, BadConfigsExitWithTwo) {
     bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "random", "samples": 6}]})", "multiple of 4");
     bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "toon"}]})", "toon");
     bad(R"({"datasets": [{"volume": "/nonexistent/v.raw"}]})", "v.raw");
+    bad(R"({"datasets": [{"volume": "phantom"}], "variants": [{"mode": "two-pass"}]})", "baseline");
+    bad(R"({"datasets": [{"volume": "phantom"}], "variants": [{"mode": "warp"}]})", "warp");
+    bad(R"({"datasets": [{"volume": "phantom"}], "skip_empty": [1]})", "skip_empty");
     std::string out;
     EXPECT_EQ(runProfile("no-such-sweep", out), 2);
 }
@@ -83,6 +86,36 @@ TEST(Profile, TinySweepWritesAllOutputs) {
     std::set<std::string> names;
     for (const auto& e : trace["traceEvents"]) names.insert(e["name"].get<std::string>());
     for (const char* n : {"left", "right", "clear", "cast-layers", "composite", "stereo"}) EXPECT_TRUE(names.count(n)) << n;
+}
+
+// Every variant is measured against the same two-pass frames; sub-pixel runs are left out with
+// skipping; the fused rows report no extra device memory and their shared memory instead.
+TEST(Profile, VariantsAndSkippingSweep) {
+    fs::path cfg = temp("variants.json"), out = temp("variants-out");
+    std::ofstream(cfg) << R"({"name": "variants", "frames": 2, "resolutions": [64], "layers": [8],
+        "shading": [{"model": "none"}], "skip_empty": [false, true],
+        "variants": [{"name": "layers", "mode": "layers"}, {"name": "fused", "mode": "fused"},
+                     {"name": "fused-sub", "mode": "fused", "subpixel": true}],
+        "datasets": [{"name": "phantom", "volume": "phantom", "size": 32}]})";
+    std::string log;
+    ASSERT_EQ(runProfile(cfg.string() + " --validation --out " + out.string(), log), 0) << log;
+    EXPECT_EQ(log.find("validation:"), std::string::npos) << log;
+    auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    ASSERT_EQ(summary["runs"].size(), 5u) << "3 variants without skipping, 2 with";
+    for (const auto& r : summary["runs"]) {
+        EXPECT_LT(r["dssim_mean"].get<double>(), 0.01) << r["variant"];
+        if (r["mode"] == "fused") {
+            EXPECT_EQ(r["extra_memory_bytes"].get<std::uint64_t>(), 0u);
+            EXPECT_GT(r["shared_memory_bytes"].get<std::uint64_t>(), 0u);
+        } else {
+            EXPECT_GE(r["extra_memory_bytes"].get<std::uint64_t>(), 64u * 64u * 8u * 8u) << "the layer array at least";
+        }
+        if (r["variant"] == "fused-sub") EXPECT_FALSE(r["skip_empty"].get<bool>());
+    }
+    auto trace = nlohmann::json::parse(std::ifstream(out / "trace.json"));
+    std::set<std::string> names;
+    for (const auto& e : trace["traceEvents"]) names.insert(e["name"].get<std::string>());
+    EXPECT_TRUE(names.count("fused"));
 }
 
 } // namespace

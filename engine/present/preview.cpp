@@ -113,6 +113,7 @@ std::uint32_t runPreview(const PreviewOptions& o) {
     for (std::size_t i = 0; i < std::size(kShadings); ++i)
         if (kShadings[i].model == o.shading.model) view.shadingIndex = i;
     render::ShadingOptions shading = o.shading;
+    render::Improvements improvements = o.improvements;
 
     auto makeRig = [&](double distanceScale) {
         stereo::RigOptions ro;
@@ -135,7 +136,9 @@ std::uint32_t runPreview(const PreviewOptions& o) {
         renderer = std::make_unique<render::Renderer>(
             ctx, volume, tf,
             render::RendererOptions{.width = eyeW, .height = eyeH, .layers = rig->layers(),
-                                    .castColumns = std::uint32_t(bound.castEnd - bound.castBegin)});
+                                    .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
+                                    .maxWindow = std::uint32_t(bound.hi - bound.lo + 1)});
+        renderer->setImprovements(improvements);
     };
     if (o.layers) {
         view.manualLayers = true;
@@ -178,9 +181,14 @@ std::uint32_t runPreview(const PreviewOptions& o) {
             case GLFW_KEY_ESCAPE:
             case GLFW_KEY_Q: glfwSetWindowShouldClose(window, GLFW_TRUE); break;
             case GLFW_KEY_SPACE: view.autoRotate = !view.autoRotate; break;
-            case GLFW_KEY_M:
-                view.mode = view.mode == render::Mode::Layers ? render::Mode::TwoPass : render::Mode::Layers;
+            case GLFW_KEY_M: // layers -> fused -> two-pass -> layers
+                view.mode = view.mode == render::Mode::Layers  ? render::Mode::Fused
+                            : view.mode == render::Mode::Fused ? render::Mode::TwoPass
+                                                               : render::Mode::Layers;
                 break;
+            case GLFW_KEY_R: improvements.stereoErt = !improvements.stereoErt; break;
+            case GLFW_KEY_P: improvements.pathCorrection = !improvements.pathCorrection; break;
+            case GLFW_KEY_X: improvements.subpixel = !improvements.subpixel; break;
             case GLFW_KEY_S:
                 view.shadingIndex = (view.shadingIndex + 1) % std::size(kShadings);
                 shading = kShadings[view.shadingIndex];
@@ -219,6 +227,7 @@ std::uint32_t runPreview(const PreviewOptions& o) {
             pending = false;
         }
         if (needRebuild) rebuild();
+        renderer->setImprovements(improvements);
         if (zoomed) rig.emplace(makeRig(view.distanceScale));
         if (input.resized) {
             input.resized = false;
@@ -236,9 +245,9 @@ std::uint32_t runPreview(const PreviewOptions& o) {
         fo.shading = shading;
         fo.window = render::chooseWindow(o.window, tf, volume);
         render::FrameSetup setup = render::makeFrame(*rig, volume, fo);
-        // In layers mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
+        // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
         render::Mode mode = view.mode;
-        if (mode == render::Mode::Layers && frame % 16 == 8) {
+        if (mode != render::Mode::TwoPass && frame % 16 == 8) {
             renderer->render(render::Mode::TwoPass, setup);
             auto t = renderer->times(render::Mode::TwoPass);
             tLeft = t.leftMs, tRight = t.rightMs;
@@ -335,6 +344,14 @@ std::uint32_t runPreview(const PreviewOptions& o) {
                           tCast, tComposite, tStereo, tLeft, tRight, v, rig->layers(),
                           view.manualLayers ? " (manual)" : "", rig->nearPlane(),
                           render::shadingModelName(shading.model), ctx.deviceName().c_str(), fps);
+        else if (view.mode == render::Mode::Fused)
+            std::snprintf(title, sizeof title,
+                          "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f | "
+                          "h %.3f m | %u B shared | %s | %s | %.1f fps",
+                          improvements.stereoErt ? " +stereo-ERT" : "", improvements.subpixel ? " +sub-pixel" : "",
+                          improvements.pathCorrection ? " +path" : "", tStereo, tLeft, tRight, v, rig->nearPlane(),
+                          renderer->fusedSharedBytes(), render::shadingModelName(shading.model),
+                          ctx.deviceName().c_str(), fps);
         else
             std::snprintf(title, sizeof title,
                           "stereocast-preview | two-pass | left %.1f ms, right %.1f ms | h %.3f m | %s | %s | %.1f fps",

@@ -13,6 +13,7 @@ struct PreviewOptions {
     std::uint32_t maxDim = 0;         // downsample larger volumes (0: never)
     std::string hmd = "vive";
     render::Mode mode = render::Mode::Layers;
+    render::Improvements improvements;   // fused mode's switches (keys R, P, X toggle them)
     std::optional<std::uint32_t> layers; // nullopt: the estimate
     render::ShadingOptions shading;
     double scale = 1.0;                  // eye images at scale x the profile's size, upscaled by the blit

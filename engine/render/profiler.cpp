@@ -74,7 +74,7 @@ struct Bench {
     std::unique_ptr<Renderer> renderer;
 };
 Bench makeBench(const gpu::Context& ctx, const stereo::HmdProfile& profile, const Volume& volume,
-                const TransferFunction& tf, std::uint32_t res, std::uint32_t L, LayerInit init) {
+                const TransferFunction& tf, std::uint32_t res, std::uint32_t L, LayerInit init, bool fused) {
     stereo::RigOptions ro;
     ro.width = ro.height = res;
     ro.layers = L;
@@ -83,7 +83,8 @@ Bench makeBench(const gpu::Context& ctx, const stereo::HmdProfile& profile, cons
     auto renderer = std::make_unique<Renderer>(
         ctx, volume, tf,
         RendererOptions{.width = res, .height = res, .layers = L,
-                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = init});
+                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = init,
+                        .maxWindow = fused ? std::uint32_t(bound.hi - bound.lo + 1) : 0u});
     return {std::move(rig), std::move(renderer)};
 }
 
@@ -119,6 +120,31 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
             o.seed = uintField(s, "seed", 1, 0, 0xFFFFFFFFu, src);
             extraSamples(o); // validates
             c.shading.push_back(o);
+        }
+    }
+    if (j.contains("variants")) {
+        if (!j["variants"].is_array() || j["variants"].empty()) inputError(src + ": \"variants\" must be a non-empty array");
+        c.variants.clear();
+        for (const auto& v : j["variants"]) {
+            if (!v.is_object() || !v.contains("mode") || !v["mode"].is_string())
+                inputError(src + ": each variant needs a \"mode\" (layers or fused)");
+            BenchVariant b;
+            b.mode = parseMode(v["mode"].get<std::string>());
+            if (b.mode == Mode::TwoPass) inputError(src + ": two-pass is the baseline of every variant, not a variant");
+            b.name = v.value("name", v["mode"].get<std::string>());
+            b.improvements.stereoErt = v.value("stereo_ert", true);
+            b.improvements.pathCorrection = v.value("path_correction", false);
+            b.improvements.subpixel = v.value("subpixel", false);
+            b.improvements.fusedSpan = uintField(v, "fused_span", 0, 0, 16384, src);
+            c.variants.push_back(b);
+        }
+    }
+    if (j.contains("skip_empty")) {
+        if (!j["skip_empty"].is_array() || j["skip_empty"].empty()) inputError(src + ": \"skip_empty\" must be a non-empty array");
+        c.skipEmpty.clear();
+        for (const auto& v : j["skip_empty"]) {
+            if (!v.is_boolean()) inputError(src + ": \"skip_empty\" entries must be true or false");
+            c.skipEmpty.push_back(v.get<bool>());
         }
     }
     if (!j.contains("datasets") || !j["datasets"].is_array() || j["datasets"].empty())
@@ -161,12 +187,14 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     }
     if (datasets.empty()) inputError(c.name + ": no dataset is available");
 
-    std::size_t total = datasets.size() * c.resolutions.size() * c.layers.size() * c.shading.size() * c.frames +
+    bool anyFused = std::any_of(c.variants.begin(), c.variants.end(), [](const BenchVariant& v) { return v.mode == Mode::Fused; });
+    std::size_t total = datasets.size() * c.resolutions.size() * c.layers.size() * c.shading.size() *
+                            c.skipEmpty.size() * c.frames +
                         c.overheadResolutions.size() * c.overheadLayers.size() * c.overheadFrames;
     std::size_t done = 0;
     std::ofstream frames(po.out / "frames.csv");
-    frames << "dataset,width,layers,shading,samples,frame,angle_deg,t_left_ms,t_right_ms,t_clear_ms,t_cast_layers_ms,"
-              "t_composite_ms,t_stereo_ms,dssim\n";
+    frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,t_right_ms,"
+              "t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim\n";
     nlohmann::json runs = nlohmann::json::array();
     nlohmann::json trace = nlohmann::json::array();
     const char* threads = std::getenv("LP_NUM_THREADS");
@@ -176,91 +204,131 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
         TransferFunction tf = TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf);
         for (std::uint32_t res : c.resolutions)
             for (std::uint32_t L : c.layers) {
-                auto [rig, rendererPtr] = makeBench(ctx, profile, volume, tf, res, L, c.layerInit);
+                auto [rig, rendererPtr] = makeBench(ctx, profile, volume, tf, res, L, c.layerInit, anyFused);
                 Renderer& renderer = *rendererPtr;
-                for (const auto& sh : c.shading) {
-                    std::map<std::string, std::vector<double>> t;
-                    std::vector<double> dssims;
-                    nlohmann::json perFrame = nlohmann::json::array();
-                    for (std::uint32_t f = 0; f < c.frames; ++f) {
-                        FrameOptions fo;
-                        fo.angleDeg = 360.0 * f / c.frames;
-                        fo.shading = sh;
-                        FrameSetup setup = makeFrame(rig, volume, fo);
-                        if (f == 0)
-                            for (std::uint32_t w = 0; w < c.warmup; ++w) {
-                                renderer.render(Mode::TwoPass, setup);
-                                renderer.render(Mode::Layers, setup);
-                            }
-                        // Each variant runs `repeat` times, interleaved, the order alternating from frame
-                        // to frame; a frame keeps each pass's fastest run (interference only adds time).
-                        FrameTimes two, lay;
-                        for (std::uint32_t r = 0; r < c.repeat; ++r) {
-                            bool twoFirst = (f + r) % 2 == 0;
-                            FrameTimes a = renderer.render(twoFirst ? Mode::TwoPass : Mode::Layers, setup);
-                            FrameTimes b = renderer.render(twoFirst ? Mode::Layers : Mode::TwoPass, setup);
-                            const FrameTimes& t2 = twoFirst ? a : b;
-                            const FrameTimes& tl = twoFirst ? b : a;
-                            if (r == 0 || t2.leftMs + t2.rightMs < two.leftMs + two.rightMs) two = t2;
-                            if (r == 0 || tl.stereoMs < lay.stereoMs) lay = tl;
-                        }
-                        ImageRGBA reference = renderer.readRight(Mode::TwoPass), right = renderer.readRight(Mode::Layers);
-                        double ds = metrics::dssim(right, reference).dssim;
-                        t["left"].push_back(two.leftMs);
-                        t["right"].push_back(two.rightMs);
-                        t["clear"].push_back(lay.clearMs);
-                        t["cast"].push_back(lay.castMs);
-                        t["composite"].push_back(lay.compositeMs);
-                        t["stereo"].push_back(lay.stereoMs);
-                        t["v"].push_back(speedup(lay.stereoMs, two.leftMs, two.rightMs));
-                        dssims.push_back(ds);
-                        perFrame.push_back({{"frame", f}, {"angle_deg", fo.angleDeg}, {"t_left_ms", two.leftMs},
-                                            {"t_right_ms", two.rightMs}, {"t_clear_ms", lay.clearMs},
-                                            {"t_cast_layers_ms", lay.castMs}, {"t_composite_ms", lay.compositeMs},
-                                            {"t_stereo_ms", lay.stereoMs},
-                                            {"speedup_v", speedup(lay.stereoMs, two.leftMs, two.rightMs)},
-                                            {"dssim", ds}});
-                        frames << d.name << "," << res << "," << L << "," << shadingModelName(sh.model) << ","
-                               << extraSamples(sh) << "," << f << "," << fo.angleDeg << "," << two.leftMs << ","
-                               << two.rightMs << "," << lay.clearMs << "," << lay.castMs << "," << lay.compositeMs
-                               << "," << lay.stereoMs << "," << ds << "\n";
-                        if (trace.empty()) { // one frame of each variant, one after the other
-                            double offset = 0;
-                            int tid = 1;
-                            for (const auto* ft : {&two, &lay}) {
-                                double end = 0;
-                                for (const auto& s : ft->sections) {
-                                    trace.push_back({{"name", s.name}, {"ph", "X"}, {"pid", 1}, {"tid", tid},
-                                                     {"ts", (offset + s.beginMs) * 1000.0},
-                                                     {"dur", (s.endMs - s.beginMs) * 1000.0},
-                                                     {"args", {{"dataset", d.name}, {"width", res}, {"layers", L}}}});
-                                    end = std::max(end, s.endMs);
+                for (const auto& sh : c.shading)
+                    for (bool skip : c.skipEmpty) {
+                        // Variants that cannot run with this setting (sub-pixel with skipping) are left out.
+                        std::vector<const BenchVariant*> variants;
+                        for (const auto& v : c.variants)
+                            if (!(skip && v.mode == Mode::Fused && v.improvements.subpixel)) variants.push_back(&v);
+                        auto run = [&](const BenchVariant* v, const FrameSetup& setup) {
+                            if (v) renderer.setImprovements(v->improvements);
+                            return renderer.render(v ? v->mode : Mode::TwoPass, setup);
+                        };
+                        std::map<std::string, std::vector<double>> twoT;
+                        std::vector<std::map<std::string, std::vector<double>>> t(variants.size());
+                        std::vector<std::vector<double>> dssims(variants.size());
+                        std::vector<nlohmann::json> perFrame(variants.size(), nlohmann::json::array());
+                        for (std::uint32_t f = 0; f < c.frames; ++f) {
+                            FrameOptions fo;
+                            fo.angleDeg = 360.0 * f / c.frames;
+                            fo.shading = sh;
+                            fo.skipEmpty = skip;
+                            fo.window = chooseWindow(std::nullopt, tf, volume);
+                            FrameSetup setup = makeFrame(rig, volume, fo);
+                            if (f == 0)
+                                for (std::uint32_t w = 0; w < c.warmup; ++w) {
+                                    run(nullptr, setup);
+                                    for (const auto* v : variants) run(v, setup);
                                 }
-                                offset += end + 1.0;
-                                ++tid;
+                            // Each variant runs `repeat` times, interleaved with the baseline, the order
+                            // rotating from frame to frame; a frame keeps each variant's fastest run
+                            // (interference only adds time).
+                            std::size_t n = variants.size() + 1;
+                            FrameTimes two;
+                            std::vector<FrameTimes> best(variants.size());
+                            std::vector<ImageRGBA> rights(variants.size());
+                            for (std::uint32_t r = 0; r < c.repeat; ++r)
+                                for (std::size_t q = 0; q < n; ++q) {
+                                    std::size_t idx = (q + f + r) % n; // 0: two-pass
+                                    if (idx == 0) {
+                                        FrameTimes t2 = run(nullptr, setup);
+                                        if (r == 0 || t2.leftMs + t2.rightMs < two.leftMs + two.rightMs) two = t2;
+                                    } else {
+                                        FrameTimes tl = run(variants[idx - 1], setup);
+                                        if (r == 0 || tl.stereoMs < best[idx - 1].stereoMs) best[idx - 1] = tl;
+                                        if (r + 1 == c.repeat) rights[idx - 1] = renderer.readRight(variants[idx - 1]->mode);
+                                    }
+                                }
+                            ImageRGBA reference = renderer.readRight(Mode::TwoPass);
+                            twoT["left"].push_back(two.leftMs);
+                            twoT["right"].push_back(two.rightMs);
+                            for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+                                const FrameTimes& lay = best[vi];
+                                double ds = metrics::dssim(rights[vi], reference).dssim;
+                                auto& tv = t[vi];
+                                tv["clear"].push_back(lay.clearMs);
+                                tv["cast"].push_back(lay.castMs);
+                                tv["composite"].push_back(lay.compositeMs);
+                                tv["stereo"].push_back(lay.stereoMs);
+                                tv["v"].push_back(speedup(lay.stereoMs, two.leftMs, two.rightMs));
+                                dssims[vi].push_back(ds);
+                                perFrame[vi].push_back(
+                                    {{"frame", f}, {"angle_deg", fo.angleDeg}, {"t_left_ms", two.leftMs},
+                                     {"t_right_ms", two.rightMs}, {"t_clear_ms", lay.clearMs},
+                                     {"t_cast_layers_ms", lay.castMs}, {"t_composite_ms", lay.compositeMs},
+                                     {"t_stereo_ms", lay.stereoMs},
+                                     {"speedup_v", speedup(lay.stereoMs, two.leftMs, two.rightMs)}, {"dssim", ds}});
+                                frames << d.name << "," << res << "," << L << "," << shadingModelName(sh.model) << ","
+                                       << extraSamples(sh) << "," << (skip ? 1 : 0) << "," << variants[vi]->name << ","
+                                       << modeName(variants[vi]->mode) << "," << f << "," << fo.angleDeg << ","
+                                       << two.leftMs << "," << two.rightMs << "," << lay.clearMs << "," << lay.castMs
+                                       << "," << lay.compositeMs << "," << lay.stereoMs << "," << ds << "\n";
                             }
+                            if (trace.empty()) { // one frame of each variant, one after the other
+                                double offset = 0;
+                                int tid = 1;
+                                std::vector<const FrameTimes*> all{&two};
+                                for (const auto& b : best) all.push_back(&b);
+                                for (const auto* ft : all) {
+                                    double end = 0;
+                                    for (const auto& sec : ft->sections) {
+                                        trace.push_back({{"name", sec.name}, {"ph", "X"}, {"pid", 1}, {"tid", tid},
+                                                         {"ts", (offset + sec.beginMs) * 1000.0},
+                                                         {"dur", (sec.endMs - sec.beginMs) * 1000.0},
+                                                         {"args", {{"dataset", d.name}, {"width", res}, {"layers", L},
+                                                                   {"variant", tid == 1 ? "two-pass" : variants[tid - 2]->name}}}});
+                                        end = std::max(end, sec.endMs);
+                                    }
+                                    offset += end + 1.0;
+                                    ++tid;
+                                }
+                            }
+                            progress(po.quiet, ++done, total,
+                                     d.name + " " + std::to_string(res) + " L" + std::to_string(L) + " " +
+                                         shadingLabel(sh) + (skip ? " skip" : "") + " frame " + std::to_string(f + 1));
                         }
-                        progress(po.quiet, ++done, total,
-                                 d.name + " " + std::to_string(res) + " L" + std::to_string(L) + " " +
-                                     shadingLabel(sh) + " frame " + std::to_string(f + 1));
+                        Stat left = stat(twoT["left"]), right = stat(twoT["right"]);
+                        auto js = [](const Stat& x) { return nlohmann::json{{"median", x.median}, {"min", x.min}, {"max", x.max}}; };
+                        for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+                            const BenchVariant& var = *variants[vi];
+                            Stat stereo = stat(t[vi]["stereo"]);
+                            double v = speedup(stereo.median, left.median, right.median);
+                            double dmean = 0, dmax = 0;
+                            for (double x : dssims[vi]) dmean += x / double(dssims[vi].size()), dmax = std::max(dmax, x);
+                            bool layersMode = var.mode == Mode::Layers;
+                            runs.push_back({{"dataset", d.name}, {"width", res}, {"height", res}, {"layers", L},
+                                            {"variant", var.name}, {"mode", modeName(var.mode)},
+                                            {"stereo_ert", var.improvements.stereoErt},
+                                            {"path_correction", var.improvements.pathCorrection},
+                                            {"subpixel", var.improvements.subpixel},
+                                            {"fused_span", var.improvements.fusedSpan}, {"skip_empty", skip},
+                                            {"near_plane_m", rig.nearPlane()}, {"shading", shadingModelName(sh.model)},
+                                            {"shading_samples", extraSamples(sh)}, {"frames", c.frames},
+                                            {"t_left_ms", js(left)}, {"t_right_ms", js(right)}, {"t_stereo_ms", js(stereo)},
+                                            {"t_clear_ms", js(stat(t[vi]["clear"]))},
+                                            {"t_cast_layers_ms", js(stat(t[vi]["cast"]))},
+                                            {"t_composite_ms", js(stat(t[vi]["composite"]))}, {"speedup_v", v},
+                                            {"speedup_v_frames", js(stat(t[vi]["v"]))},
+                                            {"dssim_mean", dmean}, {"dssim_max", dmax},
+                                            {"layer_memory_bytes", layersMode ? renderer.layerMemoryBytes() : 0},
+                                            {"span_memory_bytes", layersMode ? renderer.spanMemoryBytes() : 0},
+                                            {"extra_memory_bytes", layersMode ? renderer.extraMemoryBytes() : 0},
+                                            {"shared_memory_bytes", layersMode ? 0u : renderer.fusedSharedBytes()},
+                                            {"per_frame", perFrame[vi]}});
+                        }
                     }
-                    Stat left = stat(t["left"]), right = stat(t["right"]), stereo = stat(t["stereo"]);
-                    double v = speedup(stereo.median, left.median, right.median);
-                    Stat vFrames = stat(t["v"]); // paired: V of each frame, then the median
-                    auto js = [](const Stat& s) { return nlohmann::json{{"median", s.median}, {"min", s.min}, {"max", s.max}}; };
-                    double dmean = 0, dmax = 0;
-                    for (double x : dssims) dmean += x / dssims.size(), dmax = std::max(dmax, x);
-                    runs.push_back({{"dataset", d.name}, {"width", res}, {"height", res}, {"layers", L},
-                                    {"near_plane_m", rig.nearPlane()}, {"shading", shadingModelName(sh.model)},
-                                    {"shading_samples", extraSamples(sh)}, {"frames", c.frames},
-                                    {"t_left_ms", js(left)}, {"t_right_ms", js(right)}, {"t_stereo_ms", js(stereo)},
-                                    {"t_clear_ms", js(stat(t["clear"]))}, {"t_cast_layers_ms", js(stat(t["cast"]))},
-                                    {"t_composite_ms", js(stat(t["composite"]))}, {"speedup_v", v},
-                                    {"speedup_v_frames", js(vFrames)},
-                                    {"dssim_mean", dmean}, {"dssim_max", dmax},
-                                    {"layer_memory_bytes", renderer.layerMemoryBytes()},
-                                    {"span_memory_bytes", renderer.spanMemoryBytes()}, {"per_frame", perFrame}});
-                }
             }
     }
 
@@ -272,7 +340,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
                                                                                   : datasets.front().tf);
         for (std::uint32_t res : c.overheadResolutions)
             for (std::uint32_t L : c.overheadLayers) {
-                auto [rig, rendererPtr] = makeBench(ctx, profile, volume, tf, res, L, LayerInit::Clear);
+                auto [rig, rendererPtr] = makeBench(ctx, profile, volume, tf, res, L, LayerInit::Clear, false);
                 Renderer& renderer = *rendererPtr;
                 std::vector<double> clear, composite;
                 for (std::uint32_t f = 0; f < c.overheadFrames; ++f) {
@@ -298,6 +366,11 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     for (const auto& d : datasets) config["datasets"].push_back({{"name", d.name}, {"volume", d.source.spec}, {"tf", d.tf}});
     for (const auto& sh : c.shading)
         config["shading"].push_back({{"model", shadingModelName(sh.model)}, {"samples", sh.samples}, {"seed", sh.seed}});
+    for (const auto& v : c.variants)
+        config["variants"].push_back({{"name", v.name}, {"mode", modeName(v.mode)}, {"stereo_ert", v.improvements.stereoErt},
+                                      {"path_correction", v.improvements.pathCorrection},
+                                      {"subpixel", v.improvements.subpixel}, {"fused_span", v.improvements.fusedSpan}});
+    config["skip_empty"] = c.skipEmpty;
     nlohmann::json summary = {{"config", c.name}, {"configuration", config},       {"device", ctx.deviceName()}, {"driver", ctx.driverInfo()},
                               {"lp_num_threads", threads ? threads : ""}, {"hmd", c.hmd},
                               {"layer_init", layerInitName(c.layerInit)}, {"runs", runs}, {"overhead", overhead}};
@@ -305,16 +378,19 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     std::ofstream(po.out / "trace.json") << nlohmann::json{{"traceEvents", trace}, {"displayTimeUnit", "ms"}} << "\n";
     {
         std::ofstream s(po.out / "summary.csv");
-        s << "dataset,width,layers,shading,samples,t_left_ms,t_right_ms,t_stereo_ms,t_stereo_min_ms,t_stereo_max_ms,"
-             "t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,speedup_v_frames_median,dssim_mean,dssim_max\n";
+        s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,t_stereo_min_ms,t_stereo_max_ms,"
+             "t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,speedup_v_frames_median,dssim_mean,dssim_max,"
+             "extra_memory_bytes,shared_memory_bytes\n";
         for (const auto& r : runs)
             s << r["dataset"].get<std::string>() << "," << r["width"] << "," << r["layers"] << ","
-              << r["shading"].get<std::string>() << "," << r["shading_samples"] << "," << r["t_left_ms"]["median"] << ","
+              << r["shading"].get<std::string>() << "," << r["shading_samples"] << "," << (r["skip_empty"].get<bool>() ? 1 : 0)
+              << "," << r["variant"].get<std::string>() << "," << r["mode"].get<std::string>() << ","
+              << r["t_left_ms"]["median"] << ","
               << r["t_right_ms"]["median"] << "," << r["t_stereo_ms"]["median"] << "," << r["t_stereo_ms"]["min"] << ","
               << r["t_stereo_ms"]["max"] << "," << r["t_clear_ms"]["median"] << "," << r["t_cast_layers_ms"]["median"]
               << "," << r["t_composite_ms"]["median"] << "," << r["speedup_v"] << "," << r["speedup_v_frames"]["median"]
-              << "," << r["dssim_mean"] << ","
-              << r["dssim_max"] << "\n";
+              << "," << r["dssim_mean"] << "," << r["dssim_max"] << "," << r["extra_memory_bytes"] << ","
+              << r["shared_memory_bytes"] << "\n";
         std::ofstream o(po.out / "overhead.csv");
         o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
         for (const auto& r : overhead)
@@ -327,7 +403,8 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
     std::map<std::string, io::PlotSeries> bySeries;
     for (const auto& r : runs) {
         std::string key = r["dataset"].get<std::string>() + " " + std::to_string(r["width"].get<int>()) + " L" +
-                          std::to_string(r["layers"].get<int>()) +
+                          std::to_string(r["layers"].get<int>()) + " " + r["variant"].get<std::string>() +
+                          (r["skip_empty"].get<bool>() ? " skip" : "") +
                           (r["shading"].get<std::string>() == "random" ? "" : " " + r["shading"].get<std::string>());
         bySeries[key].label = key;
         bySeries[key].points.push_back({r["shading_samples"].get<double>(), r["speedup_v"].get<double>()});
@@ -371,20 +448,22 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
         log << std::fixed << std::setprecision(2) << "\nstereocast-profile: " << c.name << " on " << ctx.deviceName()
             << (threads ? std::string(", LP_NUM_THREADS=") + threads : "") << " (medians of " << c.frames
             << " frames; [min-max] for the stereo frame)\n";
-        log << "dataset          size    L  shading      samples  T_left   T_right  T_stereo [min-max]        clear   "
-               "cast    comp     V   V(frames)  DSSIM\n";
+        log << "dataset          size    L  shading      samples variant            skip  T_left   T_right  T_stereo "
+               "[min-max]        clear   cast    comp     V   V(frames)  DSSIM    max\n";
         for (const auto& r : runs) {
             char line[400];
             std::snprintf(line, sizeof line,
-                          "%-16s %4d %4d  %-12s %4d  %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f %7.3f %7.4f%%\n",
+                          "%-16s %4d %4d  %-12s %4d    %-18s %4s %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f "
+                          "%7.3f %7.4f%% %6.3f%%\n",
                           r["dataset"].get<std::string>().c_str(), r["width"].get<int>(), r["layers"].get<int>(),
                           r["shading"].get<std::string>().c_str(), r["shading_samples"].get<int>(),
+                          r["variant"].get<std::string>().c_str(), r["skip_empty"].get<bool>() ? "yes" : "no",
                           r["t_left_ms"]["median"].get<double>(), r["t_right_ms"]["median"].get<double>(),
                           r["t_stereo_ms"]["median"].get<double>(), r["t_stereo_ms"]["min"].get<double>(),
                           r["t_stereo_ms"]["max"].get<double>(), r["t_clear_ms"]["median"].get<double>(),
                           r["t_cast_layers_ms"]["median"].get<double>(), r["t_composite_ms"]["median"].get<double>(),
                           r["speedup_v"].get<double>(), r["speedup_v_frames"]["median"].get<double>(),
-                          100.0 * r["dssim_mean"].get<double>());
+                          100.0 * r["dssim_mean"].get<double>(), 100.0 * r["dssim_max"].get<double>());
             log << line;
         }
         log << "wrote " << po.out.string()

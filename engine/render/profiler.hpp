@@ -1,5 +1,6 @@
 // The benchmark behind stereocast-profile: sweeps of datasets x resolutions x layer counts x shading
-// over a turn about y, with two-pass and layers interleaved frame by frame, GPU timestamps per pass,
+// over a turn about y, with two-pass and the stereo variants (layers, fused, with and without each
+// improvement) interleaved frame by frame, GPU timestamps per pass,
 // medians with min/max, and the paper's figures (Fig. 6, 10, 11, Table 2) as CSV, JSON and SVG.
 #pragma once
 #include "render/job.hpp"
@@ -15,6 +16,13 @@ struct BenchDataset {
     bool optional = false; // skipped (with a note) when its file is missing
 };
 
+// One stereo renderer configuration of the sweep, measured against the two-pass baseline.
+struct BenchVariant {
+    std::string name;
+    Mode mode = Mode::Layers;
+    Improvements improvements;
+};
+
 struct BenchConfig {
     std::string name;
     std::string hmd = "paper";
@@ -25,6 +33,8 @@ struct BenchConfig {
     std::vector<std::uint32_t> resolutions{512};
     std::vector<std::uint32_t> layers{32}; // h from eq. 9 for each L
     std::vector<ShadingOptions> shading{{}};
+    std::vector<BenchVariant> variants{{"layers", Mode::Layers, {}}};
+    std::vector<bool> skipEmpty{false}; // empty-space skipping off/on (baseline and variants alike)
     std::vector<BenchDataset> datasets;
     // Fig. 11: clear and composite overhead against L per resolution (first dataset, clear init).
     std::vector<std::uint32_t> overheadResolutions;

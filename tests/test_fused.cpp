@@ -1,0 +1,292 @@
+// Fused mode (fused.comp): the right eye against the two-pass right eye and the CPU oracle, against
+// the layers mode, with and without each improvement; the left eye is the layers mode's; halo spans,
+// half-precision accumulators, determinism, the guard band, disparity, limits and memory.
+#include "metrics/dssim.hpp"
+#include "render/cpu_oracle.hpp"
+#include "render/renderer.hpp"
+#include "support.hpp"
+#include <cstring>
+
+namespace sc::test {
+namespace {
+
+double paperNearPlane() { return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32); }
+
+struct Scene {
+    std::string volume = "phantom", tf = "phantom", hmd = "paper";
+    std::uint32_t size = 128, volumeSize = 64;
+    double angle = 0.0, radius = 1.0;
+    std::optional<double> distance, nearPlane = paperNearPlane();
+    render::ShadingOptions shading = {};
+    bool skipEmpty = false;
+    float termination = 0.99f; // early ray termination opacity
+    render::Improvements improvements = {};
+    std::uint32_t maxWindow = 0; // 0: the rig's bounding window
+    std::optional<Volume> custom; // instead of the built-in `volume`
+};
+
+// An opaque block in front of an opaque slab: the right eye sees a strip of the slab that the
+// block hides from the left eye (a disocclusion), reachable only by left rays that pass the block.
+Volume occluderScene() {
+    Volume v;
+    v.name = "occluder";
+    v.dims = glm::uvec3(64);
+    v.texels8.assign(v.voxelCount(), 0);
+    for (std::uint32_t z = 0; z < 64; ++z)
+        for (std::uint32_t y = 8; y < 56; ++y)
+            for (std::uint32_t x = 8; x < 56; ++x) {
+                bool block = z >= 6 && z < 16 && x >= 26 && x < 38 && y >= 20 && y < 44;
+                bool slab = z >= 46 && z < 58;
+                if (block || slab) v.texels8[v.index(x, y, z)] = 255;
+            }
+    return v;
+}
+
+struct Frames {
+    ImageRGBA left, right, reference, layersLeft, layersRight;
+    ImageRGBA oracleRight; // filled by withOracle
+    std::uint32_t sharedBytes = 0, ring = 0;
+    std::uint64_t extraBytes = 0;
+};
+
+Frames renderFused(const Scene& s, bool withOracle = false) {
+    Volume volume = s.custom ? *s.custom : makeBuiltinVolume(s.volume, s.volume == "box" ? 0 : s.volumeSize);
+    TransferFunction tf = TransferFunction::load(s.tf);
+    stereo::RigOptions ro;
+    ro.width = ro.height = s.size;
+    ro.distance = s.distance;
+    ro.nearPlane = s.nearPlane;
+    ro.radius = s.radius;
+    stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
+    render::FrameOptions fo;
+    fo.angleDeg = s.angle;
+    fo.shading = s.shading;
+    fo.skipEmpty = s.skipEmpty;
+    fo.terminationOpacity = s.termination;
+    auto frame = render::makeFrame(rig, volume, fo);
+    auto bound = rig.boundingWindow();
+    std::uint32_t window = s.maxWindow ? s.maxWindow : std::uint32_t(bound.hi - bound.lo + 1);
+    render::Renderer r(context(), volume, tf,
+                       {.width = rig.width(), .height = rig.height(), .layers = rig.layers(),
+                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .maxWindow = window});
+    Frames f;
+    r.render(render::Mode::TwoPass, frame);
+    f.reference = r.readRight(render::Mode::TwoPass);
+    r.render(render::Mode::Layers, frame);
+    f.layersLeft = r.readLeft();
+    f.layersRight = r.readRight(render::Mode::Layers);
+    r.setImprovements(s.improvements);
+    r.render(render::Mode::Fused, frame);
+    f.left = r.readLeft();
+    f.right = r.readRight(render::Mode::Fused);
+    f.sharedBytes = r.fusedSharedBytes();
+    f.ring = r.fusedRing();
+    if (withOracle) f.oracleRight = render::castEyeCpu(frame, 1, volume, tf);
+    return f;
+}
+
+bool same(const ImageRGBA& a, const ImageRGBA& b) {
+    return a.pixels.size() == b.pixels.size() &&
+           std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)) == 0;
+}
+
+double dssim(const ImageRGBA& a, const ImageRGBA& b) { return metrics::dssim(a, b).dssim; }
+
+render::Improvements with(bool stereoErt, bool subpixel) {
+    render::Improvements im;
+    im.stereoErt = stereoErt;
+    im.subpixel = subpixel;
+    return im;
+}
+
+class FusedQuality : public GpuTest,
+                     public ::testing::WithParamInterface<std::tuple<const char*, double, bool, bool>> {};
+
+// The synthesized right eye stays within 1% DSSIM of the two-pass right eye for every switch, and
+// close to the layers mode's.
+TEST_P(FusedQuality, CloseToTwoPassAndToLayers) {
+    auto [volume, angle, stereoErt, subpixel] = GetParam();
+    Scene s;
+    s.volume = volume;
+    s.tf = std::string(volume) == "box" ? "grayscale" : "phantom";
+    s.angle = angle;
+    s.improvements = with(stereoErt, subpixel);
+    Frames f = renderFused(s);
+    double toReference = dssim(f.right, f.reference);
+    EXPECT_LT(toReference, 0.01);
+    // Whole-pixel segments are the layers mode's (fp32 accumulators instead of fp16 layers); sub-pixel
+    // resampling moves edges by up to half a pixel.
+    EXPECT_LT(dssim(f.right, f.layersRight), subpixel ? 0.015 : 0.002);
+    EXPECT_GT(dssim(f.left, f.reference), toReference) << "the right eye must be another view";
+}
+
+INSTANTIATE_TEST_SUITE_P(Phantoms, FusedQuality,
+                         ::testing::Combine(::testing::Values("phantom", "marschner-lobb", "box"),
+                                            ::testing::Values(0.0, 151.0), ::testing::Bool(), ::testing::Bool()));
+
+// Against the CPU oracle's right eye (an independent ray cast of the right view).
+TEST_F(GpuTest, FusedRightEyeMatchesTheCpuOracle) {
+    for (bool subpixel : {false, true}) {
+        Scene s;
+        s.size = 96;
+        s.angle = 70.0;
+        s.improvements = with(true, subpixel);
+        Frames f = renderFused(s, true);
+        EXPECT_LT(dssim(f.right, f.oracleRight), 0.01) << "subpixel " << subpixel;
+    }
+}
+
+// Fused mode casts the left rays exactly as the layers mode does (same tiles, same samples, same
+// termination): the left eyes are the same image. Sub-pixel chunks have their own depth grid.
+TEST_F(GpuTest, FusedLeftEyeEqualsLayersLeftEye) {
+    for (bool stereoErt : {false, true}) {
+        Scene s;
+        s.angle = 33.0;
+        s.shading = {render::ShadingModel::Phong};
+        s.improvements = with(stereoErt, false);
+        Frames f = renderFused(s);
+        EXPECT_TRUE(same(f.left, f.layersLeft)) << "stereo ERT " << stereoErt;
+    }
+}
+
+// Sub-pixel re-projection resamples each right pixel at its centre: on the phantom's thin shells it
+// must come closer to the two-pass right eye than whole-pixel segments do.
+TEST_F(GpuTest, SubpixelIsCloserToTwoPass) {
+    for (double angle : {0.0, 30.0, 120.0}) {
+        Scene s;
+        s.angle = angle;
+        s.improvements = with(true, false);
+        Frames whole = renderFused(s);
+        s.improvements = with(true, true);
+        Frames sub = renderFused(s);
+        double dWhole = dssim(whole.right, whole.reference), dSub = dssim(sub.right, sub.reference);
+        EXPECT_LT(dSub, dWhole) << angle << " deg: sub-pixel " << dSub << " whole-pixel " << dWhole;
+    }
+}
+
+// Stereo-aware termination keeps the rays that still feed unsaturated right pixels going: behind the
+// block, the paper's rule leaves a hole where the right eye sees the slab; stereo-aware ERT fills it.
+TEST_F(GpuTest, StereoAwareTerminationFillsHoles) {
+    Scene s;
+    s.custom = occluderScene();
+    s.tf = "ct-bone";
+    s.improvements = with(false, false);
+    Frames paper = renderFused(s);
+    s.improvements = with(true, false);
+    Frames aware = renderFused(s);
+    double dPaper = dssim(paper.right, paper.reference), dAware = dssim(aware.right, aware.reference);
+    EXPECT_LT(dAware, 0.5 * dPaper) << "stereo-aware " << dAware << " paper " << dPaper;
+    // Without stereo-aware termination fused mode follows the layers mode's rule.
+    EXPECT_LT(dssim(paper.right, paper.layersRight), 0.001);
+}
+
+// Spans of right columns per workgroup with halo rays: the paper's termination rule makes halo rays
+// behave as in whole rows, so the image is the same bit for bit; with stereo ERT a halo segment may
+// stop once its right pixel is opaque, a change below visibility.
+TEST_F(GpuTest, HaloSpansMatchWholeRows) {
+    Scene s;
+    s.angle = 50.0;
+    s.improvements = with(false, false);
+    Frames rows = renderFused(s);
+    for (std::uint32_t span : {16u, 40u}) {
+        s.improvements.fusedSpan = span;
+        Frames spans = renderFused(s);
+        EXPECT_TRUE(same(rows.right, spans.right)) << "span " << span;
+        EXPECT_TRUE(same(rows.left, spans.left)) << "span " << span;
+    }
+    s.improvements = with(true, false);
+    Frames awareRows = renderFused(s);
+    s.improvements.fusedSpan = 24;
+    EXPECT_LT(dssim(awareRows.right, renderFused(s).right), 0.001);
+}
+
+// A window too wide for float accumulators in shared memory switches to packed halves; past that the
+// renderer stops with a device-limit error naming the limit.
+TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {
+    std::uint32_t limit = context().limits().maxComputeSharedMemorySize;
+    Scene s;
+    s.size = 64;
+    s.angle = 20.0;
+    Frames floats = renderFused(s);
+    EXPECT_EQ(floats.sharedBytes, floats.ring * 16u);
+    s.maxWindow = limit / 16; // ring = 2 * limit / 16 slots: only halves fit
+    Frames halves = renderFused(s);
+    EXPECT_EQ(halves.sharedBytes, halves.ring * 8u);
+    EXPECT_LE(halves.sharedBytes, limit);
+    EXPECT_LT(dssim(halves.right, floats.right), 0.001);
+    try {
+        s.maxWindow = limit; // ring = 2 * limit slots of 8 bytes: too big
+        renderFused(s);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
+        EXPECT_NE(std::string(e.what()).find("maxComputeSharedMemorySize"), std::string::npos) << e.what();
+    }
+}
+
+TEST_F(GpuTest, FusedBitIdenticalAcrossRuns) {
+    for (bool subpixel : {false, true}) {
+        Scene s;
+        s.angle = 20.0;
+        s.improvements = with(true, subpixel);
+        Frames a = renderFused(s), b = renderFused(s);
+        EXPECT_TRUE(same(a.right, b.right)) << subpixel;
+        EXPECT_TRUE(same(a.left, b.left)) << subpixel;
+    }
+}
+
+// Empty-space skipping stays exact in fused mode; with sub-pixel re-projection it is refused.
+TEST_F(GpuTest, FusedSkippingChangesNothing) {
+    Scene s;
+    s.angle = 40.0;
+    Frames off = renderFused(s);
+    s.skipEmpty = true;
+    Frames on = renderFused(s);
+    EXPECT_TRUE(same(off.right, on.right));
+    EXPECT_TRUE(same(off.left, on.left));
+    s.improvements.subpixel = true;
+    expectInputError([&] { renderFused(s); }, {"sub-pixel", "skipping"});
+}
+
+// Disparity: a small dense sphere at depth z moves left by k e / z pixels in the right eye.
+TEST_F(GpuTest, FusedDisparityMatchesTheClosedForm) {
+    for (bool subpixel : {false, true})
+        for (double z : {0.8, 1.3}) {
+            Scene s;
+            s.volume = "sphere";
+            s.tf = "ct-bone";
+            s.distance = z;
+            s.improvements = with(true, subpixel);
+            Frames f = renderFused(s);
+            double R = 0.2 / std::sqrt(3.0);
+            double expected = 128.0 / (2 * std::tan(55.0 * M_PI / 180.0)) * 0.065 * z / (z * z - R * R);
+            EXPECT_NEAR(alphaCentroidX(f.left) - alphaCentroidX(f.right), expected, 0.5) << z << " " << subpixel;
+        }
+}
+
+// The right-most columns come from guard-band rays beyond the left image (as in layers mode).
+TEST_F(GpuTest, FusedGuardBandKeepsTheRightEdge) {
+    for (bool subpixel : {false, true}) {
+        Scene s;
+        s.volume = "box";
+        s.tf = "grayscale";
+        s.radius = 2.0;
+        s.distance = 1.2;
+        s.size = 96;
+        s.improvements = with(true, subpixel);
+        Frames f = renderFused(s);
+        const std::uint32_t n = 6, W = f.right.width;
+        auto columnsError = [&](std::uint32_t x0, std::uint32_t x1) {
+            double err = 0;
+            for (std::uint32_t y = 0; y < f.right.height; ++y)
+                for (std::uint32_t x = x0; x < x1; ++x)
+                    for (int c = 0; c < 4; ++c) err += std::abs(f.right.at(x, y)[c] - f.reference.at(x, y)[c]);
+            return err / double((x1 - x0) * f.right.height);
+        };
+        double right = columnsError(W - n, W), left = columnsError(0, n);
+        EXPECT_LE(right, 2.0 * left + 1.0 / 255.0) << "subpixel " << subpixel;
+    }
+}
+
+} // namespace
+} // namespace sc::test
