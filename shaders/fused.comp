@@ -101,14 +101,20 @@ void syncRing() {
 void main() {
     int lane = int(gl_LocalInvocationID.x);
     int j = int(gl_WorkGroupID.y);
-    int width = frame.size.x;
-    int lo = frame.window.x, hi = frame.window.y + (kHalf > 0.0 ? 1 : 0);
+    // Lavapipe inlines uniform values that control loops and recompiles the shader when they change:
+    // the window changes every frame, and each frame paid a compile. Adding a value it cannot know
+    // (the dispatch has one workgroup in z) keeps the loop bounds out of its reach (notes §11).
+    int opaque = int(gl_WorkGroupID.z);
+    ivec4 window = frame.window + opaque;
+    int width = frame.size.x + opaque;
+    int lo = window.x, hi = window.y + (kHalf > 0.0 ? 1 : 0);
     float threshold = frame.march.z;
     bool stereoErt = (pc.flags & FUSED_FLAG_STEREO_ERT) != 0;
     // Right columns [s0, s1) are this workgroup's; rays [rayLo, rayHi] reach them or are its left pixels.
-    int s0 = int(gl_WorkGroupID.x) * pc.span, s1 = min(s0 + pc.span, width);
-    int rayLo = max(min(s0, s0 - hi), frame.window.z);
-    int rayHi = min(max(s1 - 1, s1 - 1 - lo), frame.window.w - 1);
+    int span = pc.span + opaque;
+    int s0 = int(gl_WorkGroupID.x) * span, s1 = min(s0 + span, width);
+    int rayLo = max(min(s0, s0 - hi), window.z);
+    int rayHi = min(max(s1 - 1, s1 - 1 - lo), window.w - 1);
     int top = s1;     // columns >= top are written out
     int zeroed = s1;  // columns >= zeroed have an accumulator
     int first = kHalf > 0.0 ? rayHi - (FUSED_STRIDE - 1) : rayHi & ~7;

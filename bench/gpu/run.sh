@@ -14,9 +14,12 @@ if [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ]; then
   export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
 fi
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv > "$out/gpu.txt" 2>&1 || true
-# The sweep; a short render first proves the device works and names it.
+# The sweep; a short render first proves the device works and names it, a fused one that fused mode
+# works with the device's subgroups.
 timeout 60 .gpu/bin/stereocast-render --hmd paper --width 768 --height 768 --out "$out/render" 2>&1 | tee "$out/render.log"
-timeout 420 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
+timeout 30 .gpu/bin/stereocast-render --mode fused --subpixel --hmd paper --width 768 --height 768 \
+  --out "$out/fused" 2>&1 | tee "$out/fused.log"
+timeout 390 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
 rc=${PIPESTATUS[0]}
 # Only files two levels down come back: flatten the sweep's outputs.
 for f in summary.json summary.csv overhead.csv; do cp "$out/paper/$f" "$out/paper_$f" 2>/dev/null; done
