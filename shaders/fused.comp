@@ -72,6 +72,7 @@ void storeSlot(int c, vec4 v) {
     }
 }
 
+#define SC_UNROLL_PROBES
 #include "ray.glsl"
 
 #if SC_SUBPIXEL

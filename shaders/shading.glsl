@@ -9,6 +9,15 @@ layout(constant_id = 0) const int kRandomDirections = 1;
 layout(constant_id = 1) const int kRandomSteps = 0;
 #endif
 
+// Probe loops stay loops (llvmpipe compiles them faster) unless the including shader must keep its
+// loop iterations low: llvmpipe ends any invocation's loops after 65535 iterations in all, and
+// fused.comp's invocations march many rays (docs/notes.md §13).
+#ifdef SC_UNROLL_PROBES
+#define SC_PROBE_LOOP [[unroll]]
+#else
+#define SC_PROBE_LOOP [[dont_unroll]]
+#endif
+
 // Opacity of a probe sample, corrected for the probe's step length.
 float probeOpacity(vec3 p) {
     float a = texture(tfTex, frame.classifyMap.x * texture(volumeTex, p).r + frame.classifyMap.y).a;
@@ -35,14 +44,14 @@ vec3 shade(vec3 p, vec3 rgb) {
 #elif SC_SHADING == SHADING_SHADOW
     {
         float transmittance = 1.0;
-        [[dont_unroll]] for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
+        SC_PROBE_LOOP for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
             transmittance *= 1.0 - probeOpacity(p + float(m) * shading.light.xyz);
         return rgb * transmittance;
     }
 #elif SC_SHADING == SHADING_AO
     {
         float occlusion = 0.0;
-        [[dont_unroll]] for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
+        SC_PROBE_LOOP for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
             occlusion += probeOpacity(p + shading.offsets[m].xyz);
         return rgb * (1.0 - occlusion / float(SHADING_AO_SAMPLES));
     }
@@ -51,9 +60,12 @@ vec3 shade(vec3 p, vec3 rgb) {
         vec3 light = vec3(0.0);
         const int directions = kRandomDirections, steps = kRandomSteps;
         if (steps == 0) return rgb * shading.colors[0].rgb; // 0 samples: one unoccluded light
+#ifdef SC_UNROLL_PROBES
+        [[unroll]]
+#endif
         for (int d = 0; d < directions; ++d) {
             float transmittance = 1.0;
-            [[dont_unroll]] for (int m = 1; m <= steps; ++m)
+            SC_PROBE_LOOP for (int m = 1; m <= steps; ++m)
                 transmittance *= 1.0 - probeOpacity(p + float(m) * shading.offsets[d].xyz);
             light += shading.colors[d].rgb * transmittance;
         }

@@ -20,6 +20,7 @@ struct Scene {
     render::ShadingOptions shading = {};
     bool skipEmpty = false;
     float termination = 0.99f; // early ray termination opacity
+    double stepFactor = 1.0;
     render::Improvements improvements = {};
     std::uint32_t maxWindow = 0; // 0: the rig's bounding window
     std::optional<Volume> custom; // instead of the built-in `volume`
@@ -44,8 +45,8 @@ Volume occluderScene() {
 
 struct Frames {
     ImageRGBA left, right, reference, layersLeft, layersRight;
-    ImageRGBA oracleRight; // filled by withOracle
-    std::uint32_t sharedBytes = 0, ring = 0;
+    ImageRGBA oracleLeft, oracleRight; // filled by withOracle
+    std::uint32_t sharedBytes = 0, ring = 0, span = 0;
     std::uint64_t extraBytes = 0;
 };
 
@@ -63,6 +64,7 @@ Frames renderFused(const Scene& s, bool withOracle = false) {
     fo.shading = s.shading;
     fo.skipEmpty = s.skipEmpty;
     fo.terminationOpacity = s.termination;
+    fo.stepFactor = s.stepFactor;
     auto frame = render::makeFrame(rig, volume, fo);
     auto bound = rig.boundingWindow();
     std::uint32_t window = s.maxWindow ? s.maxWindow : std::uint32_t(bound.hi - bound.lo + 1);
@@ -81,7 +83,11 @@ Frames renderFused(const Scene& s, bool withOracle = false) {
     f.right = r.readRight(render::Mode::Fused);
     f.sharedBytes = r.fusedSharedBytes();
     f.ring = r.fusedRing();
-    if (withOracle) f.oracleRight = render::castEyeCpu(frame, 1, volume, tf);
+    f.span = r.fusedSpanUsed();
+    if (withOracle) {
+        f.oracleLeft = render::castEyeCpu(frame, 0, volume, tf);
+        f.oracleRight = render::castEyeCpu(frame, 1, volume, tf);
+    }
     return f;
 }
 
@@ -146,6 +152,25 @@ TEST_F(GpuTest, FusedLeftEyeEqualsLayersLeftEye) {
         s.improvements = with(stereoErt, false);
         Frames f = renderFused(s);
         EXPECT_TRUE(same(f.left, f.layersLeft)) << "stereo ERT " << stereoErt;
+    }
+}
+
+// Heavy shading (random directions, up to the most directions) leaves the left eye as the layers
+// mode's and the CPU oracle's.
+TEST_F(GpuTest, FusedShadedLeftEyeMatchesLayersAndOracle) {
+    for (std::uint32_t samples : {16u, 60u, 64u}) {
+        Scene s;
+        s.size = 96;
+        s.nearPlane = std::nullopt; // eq. 9 for L = 32 at 96 columns: a wide window
+        s.volumeSize = 128;
+        s.shading = {render::ShadingModel::Random, samples};
+        Frames f = renderFused(s, true);
+        EXPECT_TRUE(same(f.left, f.layersLeft)) << samples;
+        ImageDiff d = compareImages(f.left, f.oracleLeft, 1.0 / 255.0);
+        EXPECT_LT(d.maxAbs, 0.05) << samples;
+        ImageDiff l = compareImages(f.layersLeft, f.oracleLeft, 1.0 / 255.0);
+        EXPECT_LT(l.maxAbs, 0.05) << samples << " (layers)";
+        EXPECT_LT(dssim(f.right, f.reference), 0.01) << samples;
     }
 }
 
@@ -221,6 +246,30 @@ TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {
     } catch (const Error& e) {
         EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
         EXPECT_NE(std::string(e.what()).find("maxComputeSharedMemorySize"), std::string::npos) << e.what();
+    }
+}
+
+// llvmpipe ends an invocation's loops after 65535 iterations in all. Fused invocations march many
+// rays, so long rays split rows into spans (and the image stays the layers mode's); rays too long
+// even for one ray per invocation are refused instead of rendered wrong.
+TEST_F(GpuTest, LoopLimitSplitsRowsOrRefuses) {
+    if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's limit";
+    Scene s;
+    s.size = 128;
+    s.volumeSize = 128;
+    s.angle = 30.0;
+    s.stepFactor = 0.25; // 4x the samples
+    Frames f = renderFused(s);
+    EXPECT_LT(f.span, 128u) << "whole rows would exceed the loop limit";
+    EXPECT_TRUE(same(f.left, f.layersLeft));
+    EXPECT_LT(dssim(f.right, f.layersRight), 0.002);
+    s.stepFactor = 0.005;
+    try {
+        renderFused(s);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
+        EXPECT_NE(std::string(e.what()).find("65535"), std::string::npos) << e.what();
     }
 }
 

@@ -66,6 +66,18 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.size = glm::ivec4(int(rig.width()), int(rig.height()), int(rig.layers()), 0);
     u.window = glm::ivec4(f.window.lo, f.window.hi, f.window.castBegin, f.window.castEnd);
     f.shading = makeShading(o.shading, f.textureToHead, f.stepMetres, volume);
+    // The steepest ray: the frustum's corner, widened by the guard band (re-projection window).
+    double longest = 1.0;
+    for (int eye = 0; eye < 2; ++eye) {
+        const auto& t = rig.tangents(eye);
+        double perColumn = (t.right - t.left) / double(rig.width());
+        double guard = perColumn * double(f.window.hi - f.window.lo + 1);
+        double tx = std::max(std::abs(t.left), std::abs(t.right)) + guard;
+        double ty = std::max(std::abs(t.top), std::abs(t.bottom));
+        longest = std::max(longest, std::sqrt(1.0 + tx * tx + ty * ty));
+    }
+    double depth = std::max(0.0, zMax - std::max(zMin, rig.nearPlane()));
+    f.maxSamplesPerRay = std::uint32_t(std::min(1e9, std::ceil(depth * longest / f.stepMetres) + 2.0));
     return f;
 }
 

@@ -29,6 +29,9 @@ struct FrameSetup {
     stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
     glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)
     double stepMetres = 0.0;
+    // Upper bound on the samples any ray of this frame takes (guard-band rays included): the depth
+    // range over the smallest depth step. llvmpipe's loop limit is checked against it (renderer).
+    std::uint32_t maxSamplesPerRay = 0;
 };
 
 // Metres per physical unit so the volume's bounding sphere has the rig's radius.

@@ -195,7 +195,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"stereo_ert", o.improvements.stereoErt},
         {"path_correction", o.improvements.pathCorrection},
         {"subpixel", o.improvements.subpixel},
-        {"fused_span", o.mode == Mode::Fused ? (o.improvements.fusedSpan ? o.improvements.fusedSpan : rig.width()) : 0},
+        {"fused_span", o.mode == Mode::Fused ? renderer.fusedSpanUsed() : 0u},
         {"fused_shared_bytes", renderer.fusedSharedBytes()},
         {"hmd", rig.profile().name},
         {"width", rig.width()},

@@ -101,6 +101,7 @@ Renderer::Renderer(const gpu::Context& ctx, const Volume& volume, const Transfer
                              std::to_string(options.maxWindow) + "-column re-projection window but " + ctx.deviceName() +
                              " allows " + std::to_string(limit) + " (maxComputeSharedMemorySize); use fewer layers");
     }
+    loopLimited_ = ctx.driverId() == vk::DriverId::eMesaLlvmpipe;
     sampler_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
     nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
 
@@ -311,10 +312,11 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
     timer_.reset(cmd);
+    if (loopLimited_) checkLoopBudget(mode, setup);
     switch (mode) {
     case Mode::TwoPass: recordTwoPass(cmd); break;
     case Mode::Layers: recordLayers(cmd, frame); break;
-    case Mode::Fused: recordFused(cmd); break;
+    case Mode::Fused: recordFused(cmd, setup); break;
     }
 }
 
@@ -422,12 +424,54 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& 
         gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(overlap_, computeReadWrite, gpu::access::hostRead)});
 }
 
-void Renderer::recordFused(vk::CommandBuffer cmd) {
+namespace {
+// llvmpipe's loop limiter (LP_MAX_TGSI_LOOP_ITERATIONS, shared by all loops of an invocation) and
+// a margin for the rounds and small loops that the estimates below leave out.
+constexpr std::uint64_t kLoopLimit = 65535, kLoopBudget = 60000;
+
+} // namespace
+
+void Renderer::checkLoopBudget(Mode mode, const FrameSetup& setup) const {
+    if (mode == Mode::Fused) {
+        fusedSpanFor(setup); // throws when not even one span fits
+        return;
+    }
+    // One ray per invocation: its samples and rounds. The probe loops of shaded samples come on top;
+    // they depend on the data (transparent samples are not shaded, opaque ones end the ray) and stay
+    // far below the limit on the datasets measured (docs/notes.md §13).
+    std::uint64_t window = std::uint64_t(setup.uniforms.window.y - setup.uniforms.window.x + 1);
+    std::uint64_t perRay = std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
+    if (perRay > kLoopBudget)
+        deviceLimitError("a ray of up to " + std::to_string(setup.maxSamplesPerRay) + " samples needs about " +
+                         std::to_string(perRay) + " loop iterations, past llvmpipe's limit of " +
+                         std::to_string(kLoopLimit) + " per invocation (it would end the loops silently); use a " +
+                         "larger --step-factor or a GPU");
+}
+
+std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
+    std::uint32_t requested = improvements_.fusedSpan ? std::min(improvements_.fusedSpan, options_.width) : options_.width;
+    if (!loopLimited_) return requested;
+    // A fused invocation marches one chunk after another: per chunk the samples of its longest ray
+    // (probe loops are unrolled there) plus a few iterations per round.
+    std::int64_t window = setup.uniforms.window.y - setup.uniforms.window.x + 2;
+    std::int64_t perChunk = std::int64_t(setup.maxSamplesPerRay) + 2 * window + 8;
+    std::int64_t stride = improvements_.subpixel ? FUSED_WG_X - 1 : FUSED_WG_X;
+    std::int64_t chunks = std::int64_t(kLoopBudget) / perChunk;
+    std::int64_t span = (chunks - 2) * stride - window;
+    if (span < stride)
+        deviceLimitError("fused mode: rays of up to " + std::to_string(setup.maxSamplesPerRay) + " samples leave no span of " +
+                         "right columns within llvmpipe's limit of " + std::to_string(kLoopLimit) +
+                         " loop iterations per invocation; use --mode layers or a larger --step-factor");
+    return std::uint32_t(std::min<std::int64_t>(requested, span));
+}
+
+void Renderer::recordFused(vk::CommandBuffer cmd, const FrameSetup& setup) {
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
                                gpu::imageBarrier(fusedRight_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
     auto stereo = timer_.scope(cmd, "stereo");
     auto scope = timer_.scope(cmd, "fused");
-    int span = improvements_.fusedSpan ? int(std::min(improvements_.fusedSpan, options_.width)) : int(options_.width);
+    fusedSpanUsed_ = fusedSpanFor(setup);
+    int span = int(fusedSpanUsed_);
     int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
                 (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
     shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};

@@ -95,12 +95,18 @@ public:
     // Fused mode: shared memory per workgroup (no device memory beyond the eye images).
     std::uint32_t fusedSharedBytes() const { return fusedRing_ * (fusedHalfSlots_ ? 8u : 16u); }
     std::uint32_t fusedRing() const { return fusedRing_; }
+    // Right columns per fused workgroup in the last fused frame (llvmpipe may lower the request).
+    std::uint32_t fusedSpanUsed() const { return fusedSpanUsed_; }
     const RendererOptions& options() const { return options_; }
 
 private:
     void recordTwoPass(vk::CommandBuffer cmd);
     void recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& frame);
-    void recordFused(vk::CommandBuffer cmd);
+    void recordFused(vk::CommandBuffer cmd, const FrameSetup& setup);
+    // llvmpipe ends an invocation's loops after 65535 iterations in all: refuse frames whose rays
+    // could exceed it (two-pass, layers) and size fused spans to stay below it.
+    void checkLoopBudget(Mode mode, const FrameSetup& setup) const;
+    std::uint32_t fusedSpanFor(const FrameSetup& setup) const;
     ImageRGBA read(gpu::Image& image);
 
     const gpu::Context& ctx_;
@@ -113,7 +119,8 @@ private:
     gpu::Image cells_;
     gpu::Image volume_, tf_, left_, right_, reference_, fusedRight_;
     Improvements improvements_;
-    std::uint32_t fusedRing_ = 0;
+    std::uint32_t fusedRing_ = 0, fusedSpanUsed_ = 0;
+    bool loopLimited_ = false; // llvmpipe
     bool fusedHalfSlots_ = false;
     std::optional<gpu::Image> layers_;
     gpu::Buffer frame_, shading_, overlap_, spans_, rows_;

@@ -97,6 +97,7 @@ Context::Context(ContextOptions options) {
     auto props2 = physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties>();
     const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
+    driverId_ = drv.driverID;
 
     auto families = physical_.getQueueFamilyProperties();
     bool found = false;

@@ -34,6 +34,7 @@ public:
     const vk::PhysicalDeviceLimits& limits() const { return properties_.limits; }
     std::string deviceName() const { return properties_.deviceName.data(); }
     std::string driverInfo() const { return driverInfo_; }
+    vk::DriverId driverId() const { return driverId_; }
     bool validationEnabled() const { return validation_; }
 
     // Number of validation-layer warnings and errors seen so far (tests require zero).
@@ -67,6 +68,7 @@ private:
     vk::PhysicalDeviceProperties properties_{};
     vk::PhysicalDeviceMemoryProperties memory_{};
     std::string driverInfo_;
+    vk::DriverId driverId_{};
     std::uint32_t queueFamily_ = 0;
     vk::raii::Device device_{nullptr};
     vk::raii::Queue queue_{nullptr};
