@@ -258,22 +258,23 @@ Renderer::CastPipelines& Renderer::castPipelines(const ShadingKey& key) {
     if (options_.layers > 0)
         p.layers = std::make_unique<gpu::ComputePipeline>(ctx_, "raycast_layers" + suffix, bindings,
                                                           sizeof(shader::RaycastPush), spec);
-    if (fusedRing_) {
-        const gpu::Binding fusedBindings[] = {{FUSED_BINDING_FRAME, D::eUniformBuffer},
-                                              {FUSED_BINDING_VOLUME, D::eCombinedImageSampler},
-                                              {FUSED_BINDING_TF, D::eCombinedImageSampler},
-                                              {FUSED_BINDING_LEFT, D::eStorageImage},
-                                              {FUSED_BINDING_SHADING, D::eUniformBuffer},
-                                              {FUSED_BINDING_CELLS, D::eCombinedImageSampler},
-                                              {FUSED_BINDING_RIGHT, D::eStorageImage}};
-        const std::int32_t fusedSpec[] = {key[1], key[2], std::int32_t(fusedRing_), fusedHalfSlots_ ? 1 : 0};
-        p.fused = std::make_unique<gpu::ComputePipeline>(ctx_, "fused" + suffix, fusedBindings,
-                                                         sizeof(shader::FusedPush), fusedSpec);
-        if (!key[3])
-            p.fusedSubpixel = std::make_unique<gpu::ComputePipeline>(
-                ctx_, "fused_s" + std::to_string(key[0]) + "_subpixel", fusedBindings, sizeof(shader::FusedPush), fusedSpec);
-    }
+    if (fusedRing_) p.fused = makeFusedPipeline(key, false);
     return cast_.emplace(key, std::move(p)).first->second;
+}
+
+// The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) only when a frame asks.
+std::unique_ptr<gpu::ComputePipeline> Renderer::makeFusedPipeline(const ShadingKey& key, bool subpixel) {
+    using D = vk::DescriptorType;
+    const gpu::Binding bindings[] = {{FUSED_BINDING_FRAME, D::eUniformBuffer},
+                                     {FUSED_BINDING_VOLUME, D::eCombinedImageSampler},
+                                     {FUSED_BINDING_TF, D::eCombinedImageSampler},
+                                     {FUSED_BINDING_LEFT, D::eStorageImage},
+                                     {FUSED_BINDING_SHADING, D::eUniformBuffer},
+                                     {FUSED_BINDING_CELLS, D::eCombinedImageSampler},
+                                     {FUSED_BINDING_RIGHT, D::eStorageImage}};
+    const std::int32_t spec[] = {key[1], key[2], std::int32_t(fusedRing_), fusedHalfSlots_ ? 1 : 0};
+    std::string name = "fused_s" + std::to_string(key[0]) + (subpixel ? "_subpixel" : key[3] ? "_skip" : "");
+    return std::make_unique<gpu::ComputePipeline>(ctx_, name, bindings, sizeof(shader::FusedPush), spec);
 }
 
 void Renderer::setTransferFunction(const TransferFunction& tf) {
@@ -311,12 +312,16 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     if (frame.classifyMap.z != 0.0f) updateCells(glm::vec2(frame.classifyMap));
     frame_.write(&frame, sizeof(frame));
     shading_.write(&setup.shading, sizeof(setup.shading));
+    // Before anything is recorded: a frame past the device's limits throws here.
+    if (mode == Mode::Fused)
+        fusedSpanUsed_ = fusedSpanFor(setup);
+    else if (loopLimited_)
+        checkLoopBudget(setup);
     timer_.reset(cmd);
-    if (loopLimited_) checkLoopBudget(mode, setup);
     switch (mode) {
     case Mode::TwoPass: recordTwoPass(cmd); break;
     case Mode::Layers: recordLayers(cmd, frame); break;
-    case Mode::Fused: recordFused(cmd, setup); break;
+    case Mode::Fused: recordFused(cmd); break;
     }
 }
 
@@ -431,11 +436,7 @@ constexpr std::uint64_t kLoopLimit = 65535, kLoopBudget = 60000;
 
 } // namespace
 
-void Renderer::checkLoopBudget(Mode mode, const FrameSetup& setup) const {
-    if (mode == Mode::Fused) {
-        fusedSpanFor(setup); // throws when not even one span fits
-        return;
-    }
+void Renderer::checkLoopBudget(const FrameSetup& setup) const {
     // One ray per invocation: its samples and rounds. The probe loops of shaded samples come on top;
     // they depend on the data (transparent samples are not shaded, opaque ones end the ray) and stay
     // far below the limit on the datasets measured (docs/notes.md §13).
@@ -465,17 +466,17 @@ std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
     return std::uint32_t(std::min<std::int64_t>(requested, span));
 }
 
-void Renderer::recordFused(vk::CommandBuffer cmd, const FrameSetup& setup) {
+void Renderer::recordFused(vk::CommandBuffer cmd) {
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(left_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
                                gpu::imageBarrier(fusedRight_, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
     auto stereo = timer_.scope(cmd, "stereo");
     auto scope = timer_.scope(cmd, "fused");
-    fusedSpanUsed_ = fusedSpanFor(setup);
     int span = int(fusedSpanUsed_);
     int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
                 (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
     shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};
     auto& pipelines = castPipelines(shadingKey_);
+    if (improvements_.subpixel && !pipelines.fusedSubpixel) pipelines.fusedSubpixel = makeFusedPipeline(shadingKey_, true);
     const auto& fused = improvements_.subpixel ? *pipelines.fusedSubpixel : *pipelines.fused;
     cmd.bindPipeline(vk::PipelineBindPoint::eCompute, fused.handle());
     cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, fused.layout(), 0, setFused_, {});

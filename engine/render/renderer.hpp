@@ -102,10 +102,10 @@ public:
 private:
     void recordTwoPass(vk::CommandBuffer cmd);
     void recordLayers(vk::CommandBuffer cmd, const shader::FrameUniforms& frame);
-    void recordFused(vk::CommandBuffer cmd, const FrameSetup& setup);
+    void recordFused(vk::CommandBuffer cmd);
     // llvmpipe ends an invocation's loops after 65535 iterations in all: refuse frames whose rays
-    // could exceed it (two-pass, layers) and size fused spans to stay below it.
-    void checkLoopBudget(Mode mode, const FrameSetup& setup) const;
+    // could exceed it (two-pass, layers) and size fused spans to stay below it (throws when none fits).
+    void checkLoopBudget(const FrameSetup& setup) const;
     std::uint32_t fusedSpanFor(const FrameSetup& setup) const;
     ImageRGBA read(gpu::Image& image);
 
@@ -130,6 +130,7 @@ private:
     };
     using ShadingKey = std::array<int, 4>; // model, random directions, steps, empty-space skipping
     CastPipelines& castPipelines(const ShadingKey& key);
+    std::unique_ptr<gpu::ComputePipeline> makeFusedPipeline(const ShadingKey& key, bool subpixel);
     std::map<ShadingKey, CastPipelines> cast_;
     ShadingKey shadingKey_{0, 1, 0, 0}; // variant of the frame being recorded
     std::unique_ptr<gpu::ComputePipeline> composite_;
