@@ -45,16 +45,21 @@ CommandResult runCommand(const std::string& command);
 // A per-process scratch folder under the system's temporary directory.
 std::filesystem::path tempDir(const std::string& name);
 
-// Runs f and expects an input error (exit code 2) whose message contains every needle.
-template <class F> void expectInputError(F f, std::initializer_list<std::string> needles) {
+// Runs f and expects an error of `kind` (bad input or a device limit: exit code 2) whose message
+// contains every needle.
+template <class F> void expectError(ErrorKind kind, F f, std::initializer_list<std::string> needles) {
     try {
         f();
         ADD_FAILURE() << "no error";
     } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+        EXPECT_EQ(e.kind(), kind) << e.what();
         EXPECT_EQ(e.exitCode(), 2);
         for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
     }
+}
+
+template <class F> void expectInputError(F f, std::initializer_list<std::string> needles) {
+    expectError(ErrorKind::Input, f, needles);
 }
 
 // Path of ../shared/data when it exists (tests that need it skip otherwise).

@@ -239,14 +239,8 @@ TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {
     EXPECT_EQ(halves.sharedBytes, halves.ring * 8u);
     EXPECT_LE(halves.sharedBytes, limit);
     EXPECT_LT(dssim(halves.right, floats.right), 0.001);
-    try {
-        s.maxWindow = limit; // ring = 2 * limit slots of 8 bytes: too big
-        renderFused(s);
-        ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
-        EXPECT_NE(std::string(e.what()).find("maxComputeSharedMemorySize"), std::string::npos) << e.what();
-    }
+    s.maxWindow = limit; // ring = 2 * limit slots of 8 bytes: too big
+    expectError(ErrorKind::DeviceLimit, [&] { renderFused(s); }, {"maxComputeSharedMemorySize"});
 }
 
 // llvmpipe ends an invocation's loops after 65535 iterations in all. Fused invocations march many
@@ -264,13 +258,7 @@ TEST_F(GpuTest, LoopLimitSplitsRowsOrRefuses) {
     EXPECT_TRUE(same(f.left, f.layersLeft));
     EXPECT_LT(dssim(f.right, f.layersRight), 0.002);
     s.stepFactor = 0.005;
-    try {
-        renderFused(s);
-        ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
-        EXPECT_NE(std::string(e.what()).find("65535"), std::string::npos) << e.what();
-    }
+    expectError(ErrorKind::DeviceLimit, [&] { renderFused(s); }, {"65535"});
 }
 
 TEST_F(GpuTest, FusedBitIdenticalAcrossRuns) {
