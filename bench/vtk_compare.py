@@ -116,7 +116,7 @@ class VtkStereo:
         cam.SetFocalPoint(x, 0, 1)
         cam.SetViewUp(0, -1, 0)  # stereocast's eye space has y down
         cam.SetViewAngle(self.view_angle)
-        cam.SetClippingRange(self.s["near_plane_m"], 100.0)
+        cam.SetClippingRange(self.s["focal_length_m"], 100.0)
         t0 = time.perf_counter()
         self.win.Render()
         return (time.perf_counter() - t0) * 1000.0

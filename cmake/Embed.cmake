@@ -1,10 +1,12 @@
 # Build-time embedding: shaders (GLSL -> SPIR-V -> C array) and config files (JSON -> C++ string), so
 # the binaries run from any directory.
 
-# stereocast_add_shader(NAME <name> SOURCE <file.comp> [DEFINES A=1 ...] [DEPENDS headers...])
-# appends the generated header to the parent-scope list STEREOCAST_SPIRV_HEADERS.
+# stereocast_add_shader(NAME <name> SOURCE <file.comp> PROGRAM <shader::Program> SHADING <n> SKIP <0|1>
+#                       [DEFINES A=1 ...] [DEPENDS headers...])
+# appends the generated header to STEREOCAST_SPIRV_HEADERS and its typed key to STEREOCAST_SPIRV_TABLE
+# (parent scope).
 function(stereocast_add_shader)
-  cmake_parse_arguments(S "" "NAME;SOURCE" "DEFINES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(S "" "NAME;SOURCE;PROGRAM;SHADING;SKIP" "DEFINES;DEPENDS" ${ARGN})
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/${S_SOURCE})
   set(out ${CMAKE_CURRENT_BINARY_DIR}/spirv/${S_NAME}.spv.h)
   set(defs "")
@@ -25,6 +27,13 @@ function(stereocast_add_shader)
     VERBATIM)
   set(STEREOCAST_SPIRV_HEADERS ${STEREOCAST_SPIRV_HEADERS} ${out} PARENT_SCOPE)
   set(STEREOCAST_SPIRV_NAMES ${STEREOCAST_SPIRV_NAMES} ${S_NAME} PARENT_SCOPE)
+  if(S_SKIP)
+    set(skip true)
+  else()
+    set(skip false)
+  endif()
+  set(entry "{{Program::${S_PROGRAM}, ${S_SHADING}, ${skip}}, \"${S_NAME}\", ${S_NAME}_spv}")
+  set(STEREOCAST_SPIRV_TABLE ${STEREOCAST_SPIRV_TABLE} "${entry}" PARENT_SCOPE)
 endfunction()
 
 # stereocast_embed_files(OUTPUT <file.cpp> FUNCTION <c++ name> FILES <paths relative to source dir>)

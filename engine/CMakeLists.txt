@@ -11,6 +11,7 @@ add_library(sc_vk STATIC
   vk/context.cpp
   vk/resources.cpp
   vk/pipeline.cpp
+  vk/spirv_reflect.cpp
   vk/timer.cpp
   vk/swapchain.cpp
 )
@@ -57,9 +58,15 @@ add_library(sc_render STATIC
   render/shading.cpp
   render/cells.cpp
   render/cpu_oracle.cpp
+  render/pipeline_cache.cpp
+  render/volume_scene.cpp
+  render/stereo_targets.cpp
   render/renderer.cpp
+  render/scene_source.cpp
   render/job.cpp
+  render/profiler_config.cpp
   render/profiler.cpp
+  render/profile_report.cpp
 )
 find_package(Threads REQUIRED)
 target_link_libraries(sc_render PUBLIC sc_vk sc_volume sc_stereo sc_metrics sc_io nlohmann_json::nlohmann_json

@@ -4,7 +4,7 @@
 #define SC_SHADERS_FRAME_H
 #include "common.h"
 
-// Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (classifyMap.z below enables it).
+// Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (the `_skip` pipeline variants).
 #define SC_CELL_SIZE 8
 
 SC_SHADER_NAMESPACE_BEGIN
@@ -22,8 +22,8 @@ struct FrameUniforms {
     EyeUniforms eyes[2];  // 0: left, 1: right
     vec4 background;      // rgb composited behind the volume; a unused
     // Texel value s (normalised over the data's range) -> TF coordinate x * s + y: the window
-    // (level/width) a radiologist sets; identity shows the whole range. z: 1 to skip macro cells the
-    // transfer function makes transparent (selects the `_skip` pipeline variant), 0 not to. w unused.
+    // (level/width) a radiologist sets; identity shows the whole range. zw unused (empty-space
+    // skipping is a pipeline variant, render::CastVariant, not a uniform).
     vec4 classifyMap;
     vec4 march;           // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
     // Re-projection of a left sample at depth z to the right image row: the right pixel column is

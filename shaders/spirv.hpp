@@ -1,10 +1,42 @@
-// SPIR-V of every pipeline, compiled at build time and embedded (shaders/CMakeLists.txt).
+// SPIR-V of every pipeline variant, compiled at build time and embedded (shaders/CMakeLists.txt
+// generates the table). A variant is looked up by a typed key: the program and the compile-time
+// switches its defines set; the file names of the variants exist in CMake alone.
 #pragma once
+#include <compare>
 #include <cstdint>
 #include <span>
 #include <string_view>
 
-namespace sc::shaders {
-// Empty span when no shader of that name was built.
-std::span<const std::uint32_t> spirv(std::string_view name);
-} // namespace sc::shaders
+namespace sc::shader {
+
+// One GLSL source with one set of defines per value.
+enum class Program : std::uint8_t {
+    Raycast,       // raycast.comp, SC_REPROJECT=0: one eye (the two-pass baseline)
+    RaycastLayers, // raycast.comp, SC_REPROJECT=1: left eye + segments into the layer array
+    Fused,         // fused.comp, SC_SUBPIXEL=0
+    FusedSubpixel, // fused.comp, SC_SUBPIXEL=1 (never with skipping)
+    Composite,     // composite.comp
+};
+inline constexpr int kProgramCount = 5;
+
+// What the compiled code depends on: SC_SHADING (SHADING_* of shading.h) and SC_SKIP.
+struct Variant {
+    Program program = Program::Raycast;
+    int shading = 0;
+    bool skip = false;
+    auto operator<=>(const Variant&) const = default;
+};
+
+struct EmbeddedShader {
+    Variant variant;
+    std::string_view name; // the build's file name, for debug names and messages
+    std::span<const std::uint32_t> code;
+};
+
+// Every embedded variant.
+std::span<const EmbeddedShader> embeddedShaders();
+
+// The variant's entry, or nullptr when it was not built.
+const EmbeddedShader* findShader(const Variant& variant);
+
+} // namespace sc::shader

@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(sc_test_support STATIC support.cpp)
+add_library(sc_test_support STATIC support.cpp scene.cpp)
 target_link_libraries(sc_test_support PUBLIC sc_render GTest::gtest)
 target_compile_definitions(sc_test_support PUBLIC STEREOCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            STEREOCAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")

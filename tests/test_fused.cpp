@@ -4,27 +4,12 @@
 #include "metrics/dssim.hpp"
 #include "render/cpu_oracle.hpp"
 #include "render/renderer.hpp"
+#include "scene.hpp"
 #include "support.hpp"
 #include <cstring>
 
 namespace sc::test {
 namespace {
-
-double paperNearPlane() { return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32); }
-
-struct Scene {
-    std::string volume = "phantom", tf = "phantom", hmd = "paper";
-    std::uint32_t size = 128, volumeSize = 64;
-    double angle = 0.0, radius = 1.0;
-    std::optional<double> distance, nearPlane = paperNearPlane();
-    render::ShadingOptions shading = {};
-    bool skipEmpty = false;
-    float termination = 0.99f; // early ray termination opacity
-    double stepFactor = 1.0;
-    render::Improvements improvements = {};
-    std::uint32_t maxWindow = 0; // 0: the rig's bounding window
-    std::optional<Volume> custom; // instead of the built-in `volume`
-};
 
 // An opaque block in front of an opaque slab: the right eye sees a strip of the slab that the
 // block hides from the left eye (a disocclusion), reachable only by left rays that pass the block.
@@ -51,42 +36,25 @@ struct Frames {
 };
 
 Frames renderFused(const Scene& s, bool withOracle = false) {
-    Volume volume = s.custom ? *s.custom : makeBuiltinVolume(s.volume, s.volume == "box" ? 0 : s.volumeSize);
-    TransferFunction tf = TransferFunction::load(s.tf);
-    stereo::RigOptions ro;
-    ro.width = ro.height = s.size;
-    ro.distance = s.distance;
-    ro.nearPlane = s.nearPlane;
-    ro.radius = s.radius;
-    stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
-    render::FrameOptions fo;
-    fo.angleDeg = s.angle;
-    fo.shading = s.shading;
-    fo.skipEmpty = s.skipEmpty;
-    fo.terminationOpacity = s.termination;
-    fo.stepFactor = s.stepFactor;
-    auto frame = render::makeFrame(rig, volume, fo);
-    auto bound = rig.boundingWindow();
-    std::uint32_t window = s.maxWindow ? s.maxWindow : std::uint32_t(bound.hi - bound.lo + 1);
-    render::Renderer r(context(), volume, tf,
-                       {.width = rig.width(), .height = rig.height(), .layers = rig.layers(),
-                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .maxWindow = window});
+    SceneSetup setup = setUp(s);
+    auto tr = makeRenderer(s, setup, true);
+    render::Renderer& r = tr->renderer;
     Frames f;
-    r.render(render::Mode::TwoPass, frame);
+    r.render(render::Mode::TwoPass, setup.frame);
     f.reference = r.readRight(render::Mode::TwoPass);
-    r.render(render::Mode::Layers, frame);
+    r.render(render::Mode::Layers, setup.frame);
     f.layersLeft = r.readLeft();
     f.layersRight = r.readRight(render::Mode::Layers);
     r.setImprovements(s.improvements);
-    r.render(render::Mode::Fused, frame);
+    r.render(render::Mode::Fused, setup.frame);
     f.left = r.readLeft();
     f.right = r.readRight(render::Mode::Fused);
     f.sharedBytes = r.fusedSharedBytes();
     f.ring = r.fusedRing();
     f.span = r.fusedSpanUsed();
     if (withOracle) {
-        f.oracleLeft = render::castEyeCpu(frame, 0, volume, tf);
-        f.oracleRight = render::castEyeCpu(frame, 1, volume, tf);
+        f.oracleLeft = render::castEyeCpu(setup.frame, 0, setup.volume, setup.tf);
+        f.oracleRight = render::castEyeCpu(setup.frame, 1, setup.volume, setup.tf);
     }
     return f;
 }

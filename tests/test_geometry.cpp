@@ -4,6 +4,7 @@
 #include "render/cells.hpp"
 #include "render/cpu_oracle.hpp"
 #include "render/job.hpp"
+#include "scene.hpp"
 #include "support.hpp"
 #include "volume/formats.hpp"
 #include <cstring>
@@ -29,7 +30,8 @@ ImageRGBA renderLeft(const Volume& v, const std::string& tfName, render::FrameOp
     ro.distance = 1.6;
     stereo::StereoRig rig(stereo::loadHmdProfile("paper"), ro);
     auto frame = render::makeFrame(rig, v, fo);
-    render::Renderer r(context(), v, tf, {.width = 64, .height = 64});
+    TestRenderer tr(v, tf, {.width = 64, .height = 64});
+    render::Renderer& r = tr.renderer;
     r.render(render::Mode::TwoPass, frame);
     return r.readLeft();
 }
@@ -93,7 +95,8 @@ TEST_F(GpuTest, WindowMatchesTheOracle) {
     auto frame = render::makeFrame(rig, v, fo);
     EXPECT_FLOAT_EQ(frame.uniforms.classifyMap.x, 2.0f);
     EXPECT_FLOAT_EQ(frame.uniforms.classifyMap.y, -0.4f);
-    render::Renderer r(context(), v, tf, {.width = 64, .height = 64});
+    TestRenderer tr(v, tf, {.width = 64, .height = 64});
+    render::Renderer& r = tr.renderer;
     r.render(render::Mode::TwoPass, frame);
     ImageRGBA gpu = r.readLeft(), cpu = render::castEyeCpu(frame, 0, v, tf);
     ImageDiff d = compareImages(gpu, cpu, 1.0 / 255.0);

@@ -3,6 +3,7 @@
 // three ways of initialising the layers agreeing bit for bit.
 #include "metrics/dssim.hpp"
 #include "render/renderer.hpp"
+#include "scene.hpp"
 #include "support.hpp"
 #include <cmath>
 #include <cstring>
@@ -17,51 +18,14 @@ struct Pair {
     std::uint64_t layerBytes = 0;
 };
 
-// The paper's geometry (768^2, L = 32 -> h) carried to the small test images, so that disparities
-// relative to the image width are those of the paper's experiments (L comes out near 6 at 128^2).
-double paperNearPlane() { return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32); }
-
-struct Scene {
-    std::string volume = "phantom";
-    std::string tf = "phantom";
-    std::string hmd = "paper";
-    std::uint32_t size = 128;
-    double angle = 0.0;
-    std::optional<double> distance;
-    std::optional<double> nearPlane = paperNearPlane();
-    double radius = 1.0;
-    std::optional<std::uint32_t> layers;
-    render::LayerInit init = render::LayerInit::Clear;
-    bool countOverlap = false;
-    std::uint32_t volumeSize = 64;
-    render::ShadingOptions shading = {};
-    bool skipEmpty = false;
-};
-
 Pair renderPair(const Scene& s) {
-    Volume volume = makeBuiltinVolume(s.volume, s.volume == "box" ? 0 : s.volumeSize);
-    TransferFunction tf = TransferFunction::load(s.tf);
-    stereo::RigOptions ro;
-    ro.width = ro.height = s.size;
-    ro.distance = s.distance;
-    ro.nearPlane = s.nearPlane;
-    ro.layers = s.layers;
-    ro.radius = s.radius;
-    stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
-    render::FrameOptions fo;
-    fo.angleDeg = s.angle;
-    fo.shading = s.shading;
-    fo.skipEmpty = s.skipEmpty;
-    auto frame = render::makeFrame(rig, volume, fo);
-    auto bound = rig.boundingWindow();
-    render::Renderer r(context(), volume, tf,
-                       {.width = rig.width(), .height = rig.height(), .layers = rig.layers(),
-                        .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = s.init,
-                        .countOverlap = s.countOverlap});
+    SceneSetup setup = setUp(s);
+    auto tr = makeRenderer(s, setup, false);
+    render::Renderer& r = tr->renderer;
     Pair p;
-    r.render(render::Mode::TwoPass, frame);
+    r.render(render::Mode::TwoPass, setup.frame);
     p.leftTwoPass = r.readLeft();
-    p.layersTimes = r.render(render::Mode::Layers, frame);
+    p.layersTimes = r.render(render::Mode::Layers, setup.frame);
     p.left = r.readLeft();
     p.right = r.readRight(render::Mode::Layers);
     p.reference = r.readRight(render::Mode::TwoPass);

@@ -7,6 +7,7 @@
 // at most 0.2% of pixels differ by more than 1/255 in any channel, none by more than 0.05.
 #include "render/cpu_oracle.hpp"
 #include "render/renderer.hpp"
+#include "scene.hpp"
 #include "support.hpp"
 
 namespace sc::test {
@@ -48,7 +49,8 @@ Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f))
     fo.background = background;
     fo.shading = c.shading;
     auto frame = render::makeFrame(rig, volume, fo);
-    render::Renderer r(context(), volume, tf, {.width = rig.width(), .height = rig.height()});
+    TestRenderer tr(volume, tf, {.width = rig.width(), .height = rig.height()});
+    render::Renderer& r = tr.renderer;
     r.render(render::Mode::TwoPass, frame);
     Rendered out;
     out.gpuLeft = r.readLeft();
@@ -143,7 +145,8 @@ TEST_F(GpuTest, EarlyRayTerminationInvariant) {
     ro.distance = 1.2;
     stereo::StereoRig rig(stereo::loadHmdProfile("paper"), ro);
     auto frame = render::makeFrame(rig, box, {});
-    render::Renderer r(context(), box, opaque, {.width = 64, .height = 64});
+    TestRenderer tr(box, opaque, {.width = 64, .height = 64});
+    render::Renderer& r = tr.renderer;
     r.render(render::Mode::TwoPass, frame);
     ImageRGBA g = r.readLeft();
     ImageRGBA c = render::castEyeCpu(frame, 0, box, opaque);

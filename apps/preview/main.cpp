@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     cli.add_option("--frames", o.frames, "Render this many frames, then exit (0: until closed)")->capture_default_str();
     cli.add_option("--screenshot", o.screenshot, "With --frames: save the last presented image as PNG");
     cli.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
+    cli.add_option("--keys", o.keys, "Tests: press these keys, one per frame from frame 1 (e.g. =-L)");
     cli.add_flag("!--no-rotate", o.autoRotate, "Start with auto-rotation off");
     cli.add_option("--device", o.device, "Vulkan device: substring of its name");
     cli.add_flag("--validation", o.validation, "Enable the Khronos validation layer");

@@ -4,6 +4,7 @@
 #include "vk/sync.hpp"
 #define GLFW_INCLUDE_VULKAN
 #include <GLFW/glfw3.h>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,6 +25,11 @@ struct Glfw {
     ~Glfw() { glfwTerminate(); }
 };
 
+struct WindowGuard {
+    GLFWwindow* w;
+    ~WindowGuard() { glfwDestroyWindow(w); }
+};
+
 struct Input {
     bool resized = false, dragging = false;
     double lastX = 0, lastY = 0, dx = 0, dy = 0, wheel = 0;
@@ -39,39 +45,26 @@ struct View {
     double angle = 0, pitch = 0, distanceScale = 1.0;
 };
 
+// GPU times shown in the title, from the last completed frame of each kind.
+struct Times {
+    double left = 0, right = 0, stereo = 0, cast = 0, composite = 0, fps = 0;
+};
+
 const render::ShadingOptions kShadings[] = {{render::ShadingModel::None},
                                             {render::ShadingModel::Phong},
                                             {render::ShadingModel::Shadow},
                                             {render::ShadingModel::AmbientOcclusion},
                                             {render::ShadingModel::Random, 16}};
 
-} // namespace
+int keyForChar(char c) {
+    if (c == '=' || c == '+') return GLFW_KEY_EQUAL;
+    if (c == '-') return GLFW_KEY_MINUS;
+    if (c == ' ') return GLFW_KEY_SPACE;
+    if (std::isalpha(static_cast<unsigned char>(c))) return GLFW_KEY_A + (std::toupper(static_cast<unsigned char>(c)) - 'A');
+    inputError(std::string("--keys: no key for '") + c + "'");
+}
 
-std::uint32_t runPreview(const PreviewOptions& o) {
-    if (!(o.scale > 0.0 && o.scale <= 4.0)) inputError("--scale must lie in (0, 4]");
-    Volume volume = render::loadJobVolume(o.volume, o.maxDim, false);
-    stereo::HmdProfile profile = stereo::loadHmdProfile(o.hmd);
-    std::vector<std::string> tfs = TransferFunction::presetNames();
-    std::string tfName = o.tf.empty() ? render::defaultTransferFunction(volume) : o.tf;
-    TransferFunction tf = TransferFunction::load(tfName);
-
-    Glfw glfw;
-    std::uint32_t count = 0;
-    const char** exts = glfwGetRequiredInstanceExtensions(&count);
-    gpu::ContextOptions co{.validation = o.validation, .device = o.device};
-    co.instanceExtensions.assign(exts, exts + count);
-    co.deviceExtensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
-    gpu::Context ctx(co);
-
-    const int windowW = int(2 * profile.width), windowH = int(profile.height);
-    glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
-    GLFWwindow* window = glfwCreateWindow(windowW, windowH, "stereocast-preview", nullptr, nullptr);
-    if (!window) deviceLimitError("cannot create a " + std::to_string(windowW) + "x" + std::to_string(windowH) + " window");
-    struct WindowGuard {
-        GLFWwindow* w;
-        ~WindowGuard() { glfwDestroyWindow(w); }
-    } windowGuard{window};
-    Input input;
+void installCallbacks(GLFWwindow* window, Input& input) {
     glfwSetWindowUserPointer(window, &input);
     glfwSetFramebufferSizeCallback(window, [](GLFWwindow* w, int, int) {
         static_cast<Input*>(glfwGetWindowUserPointer(w))->resized = true;
@@ -92,280 +85,362 @@ std::uint32_t runPreview(const PreviewOptions& o) {
     glfwSetKeyCallback(window, [](GLFWwindow* w, int key, int, int action, int) {
         if (action == GLFW_PRESS) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back(key);
     });
+}
 
+gpu::Context makeContext(const PreviewOptions& o) {
+    std::uint32_t count = 0;
+    const char** exts = glfwGetRequiredInstanceExtensions(&count);
+    gpu::ContextOptions co{.validation = o.validation, .device = o.device};
+    co.instanceExtensions.assign(exts, exts + count);
+    co.deviceExtensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
+    return gpu::Context(co);
+}
+
+// The preview's pieces, in the order they are built and the reverse order they are destroyed.
+class Preview {
+public:
+    explicit Preview(const PreviewOptions& o);
+    // Nothing may still be in flight when the semaphores, fence and images go (vkDeviceWaitIdle: a
+    // destructor must not throw).
+    ~Preview() { vkDeviceWaitIdle(*ctx_.device()); }
+    Preview(const Preview&) = delete;
+    Preview& operator=(const Preview&) = delete;
+    std::uint32_t run();
+
+private:
+    stereo::StereoRig makeRig() const;
+    void rebuildTargets();
+    bool handleKeys(); // true: the targets need a rebuild
+    void collectTimes();
+    bool frame(std::uint32_t index);
+    void recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint32_t image, bool takeShot);
+    void saveScreenshot();
+    void updateTitle();
+
+    const PreviewOptions& o_;
+    render::LoadedScene loaded_;
+    stereo::HmdProfile profile_;
+    std::vector<std::string> tfs_ = TransferFunction::presetNames();
+    Glfw glfw_;
+    gpu::Context ctx_;
+    int windowW_, windowH_;
+    GLFWwindow* window_;
+    WindowGuard windowGuard_;
+    Input input_;
+    std::unique_ptr<gpu::Swapchain> swapchain_;
+    std::uint32_t eyeW_, eyeH_;
+    View view_;
+    render::ShadingOptions shading_;
+    render::Improvements improvements_;
+    render::PipelineCache pipelines_;
+    render::VolumeScene scene_;
+    std::optional<stereo::StereoRig> rig_;
+    std::unique_ptr<render::Renderer> renderer_;
+    std::uint32_t targetBuilds_ = 0;
+    vk::raii::CommandPool pool_{nullptr};
+    vk::raii::CommandBuffers cmds_{nullptr};
+    vk::raii::Fence fence_{nullptr};
+    vk::raii::Semaphore acquired_{nullptr};
+    std::vector<vk::raii::Semaphore> rendered_; // one per swapchain image: reused only after that image returns
+    std::optional<gpu::Buffer> shot_;
+    Times times_;
+    bool pending_ = false;
+    render::Mode pendingMode_;
+    std::chrono::steady_clock::time_point frameStart_ = std::chrono::steady_clock::now();
+};
+
+Preview::Preview(const PreviewOptions& o)
+    : o_(o),
+      loaded_(render::loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim})),
+      profile_(stereo::loadHmdProfile(o.hmd)), ctx_(makeContext(o)), windowW_(int(2 * profile_.width)),
+      windowH_(int(profile_.height)),
+      window_((glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API),
+               glfwCreateWindow(windowW_, windowH_, "stereocast-preview", nullptr, nullptr))),
+      windowGuard_{window_}, view_{.mode = o.mode, .autoRotate = o.autoRotate}, shading_(o.shading),
+      improvements_(o.improvements), pipelines_(ctx_), scene_(ctx_, loaded_.volume, loaded_.tf), pendingMode_(o.mode) {
+    if (!window_) deviceLimitError("cannot create a " + std::to_string(windowW_) + "x" + std::to_string(windowH_) + " window");
+    installCallbacks(window_, input_);
     VkSurfaceKHR rawSurface = VK_NULL_HANDLE;
-    SC_VK_CHECK(glfwCreateWindowSurface(*ctx.instance(), window, nullptr, &rawSurface));
-    vk::raii::SurfaceKHR surface(ctx.instance(), rawSurface);
+    SC_VK_CHECK(glfwCreateWindowSurface(*ctx_.instance(), window_, nullptr, &rawSurface));
     int fbw = 0, fbh = 0;
-    glfwGetFramebufferSize(window, &fbw, &fbh);
-    gpu::Swapchain swapchain(ctx, std::move(surface), gpu::parsePresentMode(o.present),
-                             {std::uint32_t(fbw), std::uint32_t(fbh)});
-    auto blitSupport = vk::FormatFeatureFlagBits::eBlitDst;
-    if ((ctx.physicalDevice().getFormatProperties(swapchain.format()).optimalTilingFeatures & blitSupport) != blitSupport)
-        deviceLimitError(ctx.deviceName() + " cannot blit into the swapchain format " + vk::to_string(swapchain.format()));
-
+    glfwGetFramebufferSize(window_, &fbw, &fbh);
+    swapchain_ = std::make_unique<gpu::Swapchain>(ctx_, vk::raii::SurfaceKHR(ctx_.instance(), rawSurface),
+                                                  gpu::parsePresentMode(o.present),
+                                                  vk::Extent2D{std::uint32_t(fbw), std::uint32_t(fbh)});
+    auto blit = vk::FormatFeatureFlagBits::eBlitDst;
+    if ((ctx_.physicalDevice().getFormatProperties(swapchain_->format()).optimalTilingFeatures & blit) != blit)
+        deviceLimitError(ctx_.deviceName() + " cannot blit into the swapchain format " + vk::to_string(swapchain_->format()));
     // Eye images at a fraction of the panel size; the blit scales them to the window.
-    std::uint32_t eyeW = std::max(16u, std::uint32_t(std::lround(o.scale * profile.width)));
-    std::uint32_t eyeH = std::max(16u, std::uint32_t(std::lround(o.scale * profile.height)));
-    View view{.mode = o.mode, .autoRotate = o.autoRotate};
-    for (std::size_t i = 0; i < tfs.size(); ++i)
-        if (tfs[i] == tfName) view.tfIndex = i;
+    eyeW_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.width)));
+    eyeH_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.height)));
+    for (std::size_t i = 0; i < tfs_.size(); ++i)
+        if (tfs_[i] == loaded_.tf.name() || tfs_[i] == o.tf) view_.tfIndex = i;
     for (std::size_t i = 0; i < std::size(kShadings); ++i)
-        if (kShadings[i].model == o.shading.model) view.shadingIndex = i;
-    render::ShadingOptions shading = o.shading;
-    render::Improvements improvements = o.improvements;
+        if (kShadings[i].model == o.shading.model) view_.shadingIndex = i;
+    if (o.layers) view_.manualLayers = true, view_.layers = *o.layers;
+    rebuildTargets();
+    pool_ = SC_VK(ctx_.device().createCommandPool(
+        {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = ctx_.queueFamily()}));
+    cmds_ = SC_VK(vk::raii::CommandBuffers(
+        ctx_.device(), {.commandPool = *pool_, .level = vk::CommandBufferLevel::ePrimary, .commandBufferCount = 1}));
+    fence_ = SC_VK(ctx_.device().createFence({.flags = vk::FenceCreateFlagBits::eSignaled}));
+    acquired_ = SC_VK(ctx_.device().createSemaphore({}));
+    for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i) rendered_.push_back(SC_VK(ctx_.device().createSemaphore({})));
+}
 
-    auto makeRig = [&](double distanceScale) {
-        stereo::RigOptions ro;
-        ro.width = eyeW;
-        ro.height = eyeH;
-        stereo::StereoRig base(profile, ro); // h and the estimate for the default placement
-        ro.nearPlane = base.nearPlane();
-        ro.layers = view.manualLayers ? view.layers : base.estimatedLayers(); // the bound for any zoom
-        ro.distance = base.distance() * distanceScale;
-        return stereo::StereoRig(profile, ro);
-    };
-    std::optional<stereo::StereoRig> rig;
-    std::unique_ptr<render::Renderer> renderer;
-    auto rebuild = [&] {
-        ctx.device().waitIdle();
-        renderer.reset();
-        rig.emplace(makeRig(view.distanceScale));
-        if (!view.manualLayers) view.layers = rig->layers();
-        auto bound = rig->boundingWindow();
-        renderer = std::make_unique<render::Renderer>(
-            ctx, volume, tf,
-            render::RendererOptions{.width = eyeW, .height = eyeH, .layers = rig->layers(),
-                                    .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
-                                    .maxWindow = std::uint32_t(bound.hi - bound.lo + 1)});
-        renderer->setImprovements(improvements);
-    };
-    if (o.layers) {
-        view.manualLayers = true;
-        view.layers = *o.layers;
+stereo::StereoRig Preview::makeRig() const {
+    stereo::RigOptions ro;
+    ro.width = eyeW_;
+    ro.height = eyeH_;
+    stereo::StereoRig base(profile_, ro); // h and the estimate for the default placement
+    ro.nearPlane = base.nearPlane();
+    ro.layers = view_.manualLayers ? view_.layers : base.estimatedLayers(); // the bound for any zoom
+    ro.distance = base.distance() * view_.distanceScale;
+    return stereo::StereoRig(profile_, ro);
+}
+
+// L or the size changed: new targets for the same scene and pipelines (the volume stays uploaded).
+void Preview::rebuildTargets() {
+    rig_.emplace(makeRig());
+    if (!view_.manualLayers) view_.layers = rig_->layers();
+    auto options = render::rendererOptionsFor(*rig_, true, true);
+    if (renderer_)
+        renderer_->resize(options);
+    else
+        renderer_ = std::make_unique<render::Renderer>(ctx_, pipelines_, scene_, options);
+    ++targetBuilds_;
+}
+
+bool Preview::handleKeys() {
+    bool rebuild = false;
+    for (int key : input_.keys) {
+        switch (key) {
+        case GLFW_KEY_ESCAPE:
+        case GLFW_KEY_Q: glfwSetWindowShouldClose(window_, GLFW_TRUE); break;
+        case GLFW_KEY_SPACE: view_.autoRotate = !view_.autoRotate; break;
+        case GLFW_KEY_M: // layers -> fused -> two-pass -> layers
+            view_.mode = view_.mode == render::Mode::Layers  ? render::Mode::Fused
+                         : view_.mode == render::Mode::Fused ? render::Mode::TwoPass
+                                                             : render::Mode::Layers;
+            break;
+        case GLFW_KEY_R: improvements_.stereoErt = !improvements_.stereoErt; break;
+        case GLFW_KEY_P: improvements_.pathCorrection = !improvements_.pathCorrection; break;
+        case GLFW_KEY_X: improvements_.subpixel = !improvements_.subpixel; break;
+        case GLFW_KEY_S:
+            view_.shadingIndex = (view_.shadingIndex + 1) % std::size(kShadings);
+            shading_ = kShadings[view_.shadingIndex];
+            break;
+        case GLFW_KEY_T:
+            view_.tfIndex = (view_.tfIndex + 1) % tfs_.size();
+            ctx_.device().waitIdle();
+            loaded_.tf = TransferFunction::load(tfs_[view_.tfIndex]);
+            scene_.setTransferFunction(loaded_.tf);
+            break;
+        case GLFW_KEY_E: view_.swapEyes = !view_.swapEyes; break;
+        case GLFW_KEY_L: view_.manualLayers = !view_.manualLayers, rebuild = true; break;
+        case GLFW_KEY_EQUAL:
+        case GLFW_KEY_KP_ADD: view_.manualLayers = true, view_.layers = std::min(2048u, view_.layers + 1), rebuild = true; break;
+        case GLFW_KEY_MINUS:
+        case GLFW_KEY_KP_SUBTRACT: view_.manualLayers = true, view_.layers = std::max(2u, view_.layers - 1), rebuild = true; break;
+        default: break;
+        }
     }
-    rebuild();
+    input_.keys.clear();
+    return rebuild;
+}
 
-    vk::raii::CommandPool pool = SC_VK(ctx.device().createCommandPool(
-        {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = ctx.queueFamily()}));
-    vk::raii::CommandBuffers cmds = SC_VK(vk::raii::CommandBuffers(
-        ctx.device(), {.commandPool = *pool, .level = vk::CommandBufferLevel::ePrimary, .commandBufferCount = 1}));
-    vk::raii::Fence fence = SC_VK(ctx.device().createFence({.flags = vk::FenceCreateFlagBits::eSignaled}));
-    vk::raii::Semaphore acquired = SC_VK(ctx.device().createSemaphore({}));
-    std::vector<vk::raii::Semaphore> rendered; // one per swapchain image: reused only after that image returns
-    auto makeRendered = [&] {
-        rendered.clear();
-        for (std::uint32_t i = 0; i < swapchain.imageCount(); ++i) rendered.push_back(SC_VK(ctx.device().createSemaphore({})));
+void Preview::collectTimes() {
+    if (!pending_) return;
+    auto t = renderer_->times(pendingMode_);
+    if (pendingMode_ == render::Mode::TwoPass)
+        times_.left = t.leftMs, times_.right = t.rightMs;
+    else
+        times_.stereo = t.stereoMs, times_.cast = t.castMs, times_.composite = t.compositeMs;
+    pending_ = false;
+}
+
+// Blits both eyes side by side into swapchain image `image` (and into the screenshot buffer).
+void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint32_t image, bool takeShot) {
+    gpu::Image& left = renderer_->leftImage();
+    gpu::Image& right = renderer_->rightImage(mode);
+    vk::Image target = swapchain_->image(image);
+    vk::Extent2D ext = swapchain_->extent();
+    using gpu::access::transferRead, gpu::access::transferWrite;
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(left, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite, transferRead),
+              gpu::imageBarrier(right, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite, transferRead),
+              gpu::rawImageBarrier(target, vk::ImageLayout::eUndefined, vk::ImageLayout::eTransferDstOptimal,
+                                   {vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eNone}, transferWrite)});
+    auto blit = [&](const gpu::Image& src, std::int32_t x0, std::int32_t x1) {
+        vk::ImageBlit region{
+            .srcSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+            .srcOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{0, 0, 0},
+                                                      vk::Offset3D{std::int32_t(eyeW_), std::int32_t(eyeH_), 1}},
+            .dstSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+            .dstOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{x0, 0, 0},
+                                                      vk::Offset3D{x1, std::int32_t(ext.height), 1}}};
+        cmd.blitImage(src.handle(), vk::ImageLayout::eTransferSrcOptimal, target, vk::ImageLayout::eTransferDstOptimal,
+                      region, vk::Filter::eLinear);
     };
-    makeRendered();
-    std::optional<gpu::Buffer> shot;
+    std::int32_t half = std::int32_t(ext.width / 2);
+    blit(view_.swapEyes ? right : left, 0, half);
+    blit(view_.swapEyes ? left : right, half, std::int32_t(ext.width));
+    vk::ImageLayout last = vk::ImageLayout::eTransferDstOptimal;
+    gpu::Access lastAccess = transferWrite;
+    if (takeShot) {
+        gpu::pipelineBarrier(cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::eTransferSrcOptimal, transferWrite,
+                                                        transferRead)});
+        vk::BufferImageCopy copy{.imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+                                 .imageExtent = {ext.width, ext.height, 1}};
+        cmd.copyImageToBuffer(target, vk::ImageLayout::eTransferSrcOptimal, shot_->handle(), copy);
+        gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(*shot_, transferWrite, gpu::access::hostRead)});
+        last = vk::ImageLayout::eTransferSrcOptimal;
+        lastAccess = transferRead;
+    }
+    gpu::pipelineBarrier(
+        cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::ePresentSrcKHR, lastAccess, gpu::access::none),
+              gpu::imageBarrier(left, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite),
+              gpu::imageBarrier(right, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite)});
+}
 
-    double tLeft = 0, tRight = 0, tStereo = 0, tCast = 0, tComposite = 0, fps = 0;
-    bool pending = false;
-    render::Mode pendingMode = view.mode;
-    auto frameStart = std::chrono::steady_clock::now();
-    for (std::uint32_t frame = 0; !glfwWindowShouldClose(window) && (o.frames == 0 || frame < o.frames); ++frame) {
+void Preview::saveScreenshot() {
+    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    vk::Extent2D ext = swapchain_->extent();
+    ImageRGBA img(ext.width, ext.height);
+    const auto* p = static_cast<const std::uint8_t*>(shot_->mapped());
+    bool bgra = swapchain_->format() == vk::Format::eB8G8R8A8Unorm || swapchain_->format() == vk::Format::eB8G8R8A8Srgb;
+    for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+        const std::uint8_t* q = p + 4 * i;
+        img.pixels[i] = bgra ? glm::vec4(q[2], q[1], q[0], 255) / 255.0f : glm::vec4(q[0], q[1], q[2], 255) / 255.0f;
+    }
+    io::writePng(o_.screenshot, img);
+    std::fprintf(stderr, "stereocast-preview: wrote %s (%ux%u)\n", o_.screenshot.c_str(), ext.width, ext.height);
+}
+
+// One frame: input, the stereo pair, the blit, present. False when the swapchain needs recreating.
+bool Preview::frame(std::uint32_t n) {
+    if (n >= 1 && n <= o_.keys.size()) input_.keys.push_back(keyForChar(o_.keys[n - 1]));
+    bool rebuild = handleKeys();
+    view_.angle += input_.dx * 0.3 + (view_.autoRotate ? 1.0 : 0.0);
+    view_.pitch = std::clamp(view_.pitch + input_.dy * 0.3, -89.0, 89.0);
+    if (input_.wheel != 0) view_.distanceScale = std::clamp(view_.distanceScale * std::pow(0.9, input_.wheel), 0.3, 5.0);
+    bool zoomed = input_.wheel != 0;
+    input_.dx = input_.dy = input_.wheel = 0;
+
+    // The previous frame must be done before its resources are reused.
+    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    collectTimes();
+    if (rebuild) rebuildTargets();
+    renderer_->setImprovements(improvements_);
+    if (zoomed) rig_.emplace(makeRig());
+    auto index = swapchain_->acquire(*acquired_);
+    if (!index) return false;
+    render::FrameOptions fo{.angleDeg = view_.angle, .pitchDeg = view_.pitch,
+                            .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume), .shading = shading_};
+    render::FrameSetup setup = render::makeFrame(*rig_, loaded_.volume, fo);
+    // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
+    render::Mode mode = view_.mode;
+    if (mode != render::Mode::TwoPass && n % 16 == 8) {
+        auto t = renderer_->render(render::Mode::TwoPass, setup);
+        times_.left = t.leftMs, times_.right = t.rightMs;
+    }
+    bool takeShot = !o_.screenshot.empty() && o_.frames != 0 && n + 1 == o_.frames;
+    vk::Extent2D ext = swapchain_->extent();
+    if (takeShot && (!shot_ || shot_->size() < vk::DeviceSize(ext.width) * ext.height * 4))
+        shot_.emplace(ctx_, vk::DeviceSize(ext.width) * ext.height * 4, vk::BufferUsageFlagBits::eTransferDst, true,
+                      "screenshot");
+    vk::CommandBuffer cmd = *cmds_[0];
+    cmd.reset();
+    cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
+    renderer_->record(cmd, mode, setup);
+    recordPresent(cmd, mode, *index, takeShot);
+    cmd.end();
+    ctx_.device().resetFences(*fence_);
+    vk::SemaphoreSubmitInfo wait{.semaphore = *acquired_, .stageMask = vk::PipelineStageFlagBits2::eTransfer};
+    vk::SemaphoreSubmitInfo signal{.semaphore = *rendered_[*index], .stageMask = vk::PipelineStageFlagBits2::eAllCommands};
+    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
+    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1, .pWaitSemaphoreInfos = &wait,
+                                               .commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo,
+                                               .signalSemaphoreInfoCount = 1, .pSignalSemaphoreInfos = &signal},
+                               *fence_));
+    pending_ = true;
+    pendingMode_ = mode;
+    bool presented = swapchain_->present(*index, *rendered_[*index]);
+    if (takeShot) saveScreenshot();
+    return presented;
+}
+
+void Preview::updateTitle() {
+    auto now = std::chrono::steady_clock::now();
+    double dt = std::chrono::duration<double>(now - frameStart_).count();
+    frameStart_ = now;
+    times_.fps = times_.fps == 0 ? 1.0 / dt : 0.9 * times_.fps + 0.1 / dt;
+    const Times& t = times_;
+    double v = t.right > 0 && t.stereo > 0 ? render::speedup(t.stereo, t.left, t.right) : 0.0;
+    const char* shading = render::shadingModelName(shading_.model);
+    std::string device = ctx_.deviceName();
+    char title[512];
+    if (view_.mode == render::Mode::Layers)
+        std::snprintf(title, sizeof title,
+                      "stereocast-preview | layers | cast %.1f ms, composite %.1f ms, stereo %.1f ms | left %.1f ms, "
+                      "right %.1f ms | V %.2f | L %u%s h %.3f m | %s | %s | %.1f fps",
+                      t.cast, t.composite, t.stereo, t.left, t.right, v, rig_->layers(),
+                      view_.manualLayers ? " (manual)" : "", rig_->nearPlane(), shading, device.c_str(), t.fps);
+    else if (view_.mode == render::Mode::Fused)
+        std::snprintf(title, sizeof title,
+                      "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f | "
+                      "h %.3f m | %u B shared | %s | %s | %.1f fps",
+                      improvements_.stereoErt ? " +stereo-ERT" : "", improvements_.subpixel ? " +sub-pixel" : "",
+                      improvements_.pathCorrection ? " +path" : "", t.stereo, t.left, t.right, v, rig_->nearPlane(),
+                      renderer_->fusedSharedBytes(), shading, device.c_str(), t.fps);
+    else
+        std::snprintf(title, sizeof title,
+                      "stereocast-preview | two-pass | left %.1f ms, right %.1f ms | h %.3f m | %s | %s | %.1f fps",
+                      t.left, t.right, rig_->nearPlane(), shading, device.c_str(), t.fps);
+    glfwSetWindowTitle(window_, title);
+}
+
+std::uint32_t Preview::run() {
+    for (std::uint32_t n = 0; !glfwWindowShouldClose(window_) && (o_.frames == 0 || n < o_.frames); ++n) {
         glfwPollEvents();
-        if (o.resizeTest && frame == 1) glfwSetWindowSize(window, windowW / 2, windowH / 2);
-        if (o.resizeTest && frame == 3) glfwSetWindowSize(window, windowW, windowH);
-        glfwGetFramebufferSize(window, &fbw, &fbh);
-        while ((fbw == 0 || fbh == 0) && !glfwWindowShouldClose(window)) { // minimised: sleep, do not spin
+        if (o_.resizeTest && n == 1) glfwSetWindowSize(window_, windowW_ / 2, windowH_ / 2);
+        if (o_.resizeTest && n == 3) glfwSetWindowSize(window_, windowW_, windowH_);
+        int fbw = 0, fbh = 0;
+        glfwGetFramebufferSize(window_, &fbw, &fbh);
+        while ((fbw == 0 || fbh == 0) && !glfwWindowShouldClose(window_)) { // minimised: sleep, do not spin
             glfwWaitEvents();
-            glfwGetFramebufferSize(window, &fbw, &fbh);
-            input.resized = true;
+            glfwGetFramebufferSize(window_, &fbw, &fbh);
+            input_.resized = true;
         }
-        // Keys.
-        bool needRebuild = false;
-        for (int key : input.keys) {
-            switch (key) {
-            case GLFW_KEY_ESCAPE:
-            case GLFW_KEY_Q: glfwSetWindowShouldClose(window, GLFW_TRUE); break;
-            case GLFW_KEY_SPACE: view.autoRotate = !view.autoRotate; break;
-            case GLFW_KEY_M: // layers -> fused -> two-pass -> layers
-                view.mode = view.mode == render::Mode::Layers  ? render::Mode::Fused
-                            : view.mode == render::Mode::Fused ? render::Mode::TwoPass
-                                                               : render::Mode::Layers;
-                break;
-            case GLFW_KEY_R: improvements.stereoErt = !improvements.stereoErt; break;
-            case GLFW_KEY_P: improvements.pathCorrection = !improvements.pathCorrection; break;
-            case GLFW_KEY_X: improvements.subpixel = !improvements.subpixel; break;
-            case GLFW_KEY_S:
-                view.shadingIndex = (view.shadingIndex + 1) % std::size(kShadings);
-                shading = kShadings[view.shadingIndex];
-                break;
-            case GLFW_KEY_T:
-                view.tfIndex = (view.tfIndex + 1) % tfs.size();
-                ctx.device().waitIdle();
-                tf = TransferFunction::load(tfs[view.tfIndex]);
-                renderer->setTransferFunction(tf);
-                break;
-            case GLFW_KEY_E: view.swapEyes = !view.swapEyes; break;
-            case GLFW_KEY_L: view.manualLayers = !view.manualLayers, needRebuild = true; break;
-            case GLFW_KEY_EQUAL:
-            case GLFW_KEY_KP_ADD: view.manualLayers = true, view.layers = std::min(2048u, view.layers + 1), needRebuild = true; break;
-            case GLFW_KEY_MINUS:
-            case GLFW_KEY_KP_SUBTRACT: view.manualLayers = true, view.layers = std::max(2u, view.layers - 1), needRebuild = true; break;
-            default: break;
-            }
+        if (input_.resized) {
+            SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+            input_.resized = false;
+            swapchain_->recreate({std::uint32_t(fbw), std::uint32_t(fbh)});
+            rendered_.clear();
+            for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i)
+                rendered_.push_back(SC_VK(ctx_.device().createSemaphore({})));
         }
-        input.keys.clear();
-        view.angle += input.dx * 0.3 + (view.autoRotate ? 1.0 : 0.0);
-        view.pitch = std::clamp(view.pitch + input.dy * 0.3, -89.0, 89.0);
-        if (input.wheel != 0) view.distanceScale = std::clamp(view.distanceScale * std::pow(0.9, input.wheel), 0.3, 5.0);
-        bool zoomed = input.wheel != 0;
-        input.dx = input.dy = input.wheel = 0;
-
-        // The previous frame must be done before its resources are reused.
-        SC_VK_CHECK(ctx.device().waitForFences(*fence, VK_TRUE, UINT64_MAX));
-        if (pending) {
-            auto t = renderer->times(pendingMode);
-            if (pendingMode == render::Mode::TwoPass) {
-                tLeft = t.leftMs, tRight = t.rightMs;
-            } else {
-                tStereo = t.stereoMs, tCast = t.castMs, tComposite = t.compositeMs;
-            }
-            pending = false;
-        }
-        if (needRebuild) rebuild();
-        renderer->setImprovements(improvements);
-        if (zoomed) rig.emplace(makeRig(view.distanceScale));
-        if (input.resized) {
-            input.resized = false;
-            swapchain.recreate({std::uint32_t(fbw), std::uint32_t(fbh)});
-            makeRendered();
-        }
-        auto index = swapchain.acquire(*acquired);
-        if (!index) {
-            input.resized = true;
-            continue;
-        }
-        render::FrameOptions fo;
-        fo.angleDeg = view.angle;
-        fo.pitchDeg = view.pitch;
-        fo.shading = shading;
-        fo.window = render::chooseWindow(o.window, tf, volume);
-        render::FrameSetup setup = render::makeFrame(*rig, volume, fo);
-        // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
-        render::Mode mode = view.mode;
-        if (mode != render::Mode::TwoPass && frame % 16 == 8) {
-            renderer->render(render::Mode::TwoPass, setup);
-            auto t = renderer->times(render::Mode::TwoPass);
-            tLeft = t.leftMs, tRight = t.rightMs;
-        }
-        bool takeShot = !o.screenshot.empty() && o.frames != 0 && frame + 1 == o.frames;
-        vk::Extent2D ext = swapchain.extent();
-        if (takeShot && (!shot || shot->size() < vk::DeviceSize(ext.width) * ext.height * 4))
-            shot.emplace(ctx, vk::DeviceSize(ext.width) * ext.height * 4, vk::BufferUsageFlagBits::eTransferDst, true,
-                         "screenshot");
-
-        vk::CommandBuffer cmd = *cmds[0];
-        cmd.reset();
-        cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
-        renderer->record(cmd, mode, setup);
-        gpu::Image& left = renderer->leftImage();
-        gpu::Image& right = renderer->rightImage(mode);
-        vk::Image target = swapchain.image(*index);
-        gpu::pipelineBarrier(
-            cmd, {gpu::imageBarrier(left, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite, gpu::access::transferRead),
-                  gpu::imageBarrier(right, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite, gpu::access::transferRead),
-                  gpu::rawImageBarrier(target, vk::ImageLayout::eUndefined, vk::ImageLayout::eTransferDstOptimal,
-                                       {vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eNone},
-                                       gpu::access::transferWrite)});
-        auto blit = [&](const gpu::Image& src, std::int32_t x0, std::int32_t x1) {
-            vk::ImageBlit region{
-                .srcSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
-                .srcOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{0, 0, 0},
-                                                          vk::Offset3D{std::int32_t(eyeW), std::int32_t(eyeH), 1}},
-                .dstSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
-                .dstOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{x0, 0, 0},
-                                                          vk::Offset3D{x1, std::int32_t(ext.height), 1}}};
-            cmd.blitImage(src.handle(), vk::ImageLayout::eTransferSrcOptimal, target,
-                          vk::ImageLayout::eTransferDstOptimal, region, vk::Filter::eLinear);
-        };
-        std::int32_t half = std::int32_t(ext.width / 2);
-        blit(view.swapEyes ? right : left, 0, half);
-        blit(view.swapEyes ? left : right, half, std::int32_t(ext.width));
-        vk::ImageLayout last = vk::ImageLayout::eTransferDstOptimal;
-        gpu::Access lastAccess = gpu::access::transferWrite;
-        if (takeShot) {
-            gpu::pipelineBarrier(cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::eTransferSrcOptimal,
-                                                            gpu::access::transferWrite, gpu::access::transferRead)});
-            vk::BufferImageCopy copy{.imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
-                                     .imageExtent = {ext.width, ext.height, 1}};
-            cmd.copyImageToBuffer(target, vk::ImageLayout::eTransferSrcOptimal, shot->handle(), copy);
-            gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(*shot, gpu::access::transferWrite, gpu::access::hostRead)});
-            last = vk::ImageLayout::eTransferSrcOptimal;
-            lastAccess = gpu::access::transferRead;
-        }
-        gpu::pipelineBarrier(
-            cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::ePresentSrcKHR, lastAccess, gpu::access::none),
-                  gpu::imageBarrier(left, vk::ImageLayout::eGeneral, gpu::access::transferRead, gpu::access::computeReadWrite),
-                  gpu::imageBarrier(right, vk::ImageLayout::eGeneral, gpu::access::transferRead, gpu::access::computeReadWrite)});
-        cmd.end();
-
-        ctx.device().resetFences(*fence);
-        vk::SemaphoreSubmitInfo wait{.semaphore = *acquired, .stageMask = vk::PipelineStageFlagBits2::eTransfer};
-        vk::SemaphoreSubmitInfo signal{.semaphore = *rendered[*index], .stageMask = vk::PipelineStageFlagBits2::eAllCommands};
-        vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-        SC_VK(ctx.queue().submit2(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1,
-                                                  .pWaitSemaphoreInfos = &wait,
-                                                  .commandBufferInfoCount = 1,
-                                                  .pCommandBufferInfos = &cmdInfo,
-                                                  .signalSemaphoreInfoCount = 1,
-                                                  .pSignalSemaphoreInfos = &signal},
-                                  *fence));
-        pending = true;
-        pendingMode = mode;
-        if (!swapchain.present(*index, *rendered[*index])) input.resized = true;
-
-        if (takeShot) {
-            SC_VK_CHECK(ctx.device().waitForFences(*fence, VK_TRUE, UINT64_MAX));
-            ImageRGBA img(ext.width, ext.height);
-            const auto* p = static_cast<const std::uint8_t*>(shot->mapped());
-            bool bgra = swapchain.format() == vk::Format::eB8G8R8A8Unorm || swapchain.format() == vk::Format::eB8G8R8A8Srgb;
-            for (std::size_t i = 0; i < img.pixels.size(); ++i) {
-                const std::uint8_t* q = p + 4 * i;
-                img.pixels[i] = bgra ? glm::vec4(q[2], q[1], q[0], 255) / 255.0f : glm::vec4(q[0], q[1], q[2], 255) / 255.0f;
-            }
-            io::writePng(o.screenshot, img);
-            std::fprintf(stderr, "stereocast-preview: wrote %s (%ux%u)\n", o.screenshot.c_str(), ext.width, ext.height);
-        }
-
-        auto now = std::chrono::steady_clock::now();
-        double dt = std::chrono::duration<double>(now - frameStart).count();
-        frameStart = now;
-        fps = fps == 0 ? 1.0 / dt : 0.9 * fps + 0.1 / dt;
-        double v = tRight > 0 && tStereo > 0 ? render::speedup(tStereo, tLeft, tRight) : 0.0;
-        char title[512];
-        if (view.mode == render::Mode::Layers)
-            std::snprintf(title, sizeof title,
-                          "stereocast-preview | layers | cast %.1f ms, composite %.1f ms, stereo %.1f ms | left %.1f ms, "
-                          "right %.1f ms | V %.2f | L %u%s h %.3f m | %s | %s | %.1f fps",
-                          tCast, tComposite, tStereo, tLeft, tRight, v, rig->layers(),
-                          view.manualLayers ? " (manual)" : "", rig->nearPlane(),
-                          render::shadingModelName(shading.model), ctx.deviceName().c_str(), fps);
-        else if (view.mode == render::Mode::Fused)
-            std::snprintf(title, sizeof title,
-                          "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f | "
-                          "h %.3f m | %u B shared | %s | %s | %.1f fps",
-                          improvements.stereoErt ? " +stereo-ERT" : "", improvements.subpixel ? " +sub-pixel" : "",
-                          improvements.pathCorrection ? " +path" : "", tStereo, tLeft, tRight, v, rig->nearPlane(),
-                          renderer->fusedSharedBytes(), render::shadingModelName(shading.model),
-                          ctx.deviceName().c_str(), fps);
-        else
-            std::snprintf(title, sizeof title,
-                          "stereocast-preview | two-pass | left %.1f ms, right %.1f ms | h %.3f m | %s | %s | %.1f fps",
-                          tLeft, tRight, rig->nearPlane(), render::shadingModelName(shading.model),
-                          ctx.deviceName().c_str(), fps);
-        glfwSetWindowTitle(window, title);
-        if (o.frames != 0 && (frame + 1) % 10 == 0)
-            std::fprintf(stderr, "\rstereocast-preview: frame %u/%u  %.1f fps", frame + 1, o.frames, fps);
+        if (!frame(n)) input_.resized = true;
+        updateTitle();
+        if (o_.frames != 0 && (n + 1) % 10 == 0)
+            std::fprintf(stderr, "\rstereocast-preview: frame %u/%u  %.1f fps", n + 1, o_.frames, times_.fps);
     }
-    ctx.device().waitIdle();
-    if (o.frames >= 10) std::fprintf(stderr, "\n");
-    std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", fps, eyeW, eyeH,
-                 render::modeName(view.mode));
-    return ctx.validationMessages();
+    ctx_.device().waitIdle();
+    if (o_.frames >= 10) std::fprintf(stderr, "\n");
+    std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", times_.fps, eyeW_, eyeH_,
+                 render::modeName(view_.mode));
+    std::fprintf(stderr, "stereocast-preview: volume uploaded %u time(s), stereo targets built %u time(s)\n",
+                 scene_.volumeUploads(), targetBuilds_);
+    return ctx_.validationMessages();
+}
+
+} // namespace
+
+std::uint32_t runPreview(const PreviewOptions& o) {
+    if (!(o.scale > 0.0 && o.scale <= 4.0)) inputError("--scale must lie in (0, 4]");
+    for (char c : o.keys) keyForChar(c); // refuse unknown keys before opening anything
+    Preview preview(o);
+    return preview.run();
 }
 
 } // namespace sc::present

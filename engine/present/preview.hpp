@@ -21,6 +21,7 @@ struct PreviewOptions {
     std::uint32_t frames = 0;            // 0: until the window closes
     std::filesystem::path screenshot;    // with frames: the last presented image as PNG
     bool resizeTest = false;             // resize the window during the run (tests)
+    std::string keys;                    // tests: press these keys, one per frame from frame 1 ('=' '-' letters)
     bool autoRotate = true;
     std::string device;
     bool validation = false;

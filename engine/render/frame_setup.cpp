@@ -48,7 +48,6 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         double range = volume.valueMax - volume.valueMin, lo = level - 0.5 * width;
         u.classifyMap = glm::vec4(float(range / width), float((volume.valueMin - lo) / width), 0.0f, 0.0f);
     }
-    u.classifyMap.z = o.skipEmpty ? 1.0f : 0.0f;
     u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity), float(o.stepFactor));
 
     // Depth range of this pose: the rotated box's corners (always inside the bounding sphere).
@@ -66,6 +65,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.size = glm::ivec4(int(rig.width()), int(rig.height()), int(rig.layers()), 0);
     u.window = glm::ivec4(f.window.lo, f.window.hi, f.window.castBegin, f.window.castEnd);
     f.shading = makeShading(o.shading, f.textureToHead, f.stepMetres, volume);
+    f.variant = castVariant(o.shading, o.skipEmpty);
     // The steepest ray: the frustum's corner, widened by the guard band (re-projection window).
     double longest = 1.0;
     for (int eye = 0; eye < 2; ++eye) {

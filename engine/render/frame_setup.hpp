@@ -26,6 +26,7 @@ struct FrameOptions {
 struct FrameSetup {
     shader::FrameUniforms uniforms{};
     shader::ShadingUniforms shading{};
+    CastVariant variant; // which pipeline variant casts this frame (shading model, skipping)
     stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
     glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)
     double stepMetres = 0.0;

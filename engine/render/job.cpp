@@ -8,12 +8,6 @@
 #include <numeric>
 
 namespace sc::render {
-
-std::string defaultTransferFunction(const Volume& v) {
-    if (v.name == "phantom" || v.name == "sphere" || v.name == "marschner-lobb") return "phantom";
-    return "grayscale";
-}
-
 namespace {
 
 double median(std::vector<double> v) {
@@ -45,146 +39,155 @@ nlohmann::json tangentsJson(const stereo::Tangents& t) {
     return {{"left", t.left}, {"right", t.right}, {"up", -t.top}, {"down", -t.bottom}};
 }
 
-} // namespace
+// Everything one job renders with, set up once.
+struct Job {
+    const JobOptions& o;
+    LoadedScene scene;
+    FrameOptions frame; // the job's frame options with the chosen window
+    stereo::StereoRig rig;
+    bool stereo;
+};
 
-Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet) {
-    if (!quiet && !source.progress)
-        source.progress = [](std::size_t done, std::size_t total) {
-            if (total < 16) return;
-            std::fprintf(stderr, "\rstereocast: loading %zu/%zu", done, total);
-            if (done == total) std::fprintf(stderr, "\n");
-        };
-    Volume v = loadVolume(source);
-    return maxDim ? downsample(v, maxDim) : v;
+// The images of the first frame (written at the end) and its DSSIM map.
+struct FirstFrame {
+    ImageRGBA left, right, reference;
+    metrics::DssimResult dssim;
+};
+
+FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, FirstFrame& first) {
+    const JobOptions& o = job.o;
+    FrameOptions fo = job.frame;
+    fo.angleDeg = o.frame.angleDeg + 360.0 * double(f) / double(o.frames);
+    FrameSetup setup = makeFrame(job.rig, job.scene.volume, fo);
+    if (f == 0) { // warm-up: first dispatches pay for lazy driver work
+        renderer.render(Mode::TwoPass, setup);
+        if (job.stereo) renderer.render(o.mode, setup);
+    }
+    std::vector<FrameTimes> two, lay;
+    // Interleave the variants run by run, alternating which goes first from frame to frame, so
+    // drift in the machine's speed and the first-dispatch penalty hit both alike.
+    for (std::uint32_t r = 0; r < o.repeat; ++r) {
+        bool twoFirst = (f + r) % 2 == 0 || !job.stereo;
+        if (twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
+        if (job.stereo) lay.push_back(renderer.render(o.mode, setup));
+        if (!twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
+    }
+    ImageRGBA left = renderer.readLeft(), reference = renderer.readRight(Mode::TwoPass);
+    ImageRGBA right = job.stereo ? renderer.readRight(o.mode) : reference;
+    FrameRecord rec{.angleDeg = fo.angleDeg, .twoPass = medianTimes(two)};
+    if (job.stereo) {
+        rec.stereo = medianTimes(lay);
+        rec.overlappingWrites = rec.stereo.overlappingWrites;
+        auto d = metrics::dssim(right, reference);
+        rec.dssim = d.dssim;
+        if (f == 0) first.dssim = std::move(d);
+    }
+    if (o.writeImages && o.sequence) {
+        char name[64];
+        std::snprintf(name, sizeof name, "sbs_%04u.png", f);
+        io::writePng(o.out / name, io::sideBySide(left, right));
+    }
+    if (f == 0) {
+        if (o.mode == Mode::Layers && o.dumpLayers && o.writeImages)
+            io::writeMultiPartExr(o.out / "layers.exr", renderer.readLayers());
+        first.left = std::move(left);
+        first.right = std::move(right);
+        first.reference = std::move(reference);
+    }
+    if (o.frames > 1 && !o.quiet) {
+        std::fprintf(stderr, "\rstereocast: frame %u/%u  angle %6.1f  dssim %.4f", f + 1, o.frames, fo.angleDeg, rec.dssim);
+        if (f + 1 == o.frames) std::fprintf(stderr, "\n");
+    }
+    return rec;
 }
 
-std::optional<glm::dvec2> chooseWindow(const std::optional<glm::dvec2>& given, const TransferFunction& tf,
-                                       const Volume& volume) {
-    if (given) return given;
-    if (tf.window()) return tf.window();
-    return volume.window;
+void writeImages(const JobOptions& o, const FirstFrame& first, bool stereo) {
+    io::writePng(o.out / "left.png", first.left);
+    io::writePng(o.out / "right.png", first.right);
+    io::writeExr(o.out / "left.exr", first.left);
+    io::writeExr(o.out / "right.exr", first.right);
+    io::writePng(o.out / "sbs.png", io::sideBySide(first.left, first.right));
+    if (o.reference) {
+        io::writePng(o.out / "right_reference.png", first.reference);
+        io::writeExr(o.out / "right_reference.exr", first.reference);
+    }
+    if (stereo) io::writePng(o.out / "dssim.png", metrics::dssimHeatmap(first.dssim));
 }
 
-JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
-    if (o.frames < 1 || o.frames > 100000) inputError("--frames must lie in 1..100000");
-    if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
-    Volume volume = loadJobVolume(o.volume, o.maxDim, o.quiet);
-    std::string tfName = o.tf.empty() ? defaultTransferFunction(volume) : o.tf;
-    TransferFunction tf = TransferFunction::load(tfName);
-    FrameOptions frameOptions = o.frame;
-    frameOptions.window = chooseWindow(o.window, tf, volume);
-    stereo::StereoRig rig(stereo::loadHmdProfile(o.hmd), o.rig);
-    if (o.explain) log << rig.explain();
-    if (!rig.layersFromEstimate() && rig.layers() < rig.estimatedLayers())
-        log << "stereocast: warning: " << rig.layers() << " layers are below the estimate of " << rig.estimatedLayers()
-            << " for h = " << rig.nearPlane() << " m: rays will overwrite each other's segments\n";
-
-    gpu::Context ctx({.validation = o.validation, .device = o.device, .quiet = o.quiet});
-    bool layers = o.mode == Mode::Layers, stereo = o.mode != Mode::TwoPass;
-    auto bound = rig.boundingWindow();
-    Renderer renderer(ctx, volume, tf,
-                      {.width = rig.width(), .height = rig.height(), .layers = layers ? rig.layers() : 0,
-                       .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
-                       .layerInit = o.layerInit, .countOverlap = o.countOverlap,
-                       .maxWindow = o.mode == Mode::Fused ? std::uint32_t(bound.hi - bound.lo + 1) : 0u});
-    renderer.setImprovements(o.improvements);
-    if (o.writeImages) {
-        std::error_code ec;
-        std::filesystem::create_directories(o.out, ec);
-        if (ec) inputError(o.out.string() + ": cannot create the output folder (" + ec.message() + ")");
-    }
-
-    JobResult result;
-    ImageRGBA firstLeft, firstRight, firstReference;
-    metrics::DssimResult firstDssim;
-    for (std::uint32_t f = 0; f < o.frames; ++f) {
-        FrameOptions fo = frameOptions;
-        fo.angleDeg = o.frame.angleDeg + 360.0 * double(f) / double(o.frames);
-        FrameSetup setup = makeFrame(rig, volume, fo);
-        if (f == 0) { // warm-up: first dispatches pay for lazy driver work
-            renderer.render(Mode::TwoPass, setup);
-            if (stereo) renderer.render(o.mode, setup);
-        }
-        std::vector<FrameTimes> two, lay;
-        // Interleave the variants run by run, alternating which goes first from frame to frame, so
-        // drift in the machine's speed and the first-dispatch penalty hit both alike.
-        for (std::uint32_t r = 0; r < o.repeat; ++r) {
-            bool twoFirst = (f + r) % 2 == 0 || !stereo;
-            if (twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
-            if (stereo) lay.push_back(renderer.render(o.mode, setup));
-            if (!twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
-        }
-        ImageRGBA left = renderer.readLeft(), reference = renderer.readRight(Mode::TwoPass), right;
-        if (stereo) right = renderer.readRight(o.mode);
-        FrameRecord rec;
-        rec.angleDeg = fo.angleDeg;
-        rec.twoPass = medianTimes(two);
-        if (stereo) {
-            rec.stereo = medianTimes(lay);
-            rec.overlappingWrites = rec.stereo.overlappingWrites;
-            auto d = metrics::dssim(right, reference);
-            rec.dssim = d.dssim;
-            if (f == 0) firstDssim = std::move(d);
-        } else {
-            right = reference;
-        }
-        if (o.writeImages && o.sequence) {
-            char name[64];
-            std::snprintf(name, sizeof name, "sbs_%04u.png", f);
-            io::writePng(o.out / name, io::sideBySide(left, right));
-        }
-        if (f == 0) {
-            if (layers && o.dumpLayers && o.writeImages) io::writeMultiPartExr(o.out / "layers.exr", renderer.readLayers());
-            firstLeft = std::move(left);
-            firstRight = std::move(right);
-            firstReference = std::move(reference);
-        }
-        result.frames.push_back(rec);
-        if (o.frames > 1 && !o.quiet) {
-            std::fprintf(stderr, "\rstereocast: frame %u/%u  angle %6.1f  dssim %.4f", f + 1, o.frames, fo.angleDeg,
-                         rec.dssim);
-            if (f + 1 == o.frames) std::fprintf(stderr, "\n");
-        }
-    }
-    if (o.writeImages) {
-        io::writePng(o.out / "left.png", firstLeft);
-        io::writePng(o.out / "right.png", firstRight);
-        io::writeExr(o.out / "left.exr", firstLeft);
-        io::writeExr(o.out / "right.exr", firstRight);
-        io::writePng(o.out / "sbs.png", io::sideBySide(firstLeft, firstRight));
-        if (o.reference) {
-            io::writePng(o.out / "right_reference.png", firstReference);
-            io::writeExr(o.out / "right_reference.exr", firstReference);
-        }
-        if (stereo) io::writePng(o.out / "dssim.png", metrics::dssimHeatmap(firstDssim));
-    }
-
-    // Summary: means over frames of the per-frame medians.
-    auto mean = [&](auto get) {
-        double s = 0;
-        for (const auto& r : result.frames) s += get(r);
-        return s / double(result.frames.size());
-    };
-    double tLeft = mean([](const FrameRecord& r) { return r.twoPass.leftMs; });
-    double tRight = mean([](const FrameRecord& r) { return r.twoPass.rightMs; });
-    double tStereo = stereo ? mean([](const FrameRecord& r) { return r.stereo.stereoMs; }) : tLeft + tRight;
-    double dssimMean = mean([](const FrameRecord& r) { return r.dssim; });
-    double dssimMax = 0;
+// Means over frames of the per-frame medians, and the per-frame records.
+struct Totals {
+    double tLeft = 0, tRight = 0, tStereo = 0, tClear = 0, tCast = 0, tComposite = 0;
+    double dssimMean = 0, dssimMax = 0, vFrameMean = 0, vFrameMedian = 0;
     std::uint32_t overlaps = 0;
+    nlohmann::json perFrame = nlohmann::json::array();
+};
+
+Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
+    Totals t;
     std::vector<double> vs;
-    nlohmann::json frames = nlohmann::json::array();
-    for (const auto& r : result.frames) {
-        dssimMax = std::max(dssimMax, r.dssim);
-        overlaps = std::max(overlaps, r.overlappingWrites);
+    double n = double(frames.size());
+    for (const auto& r : frames) {
         double st = stereo ? r.stereo.stereoMs : r.twoPass.leftMs + r.twoPass.rightMs;
         double v = speedup(st, r.twoPass.leftMs, r.twoPass.rightMs);
+        t.tLeft += r.twoPass.leftMs / n, t.tRight += r.twoPass.rightMs / n, t.tStereo += st / n;
+        t.tClear += r.stereo.clearMs / n, t.tCast += r.stereo.castMs / n, t.tComposite += r.stereo.compositeMs / n;
+        t.dssimMean += r.dssim / n;
+        t.dssimMax = std::max(t.dssimMax, r.dssim);
+        t.overlaps = std::max(t.overlaps, r.overlappingWrites);
         vs.push_back(v);
-        frames.push_back({{"angle_deg", r.angleDeg}, {"t_left_ms", r.twoPass.leftMs}, {"t_right_ms", r.twoPass.rightMs},
-                          {"t_stereo_ms", st}, {"t_clear_ms", r.stereo.clearMs}, {"t_cast_layers_ms", r.stereo.castMs},
-                          {"t_composite_ms", r.stereo.compositeMs}, {"speedup_v", v}, {"dssim", r.dssim},
-                          {"overlapping_writes", r.overlappingWrites}});
+        t.perFrame.push_back({{"angle_deg", r.angleDeg}, {"t_left_ms", r.twoPass.leftMs}, {"t_right_ms", r.twoPass.rightMs},
+                              {"t_stereo_ms", st}, {"t_clear_ms", r.stereo.clearMs}, {"t_cast_layers_ms", r.stereo.castMs},
+                              {"t_composite_ms", r.stereo.compositeMs}, {"speedup_v", v}, {"dssim", r.dssim},
+                              {"overlapping_writes", r.overlappingWrites}});
     }
+    t.vFrameMean = std::accumulate(vs.begin(), vs.end(), 0.0) / n;
+    t.vFrameMedian = median(vs);
+    return t;
+}
+
+nlohmann::json rigJson(const Job& job, const Renderer& renderer) {
+    const auto& rig = job.rig;
+    auto bound = rig.boundingWindow();
+    bool layers = job.o.mode == Mode::Layers;
     glm::dvec3 centre(0.0, 0.0, rig.distance());
+    return {{"hmd", rig.profile().name},
+            {"refresh_hz", rig.profile().refreshHz},
+            {"width", rig.width()},
+            {"height", rig.height()},
+            {"layers", layers ? rig.layers() : 0},
+            {"layers_estimate", rig.estimatedLayers()},
+            // The paper's focal length h: the image plane both eyes share, which is also the near plane.
+            {"focal_length_m", rig.nearPlane()},
+            {"eye_distance_m", rig.eyeDistance()},
+            {"pixel_range", rig.pixelRange()},
+            {"pixels_per_tangent", rig.pixelsPerTangent()},
+            {"principal_shift", rig.principalShift()},
+            {"window", {{"lo", bound.lo}, {"hi", bound.hi}, {"cast_begin", bound.castBegin}, {"cast_end", bound.castEnd}}},
+            {"tangents", {{"left", tangentsJson(rig.tangents(0))}, {"right", tangentsJson(rig.tangents(1))}}},
+            {"volume_center_m", {centre.x, centre.y, centre.z}},
+            {"volume_radius_m", rig.radius()},
+            {"layer_memory_bytes", renderer.layerMemoryBytes()},
+            {"span_memory_bytes", renderer.spanMemoryBytes()},
+            {"extra_memory_bytes", renderer.extraMemoryBytes()},
+            {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0}};
+}
+
+nlohmann::json sceneJson(const Job& job) {
+    const Volume& v = job.scene.volume;
+    const auto& w = job.frame.window;
+    return {{"volume", {{"name", v.name}, {"dims", {v.dims.x, v.dims.y, v.dims.z}},
+                        {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}}, {"type", voxelTypeName(v.sourceType)},
+                        {"value_range", {v.valueMin, v.valueMax}}}},
+            {"transfer_function", job.scene.tf.name()},
+            {"shading", shadingModelName(job.o.frame.shading.model)},
+            {"shading_samples", extraSamples(job.o.frame.shading)},
+            {"step_m", makeFrame(job.rig, v, job.frame).stepMetres},
+            {"display_window", w ? nlohmann::json{(*w)[0], (*w)[1]} : nlohmann::json()},
+            {"oriented", v.oriented}};
+}
+
+nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Renderer& renderer, const Totals& t) {
+    const JobOptions& o = job.o;
     const char* threads = std::getenv("LP_NUM_THREADS");
     nlohmann::json s = {
         {"device", ctx.deviceName()},
@@ -197,77 +200,92 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         {"subpixel", o.improvements.subpixel},
         {"fused_span", o.mode == Mode::Fused ? renderer.fusedSpanUsed() : 0u},
         {"fused_shared_bytes", renderer.fusedSharedBytes()},
-        {"hmd", rig.profile().name},
-        {"width", rig.width()},
-        {"height", rig.height()},
-        {"layers", layers ? rig.layers() : 0},
-        {"layers_estimate", rig.estimatedLayers()},
-        {"focal_length_m", rig.nearPlane()},
-        {"near_plane_m", rig.nearPlane()},
-        {"eye_distance_m", rig.eyeDistance()},
-        {"pixel_range", rig.pixelRange()},
-        {"pixels_per_tangent", rig.pixelsPerTangent()},
-        {"principal_shift", rig.principalShift()},
-        {"window", {{"lo", bound.lo}, {"hi", bound.hi}, {"cast_begin", bound.castBegin}, {"cast_end", bound.castEnd}}},
-        {"tangents", {{"left", tangentsJson(rig.tangents(0))}, {"right", tangentsJson(rig.tangents(1))}}},
-        {"volume", {{"name", volume.name}, {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
-                    {"spacing", {volume.spacing.x, volume.spacing.y, volume.spacing.z}},
-                    {"type", voxelTypeName(volume.sourceType)}, {"value_range", {volume.valueMin, volume.valueMax}}}},
-        {"transfer_function", tf.name()},
-        {"shading", shadingModelName(o.frame.shading.model)},
-        {"shading_samples", extraSamples(o.frame.shading)},
-        {"volume_center_m", {centre.x, centre.y, centre.z}},
-        {"volume_radius_m", rig.radius()},
-        {"step_m", makeFrame(rig, volume, frameOptions).stepMetres},
-        {"display_window", frameOptions.window ? nlohmann::json{(*frameOptions.window)[0], (*frameOptions.window)[1]} : nlohmann::json()},
-        {"oriented", volume.oriented},
         {"frames", o.frames},
         {"repeat", o.repeat},
-        {"t_left_ms", tLeft},
-        {"t_right_ms", tRight},
-        {"t_stereo_ms", tStereo},
-        {"t_clear_ms", mean([](const FrameRecord& r) { return r.stereo.clearMs; })},
-        {"t_cast_layers_ms", mean([](const FrameRecord& r) { return r.stereo.castMs; })},
-        {"t_composite_ms", mean([](const FrameRecord& r) { return r.stereo.compositeMs; })},
-        {"speedup_v", speedup(tStereo, tLeft, tRight)},
-        {"speedup_v_frame_mean", std::accumulate(vs.begin(), vs.end(), 0.0) / double(vs.size())},
-        {"speedup_v_frame_median", median(vs)},
-        {"dssim", dssimMean},
-        {"dssim_max", dssimMax},
-        {"overlapping_writes", overlaps},
-        {"layer_memory_bytes", renderer.layerMemoryBytes()},
-        {"span_memory_bytes", renderer.spanMemoryBytes()},
-        {"extra_memory_bytes", renderer.extraMemoryBytes()},
-        {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0},
+        {"t_left_ms", t.tLeft},
+        {"t_right_ms", t.tRight},
+        {"t_stereo_ms", t.tStereo},
+        {"t_clear_ms", t.tClear},
+        {"t_cast_layers_ms", t.tCast},
+        {"t_composite_ms", t.tComposite},
+        {"speedup_v", speedup(t.tStereo, t.tLeft, t.tRight)},
+        {"speedup_v_frame_mean", t.vFrameMean},
+        {"speedup_v_frame_median", t.vFrameMedian},
+        {"dssim", t.dssimMean},
+        {"dssim_max", t.dssimMax},
+        {"overlapping_writes", t.overlaps},
         {"validation_messages", ctx.validationMessages()},
-        {"per_frame", frames},
+        {"per_frame", t.perFrame},
     };
-    result.summary = std::move(s);
+    s.update(rigJson(job, renderer));
+    s.update(sceneJson(job));
+    return s;
+}
+
+void printReport(const Job& job, const Renderer& renderer, const Totals& t, std::ostream& log) {
+    const JobOptions& o = job.o;
+    double v = speedup(t.tStereo, t.tLeft, t.tRight);
+    log << std::fixed << std::setprecision(2);
+    log << "stereocast: " << modeName(o.mode) << ", " << job.rig.width() << "x" << job.rig.height() << " per eye, "
+        << job.scene.volume.name << ", " << o.frames << " frame(s)\n";
+    log << "  two-pass   left " << t.tLeft << " ms   right " << t.tRight << " ms\n";
+    if (o.mode == Mode::Fused) {
+        log << "  fused      " << t.tStereo << " ms (one dispatch, " << renderer.fusedSharedBytes()
+            << " B shared memory per workgroup, no layer array)\n";
+        log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max " << t.dssimMax << "\n";
+    }
+    if (o.mode == Mode::Layers) {
+        log << "  layers     clear " << t.tClear << " ms   cast+reproject " << t.tCast << " ms   composite "
+            << t.tComposite << " ms   stereo " << t.tStereo << " ms\n";
+        log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max " << t.dssimMax
+            << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
+            << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
+    }
+    if (o.writeImages) log << "  wrote " << o.out.string() << "/{left,right,sbs}.png, EXRs and summary.json\n";
+}
+
+Job prepareJob(const JobOptions& o, std::ostream& log) {
+    if (o.frames < 1 || o.frames > 100000) inputError("--frames must lie in 1..100000");
+    if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
+    LoadedScene scene = loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
+    FrameOptions frame = o.frame;
+    frame.window = scene.window;
+    Job job{o, std::move(scene), frame, stereo::StereoRig(stereo::loadHmdProfile(o.hmd), o.rig), o.mode != Mode::TwoPass};
+    if (o.explain) log << job.rig.explain();
+    if (!job.rig.layersFromEstimate() && job.rig.layers() < job.rig.estimatedLayers())
+        log << "stereocast: warning: " << job.rig.layers() << " layers are below the estimate of "
+            << job.rig.estimatedLayers() << " for h = " << job.rig.nearPlane()
+            << " m: rays will overwrite each other's segments\n";
+    return job;
+}
+
+} // namespace
+
+JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
+    Job job = prepareJob(o, log);
+    gpu::Context ctx({.validation = o.validation, .device = o.device, .quiet = o.quiet});
+    PipelineCache pipelines(ctx);
+    VolumeScene scene(ctx, job.scene.volume, job.scene.tf);
+    Renderer renderer(ctx, pipelines, scene,
+                      rendererOptionsFor(job.rig, o.mode == Mode::Layers, o.mode == Mode::Fused, o.layerInit,
+                                         o.countOverlap));
+    renderer.setImprovements(o.improvements);
+    if (o.writeImages) {
+        std::error_code ec;
+        std::filesystem::create_directories(o.out, ec);
+        if (ec) inputError(o.out.string() + ": cannot create the output folder (" + ec.message() + ")");
+    }
+    JobResult result;
+    FirstFrame first;
+    for (std::uint32_t f = 0; f < o.frames; ++f) result.frames.push_back(renderFrame(job, renderer, f, first));
+    if (o.writeImages) writeImages(o, first, job.stereo);
+    Totals t = totals(result.frames, job.stereo);
+    result.summary = summaryJson(job, ctx, renderer, t);
     if (o.writeImages) {
         result.summaryPath = o.out / "summary.json";
         std::ofstream(result.summaryPath) << std::setw(2) << result.summary << "\n";
     }
-    if (!o.quiet) {
-        log << std::fixed << std::setprecision(2);
-        log << "stereocast: " << modeName(o.mode) << ", " << rig.width() << "x" << rig.height() << " per eye, "
-            << volume.name << ", " << o.frames << " frame(s)\n";
-        log << "  two-pass   left " << tLeft << " ms   right " << tRight << " ms\n";
-        if (o.mode == Mode::Fused) {
-            log << "  fused      " << tStereo << " ms (one dispatch, " << renderer.fusedSharedBytes()
-                << " B shared memory per workgroup, no layer array)\n";
-            log << std::setprecision(4) << "  V = " << speedup(tStereo, tLeft, tRight) << "   DSSIM mean " << dssimMean
-                << " max " << dssimMax << "\n";
-        }
-        if (layers) {
-            log << "  layers     clear " << result.summary["t_clear_ms"].get<double>() << " ms   cast+reproject "
-                << result.summary["t_cast_layers_ms"].get<double>() << " ms   composite "
-                << result.summary["t_composite_ms"].get<double>() << " ms   stereo " << tStereo << " ms\n";
-            log << std::setprecision(4) << "  V = " << speedup(tStereo, tLeft, tRight) << "   DSSIM mean " << dssimMean
-                << " max " << dssimMax << "   L = " << rig.layers() << " (" << std::setprecision(1)
-                << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
-        }
-        if (o.writeImages) log << "  wrote " << o.out.string() << "/{left,right,sbs}.png, EXRs and summary.json\n";
-    }
+    if (!o.quiet) printReport(job, renderer, t, log);
     return result;
 }
 

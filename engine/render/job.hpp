@@ -3,8 +3,8 @@
 // and summary.json. Apps only parse options into JobOptions.
 #pragma once
 #include "render/renderer.hpp"
+#include "render/scene_source.hpp"
 #include "stereo/rig.hpp"
-#include "volume/load.hpp"
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -50,19 +50,9 @@ struct JobResult {
     std::filesystem::path summaryPath;
 };
 
-// Default transfer function for a volume when none is given.
-std::string defaultTransferFunction(const Volume& volume);
-
 // V of the paper's eq. 10.
 inline double speedup(double tStereo, double tLeft, double tRight) { return 1.0 - (tStereo - tLeft) / tRight; }
 
 JobResult runRenderJob(const JobOptions& options, std::ostream& log);
-
-// The volume of a job: loaded (with progress for long loads) and downsampled to maxDim.
-Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet);
-
-// The display window: the given one, else the TF's (HU presets), else the file's, else none.
-std::optional<glm::dvec2> chooseWindow(const std::optional<glm::dvec2>& given, const TransferFunction& tf,
-                                       const Volume& volume);
 
 } // namespace sc::render

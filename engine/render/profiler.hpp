@@ -53,6 +53,45 @@ struct ProfileOptions {
     bool quiet = false;
 };
 
+// Median, minimum and maximum of a series of measurements.
+struct Stat {
+    double median = 0, min = 0, max = 0;
+};
+Stat stat(std::vector<double> values);
+
+// One frame of one variant: its fastest run, the baseline's fastest run, and DSSIM against it.
+struct FrameSample {
+    std::uint32_t frame = 0;
+    double angleDeg = 0;
+    FrameTimes twoPass, stereo;
+    double dssim = 0;
+    double speedup() const { return render::speedup(stereo.stereoMs, twoPass.leftMs, twoPass.rightMs); }
+};
+
+// One row of the sweep: a dataset, size, L, shading, skipping and variant over all frames.
+struct ProfileRun {
+    std::string dataset;
+    std::uint32_t width = 0, layers = 0;
+    BenchVariant variant;
+    ShadingOptions shading;
+    bool skipEmpty = false;
+    double nearPlane = 0;
+    std::uint64_t layerBytes = 0, spanBytes = 0, extraBytes = 0;
+    std::uint32_t sharedBytes = 0;
+    std::vector<FrameSample> frames;
+    // From the frames (ProfileRun::finish).
+    Stat left, right, stereo, clear, cast, composite, vFrames;
+    double speedupV = 0, dssimMean = 0, dssimMax = 0;
+    void finish();
+};
+
+// Fig. 11: clear and composite time of one size and L.
+struct OverheadRow {
+    std::uint32_t width = 0, layers = 0;
+    double clearMs = 0, compositeMs = 0;
+    std::uint64_t layerBytes = 0;
+};
+
 // Runs the sweep; writes frames.csv, summary.csv, summary.json, overhead.csv, trace.json and the
 // plots into options.out; prints a table. Returns the summary JSON.
 nlohmann::json runProfile(const ProfileOptions& options, std::ostream& log);

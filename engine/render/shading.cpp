@@ -1,29 +1,21 @@
 #include "render/shading.hpp"
 #include "core/error.hpp"
+#include "core/names.hpp"
 #include <cmath>
 #include <random>
 
 namespace sc::render {
 
-ShadingModel parseShadingModel(const std::string& t) {
-    if (t == "none") return ShadingModel::None;
-    if (t == "phong") return ShadingModel::Phong;
-    if (t == "shadow") return ShadingModel::Shadow;
-    if (t == "ao") return ShadingModel::AmbientOcclusion;
-    if (t == "random") return ShadingModel::Random;
-    inputError("unknown shading model '" + t + "' (none, phong, shadow, ao, random)");
-}
+namespace {
+constexpr Named<ShadingModel> kShadingModels[] = {{ShadingModel::None, "none"},
+                                                  {ShadingModel::Phong, "phong"},
+                                                  {ShadingModel::Shadow, "shadow"},
+                                                  {ShadingModel::AmbientOcclusion, "ao"},
+                                                  {ShadingModel::Random, "random"}};
+} // namespace
 
-const char* shadingModelName(ShadingModel m) {
-    switch (m) {
-    case ShadingModel::None: return "none";
-    case ShadingModel::Phong: return "phong";
-    case ShadingModel::Shadow: return "shadow";
-    case ShadingModel::AmbientOcclusion: return "ao";
-    case ShadingModel::Random: return "random";
-    }
-    return "?";
-}
+ShadingModel parseShadingModel(const std::string& t) { return parseNamed(kShadingModels, t, "shading model"); }
+const char* shadingModelName(ShadingModel m) { return nameOf(kShadingModels, m); }
 
 namespace {
 // Random parameters: 0 samples = 1 unoccluded direction; else N = samples / 4 directions of 4 steps.
@@ -49,6 +41,15 @@ std::uint32_t extraSamples(const ShadingOptions& o) {
     }
     }
     return 0;
+}
+
+CastVariant castVariant(const ShadingOptions& o, bool skipEmpty) {
+    CastVariant v{.shading = int(o.model), .skip = skipEmpty};
+    if (o.model == ShadingModel::Random) {
+        randomLayout(o, v.directions, v.steps);
+        if (v.steps == 0) v.shading = SHADING_RANDOM_UNOCCLUDED, v.directions = 1;
+    }
+    return v;
 }
 
 shader::ShadingUniforms makeShading(const ShadingOptions& o, const glm::dmat4& textureToHead, double stepMetres,

@@ -20,6 +20,17 @@ struct ShadingOptions {
 // Extra volume samples each shaded sample takes (0, 6, 24, 14, N*steps).
 std::uint32_t extraSamples(const ShadingOptions& o);
 
+// The compile-time and specialization choices a shading model makes in the ray-cast pipelines: the
+// SHADING_* variant (random shading with no steps compiles as SHADING_RANDOM_UNOCCLUDED), the random
+// directions and steps (shading.glsl's constant_id 0 and 1) and empty-space skipping.
+struct CastVariant {
+    int shading = SHADING_NONE;
+    int directions = 1, steps = 0;
+    bool skip = false;
+    auto operator<=>(const CastVariant&) const = default;
+};
+CastVariant castVariant(const ShadingOptions& o, bool skipEmpty);
+
 // textureToHead: the frame's volume pose; stepMetres: the march step (probes step twice that).
 shader::ShadingUniforms makeShading(const ShadingOptions& o, const glm::dmat4& textureToHead, double stepMetres,
                                     const Volume& volume);

@@ -1,4 +1,5 @@
 #include "stereo/rig.hpp"
+#include "core/limits.hpp"
 #include "core/error.hpp"
 #include "io/config.hpp"
 #include <cmath>
@@ -74,8 +75,8 @@ static HmdProfile hmdProfileFromParsed(const nlohmann::json& j, const std::strin
     HmdProfile p;
     p.name = j.value("name", source);
     p.description = j.value("description", "");
-    p.width = std::uint32_t(positive(j, "width", source, 1, 16384));
-    p.height = std::uint32_t(positive(j, "height", source, 1, 16384));
+    p.width = std::uint32_t(positive(j, "width", source, 1, kMaxImageSide));
+    p.height = std::uint32_t(positive(j, "height", source, 1, kMaxImageSide));
     p.refreshHz = j.contains("refresh_hz") ? positive(j, "refresh_hz", source, 1, 1000) : 90.0;
     p.eyeDistance = positive(j, "eye_distance_m", source, 1e-4, 10.0);
     if (j.contains("fov_deg")) {
@@ -134,9 +135,9 @@ double StereoRig::paperNearPlane(const HmdProfile& p, double r, std::uint32_t la
 StereoRig::StereoRig(HmdProfile profile, const RigOptions& o) : profile_(std::move(profile)) {
     if (o.width) profile_.width = *o.width;
     if (o.height) profile_.height = *o.height;
-    if (profile_.width < 1 || profile_.width > 16384 || profile_.height < 1 || profile_.height > 16384)
+    if (profile_.width < 1 || profile_.width > kMaxImageSide || profile_.height < 1 || profile_.height > kMaxImageSide)
         inputError("image size " + std::to_string(profile_.width) + "x" + std::to_string(profile_.height) +
-                   " is outside 1..16384 per side");
+                   " is outside 1.." + std::to_string(kMaxImageSide) + " per side");
     if (o.eyeDistance) {
         if (!(*o.eyeDistance > 0.0 && *o.eyeDistance < 10.0)) inputError("eye distance must lie in (0, 10) m");
         profile_.eyeDistance = *o.eyeDistance;

@@ -1,7 +1,7 @@
 #include "vk/check.hpp"
 #include <filesystem>
 
-namespace sc::vkx {
+namespace sc::gpu {
 
 const char* resultName(VkResult r) {
     switch (r) {
@@ -48,4 +48,4 @@ void throwResult(VkResult r, const char* expr, const char* file, int line) {
     throw Error(limit ? ErrorKind::DeviceLimit : ErrorKind::Vulkan, msg);
 }
 
-} // namespace sc::vkx
+} // namespace sc::gpu

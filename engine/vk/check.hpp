@@ -6,7 +6,7 @@
 #include <string>
 #include <vulkan/vulkan_raii.hpp>
 
-namespace sc::vkx {
+namespace sc::gpu {
 
 const char* resultName(VkResult r);
 
@@ -24,7 +24,7 @@ template <class F> decltype(auto) guarded(F&& f, const char* expr, const char* f
     }
 }
 
-} // namespace sc::vkx
+} // namespace sc::gpu
 
-#define SC_VK_CHECK(expr) ::sc::vkx::checkResult(static_cast<VkResult>(expr), #expr, __FILE__, __LINE__)
-#define SC_VK(expr) ::sc::vkx::guarded([&]() -> decltype(auto) { return expr; }, #expr, __FILE__, __LINE__)
+#define SC_VK_CHECK(expr) ::sc::gpu::checkResult(static_cast<VkResult>(expr), #expr, __FILE__, __LINE__)
+#define SC_VK(expr) ::sc::gpu::guarded([&]() -> decltype(auto) { return expr; }, #expr, __FILE__, __LINE__)

@@ -1,21 +1,23 @@
 #include "vk/pipeline.hpp"
-#include "shaders/spirv.hpp"
+#include "vk/spirv_reflect.hpp"
+#include <algorithm>
+#include <map>
 
 namespace sc::gpu {
 
-ComputePipeline::ComputePipeline(const Context& ctx, const std::string& shaderName,
-                                 std::span<const Binding> bindings, std::uint32_t pushConstantBytes,
-                                 std::span<const std::int32_t> specialization)
-    : bindings_(bindings.begin(), bindings.end()) {
-    auto code = shaders::spirv(shaderName);
-    if (code.empty()) throw Error(ErrorKind::Internal, "no embedded SPIR-V named '" + shaderName + "'");
+PipelineLayout::PipelineLayout(const Context& ctx, const std::string& name, std::span<const Binding> bindings,
+                               std::uint32_t pushConstantBytes)
+    : name_(name), bindings_(bindings.begin(), bindings.end()) {
     if (pushConstantBytes > ctx.limits().maxPushConstantsSize)
-        deviceLimitError(shaderName + " needs " + std::to_string(pushConstantBytes) + " bytes of push constants; " +
+        deviceLimitError(name + " needs " + std::to_string(pushConstantBytes) + " bytes of push constants; " +
                          ctx.deviceName() + " offers " + std::to_string(ctx.limits().maxPushConstantsSize));
     std::vector<vk::DescriptorSetLayoutBinding> layoutBindings;
-    for (const auto& b : bindings)
+    for (const auto& b : bindings) {
+        if (std::count_if(bindings.begin(), bindings.end(), [&](const Binding& o) { return o.binding == b.binding; }) > 1)
+            throw Error(ErrorKind::Internal, name + ": binding " + std::to_string(b.binding) + " listed twice");
         layoutBindings.push_back({.binding = b.binding, .descriptorType = b.type, .descriptorCount = 1,
                                   .stageFlags = vk::ShaderStageFlagBits::eCompute});
+    }
     setLayout_ = SC_VK(ctx.device().createDescriptorSetLayout(
         {.bindingCount = std::uint32_t(layoutBindings.size()), .pBindings = layoutBindings.data()}));
     vk::PushConstantRange range{.stageFlags = vk::ShaderStageFlagBits::eCompute, .offset = 0,
@@ -25,6 +27,28 @@ ComputePipeline::ComputePipeline(const Context& ctx, const std::string& shaderNa
                                                        .pSetLayouts = &setLayout,
                                                        .pushConstantRangeCount = pushConstantBytes ? 1u : 0u,
                                                        .pPushConstantRanges = &range}));
+    ctx.name(*layout_, name + "-layout");
+    ctx.name(*setLayout_, name + "-set-layout");
+}
+
+const Binding* PipelineLayout::find(std::uint32_t binding) const {
+    for (const auto& b : bindings_)
+        if (b.binding == binding) return &b;
+    return nullptr;
+}
+
+ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name, std::span<const std::uint32_t> code,
+                                 const PipelineLayout& layout, std::span<const std::int32_t> specialization)
+    : layout_(layout) {
+    if (code.empty()) throw Error(ErrorKind::Internal, "no SPIR-V for " + name);
+    for (const auto& r : reflectBindings(code, name)) {
+        const Binding* b = layout.find(r.binding);
+        if (r.set != 0 || !b || b->type != r.type)
+            throw Error(ErrorKind::Internal, name + " declares binding " + std::to_string(r.binding) + " (set " +
+                                                 std::to_string(r.set) + ") as " + vk::to_string(r.type) +
+                                                 " but the layout " + layout.name() + " says " +
+                                                 (b ? vk::to_string(b->type) : std::string("nothing")));
+    }
     vk::raii::ShaderModule module = SC_VK(ctx.device().createShaderModule(
         {.codeSize = code.size_bytes(), .pCode = code.data()}));
     std::vector<vk::SpecializationMapEntry> entries;
@@ -39,29 +63,27 @@ ComputePipeline::ComputePipeline(const Context& ctx, const std::string& shaderNa
                   .module = *module,
                   .pName = "main",
                   .pSpecializationInfo = specialization.empty() ? nullptr : &spec},
-        .layout = *layout_};
+        .layout = layout.handle()};
     pipeline_ = SC_VK(ctx.device().createComputePipeline(nullptr, info));
-    ctx.name(*pipeline_, shaderName);
-    ctx.name(*layout_, shaderName + "-layout");
-    ctx.name(*setLayout_, shaderName + "-set-layout");
+    ctx.name(*pipeline_, name);
 }
 
-DescriptorPool::DescriptorPool(const Context& ctx, std::uint32_t maxSets) : ctx_(ctx) {
-    std::vector<vk::DescriptorPoolSize> sizes = {
-        {vk::DescriptorType::eUniformBuffer, 4 * maxSets},
-        {vk::DescriptorType::eStorageBuffer, 4 * maxSets},
-        {vk::DescriptorType::eCombinedImageSampler, 4 * maxSets},
-        {vk::DescriptorType::eStorageImage, 4 * maxSets},
-    };
+DescriptorPool::DescriptorPool(const Context& ctx, std::span<const PipelineLayout* const> sets, const std::string& name)
+    : ctx_(ctx) {
+    std::map<vk::DescriptorType, std::uint32_t> count;
+    for (const auto* layout : sets)
+        for (const auto& b : layout->bindings()) ++count[b.type];
+    std::vector<vk::DescriptorPoolSize> sizes;
+    for (auto [type, n] : count) sizes.push_back({type, n});
     pool_ = SC_VK(ctx.device().createDescriptorPool({.flags = vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet,
-                                                     .maxSets = maxSets,
+                                                     .maxSets = std::max<std::uint32_t>(1, std::uint32_t(sets.size())),
                                                      .poolSizeCount = std::uint32_t(sizes.size()),
                                                      .pPoolSizes = sizes.data()}));
-    ctx.name(*pool_, "descriptor-pool");
+    ctx.name(*pool_, name);
 }
 
-vk::DescriptorSet DescriptorPool::allocate(const ComputePipeline& pipeline, const std::string& name) {
-    vk::DescriptorSetLayout layout = pipeline.setLayout();
+vk::DescriptorSet DescriptorPool::allocate(const PipelineLayout& pipelineLayout, const std::string& name) {
+    vk::DescriptorSetLayout layout = pipelineLayout.setLayout();
     auto sets = SC_VK(ctx_.device().allocateDescriptorSets(
         {.descriptorPool = *pool_, .descriptorSetCount = 1, .pSetLayouts = &layout}));
     sets_.push_back(std::move(sets.front()));
@@ -69,36 +91,50 @@ vk::DescriptorSet DescriptorPool::allocate(const ComputePipeline& pipeline, cons
     return *sets_.back();
 }
 
+void DescriptorWriter::add(std::uint32_t binding, vk::DescriptorType type, bool isBuffer) {
+    const Binding* b = layout_.find(binding);
+    if (!b || b->type != type)
+        throw Error(ErrorKind::Internal, layout_.name() + ": write of " + vk::to_string(type) + " to binding " +
+                                             std::to_string(binding) + ", which the layout " +
+                                             (b ? "declares as " + vk::to_string(b->type) : std::string("lacks")));
+    for (const auto& p : pending_)
+        if (p.binding == binding)
+            throw Error(ErrorKind::Internal, layout_.name() + ": binding " + std::to_string(binding) + " written twice");
+    pending_.push_back({binding, type, isBuffer, isBuffer ? buffers_.size() - 1 : images_.size() - 1});
+}
+
 DescriptorWriter& DescriptorWriter::uniform(std::uint32_t binding, const Buffer& buffer) {
     buffers_.push_back({buffer.handle(), 0, VK_WHOLE_SIZE});
-    pending_.push_back({binding, vk::DescriptorType::eUniformBuffer, buffers_.size() - 1});
+    add(binding, vk::DescriptorType::eUniformBuffer, true);
     return *this;
 }
 
 DescriptorWriter& DescriptorWriter::storageBuffer(std::uint32_t binding, const Buffer& buffer) {
     buffers_.push_back({buffer.handle(), 0, VK_WHOLE_SIZE});
-    pending_.push_back({binding, vk::DescriptorType::eStorageBuffer, buffers_.size() - 1});
+    add(binding, vk::DescriptorType::eStorageBuffer, true);
     return *this;
 }
 
 DescriptorWriter& DescriptorWriter::sampled(std::uint32_t binding, const Image& image, vk::Sampler sampler) {
     images_.push_back({sampler, image.view(), vk::ImageLayout::eShaderReadOnlyOptimal});
-    pending_.push_back({binding, vk::DescriptorType::eCombinedImageSampler, images_.size() - 1});
+    add(binding, vk::DescriptorType::eCombinedImageSampler, false);
     return *this;
 }
 
 DescriptorWriter& DescriptorWriter::storageImage(std::uint32_t binding, const Image& image) {
     images_.push_back({nullptr, image.view(), vk::ImageLayout::eGeneral});
-    pending_.push_back({binding, vk::DescriptorType::eStorageImage, images_.size() - 1});
+    add(binding, vk::DescriptorType::eStorageImage, false);
     return *this;
 }
 
 void DescriptorWriter::commit(const Context& ctx) {
+    if (pending_.size() != layout_.bindings().size())
+        throw Error(ErrorKind::Internal, layout_.name() + ": " + std::to_string(pending_.size()) + " of " +
+                                             std::to_string(layout_.bindings().size()) + " bindings written");
     std::vector<vk::WriteDescriptorSet> writes;
     for (const auto& p : pending_) {
         vk::WriteDescriptorSet w{.dstSet = set_, .dstBinding = p.binding, .descriptorCount = 1, .descriptorType = p.type};
-        bool isBuffer = p.type == vk::DescriptorType::eUniformBuffer || p.type == vk::DescriptorType::eStorageBuffer;
-        if (isBuffer)
+        if (p.isBuffer)
             w.pBufferInfo = &buffers_[p.index];
         else
             w.pImageInfo = &images_[p.index];

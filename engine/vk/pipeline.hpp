@@ -1,5 +1,7 @@
-// Compute pipelines from embedded SPIR-V, with one descriptor-set layout each, and a small writer
-// for descriptor sets.
+// Compute pipelines: a PipelineLayout (one descriptor-set layout and a push-constant range, built from
+// one binding list) shared by every variant of a program, pipelines created against it from SPIR-V
+// (checked by reflection against the list), a descriptor pool sized from the layouts it serves, and a
+// writer that checks every write against the layout.
 #pragma once
 #include "vk/resources.hpp"
 #include <span>
@@ -13,28 +15,42 @@ struct Binding {
     vk::DescriptorType type;
 };
 
-class ComputePipeline {
+class PipelineLayout {
 public:
-    // specialization: values of constant_id 0, 1, ... (32-bit ints).
-    ComputePipeline(const Context& ctx, const std::string& shaderName, std::span<const Binding> bindings,
-                    std::uint32_t pushConstantBytes, std::span<const std::int32_t> specialization = {});
-    vk::Pipeline handle() const { return *pipeline_; }
-    vk::PipelineLayout layout() const { return *layout_; }
+    PipelineLayout(const Context& ctx, const std::string& name, std::span<const Binding> bindings,
+                   std::uint32_t pushConstantBytes);
+    vk::PipelineLayout handle() const { return *layout_; }
     vk::DescriptorSetLayout setLayout() const { return *setLayout_; }
-    const std::vector<Binding>& bindings() const { return bindings_; }
+    std::span<const Binding> bindings() const { return bindings_; }
+    const Binding* find(std::uint32_t binding) const;
+    const std::string& name() const { return name_; }
 
 private:
+    std::string name_;
     std::vector<Binding> bindings_;
     vk::raii::DescriptorSetLayout setLayout_{nullptr};
     vk::raii::PipelineLayout layout_{nullptr};
+};
+
+class ComputePipeline {
+public:
+    // specialization: values of constant_id 0, 1, ... (32-bit ints). A binding that `code` declares
+    // and `layout` lacks, or declares with another type, is an internal error.
+    ComputePipeline(const Context& ctx, const std::string& name, std::span<const std::uint32_t> code,
+                    const PipelineLayout& layout, std::span<const std::int32_t> specialization = {});
+    vk::Pipeline handle() const { return *pipeline_; }
+    const PipelineLayout& layout() const { return layout_; }
+
+private:
+    const PipelineLayout& layout_;
     vk::raii::Pipeline pipeline_{nullptr};
 };
 
-// Descriptor sets for a few pipelines, from one pool sized for `maxSets` sets.
+// Descriptor sets, from a pool sized for one set of each listed layout (a layout listed twice: two).
 class DescriptorPool {
 public:
-    DescriptorPool(const Context& ctx, std::uint32_t maxSets);
-    vk::DescriptorSet allocate(const ComputePipeline& pipeline, const std::string& name);
+    DescriptorPool(const Context& ctx, std::span<const PipelineLayout* const> sets, const std::string& name);
+    vk::DescriptorSet allocate(const PipelineLayout& layout, const std::string& name);
 
 private:
     const Context& ctx_;
@@ -42,10 +58,11 @@ private:
     std::vector<vk::raii::DescriptorSet> sets_;
 };
 
-// Collects writes for one set, then commits them together.
+// Collects the writes of one set and commits them together. Each write must name a binding of the
+// set's layout with that descriptor type, and commit() requires every binding written exactly once.
 class DescriptorWriter {
 public:
-    explicit DescriptorWriter(vk::DescriptorSet set) : set_(set) {}
+    DescriptorWriter(vk::DescriptorSet set, const PipelineLayout& layout) : set_(set), layout_(layout) {}
     DescriptorWriter& uniform(std::uint32_t binding, const Buffer& buffer);
     DescriptorWriter& storageBuffer(std::uint32_t binding, const Buffer& buffer);
     DescriptorWriter& sampled(std::uint32_t binding, const Image& image, vk::Sampler sampler);
@@ -53,12 +70,15 @@ public:
     void commit(const Context& ctx);
 
 private:
+    void add(std::uint32_t binding, vk::DescriptorType type, bool isBuffer);
     vk::DescriptorSet set_;
+    const PipelineLayout& layout_;
     std::vector<vk::DescriptorBufferInfo> buffers_;
     std::vector<vk::DescriptorImageInfo> images_;
     struct Pending {
         std::uint32_t binding;
         vk::DescriptorType type;
+        bool isBuffer;
         std::size_t index;
     };
     std::vector<Pending> pending_;

@@ -16,7 +16,7 @@ vk::raii::DeviceMemory allocate(const Context& ctx, vk::MemoryRequirements req, 
         return vk::raii::DeviceMemory(ctx.device(), info);
     } catch (const vk::SystemError& e) {
         deviceLimitError("cannot allocate " + std::to_string(req.size >> 20) + " MiB for '" + name + "' on " +
-                         ctx.deviceName() + " (" + vkx::resultName(VkResult(e.code().value())) + ")");
+                         ctx.deviceName() + " (" + resultName(VkResult(e.code().value())) + ")");
     }
 }
 
@@ -156,6 +156,5 @@ std::vector<std::byte> downloadImage(const Context& ctx, Image& image, vk::Image
 }
 
 float halfToFloat(std::uint16_t h) { return glm::unpackHalf1x16(h); }
-std::uint16_t floatToHalf(float f) { return glm::packHalf1x16(f); }
 
 } // namespace sc::gpu

@@ -67,8 +67,7 @@ void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> da
 std::vector<std::byte> downloadImage(const Context& ctx, Image& image,
                                      vk::ImageLayout finalLayout = vk::ImageLayout::eGeneral);
 
-// Half-float helpers for reading rgba16f images back.
+// Half-float helper for reading rgba16f images back.
 float halfToFloat(std::uint16_t h);
-std::uint16_t floatToHalf(float f);
 
 } // namespace sc::gpu

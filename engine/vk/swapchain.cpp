@@ -1,14 +1,16 @@
 #include "vk/swapchain.hpp"
+#include "core/names.hpp"
 #include <algorithm>
 
 namespace sc::gpu {
 
-vk::PresentModeKHR parsePresentMode(const std::string& t) {
-    if (t == "fifo") return vk::PresentModeKHR::eFifo;
-    if (t == "mailbox") return vk::PresentModeKHR::eMailbox;
-    if (t == "immediate") return vk::PresentModeKHR::eImmediate;
-    inputError("unknown present mode '" + t + "' (fifo, mailbox, immediate)");
-}
+namespace {
+constexpr Named<vk::PresentModeKHR> kPresentModes[] = {{vk::PresentModeKHR::eFifo, "fifo"},
+                                                       {vk::PresentModeKHR::eMailbox, "mailbox"},
+                                                       {vk::PresentModeKHR::eImmediate, "immediate"}};
+} // namespace
+
+vk::PresentModeKHR parsePresentMode(const std::string& t) { return parseNamed(kPresentModes, t, "present mode"); }
 
 Swapchain::Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::PresentModeKHR preferred, vk::Extent2D size)
     : ctx_(ctx), surface_(std::move(surface)), preferred_(preferred) {

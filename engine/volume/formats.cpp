@@ -1,5 +1,6 @@
 // Format detection, the shared scalar conversion, and the small text-header formats (MetaImage, VTK
 // legacy, SLC). NRRD, NIfTI and DICOM go through their libraries (formats_libs.cpp).
+#include "core/limits.hpp"
 #include "volume/formats.hpp"
 #include "core/error.hpp"
 #include <algorithm>
@@ -41,8 +42,8 @@ std::size_t scalarBytes(ScalarType t) {
 
 void checkGeometry(const std::string& what, glm::uvec3 dims, glm::vec3 spacing, std::size_t bytesPerVoxel) {
     for (int i = 0; i < 3; ++i) {
-        if (dims[i] == 0 || dims[i] > 16384)
-            inputError(what + ": dimension " + std::to_string(dims[i]) + " is outside 1..16384");
+        if (dims[i] == 0 || dims[i] > kMaxImageSide)
+            inputError(what + ": dimension " + std::to_string(dims[i]) + " is outside 1.." + std::to_string(kMaxImageSide));
         if (!(spacing[i] > 0.0f) || !std::isfinite(spacing[i]))
             inputError(what + ": voxel spacing " + std::to_string(spacing[i]) + " must be positive and finite");
     }
@@ -168,7 +169,7 @@ Volume loadMetaImage(const fs::path& path) {
         std::istringstream s(need("DimSize"));
         for (int i = 0; i < 3; ++i) {
             long long v = -1;
-            if (!(s >> v) || v <= 0 || v > 16384) inputError(what + ": DimSize '" + h["DimSize"] + "' is not 3 sizes in 1..16384");
+            if (!(s >> v) || v <= 0 || v > kMaxImageSide) inputError(what + ": DimSize '" + h["DimSize"] + "' is not 3 sizes in 1.." + std::to_string(kMaxImageSide));
             dims[i] = std::uint32_t(v);
         }
     }
@@ -227,8 +228,8 @@ Volume loadVtk(const fs::path& path) {
             dataset = true;
         } else if (key == "DIMENSIONS") {
             long long x = 0, y = 0, z = 0;
-            if (!(s >> x >> y >> z) || x <= 0 || y <= 0 || z <= 0 || x > 16384 || y > 16384 || z > 16384)
-                inputError(what + ": DIMENSIONS '" + line + "' are not 3 sizes in 1..16384");
+            if (!(s >> x >> y >> z) || x <= 0 || y <= 0 || z <= 0 || x > kMaxImageSide || y > kMaxImageSide || z > kMaxImageSide)
+                inputError(what + ": DIMENSIONS '" + line + "' are not 3 sizes in 1.." + std::to_string(kMaxImageSide));
             dims = glm::uvec3(std::uint32_t(x), std::uint32_t(y), std::uint32_t(z));
         } else if (key == "SPACING" || key == "ASPECT_RATIO") {
             if (!(s >> spacing.x >> spacing.y >> spacing.z)) inputError(what + ": " + key + " is not 3 numbers");
@@ -274,7 +275,7 @@ Volume loadSlc(const fs::path& path) {
           compression))
         inputError(what + ": truncated SLC header");
     if (bits != 8) inputError(what + ": only 8-bit SLC data is supported (got " + std::to_string(bits) + ")");
-    if (x <= 0 || y <= 0 || z <= 0 || x > 16384 || y > 16384 || z > 16384) inputError(what + ": absurd SLC dimensions");
+    if (x <= 0 || y <= 0 || z <= 0 || x > kMaxImageSide || y > kMaxImageSide || z > kMaxImageSide) inputError(what + ": absurd SLC dimensions");
     glm::uvec3 dims{std::uint32_t(x), std::uint32_t(y), std::uint32_t(z)};
     checkGeometry(what, dims, spacing, 1);
     // "W H X" then the icon's red, green and blue planes; every compressed slice is "SIZE X" + bytes.

@@ -2,6 +2,7 @@
 // anything large is allocated.
 #include "core/error.hpp"
 #include "volume/volume.hpp"
+#include "core/limits.hpp"
 #include <algorithm>
 #include <cmath>
 #include <regex>
@@ -10,7 +11,7 @@
 namespace sc {
 
 namespace {
-constexpr std::uint64_t kMaxAxis = 16384;             // larger than any device's 3D image limit
+constexpr std::uint64_t kMaxAxis = kMaxImageSide;             // larger than any device's 3D image limit
 constexpr std::uint64_t kMaxBytes = 8ull << 30;       // 8 GiB of voxels
 } // namespace
 

@@ -1,30 +1,24 @@
 #include "volume/volume.hpp"
 #include "core/error.hpp"
+#include "core/names.hpp"
 #include <algorithm>
-#include <cmath>
 #include <cmath>
 #include <cstring>
 #include <limits>
 
 namespace sc {
 
-VoxelType parseVoxelType(const std::string& t) {
-    if (t == "u8" || t == "uint8" || t == "uchar") return VoxelType::U8;
-    if (t == "u16" || t == "uint16" || t == "ushort") return VoxelType::U16;
-    if (t == "i16" || t == "int16" || t == "short") return VoxelType::I16;
-    if (t == "f32" || t == "float" || t == "float32") return VoxelType::F32;
-    inputError("unsupported voxel type '" + t + "' (supported: u8, u16, i16, f32)");
-}
+namespace {
+// The first entry of a value names it; the others are accepted spellings.
+constexpr Named<VoxelType> kVoxelTypes[] = {
+    {VoxelType::U8, "u8"},      {VoxelType::U16, "u16"},   {VoxelType::I16, "i16"},    {VoxelType::F32, "f32"},
+    {VoxelType::U8, "uint8"},   {VoxelType::U8, "uchar"},  {VoxelType::U16, "uint16"}, {VoxelType::U16, "ushort"},
+    {VoxelType::I16, "int16"},  {VoxelType::I16, "short"}, {VoxelType::F32, "float"},  {VoxelType::F32, "float32"},
+};
+} // namespace
 
-const char* voxelTypeName(VoxelType t) {
-    switch (t) {
-    case VoxelType::U8: return "u8";
-    case VoxelType::U16: return "u16";
-    case VoxelType::I16: return "i16";
-    case VoxelType::F32: return "f32";
-    }
-    return "?";
-}
+VoxelType parseVoxelType(const std::string& t) { return parseNamed(kVoxelTypes, t, "voxel type"); }
+const char* voxelTypeName(VoxelType t) { return nameOf(kVoxelTypes, t); }
 
 std::size_t voxelBytes(VoxelType t) {
     switch (t) {

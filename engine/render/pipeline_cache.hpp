@@ -1,0 +1,71 @@
+// The compute pipelines of every program, created on first use and kept for the life of the context
+// (as Granite's Device keeps its programs): renderers of any size, layer count or volume share them.
+// A pipeline is found by a typed key: the embedded SPIR-V variant (program, shading, skipping) and
+// the specialization constants; one PipelineLayout per program serves all its variants, so their
+// descriptor sets are interchangeable.
+#pragma once
+#include "render/shading.hpp"
+#include "shaders/spirv.hpp"
+#include "vk/pipeline.hpp"
+#include <array>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+
+namespace sc::render {
+
+using shader::Program;
+
+// The resource a binding of a program's set refers to; its descriptor type follows from it.
+enum class Slot {
+    Frame,    // uniform FrameUniforms
+    Shading,  // uniform ShadingUniforms
+    Volume,   // sampler3D, linear
+    Tf,       // sampler1D, linear
+    Cells,    // usampler3D, nearest
+    Eye,      // storage image: the eye the program casts (left, or the two-pass right eye)
+    Right,    // storage image: the right eye a stereo program writes
+    Layers,   // storage image array: re-projection layers
+    Overlap,  // storage buffer: overlapping-write counter
+    Spans,    // storage buffer: span records
+    Rows,     // storage buffer: row records
+};
+vk::DescriptorType descriptorType(Slot slot);
+
+struct SlotBinding {
+    std::uint32_t binding; // the *_BINDING_* number of the program's header
+    Slot slot;
+};
+
+// The one binding list of each program: it builds the set layout and drives the descriptor writes.
+std::span<const SlotBinding> programBindings(Program program);
+
+struct PipelineKey {
+    shader::Variant variant;
+    int directions = 1, steps = 0; // random shading: shading.glsl constant_id 0 and 1
+    int ring = 0, halfSlots = 0;   // fused: FUSED_SPEC_RING, FUSED_SPEC_HALF_SLOTS
+    auto operator<=>(const PipelineKey&) const = default;
+};
+
+// The key of a ray-cast program for a frame's variant; fused programs add their ring format.
+PipelineKey castKey(Program program, const CastVariant& variant, int ring = 0, bool halfSlots = false);
+
+class PipelineCache {
+public:
+    explicit PipelineCache(const gpu::Context& ctx);
+    PipelineCache(const PipelineCache&) = delete;
+    PipelineCache& operator=(const PipelineCache&) = delete;
+
+    const gpu::PipelineLayout& layout(Program program);
+    const gpu::ComputePipeline& pipeline(const PipelineKey& key);
+    // Pipelines created so far (each key once).
+    std::size_t pipelinesCreated() const { return pipelines_.size(); }
+
+private:
+    const gpu::Context& ctx_;
+    std::array<std::unique_ptr<gpu::PipelineLayout>, shader::kProgramCount> layouts_;
+    std::map<PipelineKey, std::unique_ptr<gpu::ComputePipeline>> pipelines_;
+};
+
+} // namespace sc::render

@@ -1,0 +1,68 @@
+// What a renderer writes, with the lifetime of its size, layer count and modes: the eye images, the
+// layer array with its span and row records, the per-frame uniform buffers and the descriptor sets
+// that tie them to a VolumeScene. Changing L, size or mode rebuilds these alone (Renderer::resize).
+#pragma once
+#include "render/pipeline_cache.hpp"
+#include "render/volume_scene.hpp"
+#include "vk/pipeline.hpp"
+#include <memory>
+#include <optional>
+
+namespace sc::render {
+
+// How layer texels that no segment reaches become transparent each frame.
+enum class LayerInit {
+    Clear,     // vkCmdClearColorImage over the whole array before the cast
+    FullWrite, // every ray writes zeros to the texels of its window that it has no segment for
+    Spans,     // no clear: each ray records the columns it wrote; the composite reads only those
+};
+
+struct RendererOptions {
+    std::uint32_t width = 0, height = 0; // per eye
+    std::uint32_t layers = 0;            // 0: no layer array (two-pass only)
+    std::uint32_t castColumns = 0;       // most left columns a layers frame casts (guard bands included)
+    LayerInit layerInit = LayerInit::Spans;
+    bool countOverlap = false;           // debug: count layer texels written by two rays
+    // Fused mode: created when maxWindow > 0, the widest re-projection window (window.y - window.x + 1)
+    // a frame may have; it sizes the shared-memory accumulators.
+    std::uint32_t maxWindow = 0;
+};
+
+// Shared-memory accumulators of a fused workgroup for a window of `maxWindow` columns: ring slots
+// (a power of two) and their format, checked against the device's limit.
+struct FusedRing {
+    std::uint32_t slots = 0;
+    bool halfSlots = false; // packed halves (8 bytes) instead of floats (16 bytes)
+    std::uint32_t bytes() const { return slots * (halfSlots ? 8u : 16u); }
+};
+FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow);
+
+class StereoTargets {
+public:
+    StereoTargets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene,
+                  const RendererOptions& options);
+    StereoTargets(const StereoTargets&) = delete;
+    StereoTargets& operator=(const StereoTargets&) = delete;
+
+    const RendererOptions& options() const { return options_; }
+    gpu::Image left, right, reference, fusedRight; // right: the layers mode's, reference: two-pass
+    std::optional<gpu::Image> layers;
+    gpu::Buffer frame, shading, overlap, spans, rows;
+    FusedRing ring; // slots == 0 without fused mode
+    vk::DescriptorSet setLeft{}, setRight{}, setLayers{}, setComposite{}, setFused{};
+
+    std::uint64_t layerMemoryBytes() const { return layers ? layers->allocationSize() : 0; }
+    // The bookkeeping of the layers mode: span, row and overlap records.
+    std::uint64_t recordMemoryBytes() const {
+        return spans.allocationSize() + rows.allocationSize() + overlap.allocationSize();
+    }
+
+private:
+    void createImages(const gpu::Context& ctx);
+    void createBuffers(const gpu::Context& ctx);
+    void writeSets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene);
+    RendererOptions options_;
+    std::unique_ptr<gpu::DescriptorPool> pool_;
+};
+
+} // namespace sc::render

@@ -1,0 +1,73 @@
+#include "render/volume_scene.hpp"
+#include "core/error.hpp"
+#include <algorithm>
+
+namespace sc::render {
+namespace {
+
+vk::raii::Sampler clampSampler(const gpu::Context& ctx, vk::Filter filter, const char* name) {
+    vk::raii::Sampler sampler = SC_VK(ctx.device().createSampler({.magFilter = filter,
+                                                                  .minFilter = filter,
+                                                                  .mipmapMode = vk::SamplerMipmapMode::eNearest,
+                                                                  .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                                                  .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                                                  .addressModeW = vk::SamplerAddressMode::eClampToEdge,
+                                                                  .maxLod = 0.0f}));
+    ctx.name(*sampler, name);
+    return sampler;
+}
+
+} // namespace
+
+void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags need, const char* what) {
+    auto props = ctx.physicalDevice().getFormatProperties(f);
+    if ((props.optimalTilingFeatures & need) != need)
+        deviceLimitError(ctx.deviceName() + " cannot use " + vk::to_string(f) + " for " + what);
+}
+
+VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf)
+    : ctx_(ctx), name_(volume.name) {
+    using F = vk::FormatFeatureFlagBits;
+    using U = vk::ImageUsageFlagBits;
+    vk::Format volumeFormat = volume.format == TexelFormat::R8 ? vk::Format::eR8Unorm : vk::Format::eR16Unorm;
+    requireFormat(ctx, volumeFormat, F::eSampledImage | F::eSampledImageFilterLinear, "the volume texture");
+    std::uint32_t largest = std::max({volume.dims.x, volume.dims.y, volume.dims.z});
+    if (largest > ctx.limits().maxImageDimension3D)
+        deviceLimitError(volume.name + ": " + std::to_string(volume.dims.x) + "x" + std::to_string(volume.dims.y) + "x" +
+                         std::to_string(volume.dims.z) + " exceeds the 3D image limit of " + ctx.deviceName() + " (" +
+                         std::to_string(ctx.limits().maxImageDimension3D) +
+                         " per side, maxImageDimension3D); pass --max-dim N to downsample");
+    linear_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
+    nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
+    volume_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = volumeFormat,
+                               .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
+                               .usage = U::eSampled | U::eTransferDst},
+                         "volume:" + volume.name);
+    gpu::uploadImage(ctx, volume_, {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
+    ++volumeUploads_;
+    tfImage_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e1D, .format = vk::Format::eR16G16B16A16Sfloat,
+                                .extent = {TransferFunction::kTableSize, 1, 1}, .usage = U::eSampled | U::eTransferDst},
+                          "transfer-function");
+    cellRanges_ = buildCellRanges(volume);
+    cells_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = vk::Format::eR8Uint,
+                              .extent = {cellRanges_.dims.x, cellRanges_.dims.y, cellRanges_.dims.z},
+                              .usage = U::eSampled | U::eTransferDst},
+                        "macro-cells");
+    setTransferFunction(tf);
+}
+
+void VolumeScene::setTransferFunction(const TransferFunction& tf) {
+    auto table = tf.halfTable();
+    gpu::uploadImage(ctx_, tfImage_, std::as_bytes(std::span(table)));
+    tf_ = tf;
+    cellsMap_.reset(); // re-classify the macro cells for the new TF on the next frame that skips
+}
+
+void VolumeScene::prepareCells(glm::vec2 map) {
+    if (cellsMap_ && *cellsMap_ == map) return;
+    auto occupancy = classifyCells(cellRanges_, tf_, map);
+    gpu::uploadImage(ctx_, cells_, std::as_bytes(std::span(occupancy)));
+    cellsMap_ = map;
+}
+
+} // namespace sc::render

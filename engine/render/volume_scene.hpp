@@ -1,0 +1,50 @@
+// What a renderer samples, with the lifetime of the loaded volume: the volume texture, the transfer
+// function table, the macro-cell occupancy for empty-space skipping and the samplers. Uploaded once;
+// a new TF or window re-uploads only the table or the occupancy. Renderers of any size, layer count
+// or mode share one scene (StereoTargets reference it).
+#pragma once
+#include "render/cells.hpp"
+#include "vk/resources.hpp"
+#include "volume/transfer_function.hpp"
+#include "volume/volume.hpp"
+#include <optional>
+
+namespace sc::render {
+
+class VolumeScene {
+public:
+    // Checks the device's formats and 3D image limit for this volume, then uploads it.
+    VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
+    VolumeScene(const VolumeScene&) = delete;
+    VolumeScene& operator=(const VolumeScene&) = delete;
+
+    // The caller makes sure no frame that samples the table is in flight.
+    void setTransferFunction(const TransferFunction& tf);
+    const TransferFunction& transferFunction() const { return tf_; }
+    // Re-classifies the macro cells for the TF seen through `classifyMap` unless already done.
+    void prepareCells(glm::vec2 classifyMap);
+
+    const gpu::Image& volumeImage() const { return volume_; }
+    const gpu::Image& tfImage() const { return tfImage_; }
+    const gpu::Image& cellsImage() const { return cells_; }
+    vk::Sampler linear() const { return *linear_; }
+    vk::Sampler nearest() const { return *nearest_; }
+    const std::string& name() const { return name_; }
+    // Uploads of the volume texture so far: 1 for the scene's life (the preview's tests check it).
+    std::uint32_t volumeUploads() const { return volumeUploads_; }
+
+private:
+    const gpu::Context& ctx_;
+    std::string name_;
+    vk::raii::Sampler linear_{nullptr}, nearest_{nullptr};
+    gpu::Image volume_, tfImage_, cells_;
+    CellRanges cellRanges_;
+    TransferFunction tf_;
+    std::optional<glm::vec2> cellsMap_; // the map the occupancy grid was classified for
+    std::uint32_t volumeUploads_ = 0;
+};
+
+// Throws a device-limit error naming `what` when the device lacks `need` for format f.
+void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags need, const char* what);
+
+} // namespace sc::render

@@ -1,0 +1,67 @@
+#include "scene.hpp"
+#include "io/image_io.hpp"
+#include <cmath>
+
+namespace sc::test {
+
+double paperNearPlane() { return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32); }
+
+render::PipelineCache& pipelines() {
+    static render::PipelineCache cache(context());
+    return cache;
+}
+
+SceneSetup setUp(const Scene& s) {
+    Volume volume = s.custom ? *s.custom : makeBuiltinVolume(s.volume, s.volume == "box" ? 0 : s.volumeSize);
+    TransferFunction tf = TransferFunction::load(s.tf);
+    stereo::RigOptions ro;
+    ro.width = ro.height = s.size;
+    ro.distance = s.distance;
+    ro.nearPlane = s.nearPlane;
+    ro.layers = s.layers;
+    ro.radius = s.radius;
+    stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
+    render::FrameOptions fo;
+    fo.angleDeg = s.angle;
+    fo.shading = s.shading;
+    fo.skipEmpty = s.skipEmpty;
+    fo.terminationOpacity = s.termination;
+    fo.stepFactor = s.stepFactor;
+    render::FrameSetup frame = render::makeFrame(rig, volume, fo);
+    return {std::move(volume), std::move(tf), std::move(rig), frame};
+}
+
+std::unique_ptr<TestRenderer> makeRenderer(const Scene& s, const SceneSetup& setup, bool fused) {
+    auto options = render::rendererOptionsFor(setup.rig, true, fused, s.init, s.countOverlap);
+    if (fused && s.maxWindow) options.maxWindow = s.maxWindow;
+    return std::make_unique<TestRenderer>(setup.volume, setup.tf, options);
+}
+
+::testing::AssertionResult ImageNear::operator()(const char* actualExpr, const char* expectedExpr, const char*,
+                                                 const ImageRGBA& actual, const ImageRGBA& expected, double tol) const {
+    if (actual.width != expected.width || actual.height != expected.height)
+        return ::testing::AssertionFailure() << actualExpr << " is " << actual.width << "x" << actual.height << ", "
+                                             << expectedExpr << " " << expected.width << "x" << expected.height;
+    ImageDiff d = compareImages(actual, expected, tol);
+    if (d.maxAbs <= tol) return ::testing::AssertionSuccess();
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string stem = std::string(info ? info->test_suite_name() : "test") + "." + (info ? info->name() : "") + "-" +
+                       std::filesystem::path(file).stem().string() + "-" + std::to_string(line);
+    for (char& c : stem)
+        if (c == '/') c = '_';
+    auto dir = tempDir("image-failures");
+    ImageRGBA diff(actual.width, actual.height);
+    for (std::size_t i = 0; i < diff.pixels.size(); ++i) {
+        glm::vec4 e = glm::abs(actual.pixels[i] - expected.pixels[i]) / float(std::max(d.maxAbs, 1e-6));
+        diff.pixels[i] = glm::vec4(glm::vec3(e) * (1.0f - e.a) + glm::vec3(e.a), 1.0f);
+    }
+    io::writePng(dir / (stem + "-actual.png"), actual);
+    io::writePng(dir / (stem + "-expected.png"), expected);
+    io::writePng(dir / (stem + "-diff.png"), diff);
+    return ::testing::AssertionFailure() << file << ":" << line << ": " << actualExpr << " differs from " << expectedExpr
+                                         << " by up to " << d.maxAbs << " (tolerance " << tol << ", "
+                                         << 100.0 * d.fractionOver << "% of pixels over it); images: "
+                                         << (dir / (stem + "-{actual,expected,diff}.png")).string();
+}
+
+} // namespace sc::test
