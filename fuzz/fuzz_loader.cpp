@@ -43,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #elif STEREOCAST_FUZZ_FORMAT == 5
         sc::loadSlc(p);
 #elif STEREOCAST_FUZZ_FORMAT == 6
-        sc::loadRaw(p, {.dims = {16, 16, 8}, .type = sc::VoxelType::U8});
+        sc::loadRaw(p, {.dims = {16, 16, 8}, .type = sc::ScalarType::U8});
 #elif STEREOCAST_FUZZ_FORMAT == 7
         sc::TransferFunction::fromJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
 #elif STEREOCAST_FUZZ_FORMAT == 8

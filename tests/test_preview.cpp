@@ -66,6 +66,17 @@ TEST(Preview, FusedModeScreenshot) {
     checkScreenshot("--mode fused --subpixel", "fused");
 }
 
+// +, -, + change L three times: new stereo targets each time, the volume uploaded once.
+TEST(Preview, LayerKeysRebuildOnlyTheTargets) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    Shot s = runPreview("--frames 5 --scale 0.1 --no-rotate --validation --keys =-=");
+    ASSERT_EQ(s.code, 0) << s.output;
+    EXPECT_NE(s.output.find("volume uploaded 1 time(s), stereo targets built 4 time(s)"), std::string::npos) << s.output;
+    Shot bad = runPreview("--frames 2 --keys '=?'");
+    EXPECT_EQ(bad.code, 2) << bad.output;
+    EXPECT_NE(bad.output.find("--keys"), std::string::npos) << bad.output;
+}
+
 TEST(Preview, TwoPassModeAndBadOptions) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
     Shot s = runPreview("--frames 2 --scale 0.1 --mode two-pass --shading phong --validation");

@@ -47,7 +47,7 @@ TEST(Raw, LoadsPlainAndGzip) {
     writeFile(d / "a.raw", bytes);
     writeGzip(d / "a.raw.gz", bytes);
     for (const char* name : {"a.raw", "a.raw.gz"}) {
-        Volume v = loadRaw(d / name, {.dims = {4, 3, 2}, .type = VoxelType::U8});
+        Volume v = loadRaw(d / name, {.dims = {4, 3, 2}, .type = ScalarType::U8});
         EXPECT_EQ(v.dims, glm::uvec3(4, 3, 2));
         EXPECT_EQ(v.texels8, bytes);
         EXPECT_FLOAT_EQ(v.texel(1, 0, 0), 10.0f / 255.0f);
@@ -62,7 +62,7 @@ TEST(Raw, SixteenBitIsNormalisedOverItsRange) {
     std::vector<std::uint8_t> bytes(values.size() * 2);
     std::memcpy(bytes.data(), values.data(), bytes.size());
     writeFile(d / "ct.raw", bytes);
-    Volume v = loadRaw(d / "ct.raw", {.dims = {4, 1, 1}, .type = VoxelType::I16});
+    Volume v = loadRaw(d / "ct.raw", {.dims = {4, 1, 1}, .type = ScalarType::I16});
     EXPECT_EQ(v.format, TexelFormat::R16);
     EXPECT_EQ(v.valueMin, -1000.0);
     EXPECT_EQ(v.valueMax, 3000.0);
@@ -75,23 +75,23 @@ TEST(Raw, DimsFromFileName) {
     RawDesc d;
     ASSERT_TRUE(rawDescFromName("engine_256x256x128_uint8.raw.gz", d));
     EXPECT_EQ(d.dims, glm::uvec3(256, 256, 128));
-    EXPECT_EQ(d.type, VoxelType::U8);
+    EXPECT_EQ(d.type, ScalarType::U8);
     EXPECT_FALSE(rawDescFromName("volume.raw", d));
 }
 
 TEST(Raw, BadInputIsAClearError) {
     fs::path d = tempDir();
     writeFile(d / "small.raw", std::vector<std::uint8_t>(10));
-    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {4, 4, 4}, .type = VoxelType::U8}); },
+    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {4, 4, 4}, .type = ScalarType::U8}); },
                      {"small.raw", "10 bytes", "64"});
-    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {2, 2, 2}, .type = VoxelType::U8}); }, {"small.raw", "10 bytes"});
+    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {2, 2, 2}, .type = ScalarType::U8}); }, {"small.raw", "10 bytes"});
     // Truncated gzip stream: the first half of a compressed file.
     std::vector<std::uint8_t> big(4096);
     for (std::size_t i = 0; i < big.size(); ++i) big[i] = std::uint8_t((i * 7919) >> 3);
     writeGzip(d / "t.raw.gz", big);
     auto size = fs::file_size(d / "t.raw.gz");
     fs::resize_file(d / "t.raw.gz", size / 2);
-    expectInputError([&] { loadRaw(d / "t.raw.gz", {.dims = {16, 16, 16}, .type = VoxelType::U8}); }, {"t.raw.gz"});
+    expectInputError([&] { loadRaw(d / "t.raw.gz", {.dims = {16, 16, 16}, .type = ScalarType::U8}); }, {"t.raw.gz"});
     // Corrupt gzip: valid header, garbage body.
     writeGzip(d / "c.raw.gz", big);
     {
@@ -100,12 +100,12 @@ TEST(Raw, BadInputIsAClearError) {
         std::string junk(64, '\x5a');
         f.write(junk.data(), std::streamsize(junk.size()));
     }
-    expectInputError([&] { loadRaw(d / "c.raw.gz", {.dims = {16, 16, 16}, .type = VoxelType::U8}); }, {"c.raw.gz"});
+    expectInputError([&] { loadRaw(d / "c.raw.gz", {.dims = {16, 16, 16}, .type = ScalarType::U8}); }, {"c.raw.gz"});
     // Absurd dimensions are rejected before any allocation.
     expectInputError([&] { parseDims("1000000x1x1", "v.raw"); }, {"v.raw", "1000000"});
     expectInputError([&] { parseDims("0x4x4", "v.raw"); }, {"v.raw"});
     expectInputError([&] { parseDims("4x4", "v.raw"); }, {"XxYxZ"});
-    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {16384, 16384, 16384}, .type = VoxelType::F32}); },
+    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {16384, 16384, 16384}, .type = ScalarType::F32}); },
                      {"8 GiB"});
     // NaN voxels.
     float nan = std::nanf("");
@@ -113,9 +113,9 @@ TEST(Raw, BadInputIsAClearError) {
     float vals[2] = {1.0f, nan};
     std::memcpy(fb.data(), vals, 8);
     writeFile(d / "nan.raw", fb);
-    expectInputError([&] { loadRaw(d / "nan.raw", {.dims = {2, 1, 1}, .type = VoxelType::F32}); }, {"NaN"});
+    expectInputError([&] { loadRaw(d / "nan.raw", {.dims = {2, 1, 1}, .type = ScalarType::F32}); }, {"NaN"});
     expectInputError([&] { loadRaw(d / "missing.raw", {.dims = {2, 1, 1}}); }, {"missing.raw", "no such file"});
-    expectInputError([] { parseVoxelType("complex64"); }, {"complex64"});
+    expectInputError([] { parseScalarType("complex64"); }, {"complex64"});
     expectInputError([] { loadVolume({.spec = "/nonexistent/vol.raw"}); }, {"vol.raw"});
 }
 

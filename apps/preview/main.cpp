@@ -13,9 +13,9 @@ int main(int argc, char** argv) {
                  "The title shows per-pass GPU times, V, L, h and the device."};
     std::string volume = "phantom", mode = "layers", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
-    cli.add_option("--volume", volume, "Built-in volume or raw file (as stereocast-render)")->capture_default_str();
+    cli.add_option("--volume", volume, "Built-in volume or a file: NRRD, NIfTI, DICOM folder or file, MetaImage, VTK, SLC, raw (as stereocast-render)")->capture_default_str();
     cli.add_option("--dims", dims, "Raw volume dimensions XxYxZ");
-    cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32");
+    cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32, i8, u32, i32, f64");
     cli.add_option("--tf", o.tf, "Transfer function preset or JSON file");
     std::string windowText;
     cli.add_option("--window", windowText, "Display window LEVEL,WIDTH in data units (CT: HU)");

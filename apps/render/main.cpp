@@ -28,10 +28,12 @@ int main(int argc, char** argv) {
     double radius = 1.0;
     std::string out = "out";
     cli.add_option("volume", volume,
-                   "Built-in volume (phantom, box, marschner-lobb, sphere) or a raw file (.raw, .raw.gz)")
+                   "Built-in volume (phantom, box, marschner-lobb, sphere) or a file: NRRD (.nrrd/.nhdr), NIfTI "
+                   "(.nii/.nii.gz), DICOM (a series folder or a file), MetaImage (.mhd/.mha), VTK legacy (.vtk), SLC, "
+                   "raw (.raw/.raw.gz with --dims --type, or both from the name)")
         ->capture_default_str();
     cli.add_option("--dims", dims, "Raw volume dimensions XxYxZ (default: from a name like x_256x256x128_uint8.raw)");
-    cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32");
+    cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32, i8, u32, i32, f64");
     cli.add_option("--spacing", spacingText, "Raw voxel spacing SX,SY,SZ (default 1,1,1)");
     cli.add_option("--size", o.volume.builtinSize, "Grid size of a built-in volume (default: its own)");
     cli.add_option("--tf", o.tf, "Transfer function: preset (grayscale, phantom, ct-bone, ct-soft-tissue, mri) or JSON file");

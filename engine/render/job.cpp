@@ -1,4 +1,5 @@
 #include "render/job.hpp"
+#include "core/debug.hpp"
 #include "io/image_io.hpp"
 #include "metrics/dssim.hpp"
 #include <algorithm>
@@ -176,7 +177,7 @@ nlohmann::json sceneJson(const Job& job) {
     const Volume& v = job.scene.volume;
     const auto& w = job.frame.window;
     return {{"volume", {{"name", v.name}, {"dims", {v.dims.x, v.dims.y, v.dims.z}},
-                        {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}}, {"type", voxelTypeName(v.sourceType)},
+                        {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}}, {"type", scalarTypeName(v.sourceType)},
                         {"value_range", {v.valueMin, v.valueMax}}}},
             {"transfer_function", job.scene.tf.name()},
             {"shading", shadingModelName(job.o.frame.shading.model)},
@@ -268,7 +269,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     VolumeScene scene(ctx, job.scene.volume, job.scene.tf);
     Renderer renderer(ctx, pipelines, scene,
                       rendererOptionsFor(job.rig, o.mode == Mode::Layers, o.mode == Mode::Fused, o.layerInit,
-                                         o.countOverlap));
+                                         o.countOverlap || debug::countOverlapFromEnv()));
     renderer.setImprovements(o.improvements);
     if (o.writeImages) {
         std::error_code ec;

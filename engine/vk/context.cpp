@@ -36,8 +36,15 @@ constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 
 Context::Context(ContextOptions options) {
     validation_ = options.validation || debug::validationFromEnv();
-    std::string wanted = options.device.empty() ? debug::deviceFromEnv() : options.device;
+    createInstance(options);
+    pickPhysicalDevice(options.device.empty() ? debug::deviceFromEnv() : options.device);
+    createDevice(options);
+    if (!options.quiet)
+        std::fprintf(stderr, "stereocast: device %s (%s)%s\n", deviceName().c_str(), driverInfo_.c_str(),
+                     validation_ ? ", validation on" : "");
+}
 
+void Context::createInstance(const ContextOptions& options) {
     std::vector<const char*> layers;
     std::vector<const char*> extensions = options.instanceExtensions;
     if (validation_) {
@@ -74,7 +81,9 @@ Context::Context(ContextOptions options) {
                                 .ppEnabledExtensionNames = extensions.data()};
     instance_ = SC_VK(vk::raii::Instance(context_, info));
     if (validation_ && debugUtils_) messenger_ = SC_VK(instance_.createDebugUtilsMessengerEXT(messengerInfo));
+}
 
+void Context::pickPhysicalDevice(const std::string& wanted) {
     // Device choice: the named one, else the best-ranked type (discrete first, lavapipe last).
     auto devices = SC_VK(instance_.enumeratePhysicalDevices());
     if (devices.empty()) throw Error(ErrorKind::Vulkan, "no Vulkan device found (Debian: mesa-vulkan-drivers)");
@@ -98,7 +107,9 @@ Context::Context(ContextOptions options) {
     const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
     driverId_ = drv.driverID;
+}
 
+void Context::createDevice(const ContextOptions& options) {
     auto families = physical_.getQueueFamilyProperties();
     bool found = false;
     for (std::uint32_t i = 0; i < families.size(); ++i) {
@@ -132,9 +143,6 @@ Context::Context(ContextOptions options) {
         {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = queueFamily_}));
     name(*queue_, "compute-queue");
     name(*pool_, "command-pool");
-    if (!options.quiet)
-        std::fprintf(stderr, "stereocast: device %s (%s)%s\n", deviceName().c_str(), driverInfo_.c_str(),
-                     validation_ ? ", validation on" : "");
 }
 
 Context::~Context() {

@@ -52,6 +52,9 @@ public:
     }
 
 private:
+    void createInstance(const ContextOptions& options);
+    void pickPhysicalDevice(const std::string& wanted);
+    void createDevice(const ContextOptions& options);
     void setName(vk::ObjectType type, std::uint64_t handle, const std::string& text) const;
     static VKAPI_ATTR VkBool32 VKAPI_CALL onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                     VkDebugUtilsMessageTypeFlagsEXT type,

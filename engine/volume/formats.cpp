@@ -30,16 +30,6 @@ const char* volumeFormatName(VolumeFormat f) {
     return "?";
 }
 
-std::size_t scalarBytes(ScalarType t) {
-    switch (t) {
-    case ScalarType::I8: case ScalarType::U8: return 1;
-    case ScalarType::I16: case ScalarType::U16: return 2;
-    case ScalarType::I32: case ScalarType::U32: case ScalarType::F32: return 4;
-    case ScalarType::F64: return 8;
-    }
-    return 1;
-}
-
 void checkGeometry(const std::string& what, glm::uvec3 dims, glm::vec3 spacing, std::size_t bytesPerVoxel) {
     for (int i = 0; i < 3; ++i) {
         if (dims[i] == 0 || dims[i] > kMaxImageSide)
@@ -58,8 +48,7 @@ Volume volumeFromScalars(std::string name, glm::uvec3 dims, glm::vec3 spacing, S
     bool identity = slope == 1.0 && intercept == 0.0;
     if (!swapBytes && identity && (type == ScalarType::U8 || type == ScalarType::U16 || type == ScalarType::I16)) {
         std::vector<std::uint8_t> v(bytes, bytes + n * b);
-        VoxelType vt = type == ScalarType::U8 ? VoxelType::U8 : type == ScalarType::U16 ? VoxelType::U16 : VoxelType::I16;
-        return volumeFromVoxels(std::move(name), dims, spacing, vt, v);
+        return volumeFromVoxels(std::move(name), dims, spacing, type, v);
     }
     if (!std::isfinite(slope) || !std::isfinite(intercept) || slope == 0.0)
         inputError(name + ": rescale slope " + std::to_string(slope) + " / intercept " + std::to_string(intercept) + " is unusable");
@@ -82,7 +71,7 @@ Volume volumeFromScalars(std::string name, glm::uvec3 dims, glm::vec3 spacing, S
         float f = float(x * slope + intercept);
         std::memcpy(&out[4 * i], &f, 4);
     }
-    return volumeFromVoxels(std::move(name), dims, spacing, VoxelType::F32, out);
+    return volumeFromVoxels(std::move(name), dims, spacing, ScalarType::F32, out);
 }
 
 VolumeFormat detectVolumeFormat(const fs::path& path) {

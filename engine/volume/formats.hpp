@@ -27,8 +27,6 @@ Volume loadVtk(const std::filesystem::path& path);
 Volume loadSlc(const std::filesystem::path& path);
 
 // Voxels of any numeric type, with optional rescale, into a Volume (see volumeFromVoxels).
-enum class ScalarType { I8, U8, I16, U16, I32, U32, F32, F64 };
-std::size_t scalarBytes(ScalarType t);
 Volume volumeFromScalars(std::string name, glm::uvec3 dims, glm::vec3 spacing, ScalarType type, bool swapBytes,
                          const std::uint8_t* bytes, std::size_t size, double slope = 1.0, double intercept = 0.0);
 

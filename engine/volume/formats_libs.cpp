@@ -1,5 +1,6 @@
 // NRRD through Teem's nrrd, NIfTI through niftilib, DICOM through GDCM. Headers are read and their
 // sizes checked before any voxel is allocated; the libraries' own messages end up in ours.
+#include "core/limits.hpp"
 #include "core/error.hpp"
 #include "volume/formats.hpp"
 #include <algorithm>
@@ -199,72 +200,147 @@ Volume loadNifti(const fs::path& path) {
                                     n * 4));
 }
 
-Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
+namespace {
+
+// GDCM reports problems (a file cut short inside its pixel data, say) only as warnings on a stream:
+// capture them, so they become our errors instead of stderr noise.
+struct GdcmTraceGuard {
+    explicit GdcmTraceGuard(std::ostream& s) {
+        gdcm::Trace::SetWarningStream(s);
+        gdcm::Trace::SetErrorStream(s);
+    }
+    ~GdcmTraceGuard() {
+        gdcm::Trace::SetWarningStream(std::cerr);
+        gdcm::Trace::SetErrorStream(std::cerr);
+    }
+};
+
+// The DICOM files of a folder holding one series (or the one file given).
+std::vector<std::string> dicomFiles(const fs::path& input) {
     const std::string what = input.string();
-    // GDCM reports problems (a file cut short inside its pixel data, say) only as warnings on a
-    // stream: capture them, so they become our errors instead of stderr noise.
-    std::ostringstream gdcmLog;
-    struct TraceGuard {
-        explicit TraceGuard(std::ostream& s) {
-            gdcm::Trace::SetWarningStream(s);
-            gdcm::Trace::SetErrorStream(s);
-        }
-        ~TraceGuard() {
-            gdcm::Trace::SetWarningStream(std::cerr);
-            gdcm::Trace::SetErrorStream(std::cerr);
-        }
-    } traceGuard(gdcmLog);
-    std::vector<std::string> files;
     std::error_code ec;
-    if (fs::is_directory(input, ec)) {
-        gdcm::Directory dir;
-        dir.Load(input.string(), false);
-        files = dir.GetFilenames();
-        if (files.empty()) inputError(what + ": an empty folder (no DICOM files)");
-        if (files.size() > 16384) inputError(what + ": " + std::to_string(files.size()) + " files; at most 16384 slices");
-        gdcm::Scanner scanner;
-        const gdcm::Tag seriesUid(0x0020, 0x000e);
-        scanner.AddTag(seriesUid);
-        if (!scanner.Scan(files)) inputError(what + ": cannot scan the folder's DICOM files");
-        std::set<std::string> series;
-        std::vector<std::string> dicom;
-        for (const auto& f : files) {
-            const char* uid = scanner.GetValue(f.c_str(), seriesUid);
-            if (!scanner.IsKey(f.c_str())) continue; // not DICOM
-            dicom.push_back(f);
-            series.insert(uid ? uid : "(none)");
-        }
-        if (dicom.empty()) inputError(what + ": holds no DICOM files");
-        if (series.size() > 1) {
-            std::string list;
-            for (const auto& s : series) list += "\n  " + s + " (" + std::to_string(scanner.GetAllFilenamesFromTagToValue(seriesUid, s.c_str()).size()) + " files)";
-            inputError(what + ": holds " + std::to_string(series.size()) + " series; pass a folder with one:" + list);
-        }
-        files = dicom;
-    } else {
-        files = {input.string()};
+    if (!fs::is_directory(input, ec)) return {input.string()};
+    gdcm::Directory dir;
+    dir.Load(input.string(), false);
+    std::vector<std::string> files = dir.GetFilenames();
+    if (files.empty()) inputError(what + ": an empty folder (no DICOM files)");
+    if (files.size() > kMaxImageSide)
+        inputError(what + ": " + std::to_string(files.size()) + " files; at most " + std::to_string(kMaxImageSide) +
+                   " slices");
+    gdcm::Scanner scanner;
+    const gdcm::Tag seriesUid(0x0020, 0x000e);
+    scanner.AddTag(seriesUid);
+    if (!scanner.Scan(files)) inputError(what + ": cannot scan the folder's DICOM files");
+    std::set<std::string> series;
+    std::vector<std::string> dicom;
+    for (const auto& f : files) {
+        const char* uid = scanner.GetValue(f.c_str(), seriesUid);
+        if (!scanner.IsKey(f.c_str())) continue; // not DICOM
+        dicom.push_back(f);
+        series.insert(uid ? uid : "(none)");
     }
-    double zSpacing = 0;
-    if (files.size() > 1) {
-        gdcm::IPPSorter sorter;
-        sorter.SetComputeZSpacing(true);
-        sorter.SetZSpacingTolerance(1e-3);
-        if (!sorter.Sort(files))
-            inputError(what + ": the slices cannot be ordered along one normal with uniform spacing "
-                              "(missing or inconsistent ImagePositionPatient/ImageOrientationPatient)");
-        files = sorter.GetFilenames();
-        zSpacing = sorter.GetZSpacing();
-        if (!(zSpacing > 0)) inputError(what + ": the slice positions are not uniformly spaced");
+    if (dicom.empty()) inputError(what + ": holds no DICOM files");
+    if (series.size() > 1) {
+        std::string list;
+        for (const auto& s : series)
+            list += "\n  " + s + " (" +
+                    std::to_string(scanner.GetAllFilenamesFromTagToValue(seriesUid, s.c_str()).size()) + " files)";
+        inputError(what + ": holds " + std::to_string(series.size()) + " series; pass a folder with one:" + list);
     }
-    glm::uvec3 dims(0);
-    glm::vec3 spacing(1.0f);
+    return dicom;
+}
+
+// Orders the slices along their normal; returns the uniform slice spacing (0 for a single file).
+double sortSlices(std::vector<std::string>& files, const std::string& what) {
+    if (files.size() < 2) return 0;
+    gdcm::IPPSorter sorter;
+    sorter.SetComputeZSpacing(true);
+    sorter.SetZSpacingTolerance(1e-3);
+    if (!sorter.Sort(files))
+        inputError(what + ": the slices cannot be ordered along one normal with uniform spacing "
+                          "(missing or inconsistent ImagePositionPatient/ImageOrientationPatient)");
+    files = sorter.GetFilenames();
+    double zSpacing = sorter.GetZSpacing();
+    if (!(zSpacing > 0)) inputError(what + ": the slice positions are not uniformly spaced");
+    return zSpacing;
+}
+
+ScalarType dicomScalarType(const gdcm::Image& img, const std::string& file) {
+    if (img.GetPixelFormat().GetSamplesPerPixel() != 1) inputError(file + ": colour DICOM images are not supported");
+    switch (img.GetPixelFormat().GetScalarType()) {
+    case gdcm::PixelFormat::UINT8: return ScalarType::U8;
+    case gdcm::PixelFormat::INT8: return ScalarType::I8;
+    case gdcm::PixelFormat::UINT12:
+    case gdcm::PixelFormat::UINT16: return ScalarType::U16;
+    case gdcm::PixelFormat::INT12:
+    case gdcm::PixelFormat::INT16: return ScalarType::I16;
+    case gdcm::PixelFormat::UINT32: return ScalarType::U32;
+    case gdcm::PixelFormat::INT32: return ScalarType::I32;
+    case gdcm::PixelFormat::FLOAT32: return ScalarType::F32;
+    case gdcm::PixelFormat::FLOAT64: return ScalarType::F64;
+    default: inputError(file + ": unsupported DICOM pixel format");
+    }
+}
+
+// A decimal string tag's first value ("c1\\c2"), when present and finite.
+std::optional<double> numberTag(const gdcm::DataSet& header, std::uint16_t g, std::uint16_t e) {
+    const gdcm::Tag tag(g, e);
+    if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return std::nullopt;
+    const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
+    if (!bv) return std::nullopt;
+    double x = std::atof(std::string(bv->GetPointer(), bv->GetLength()).c_str());
+    return std::isfinite(x) ? std::optional<double>(x) : std::nullopt;
+}
+
+// What the first slice says about the whole volume.
+struct DicomGeometry {
+    glm::uvec3 dims{0};
+    glm::vec3 spacing{1.0f};
     ScalarType type = ScalarType::U16;
     double slope = 1, intercept = 0;
-    std::vector<std::uint8_t> data;
     std::size_t sliceBytes = 0;
-    glm::mat3 axes(1.0f);
+    glm::mat3 axes{1.0f};
     bool oriented = false;
     std::optional<glm::dvec2> window;
+};
+
+DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount, double zSpacing, const std::string& what) {
+    const gdcm::Image& img = reader.GetImage();
+    const gdcm::DataSet& header = reader.GetFile().GetDataSet();
+    const unsigned* d = img.GetDimensions();
+    glm::uvec3 fd(d[0], d[1], img.GetNumberOfDimensions() > 2 ? d[2] : 1);
+    if (fileCount > 1 && fd.z != 1) inputError(what + ": a multi-frame file inside a series folder");
+    DicomGeometry g;
+    g.dims = glm::uvec3(fd.x, fd.y, fileCount > 1 ? std::uint32_t(fileCount) : fd.z);
+    double z = fileCount > 1 ? zSpacing : img.GetSpacing(2);
+    if (fileCount == 1 && fd.z == 1) // one slice: its thickness is its extent
+        if (auto t = numberTag(header, 0x0018, 0x0050); t && *t > 0) z = *t;
+    g.spacing = glm::vec3(float(img.GetSpacing(0)), float(img.GetSpacing(1)), float(z));
+    const double* dc = img.GetDirectionCosines();
+    glm::vec3 row{float(dc[0]), float(dc[1]), float(dc[2])}, col{float(dc[3]), float(dc[4]), float(dc[5])};
+    if (glm::length(row) > 0.5f && glm::length(col) > 0.5f) {
+        g.axes = glm::mat3(glm::normalize(row), glm::normalize(col), glm::normalize(glm::cross(row, col)));
+        g.oriented = true;
+    }
+    auto center = numberTag(header, 0x0028, 0x1050), width = numberTag(header, 0x0028, 0x1051);
+    if (center && width && *width > 0) g.window = glm::dvec2(*center, *width);
+    g.type = dicomScalarType(img, what);
+    g.slope = img.GetSlope();
+    g.intercept = img.GetIntercept();
+    g.sliceBytes = std::size_t(fd.x) * fd.y * fd.z * scalarBytes(g.type);
+    return g;
+}
+
+} // namespace
+
+Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
+    const std::string what = input.string();
+    std::ostringstream gdcmLog;
+    GdcmTraceGuard traceGuard(gdcmLog);
+    std::vector<std::string> files = dicomFiles(input);
+    double zSpacing = sortSlices(files, what);
+    DicomGeometry g;
+    std::vector<std::uint8_t> data;
     for (std::size_t k = 0; k < files.size(); ++k) {
         gdcm::ImageReader reader;
         reader.SetFileName(files[k].c_str());
@@ -273,77 +349,28 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
         if (gdcmLog.str().find("Incomplete Pixel Data") != std::string::npos)
             inputError(files[k] + ": truncated: its pixel data ends early");
         const gdcm::Image& img = reader.GetImage();
-        const unsigned* d = img.GetDimensions();
-        glm::uvec3 fd(d[0], d[1], img.GetNumberOfDimensions() > 2 ? d[2] : 1);
-        if (img.GetPixelFormat().GetSamplesPerPixel() != 1) inputError(files[k] + ": colour DICOM images are not supported");
-        ScalarType t;
-        switch (img.GetPixelFormat().GetScalarType()) {
-        case gdcm::PixelFormat::UINT8: t = ScalarType::U8; break;
-        case gdcm::PixelFormat::INT8: t = ScalarType::I8; break;
-        case gdcm::PixelFormat::UINT12:
-        case gdcm::PixelFormat::UINT16: t = ScalarType::U16; break;
-        case gdcm::PixelFormat::INT12:
-        case gdcm::PixelFormat::INT16: t = ScalarType::I16; break;
-        case gdcm::PixelFormat::UINT32: t = ScalarType::U32; break;
-        case gdcm::PixelFormat::INT32: t = ScalarType::I32; break;
-        case gdcm::PixelFormat::FLOAT32: t = ScalarType::F32; break;
-        case gdcm::PixelFormat::FLOAT64: t = ScalarType::F64; break;
-        default: inputError(files[k] + ": unsupported DICOM pixel format");
-        }
         if (k == 0) {
-            if (files.size() > 1 && fd.z != 1) inputError(files[k] + ": a multi-frame file inside a series folder");
-            dims = glm::uvec3(fd.x, fd.y, files.size() > 1 ? std::uint32_t(files.size()) : fd.z);
-            double z = files.size() > 1 ? zSpacing : img.GetSpacing(2);
-            if (files.size() == 1 && fd.z == 1) { // one slice: its thickness is its extent
-                const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-                const gdcm::Tag thickness(0x0018, 0x0050);
-                if (ds.FindDataElement(thickness) && !ds.GetDataElement(thickness).IsEmpty()) {
-                    const gdcm::ByteValue* bv = ds.GetDataElement(thickness).GetByteValue();
-                    if (bv) {
-                        double t = std::atof(std::string(bv->GetPointer(), bv->GetLength()).c_str());
-                        if (t > 0 && std::isfinite(t)) z = t;
-                    }
-                }
-            }
-            spacing = glm::vec3(float(img.GetSpacing(0)), float(img.GetSpacing(1)), float(z));
-            const double* dc = img.GetDirectionCosines();
-            glm::vec3 row{float(dc[0]), float(dc[1]), float(dc[2])}, col{float(dc[3]), float(dc[4]), float(dc[5])};
-            if (glm::length(row) > 0.5f && glm::length(col) > 0.5f) {
-                axes = glm::mat3(glm::normalize(row), glm::normalize(col), glm::normalize(glm::cross(row, col)));
-                oriented = true;
-            }
-            const gdcm::DataSet& header = reader.GetFile().GetDataSet();
-            auto number = [&](std::uint16_t g, std::uint16_t e) -> std::optional<double> {
-                const gdcm::Tag tag(g, e);
-                if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return std::nullopt;
-                const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
-                if (!bv) return std::nullopt;
-                std::string text(bv->GetPointer(), bv->GetLength()); // "c1\\c2": the first value
-                double x = std::atof(text.c_str());
-                return std::isfinite(x) ? std::optional<double>(x) : std::nullopt;
-            };
-            auto center = number(0x0028, 0x1050), width = number(0x0028, 0x1051);
-            if (center && width && *width > 0) window = glm::dvec2(*center, *width);
-            type = t;
-            slope = img.GetSlope();
-            intercept = img.GetIntercept();
-            checkGeometry(what, dims, spacing, scalarBytes(type));
-            sliceBytes = std::size_t(fd.x) * fd.y * fd.z * scalarBytes(type);
-            data.resize(sliceBytes * (files.size() > 1 ? files.size() : 1));
-        } else if (fd.x != dims.x || fd.y != dims.y || t != type || img.GetSlope() != slope || img.GetIntercept() != intercept) {
-            inputError(files[k] + ": differs from the first slice in size, pixel format or rescale");
+            g = firstSlice(reader, files.size(), zSpacing, files[k]);
+            checkGeometry(what, g.dims, g.spacing, scalarBytes(g.type));
+            data.resize(g.sliceBytes * (files.size() > 1 ? files.size() : 1));
+        } else {
+            const unsigned* d = img.GetDimensions();
+            if (d[0] != g.dims.x || d[1] != g.dims.y || dicomScalarType(img, files[k]) != g.type ||
+                img.GetSlope() != g.slope || img.GetIntercept() != g.intercept)
+                inputError(files[k] + ": differs from the first slice in size, pixel format or rescale");
         }
-        if (img.GetBufferLength() != sliceBytes) inputError(files[k] + ": pixel data has an unexpected length");
+        if (img.GetBufferLength() != g.sliceBytes) inputError(files[k] + ": pixel data has an unexpected length");
         if (!reader.GetFile().GetDataSet().FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
             inputError(files[k] + ": has no pixel data");
-        if (!img.GetBuffer(reinterpret_cast<char*>(data.data() + k * sliceBytes))) inputError(files[k] + ": cannot decode pixel data");
+        if (!img.GetBuffer(reinterpret_cast<char*>(data.data() + k * g.sliceBytes)))
+            inputError(files[k] + ": cannot decode pixel data");
         if (progress) progress(k + 1, files.size());
     }
-    Volume v = volumeFromScalars(input.filename().string(), dims, spacing, type, false, data.data(), data.size(), slope,
-                                 intercept);
-    v.oriented = oriented;
-    v.axes = axes;
-    v.window = window;
+    Volume v = volumeFromScalars(input.filename().string(), g.dims, g.spacing, g.type, false, data.data(), data.size(),
+                                 g.slope, g.intercept);
+    v.oriented = g.oriented;
+    v.axes = g.axes;
+    v.window = g.window;
     return v;
 }
 

@@ -25,7 +25,7 @@ Volume loadVolume(const VolumeSource& s) {
     RawDesc desc;
     bool named = rawDescFromName(path, desc);
     if (s.dims) desc.dims = parseDims(*s.dims, s.spec);
-    if (s.type) desc.type = parseVoxelType(*s.type);
+    if (s.type) desc.type = parseScalarType(*s.type);
     if (s.spacing) desc.spacing = *s.spacing;
     if (!s.dims && !named)
         inputError(s.spec + ": not a known format (NRRD, NIfTI, DICOM, MetaImage, VTK, SLC) and a raw volume without "

@@ -15,7 +15,7 @@ Volume sampled(const std::string& name, std::uint32_t n, const std::function<flo
     v.name = name;
     v.dims = glm::uvec3(n);
     v.spacing = glm::vec3(1.0f);
-    v.sourceType = VoxelType::U16;
+    v.sourceType = ScalarType::U16;
     v.format = TexelFormat::R16;
     v.valueMin = 0.0;
     v.valueMax = 1.0;
@@ -82,7 +82,7 @@ Volume makeBuiltinVolume(const std::string& name, std::uint32_t size) {
         Volume v;
         v.name = name;
         v.dims = glm::uvec3(size ? size : 64);
-        v.sourceType = VoxelType::U8;
+        v.sourceType = ScalarType::U8;
         v.format = TexelFormat::R8;
         v.texels8.assign(v.voxelCount(), 200);
         return v;

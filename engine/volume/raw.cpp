@@ -2,6 +2,7 @@
 // anything large is allocated.
 #include "core/error.hpp"
 #include "volume/volume.hpp"
+#include "volume/formats.hpp"
 #include "core/limits.hpp"
 #include <algorithm>
 #include <cmath>
@@ -35,7 +36,7 @@ bool rawDescFromName(const std::filesystem::path& path, RawDesc& out) {
     std::string name = path.filename().string();
     if (!std::regex_search(name, m, re)) return false;
     out.dims = parseDims(m[1].str() + "x" + m[2].str() + "x" + m[3].str(), path.string());
-    out.type = parseVoxelType(m[4].str());
+    out.type = parseScalarType(m[4].str());
     return true;
 }
 
@@ -49,10 +50,10 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
     for (int i = 0; i < 3; ++i)
         if (!(desc.spacing[i] > 0.0f) || !std::isfinite(desc.spacing[i]))
             inputError(what + ": spacing must be positive and finite");
-    std::uint64_t expected = std::uint64_t(desc.dims.x) * desc.dims.y * desc.dims.z * voxelBytes(desc.type);
+    std::uint64_t expected = std::uint64_t(desc.dims.x) * desc.dims.y * desc.dims.z * scalarBytes(desc.type);
     if (expected > kMaxBytes)
         inputError(what + ": " + std::to_string(desc.dims.x) + "x" + std::to_string(desc.dims.y) + "x" +
-                   std::to_string(desc.dims.z) + " " + voxelTypeName(desc.type) + " is " +
+                   std::to_string(desc.dims.z) + " " + scalarTypeName(desc.type) + " is " +
                    std::to_string(expected >> 20) + " MiB, above the 8 GiB limit");
     gzFile f = gzopen(path.c_str(), "rb");
     if (!f) inputError(what + ": cannot open");
@@ -64,7 +65,7 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
             gzclose(f);
             inputError(what + ": file has " + std::to_string(size) + " bytes but " + std::to_string(desc.dims.x) +
                        "x" + std::to_string(desc.dims.y) + "x" + std::to_string(desc.dims.z) + " " +
-                       voxelTypeName(desc.type) + " needs " + std::to_string(expected));
+                       scalarTypeName(desc.type) + " needs " + std::to_string(expected));
         }
     }
     std::vector<std::uint8_t> bytes(expected);
@@ -91,7 +92,8 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
                    std::to_string(expected) + " are needed");
     if (more < 0) inputError(what + ": corrupt compressed data (" + gzmsg + ")");
     if (more > 0) inputError(what + ": holds more than the " + std::to_string(expected) + " bytes its dimensions need");
-    return volumeFromVoxels(path.filename().string(), desc.dims, desc.spacing, desc.type, bytes);
+    return volumeFromScalars(path.filename().string(), desc.dims, desc.spacing, desc.type, false, bytes.data(),
+                             bytes.size());
 }
 
 } // namespace sc

@@ -10,29 +10,32 @@ namespace sc {
 
 namespace {
 // The first entry of a value names it; the others are accepted spellings.
-constexpr Named<VoxelType> kVoxelTypes[] = {
-    {VoxelType::U8, "u8"},      {VoxelType::U16, "u16"},   {VoxelType::I16, "i16"},    {VoxelType::F32, "f32"},
-    {VoxelType::U8, "uint8"},   {VoxelType::U8, "uchar"},  {VoxelType::U16, "uint16"}, {VoxelType::U16, "ushort"},
-    {VoxelType::I16, "int16"},  {VoxelType::I16, "short"}, {VoxelType::F32, "float"},  {VoxelType::F32, "float32"},
+constexpr Named<ScalarType> kScalarTypes[] = {
+    {ScalarType::U8, "u8"},      {ScalarType::U16, "u16"},    {ScalarType::I16, "i16"},    {ScalarType::F32, "f32"},
+    {ScalarType::I8, "i8"},      {ScalarType::U32, "u32"},    {ScalarType::I32, "i32"},    {ScalarType::F64, "f64"},
+    {ScalarType::U8, "uint8"},   {ScalarType::U8, "uchar"},   {ScalarType::U16, "uint16"}, {ScalarType::U16, "ushort"},
+    {ScalarType::I16, "int16"},  {ScalarType::I16, "short"},  {ScalarType::F32, "float"},  {ScalarType::F32, "float32"},
+    {ScalarType::I8, "int8"},    {ScalarType::U32, "uint32"}, {ScalarType::I32, "int32"},  {ScalarType::F64, "float64"},
+    {ScalarType::F64, "double"},
 };
 } // namespace
 
-VoxelType parseVoxelType(const std::string& t) { return parseNamed(kVoxelTypes, t, "voxel type"); }
-const char* voxelTypeName(VoxelType t) { return nameOf(kVoxelTypes, t); }
+ScalarType parseScalarType(const std::string& t) { return parseNamed(kScalarTypes, t, "voxel type"); }
+const char* scalarTypeName(ScalarType t) { return nameOf(kScalarTypes, t); }
 
-std::size_t voxelBytes(VoxelType t) {
+std::size_t scalarBytes(ScalarType t) {
     switch (t) {
-    case VoxelType::U8: return 1;
-    case VoxelType::U16: return 2;
-    case VoxelType::I16: return 2;
-    case VoxelType::F32: return 4;
+    case ScalarType::I8: case ScalarType::U8: return 1;
+    case ScalarType::I16: case ScalarType::U16: return 2;
+    case ScalarType::I32: case ScalarType::U32: case ScalarType::F32: return 4;
+    case ScalarType::F64: return 8;
     }
     return 1;
 }
 
 float Volume::smallestVoxel() const { return std::min({spacing.x, spacing.y, spacing.z}); }
 
-Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, VoxelType type,
+Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, ScalarType type,
                         const std::vector<std::uint8_t>& bytes) {
     Volume v;
     v.name = std::move(name);
@@ -40,9 +43,11 @@ Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, Vo
     v.spacing = spacing;
     v.sourceType = type;
     std::size_t n = v.voxelCount();
-    if (bytes.size() != n * voxelBytes(type))
+    if (type != ScalarType::U8 && type != ScalarType::U16 && type != ScalarType::I16 && type != ScalarType::F32)
+        throw Error(ErrorKind::Internal, "volumeFromVoxels: " + std::string(scalarTypeName(type)) + " goes through volumeFromScalars");
+    if (bytes.size() != n * scalarBytes(type))
         throw Error(ErrorKind::Internal, "volumeFromVoxels: byte count does not match the dimensions");
-    if (type == VoxelType::U8) {
+    if (type == ScalarType::U8) {
         v.format = TexelFormat::R8;
         v.valueMin = 0.0;
         v.valueMax = 255.0;
@@ -51,8 +56,8 @@ Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, Vo
     }
     auto value = [&](std::size_t i) -> double {
         switch (type) {
-        case VoxelType::U16: { std::uint16_t x; std::memcpy(&x, &bytes[2 * i], 2); return x; }
-        case VoxelType::I16: { std::int16_t x; std::memcpy(&x, &bytes[2 * i], 2); return x; }
+        case ScalarType::U16: { std::uint16_t x; std::memcpy(&x, &bytes[2 * i], 2); return x; }
+        case ScalarType::I16: { std::int16_t x; std::memcpy(&x, &bytes[2 * i], 2); return x; }
         default: { float x; std::memcpy(&x, &bytes[4 * i], 4); return x; }
         }
     };

@@ -12,18 +12,19 @@
 
 namespace sc {
 
-enum class VoxelType { U8, U16, I16, F32 };
+// Voxel types as files store them (raw, NRRD, NIfTI, DICOM, MetaImage, VTK, SLC).
+enum class ScalarType { I8, U8, I16, U16, I32, U32, F32, F64 };
 enum class TexelFormat { R8, R16 };
 
-VoxelType parseVoxelType(const std::string& text); // u8|uint8|u16|uint16|i16|int16|f32|float|float32
-const char* voxelTypeName(VoxelType t);
-std::size_t voxelBytes(VoxelType t);
+ScalarType parseScalarType(const std::string& text); // u8|uint8|i16|int16|f32|float|... (names in volume.cpp)
+const char* scalarTypeName(ScalarType t);
+std::size_t scalarBytes(ScalarType t);
 
 struct Volume {
     std::string name;
     glm::uvec3 dims{0};
     glm::vec3 spacing{1.0f}; // physical voxel extent per axis (any unit; the rig rescales)
-    VoxelType sourceType = VoxelType::U8;
+    ScalarType sourceType = ScalarType::U8;
     TexelFormat format = TexelFormat::R8;
     // Data value of texel 0 and of texel full-scale (255 or 65535): the TF's [0,1] domain.
     double valueMin = 0.0;
@@ -63,7 +64,7 @@ Volume makeBuiltinVolume(const std::string& name, std::uint32_t size = 0); // 0:
 // Raw voxels (optionally gzip-compressed: .gz is detected by content), x fastest, little-endian.
 struct RawDesc {
     glm::uvec3 dims{0};
-    VoxelType type = VoxelType::U8;
+    ScalarType type = ScalarType::U8;
     glm::vec3 spacing{1.0f};
 };
 // "256x256x128" -> dims; throws an input error naming `what` on malformed text or absurd sizes.
@@ -76,9 +77,9 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc);
 // maxDim (spacing grows by the same factor); returns it unchanged when it already fits.
 Volume downsample(const Volume& v, std::uint32_t maxDim);
 
-// Converts voxels of any type to texels: U8 stays R8 over [0,255]; other types become R16 over the
-// data's [min,max]. Rejects NaN and infinite values.
-Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, VoxelType type,
+// Converts voxels to texels: U8 stays R8 over [0,255]; U16, I16 and F32 become R16 over the data's
+// [min,max] (other types go through volumeFromScalars). Rejects NaN and infinite values.
+Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, ScalarType type,
                         const std::vector<std::uint8_t>& bytes);
 
 } // namespace sc

@@ -1,0 +1,140 @@
+// The pipeline layer: every embedded SPIR-V variant declares exactly the bindings of its program's
+// one list (read back by reflection), the writer and pipeline creation refuse mismatches, the cache
+// creates each key once, and a renderer resized to another L or size keeps its scene and pipelines
+// and renders what a new renderer renders. Also the image expectation's failure output.
+#include "scene.hpp"
+#include "vk/spirv_reflect.hpp"
+#include <gtest/gtest-spi.h>
+#include <map>
+#include <set>
+
+namespace sc::test {
+namespace {
+
+using render::Program;
+
+// The bindings each program's GLSL declares, by its header's numbers (an independent statement of
+// raycast.comp, fused.comp and composite.comp).
+std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
+    using D = vk::DescriptorType;
+    switch (p) {
+    case Program::Raycast:
+        return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},  {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler}};
+    case Program::RaycastLayers:
+        return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},  {4, D::eStorageImage},         {5, D::eStorageBuffer},
+                {6, D::eStorageBuffer}, {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
+                {9, D::eCombinedImageSampler}};
+    case Program::Fused:
+    case Program::FusedSubpixel:
+        return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},  {4, D::eUniformBuffer},        {5, D::eCombinedImageSampler},
+                {6, D::eStorageImage}};
+    case Program::Composite:
+        return {{0, D::eUniformBuffer}, {1, D::eStorageImage}, {2, D::eStorageImage}, {3, D::eStorageBuffer},
+                {4, D::eStorageBuffer}};
+    }
+    return {};
+}
+
+TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
+    std::set<Program> seen;
+    for (const auto& s : shader::embeddedShaders()) {
+        seen.insert(s.variant.program);
+        std::map<std::uint32_t, vk::DescriptorType> got;
+        for (const auto& b : gpu::reflectBindings(s.code, std::string(s.name))) {
+            EXPECT_EQ(b.set, 0u) << s.name;
+            got[b.binding] = b.type;
+        }
+        EXPECT_EQ(got, declared(s.variant.program)) << s.name;
+        std::map<std::uint32_t, vk::DescriptorType> listed;
+        for (const auto& b : render::programBindings(s.variant.program)) listed[b.binding] = render::descriptorType(b.slot);
+        EXPECT_EQ(listed, got) << s.name << ": the program's binding list and its SPIR-V disagree";
+    }
+    EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
+    // 6 shading variants x (raycast, layers, fused) x skip on/off, sub-pixel without skip, composite.
+    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 3u * 2u + 6u + 1u);
+    EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true}), nullptr);
+    EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true}), nullptr);
+}
+
+TEST(Pipelines, ReflectionRefusesMalformedCode) {
+    const std::uint32_t junk[] = {1, 2, 3, 4, 5, 6};
+    EXPECT_THROW(gpu::reflectBindings(junk, "junk"), Error);
+    auto code = shader::findShader({Program::Composite})->code;
+    std::vector<std::uint32_t> cut(code.begin(), code.begin() + code.size() / 2);
+    cut.back() = 0xFFFF0000u | 71u; // an instruction claiming more words than remain
+    EXPECT_THROW(gpu::reflectBindings(cut, "cut"), Error);
+}
+
+class PipelineChecks : public GpuTest {};
+
+TEST_F(PipelineChecks, WriterAndPipelineRefuseMismatches) {
+    using D = vk::DescriptorType;
+    const gpu::Binding two[] = {{0, D::eUniformBuffer}, {1, D::eStorageImage}};
+    gpu::PipelineLayout layout(context(), "test-layout", two, 0);
+    gpu::Buffer ubo(context(), 64, vk::BufferUsageFlagBits::eUniformBuffer, true, "test-ubo");
+    gpu::DescriptorPool pool(context(), std::vector<const gpu::PipelineLayout*>{&layout}, "test-pool");
+    vk::DescriptorSet set = pool.allocate(layout, "test-set");
+    auto internal = [](auto f) {
+        try {
+            f();
+            ADD_FAILURE() << "no error";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::Internal) << e.what();
+        }
+    };
+    internal([&] { gpu::DescriptorWriter(set, layout).storageBuffer(0, ubo); });           // wrong type
+    internal([&] { gpu::DescriptorWriter(set, layout).uniform(5, ubo); });                 // no such binding
+    internal([&] { gpu::DescriptorWriter(set, layout).uniform(0, ubo).uniform(0, ubo); }); // twice
+    internal([&] { gpu::DescriptorWriter(set, layout).uniform(0, ubo).commit(context()); }); // binding 1 unwritten
+    // The composite shader declares five bindings; a layout of two cannot run it.
+    internal([&] { gpu::ComputePipeline(context(), "composite", shader::findShader({Program::Composite})->code, layout); });
+}
+
+TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
+    Scene s;
+    s.volume = "marschner-lobb";
+    s.tf = "phantom";
+    s.size = 64;
+    s.angle = 30;
+    SceneSetup small = setUp(s);
+    auto tr = makeRenderer(s, small, true);
+    render::Renderer& r = tr->renderer;
+    r.render(render::Mode::Layers, small.frame);
+    r.render(render::Mode::Fused, small.frame);
+    std::size_t created = pipelines().pipelinesCreated();
+    // Another size and L (the fused ring keeps its size class: the window stays under 48 columns).
+    Scene t = s;
+    t.size = 96;
+    t.layers = small.rig.layers() + 3;
+    SceneSetup large = setUp(t);
+    r.resize(render::rendererOptionsFor(large.rig, true, true, t.init));
+    r.render(render::Mode::Layers, large.frame);
+    ImageRGBA right = r.readRight(render::Mode::Layers), left = r.readLeft();
+    EXPECT_EQ(tr->scene.volumeUploads(), 1u);
+    EXPECT_EQ(r.options().layers, t.layers.value());
+    EXPECT_EQ(r.fusedRing(), render::fusedRingFor(context(), r.options().maxWindow).slots);
+    EXPECT_LE(pipelines().pipelinesCreated(), created + 1) << "a resize recompiled the ray casters";
+    auto fresh = makeRenderer(t, large, true);
+    fresh->renderer.render(render::Mode::Layers, large.frame);
+    EXPECT_IMAGE_NEAR(right, fresh->renderer.readRight(render::Mode::Layers), 0.0);
+    EXPECT_IMAGE_NEAR(left, fresh->renderer.readLeft(), 0.0);
+}
+
+TEST(ImageExpectation, FailureNamesTheLineAndKeepsTheImages) {
+    ImageRGBA a(16, 16), b(16, 16);
+    b.at(3, 4) = glm::vec4(0.5f);
+    EXPECT_NONFATAL_FAILURE(EXPECT_IMAGE_NEAR(a, b, 0.25), "differs from b by up to 0.5");
+    auto dir = tempDir("image-failures");
+    bool found = false;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        found |= e.path().filename().string().find("FailureNamesTheLineAndKeepsTheImages") != std::string::npos &&
+                 e.path().filename().string().find("-diff.png") != std::string::npos;
+    EXPECT_TRUE(found) << "no diff image in " << dir;
+    EXPECT_IMAGE_NEAR(a, a, 0.0);
+}
+
+} // namespace
+} // namespace sc::test
