@@ -16,8 +16,9 @@
 namespace {
 
 const std::filesystem::path& scratch() {
-    static const std::filesystem::path p = std::filesystem::temp_directory_path() /
-                                           ("stereocast-fuzz-" + std::to_string(::getpid()) + STEREOCAST_FUZZ_SUFFIX);
+    static const std::filesystem::path p =
+        std::filesystem::temp_directory_path() /
+        ("stereocast-fuzz-" + std::to_string(::getpid()) + STEREOCAST_FUZZ_SUFFIX);
     return p;
 }
 
@@ -47,7 +48,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #elif STEREOCAST_FUZZ_FORMAT == 7
         sc::TransferFunction::fromJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz");
 #elif STEREOCAST_FUZZ_FORMAT == 8
-        sc::stereo::StereoRig(sc::stereo::hmdProfileFromJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz"), {});
+        sc::stereo::StereoRig(
+            sc::stereo::hmdProfileFromJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz"),
+            {});
 #endif
     } catch (const sc::Error&) {
     }

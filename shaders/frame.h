@@ -19,17 +19,17 @@ struct EyeUniforms {
 };
 
 struct FrameUniforms {
-    EyeUniforms eyes[2];  // 0: left, 1: right
-    vec4 background;      // rgb composited behind the volume; a unused
+    EyeUniforms eyes[2]; // 0: left, 1: right
+    vec4 background;     // rgb composited behind the volume; a unused
     // Texel value s (normalised over the data's range) -> TF coordinate x * s + y: the window
     // (level/width) a radiologist sets; identity shows the whole range. zw unused (empty-space
     // skipping is a pipeline variant, render::CastVariant, not a uniform).
     vec4 classifyMap;
-    vec4 march;           // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
+    vec4 march; // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
     // Re-projection of a left sample at depth z to the right image row: the right pixel column is
     // floor(i + 0.5 - shift(z)) with shift(z) = reproject.x / z + reproject.y, i the left column.
-    vec4 reproject;       // x: k*e (px*m), y: k*c (px, principal-point shift), zw unused
-    ivec4 size;           // x: width, y: height (per eye), z: layer count L, w: unused
+    vec4 reproject; // x: k*e (px*m), y: k*c (px, principal-point shift), zw unused
+    ivec4 size;     // x: width, y: height (per eye), z: layer count L, w: unused
     // Ray i can only reach right columns [i + window.x, i + window.y] (integers from the frame's depth
     // bounds); rays are cast for columns [window.z, window.w) in layers mode (guard bands included).
     ivec4 window;

@@ -174,7 +174,8 @@ void main() {
                 vec4 next = subgroupShuffleDown(s, 1);
                 if (sampling && kk >= k) {
                     // Weight of ray i + 1: the distance from x_i to the centre of column i + r.
-                    float w = clamp(float(r) + frame.reproject.x / (float(kk) * ray.dt) + frame.reproject.y, 0.0, 1.0);
+                    float w = clamp(float(r) + frame.reproject.x / (float(kk) * ray.dt) + frame.reproject.y,
+                                    0.0, 1.0);
                     blendUnder(seg, mix(s, next, w));
 #else
                 if (sampling && kk >= k) {
@@ -215,7 +216,8 @@ void main() {
                 live = !terminated && k <= ray.kEnd && (accActive || column + 1 < s1);
             }
         }
-        if (own) imageStore(leftImage, ivec2(i, j), vec4(acc.rgb + (1.0 - acc.a) * frame.background.rgb, acc.a));
+        if (own)
+            imageStore(leftImage, ivec2(i, j), vec4(acc.rgb + (1.0 - acc.a) * frame.background.rgb, acc.a));
         // Columns >= b + window.y are reached only by rays >= b, all cast now.
         int newTop = b - 1 < rayLo ? s0 : max(b + hi, s0);
         for (int c = newTop + lane; c < top; c += FUSED_WG_X) {

@@ -41,7 +41,8 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
     float tExit = min(min(tmax.x, tmax.y), tmax.z);
     int j0 = j & ~7;
     float longest = max(max(length(eyeDirection(eye, i0, j0)), length(eyeDirection(eye, i0 + 7, j0))),
-                        max(length(eyeDirection(eye, i0, j0 + 7)), length(eyeDirection(eye, i0 + 7, j0 + 7))));
+                        max(length(eyeDirection(eye, i0, j0 + 7)),
+                            length(eyeDirection(eye, i0 + 7, j0 + 7))));
     r.dt = frame.march.y / longest;
     r.alphaExponent = frame.march.w * length(d) / longest;
     r.kBegin = 1;

@@ -56,7 +56,8 @@ void fillZeros(int from, int to) {
 
 void storeSegment(int column, vec4 segment, int windowBegin) {
     bool empty = segment.a <= 0.0;
-    if (!empty && (pc.flags & RAYCAST_FLAG_PATH_CORRECTION) != 0) segment = pathCorrected(segment, gI, column, gRow);
+    if (!empty && (pc.flags & RAYCAST_FLAG_PATH_CORRECTION) != 0)
+        segment = pathCorrected(segment, gI, column, gRow);
     if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0) {
         fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, column);
     } else {
@@ -144,7 +145,8 @@ void main() {
     }
 #endif
 #if SC_REPROJECT
-    if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0) fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, windowLast + 1);
+    if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0)
+        fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, windowLast + 1);
     // Clamped to the image: the composite only asks about columns inside it.
     int dataFirst = max(gFirst, 0), dataLast = min(gDataLast, frame.size.x - 1);
     bool hasData = gFirst >= 0 && dataFirst <= dataLast;

@@ -25,7 +25,8 @@
 #define RAYCAST_FLAG_FULL_WRITE 2    // write every texel of the ray's window, zeros where no segment
 #define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
 #define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)
-#define RAYCAST_FLAG_PATH_CORRECTION 16 // segment opacity corrected for the right ray's path length (ray.glsl)
+#define RAYCAST_FLAG_PATH_CORRECTION                                                                         \
+    16 // segment opacity corrected for the right ray's path length (ray.glsl)
 
 // A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.
 #define SC_EMPTY_SPAN 0x0000FFFFu

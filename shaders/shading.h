@@ -21,14 +21,14 @@
 
 SC_SHADER_NAMESPACE_BEGIN
 struct ShadingUniforms {
-    ivec4 model;          // x: SHADING_*, y: direction count, z: steps per direction, w: unused
-    vec4 light;           // xyz: one shadow step towards the light (texture space), w: unused
-    vec4 phong;           // x: ambient, y: diffuse, z: specular, w: shininess
-    vec4 probe;           // x: opacity-correction exponent of probe steps, yzw: unused
-    vec4 gradientDelta;   // xyz: central-difference offsets (one voxel per axis, texture space)
-    mat4 gradientToHead;  // texture-space gradient -> head-space normal direction
-    vec4 lightHead;       // xyz: direction to the light (head space, unit); w unused
-    vec4 halfHead;        // xyz: Blinn half vector for the head's view direction; w unused
+    ivec4 model;         // x: SHADING_*, y: direction count, z: steps per direction, w: unused
+    vec4 light;          // xyz: one shadow step towards the light (texture space), w: unused
+    vec4 phong;          // x: ambient, y: diffuse, z: specular, w: shininess
+    vec4 probe;          // x: opacity-correction exponent of probe steps, yzw: unused
+    vec4 gradientDelta;  // xyz: central-difference offsets (one voxel per axis, texture space)
+    mat4 gradientToHead; // texture-space gradient -> head-space normal direction
+    vec4 lightHead;      // xyz: direction to the light (head space, unit); w unused
+    vec4 halfHead;       // xyz: Blinn half vector for the head's view direction; w unused
     vec4 offsets[SHADING_MAX_DIRECTIONS]; // AO (first 14) or random directions: one step, texture space
     vec4 colors[SHADING_MAX_DIRECTIONS];  // random directions: light colour (rgb)
 };

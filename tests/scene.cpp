@@ -4,7 +4,9 @@
 
 namespace sc::test {
 
-double paperNearPlane() { return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32); }
+double paperNearPlane() {
+    return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32);
+}
 
 render::PipelineCache& pipelines() {
     static render::PipelineCache cache(context());
@@ -37,16 +39,19 @@ std::unique_ptr<TestRenderer> makeRenderer(const Scene& s, const SceneSetup& set
     return std::make_unique<TestRenderer>(setup.volume, setup.tf, options);
 }
 
-::testing::AssertionResult ImageNear::operator()(const char* actualExpr, const char* expectedExpr, const char*,
-                                                 const ImageRGBA& actual, const ImageRGBA& expected, double tol) const {
+::testing::AssertionResult ImageNear::operator()(const char* actualExpr, const char* expectedExpr,
+                                                 const char*, const ImageRGBA& actual,
+                                                 const ImageRGBA& expected, double tol) const {
     if (actual.width != expected.width || actual.height != expected.height)
-        return ::testing::AssertionFailure() << actualExpr << " is " << actual.width << "x" << actual.height << ", "
-                                             << expectedExpr << " " << expected.width << "x" << expected.height;
+        return ::testing::AssertionFailure()
+               << actualExpr << " is " << actual.width << "x" << actual.height << ", " << expectedExpr << " "
+               << expected.width << "x" << expected.height;
     ImageDiff d = compareImages(actual, expected, tol);
     if (d.maxAbs <= tol) return ::testing::AssertionSuccess();
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string stem = std::string(info ? info->test_suite_name() : "test") + "." + (info ? info->name() : "") + "-" +
-                       std::filesystem::path(file).stem().string() + "-" + std::to_string(line);
+    std::string stem = std::string(info ? info->test_suite_name() : "test") + "." +
+                       (info ? info->name() : "") + "-" + std::filesystem::path(file).stem().string() + "-" +
+                       std::to_string(line);
     for (char& c : stem)
         if (c == '/') c = '_';
     auto dir = tempDir("image-failures");
@@ -58,10 +63,10 @@ std::unique_ptr<TestRenderer> makeRenderer(const Scene& s, const SceneSetup& set
     io::writePng(dir / (stem + "-actual.png"), actual);
     io::writePng(dir / (stem + "-expected.png"), expected);
     io::writePng(dir / (stem + "-diff.png"), diff);
-    return ::testing::AssertionFailure() << file << ":" << line << ": " << actualExpr << " differs from " << expectedExpr
-                                         << " by up to " << d.maxAbs << " (tolerance " << tol << ", "
-                                         << 100.0 * d.fractionOver << "% of pixels over it); images: "
-                                         << (dir / (stem + "-{actual,expected,diff}.png")).string();
+    return ::testing::AssertionFailure()
+           << file << ":" << line << ": " << actualExpr << " differs from " << expectedExpr << " by up to "
+           << d.maxAbs << " (tolerance " << tol << ", " << 100.0 * d.fractionOver
+           << "% of pixels over it); images: " << (dir / (stem + "-{actual,expected,diff}.png")).string();
 }
 
 } // namespace sc::test

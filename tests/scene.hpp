@@ -57,10 +57,11 @@ std::unique_ptr<TestRenderer> makeRenderer(const Scene& s, const SceneSetup& set
 struct ImageNear {
     const char* file;
     int line;
-    ::testing::AssertionResult operator()(const char* actualExpr, const char* expectedExpr, const char* tolExpr,
-                                          const ImageRGBA& actual, const ImageRGBA& expected, double tol) const;
+    ::testing::AssertionResult operator()(const char* actualExpr, const char* expectedExpr,
+                                          const char* tolExpr, const ImageRGBA& actual,
+                                          const ImageRGBA& expected, double tol) const;
 };
-#define EXPECT_IMAGE_NEAR(actual, expected, tol) \
+#define EXPECT_IMAGE_NEAR(actual, expected, tol)                                                             \
     EXPECT_PRED_FORMAT3((::sc::test::ImageNear{__FILE__, __LINE__}), actual, expected, tol)
 
 } // namespace sc::test

@@ -50,14 +50,16 @@ CommandResult runCommand(const std::string& command) {
     FILE* p = popen((command + " 2>&1").c_str(), "r");
     if (!p) return r;
     char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, p))
+        r.output.append(buf, n);
     int status = pclose(p);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return r;
 }
 
 std::filesystem::path tempDir(const std::string& name) {
-    auto d = std::filesystem::temp_directory_path() / ("stereocast-" + name + "-" + std::to_string(::getpid()));
+    auto d =
+        std::filesystem::temp_directory_path() / ("stereocast-" + name + "-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     return d;
 }

@@ -3,11 +3,11 @@
 #pragma once
 #include "core/error.hpp"
 #include "core/image.hpp"
-#include <filesystem>
 #include "vk/context.hpp"
-#include <optional>
+#include <filesystem>
 #include <gtest/gtest.h>
 #include <memory>
+#include <optional>
 
 namespace sc::test {
 
@@ -15,13 +15,14 @@ gpu::Context& context();
 
 // Fixture for GPU tests: fails a test during which the validation layer spoke.
 class GpuTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override { before_ = context().validationMessages(); }
     void TearDown() override {
-        EXPECT_EQ(context().validationMessages(), before_) << "validation messages during this test (see stderr)";
+        EXPECT_EQ(context().validationMessages(), before_)
+            << "validation messages during this test (see stderr)";
     }
 
-private:
+  private:
     std::uint32_t before_ = 0;
 };
 
@@ -54,7 +55,8 @@ template <class F> void expectError(ErrorKind kind, F f, std::initializer_list<s
     } catch (const Error& e) {
         EXPECT_EQ(e.kind(), kind) << e.what();
         EXPECT_EQ(e.exitCode(), 2);
-        for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+        for (const auto& n : needles)
+            EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
     }
 }
 

@@ -25,7 +25,8 @@ fs::path temp(const std::string& name) {
 void expectBadInput(const std::string& args, std::initializer_list<std::string> needles) {
     CommandResult r = run(args);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
-    for (const auto& n : needles) EXPECT_NE(r.output.find(n), std::string::npos) << args << "\n" << r.output;
+    for (const auto& n : needles)
+        EXPECT_NE(r.output.find(n), std::string::npos) << args << "\n" << r.output;
     EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
 }
 
@@ -39,21 +40,23 @@ TEST(Cli, SmallJobWritesImagesAndSummary) {
         EXPECT_TRUE(fs::exists(out / f)) << f;
     nlohmann::json s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
     for (const char* key : {"device", "mode", "width", "height", "layers", "focal_length_m", "eye_distance_m",
-                            "pixel_range", "tangents", "volume_center_m", "volume_radius_m", "t_left_ms", "t_right_ms",
-                            "t_stereo_ms", "speedup_v", "dssim", "layer_memory_bytes"})
+                            "pixel_range", "tangents", "volume_center_m", "volume_radius_m", "t_left_ms",
+                            "t_right_ms", "t_stereo_ms", "speedup_v", "dssim", "layer_memory_bytes"})
         EXPECT_TRUE(s.contains(key)) << key;
     EXPECT_EQ(s["mode"], "layers");
     EXPECT_EQ(s["width"], 64);
     EXPECT_EQ(s["hmd"], "vive");
     EXPECT_LT(s["dssim"].get<double>(), 0.01);
-    EXPECT_GE(s["layer_memory_bytes"].get<std::uint64_t>(), 64ull * 64 * s["layers"].get<std::uint64_t>() * 8);
+    EXPECT_GE(s["layer_memory_bytes"].get<std::uint64_t>(),
+              64ull * 64 * s["layers"].get<std::uint64_t>() * 8);
 }
 
 // summary.json's memory figures are the real allocations: the layers mode's array, spans and rows
 // at least the formula's bytes; fused mode none (its accumulators live in shared memory).
 TEST(Cli, FusedJobReportsNoExtraMemory) {
     fs::path fused = temp("fused"), layers = temp("layers");
-    CommandResult r = run("--mode fused --subpixel --width 64 --height 64 --validation --out " + fused.string());
+    CommandResult r =
+        run("--mode fused --subpixel --width 64 --height 64 --validation --out " + fused.string());
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_EQ(r.output.find("validation:"), std::string::npos) << r.output;
     ASSERT_EQ(run("--width 64 --height 64 --out " + layers.string()).code, 0);
@@ -82,9 +85,9 @@ TEST(Cli, ExplainPrintsTheEstimate) {
 TEST(Cli, HelpDocumentsTheInterface) {
     CommandResult r = run("--help");
     EXPECT_EQ(r.code, 0);
-    for (const char* opt : {"--dims", "--type", "--tf", "--hmd", "--width", "--height", "--mode", "--layers", "--angle",
-                            "--reference", "--frames", "--out", "--dump-layers", "--explain", "fused", "--subpixel",
-                            "--no-stereo-ert", "--path-correction", "--fused-span"})
+    for (const char* opt : {"--dims", "--type", "--tf", "--hmd", "--width", "--height", "--mode", "--layers",
+                            "--angle", "--reference", "--frames", "--out", "--dump-layers", "--explain",
+                            "fused", "--subpixel", "--no-stereo-ert", "--path-correction", "--fused-span"})
         EXPECT_NE(r.output.find(opt), std::string::npos) << opt;
 }
 

@@ -11,7 +11,8 @@ ImageRGBA randomImage(std::uint32_t w, std::uint32_t h, unsigned seed) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     ImageRGBA img(w, h);
-    for (auto& p : img.pixels) p = glm::vec4(u(rng), u(rng), u(rng), 1.0f);
+    for (auto& p : img.pixels)
+        p = glm::vec4(u(rng), u(rng), u(rng), 1.0f);
     return img;
 }
 
@@ -64,7 +65,8 @@ TEST(Dssim, MatchesNaiveDefinition) {
     std::mt19937 rng(3);
     std::normal_distribution<float> n(0.0f, 0.05f);
     for (auto& p : b.pixels)
-        for (int c = 0; c < 3; ++c) p[c] = std::clamp(p[c] + n(rng), 0.0f, 1.0f);
+        for (int c = 0; c < 3; ++c)
+            p[c] = std::clamp(p[c] + n(rng), 0.0f, 1.0f);
     auto r = dssim(a, b);
     EXPECT_NEAR(r.ssim, naiveSsim(a, b), 1e-9);
     EXPECT_GT(r.dssim, 0.001);
@@ -83,7 +85,8 @@ TEST(Dssim, MatchesNaiveDefinition) {
 TEST(Dssim, DifferenceIsLocalisedInTheMap) {
     ImageRGBA a(64, 64, glm::vec4(0.3f)), b = a;
     for (int y = 40; y < 48; ++y)
-        for (int x = 40; x < 48; ++x) b.at(x, y) = glm::vec4(0.9f);
+        for (int x = 40; x < 48; ++x)
+            b.at(x, y) = glm::vec4(0.9f);
     auto r = dssim(a, b);
     EXPECT_GT(r.map[44 * 64 + 44], 0.05f);
     EXPECT_EQ(r.map[5 * 64 + 5], 0.0f);

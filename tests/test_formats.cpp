@@ -17,7 +17,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tempDir() { return test::tempDir("formats"); }
+fs::path tempDir() {
+    return test::tempDir("formats");
+}
 
 void writeBytes(const fs::path& p, const std::string& header, const void* data, std::size_t n) {
     std::ofstream f(p, std::ios::binary);
@@ -41,7 +43,11 @@ TEST(SharedData, EveryDatasetLoadsAsItsReadmeSays) {
     const Expect cases[] = {
         {"engine/engine_256x256x128_uint8.nhdr", {256, 256, 128}, {1, 1, 1}, any, any},
         {"engine/engine_256x256x128_uint8.raw.gz", {256, 256, 128}, {1, 1, 1}, any, any},
-        {"ct_head_invesalius_0051/ct0051_head_256x256x108_int16.nhdr", {256, 256, 108}, {0.9570312f, 0.9570312f, 1.5f}, -1024, 2986},
+        {"ct_head_invesalius_0051/ct0051_head_256x256x108_int16.nhdr",
+         {256, 256, 108},
+         {0.9570312f, 0.9570312f, 1.5f},
+         -1024,
+         2986},
         {"ct_chest_pancreas_dicom/series", {512, 512, 134}, {1.07421875f, 1.07421875f, 3.0f}, any, any},
         {"mri_brain/ch2.nii.gz", {181, 217, 181}, {1, 1, 1}, any, any},
         {"mri_brain/mni_icbm152_t1_tal_nlin_sym_09a_converted.nii.gz", {197, 233, 189}, {1, 1, 1}, any, any},
@@ -63,7 +69,8 @@ TEST(SharedData, EveryDatasetLoadsAsItsReadmeSays) {
         SCOPED_TRACE(c.path);
         Volume v = loadVolume({.spec = root + "/" + c.path});
         EXPECT_EQ(v.dims, c.dims);
-        for (int i = 0; i < 3; ++i) EXPECT_NEAR(v.spacing[i], c.spacing[i], 2e-3 * c.spacing[i]) << "axis " << i;
+        for (int i = 0; i < 3; ++i)
+            EXPECT_NEAR(v.spacing[i], c.spacing[i], 2e-3 * c.spacing[i]) << "axis " << i;
         if (!std::isnan(c.lo)) {
             EXPECT_DOUBLE_EQ(v.valueMin, c.lo);
             EXPECT_DOUBLE_EQ(v.valueMax, c.hi);
@@ -81,11 +88,11 @@ TEST(SharedData, EveryDatasetRenders) {
     for (const char* p :
          {"engine/engine_256x256x128_uint8.nhdr", "engine/engine_256x256x128_uint8.raw.gz",
           "ct_head_invesalius_0051/ct0051_head_256x256x108_int16.nhdr", "ct_chest_pancreas_dicom/series",
-          "mri_brain/ch2.nii.gz", "mri_brain/mni_icbm152_t1_tal_nlin_sym_09a_converted.nii.gz", "mri_brain/FLAIR.nrrd",
-          "dti_brain/FA.nii.gz", "dti_brain/V1.nii.gz", "microct_walnut/walnut.nhdr", "sim_classic/nucleon.nrrd",
-          "sim_classic/neghip.slc", "sim_classic/ironProt.vtk", "sim_classic/Bucky.nhdr", "ct_head_vtk_headsq/quarter.nhdr",
-          "mri_head_vtk_small/HeadMRVolume.mhd", "dicom_single/CT_small.dcm", "dicom_single/MR_small.dcm",
-          "dicom_single/emri_small.dcm"}) {
+          "mri_brain/ch2.nii.gz", "mri_brain/mni_icbm152_t1_tal_nlin_sym_09a_converted.nii.gz",
+          "mri_brain/FLAIR.nrrd", "dti_brain/FA.nii.gz", "dti_brain/V1.nii.gz", "microct_walnut/walnut.nhdr",
+          "sim_classic/nucleon.nrrd", "sim_classic/neghip.slc", "sim_classic/ironProt.vtk",
+          "sim_classic/Bucky.nhdr", "ct_head_vtk_headsq/quarter.nhdr", "mri_head_vtk_small/HeadMRVolume.mhd",
+          "dicom_single/CT_small.dcm", "dicom_single/MR_small.dcm", "dicom_single/emri_small.dcm"}) {
         auto r = test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + root + "/" + p +
                                   // The paper's geometry (h for 768^2 and 32 layers) at the test size.
                                   " --hmd paper --width 64 --height 64 --near 0.4586 --quiet --out " +
@@ -95,7 +102,8 @@ TEST(SharedData, EveryDatasetRenders) {
         for (const char* eye : {"left.png", "right.png"}) {
             ImageRGBA img = io::readPng(tempDir() / "render" / eye);
             double lit = 0;
-            for (const auto& px : img.pixels) lit += (px.r + px.g + px.b) > 0.05f;
+            for (const auto& px : img.pixels)
+                lit += (px.r + px.g + px.b) > 0.05f;
             EXPECT_GT(lit, 20.0) << p << " " << eye;
         }
     }
@@ -106,9 +114,12 @@ TEST(Formats, SameVolumeInFourFormats) {
     fs::path d = tempDir();
     const glm::uvec3 dims(5, 4, 3);
     std::vector<std::int16_t> values(5 * 4 * 3);
-    for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::int16_t(int(i * 37 % 200) - 60);
+    for (std::size_t i = 0; i < values.size(); ++i)
+        values[i] = std::int16_t(int(i * 37 % 200) - 60);
     std::size_t bytes = values.size() * 2;
-    writeBytes(d / "v.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 5 4 3\nspacings: 0.5 0.75 2\nendian: little\nencoding: raw\n\n",
+    writeBytes(d / "v.nrrd",
+               "NRRD0004\ntype: short\ndimension: 3\nsizes: 5 4 3\nspacings: 0.5 0.75 2\nendian: "
+               "little\nencoding: raw\n\n",
                values.data(), bytes);
     char nifti[352] = {};
     auto put = [&](int offset, auto value) { std::memcpy(nifti + offset, &value, sizeof value); };
@@ -122,12 +133,19 @@ TEST(Formats, SameVolumeInFourFormats) {
     put(108, 352.0f); // vox_offset
     std::memcpy(nifti + 344, "n+1", 4);
     writeBytes(d / "v.nii", std::string(nifti, 352), values.data(), bytes);
-    writeBytes(d / "v.mhd", "ObjectType = Image\nNDims = 3\nDimSize = 5 4 3\nElementSpacing = 0.5 0.75 2\nElementType = MET_SHORT\nElementByteOrderMSB = False\nElementDataFile = v.raw\n", nullptr, 0);
+    writeBytes(d / "v.mhd",
+               "ObjectType = Image\nNDims = 3\nDimSize = 5 4 3\nElementSpacing = 0.5 0.75 2\nElementType = "
+               "MET_SHORT\nElementByteOrderMSB = False\nElementDataFile = v.raw\n",
+               nullptr, 0);
     writeBytes(d / "v.raw", "", values.data(), bytes);
     std::vector<std::int16_t> big(values);
-    for (auto& v : big) v = std::int16_t((std::uint16_t(v) >> 8) | (std::uint16_t(v) << 8));
-    writeBytes(d / "v.vtk", "# vtk DataFile Version 3.0\ntest\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 5 4 3\nSPACING 0.5 0.75 2\nORIGIN 0 0 0\nPOINT_DATA 60\nSCALARS s short 1\nLOOKUP_TABLE default\n",
-               big.data(), bytes);
+    for (auto& v : big)
+        v = std::int16_t((std::uint16_t(v) >> 8) | (std::uint16_t(v) << 8));
+    writeBytes(
+        d / "v.vtk",
+        "# vtk DataFile Version 3.0\ntest\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 5 4 3\nSPACING 0.5 "
+        "0.75 2\nORIGIN 0 0 0\nPOINT_DATA 60\nSCALARS s short 1\nLOOKUP_TABLE default\n",
+        big.data(), bytes);
     Volume reference = loadVolume({.spec = (d / "v.nrrd").string()});
     EXPECT_EQ(detectVolumeFormat(d / "v.nrrd"), VolumeFormat::Nrrd);
     EXPECT_EQ(reference.valueMin, -60);
@@ -146,27 +164,47 @@ TEST(Formats, MalformedFilesAreClearErrors) {
     fs::path d = tempDir();
     std::vector<std::uint8_t> data(64, 7);
     auto load = [&](const char* name) { return [&, name] { loadVolume({.spec = (d / name).string()}); }; };
-    writeBytes(d / "short.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n", data.data(), data.size());
+    writeBytes(d / "short.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n",
+               data.data(), data.size());
     expectInputError(load("short.nrrd"), {"short.nrrd"});
-    writeBytes(d / "huge.nrrd", "NRRD0004\ntype: float\ndimension: 3\nsizes: 1000000 1000000 1000000\nendian: little\nencoding: raw\n\n", data.data(), 8);
+    writeBytes(d / "huge.nrrd",
+               "NRRD0004\ntype: float\ndimension: 3\nsizes: 1000000 1000000 1000000\nendian: "
+               "little\nencoding: raw\n\n",
+               data.data(), 8);
     expectInputError(load("huge.nrrd"), {"huge.nrrd", "1000000"});
-    writeBytes(d / "nan.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nspacings: nan 1 1\nencoding: raw\n\n", data.data(), 64);
+    writeBytes(d / "nan.nrrd",
+               "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nspacings: nan 1 1\nencoding: raw\n\n",
+               data.data(), 64);
     expectInputError(load("nan.nrrd"), {"nan.nrrd"});
-    writeBytes(d / "neg.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nspacings: -1 1 1\nencoding: raw\n\n", data.data(), 64);
+    writeBytes(d / "neg.nrrd",
+               "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nspacings: -1 1 1\nencoding: raw\n\n",
+               data.data(), 64);
     expectInputError(load("neg.nrrd"), {"neg.nrrd"});
-    writeBytes(d / "2d.nrrd", "NRRD0004\ntype: uchar\ndimension: 2\nsizes: 8 8\nencoding: raw\n\n", data.data(), 64);
+    writeBytes(d / "2d.nrrd", "NRRD0004\ntype: uchar\ndimension: 2\nsizes: 8 8\nencoding: raw\n\n",
+               data.data(), 64);
     expectInputError(load("2d.nrrd"), {"2d.nrrd", "3-dimensional"});
-    writeBytes(d / "gz.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\n\n", "\x1f\x8b\x08\x00garbage-not-deflate", 24);
+    writeBytes(d / "gz.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\n\n",
+               "\x1f\x8b\x08\x00garbage-not-deflate", 24);
     expectInputError(load("gz.nrrd"), {"gz.nrrd"});
-    writeBytes(d / "bad.mhd", "NDims = 3\nDimSize = 0 4 4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", data.data(), 64);
+    writeBytes(d / "bad.mhd",
+               "NDims = 3\nDimSize = 0 4 4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", data.data(),
+               64);
     expectInputError(load("bad.mhd"), {"bad.mhd", "DimSize"});
-    writeBytes(d / "trunc.mhd", "NDims = 3\nDimSize = 8 8 8\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", data.data(), 64);
+    writeBytes(d / "trunc.mhd",
+               "NDims = 3\nDimSize = 8 8 8\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", data.data(),
+               64);
     expectInputError(load("trunc.mhd"), {"trunc.mhd", "truncated"});
-    writeBytes(d / "type.mhd", "NDims = 3\nDimSize = 4 4 4\nElementType = MET_COMPLEX\nElementDataFile = LOCAL\n", data.data(), 64);
+    writeBytes(d / "type.mhd",
+               "NDims = 3\nDimSize = 4 4 4\nElementType = MET_COMPLEX\nElementDataFile = LOCAL\n",
+               data.data(), 64);
     expectInputError(load("type.mhd"), {"type.mhd", "MET_COMPLEX"});
-    writeBytes(d / "trunc.vtk", "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 8 8 8\nPOINT_DATA 512\nSCALARS s unsigned_char\nLOOKUP_TABLE default\n", data.data(), 64);
+    writeBytes(d / "trunc.vtk",
+               "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 8 8 "
+               "8\nPOINT_DATA 512\nSCALARS s unsigned_char\nLOOKUP_TABLE default\n",
+               data.data(), 64);
     expectInputError(load("trunc.vtk"), {"trunc.vtk", "truncated"});
-    writeBytes(d / "grid.vtk", "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n", nullptr, 0);
+    writeBytes(d / "grid.vtk", "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n", nullptr,
+               0);
     expectInputError(load("grid.vtk"), {"grid.vtk", "STRUCTURED_POINTS"});
     writeBytes(d / "bad.slc", "22222 4 4 4 8\n", nullptr, 0);
     expectInputError(load("bad.slc"), {"bad.slc", "magic"});
@@ -186,12 +224,15 @@ TEST(Formats, MalformedFilesAreClearErrors) {
     std::string root = test::sharedDataDir();
     if (!root.empty()) { // two series in one folder
         fs::create_directories(d / "mixed");
-        fs::copy_file(root + "/dicom_single/CT_small.dcm", d / "mixed" / "a.dcm", fs::copy_options::overwrite_existing);
-        fs::copy_file(root + "/dicom_single/MR_small.dcm", d / "mixed" / "b.dcm", fs::copy_options::overwrite_existing);
+        fs::copy_file(root + "/dicom_single/CT_small.dcm", d / "mixed" / "a.dcm",
+                      fs::copy_options::overwrite_existing);
+        fs::copy_file(root + "/dicom_single/MR_small.dcm", d / "mixed" / "b.dcm",
+                      fs::copy_options::overwrite_existing);
         expectInputError(load("mixed"), {"mixed", "2 series"});
         // A truncated DICOM file.
         auto bytes = fs::file_size(root + "/dicom_single/CT_small.dcm");
-        fs::copy_file(root + "/dicom_single/CT_small.dcm", d / "cut.dcm", fs::copy_options::overwrite_existing);
+        fs::copy_file(root + "/dicom_single/CT_small.dcm", d / "cut.dcm",
+                      fs::copy_options::overwrite_existing);
         fs::resize_file(d / "cut.dcm", bytes / 2);
         expectInputError(load("cut.dcm"), {"cut.dcm"});
     }
@@ -216,9 +257,11 @@ TEST(Formats, DeviceLimitOrDownsample) {
 
 TEST(Formats, BadFileViaTheCliExitsWithTwo) {
     fs::path d = tempDir();
-    writeBytes(d / "cli.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n", "abc", 3);
-    auto r = test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + (d / "cli.nrrd").string() +
-                              " --width 32 --height 32 --out " + (d / "out").string());
+    writeBytes(d / "cli.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n", "abc",
+               3);
+    auto r =
+        test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + (d / "cli.nrrd").string() +
+                         " --width 32 --height 32 --out " + (d / "out").string());
     EXPECT_EQ(r.code, 2) << r.output;
     EXPECT_NE(r.output.find("cli.nrrd"), std::string::npos) << r.output;
 }

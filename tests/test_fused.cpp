@@ -64,7 +64,9 @@ bool same(const ImageRGBA& a, const ImageRGBA& b) {
            std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)) == 0;
 }
 
-double dssim(const ImageRGBA& a, const ImageRGBA& b) { return metrics::dssim(a, b).dssim; }
+double dssim(const ImageRGBA& a, const ImageRGBA& b) {
+    return metrics::dssim(a, b).dssim;
+}
 
 render::Improvements with(bool stereoErt, bool subpixel) {
     render::Improvements im;
@@ -96,7 +98,8 @@ TEST_P(FusedQuality, CloseToTwoPassAndToLayers) {
 
 INSTANTIATE_TEST_SUITE_P(Phantoms, FusedQuality,
                          ::testing::Combine(::testing::Values("phantom", "marschner-lobb", "box"),
-                                            ::testing::Values(0.0, 151.0), ::testing::Bool(), ::testing::Bool()));
+                                            ::testing::Values(0.0, 151.0), ::testing::Bool(),
+                                            ::testing::Bool()));
 
 // Against the CPU oracle's right eye (an independent ray cast of the right view).
 TEST_F(GpuTest, FusedRightEyeMatchesTheCpuOracle) {
@@ -265,7 +268,8 @@ TEST_F(GpuTest, FusedDisparityMatchesTheClosedForm) {
             Frames f = renderFused(s);
             double R = 0.2 / std::sqrt(3.0);
             double expected = 128.0 / (2 * std::tan(55.0 * M_PI / 180.0)) * 0.065 * z / (z * z - R * R);
-            EXPECT_NEAR(alphaCentroidX(f.left) - alphaCentroidX(f.right), expected, 0.5) << z << " " << subpixel;
+            EXPECT_NEAR(alphaCentroidX(f.left) - alphaCentroidX(f.right), expected, 0.5)
+                << z << " " << subpixel;
         }
 }
 
@@ -285,7 +289,8 @@ TEST_F(GpuTest, FusedGuardBandKeepsTheRightEdge) {
             double err = 0;
             for (std::uint32_t y = 0; y < f.right.height; ++y)
                 for (std::uint32_t x = x0; x < x1; ++x)
-                    for (int c = 0; c < 4; ++c) err += std::abs(f.right.at(x, y)[c] - f.reference.at(x, y)[c]);
+                    for (int c = 0; c < 4; ++c)
+                        err += std::abs(f.right.at(x, y)[c] - f.reference.at(x, y)[c]);
             return err / double((x1 - x0) * f.right.height);
         };
         double right = columnsError(W - n, W), left = columnsError(0, n);

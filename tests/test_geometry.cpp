@@ -41,8 +41,9 @@ TEST_F(GpuTest, AnisotropicVoxelsKeepThePhysicalAspect) {
     fo.angleDeg = 30.0;
     fo.pitchDeg = 20.0;
     ImageRGBA cube = renderLeft(boxVolume({16, 16, 16}, {1, 1, 1}), "grayscale", fo);
-    ImageRGBA thick = renderLeft(boxVolume({16, 16, 4}, {1, 1, 4}), "grayscale", fo); // same 16^3 physical box
-    ImageRGBA flat = renderLeft(boxVolume({16, 16, 4}, {1, 1, 1}), "grayscale", fo);  // a slab
+    ImageRGBA thick =
+        renderLeft(boxVolume({16, 16, 4}, {1, 1, 4}), "grayscale", fo);              // same 16^3 physical box
+    ImageRGBA flat = renderLeft(boxVolume({16, 16, 4}, {1, 1, 1}), "grayscale", fo); // a slab
     EXPECT_LT(compareImages(cube, thick, 1.0 / 255.0).meanAbs, 2e-3);
     EXPECT_GT(compareImages(cube, flat, 1.0 / 255.0).meanAbs, 1e-2) << "the control must differ";
 }
@@ -55,7 +56,8 @@ TEST_F(GpuTest, PatientOrientationFromSpaceDirections) {
     std::vector<std::uint8_t> voxels(16 * 16 * 16, 0);
     for (int z = 6; z < 10; ++z)
         for (int y = 6; y < 10; ++y)
-            for (int x = 12; x < 16; ++x) voxels[(z * 16 + y) * 16 + x] = 255;
+            for (int x = 12; x < 16; ++x)
+                voxels[(z * 16 + y) * 16 + x] = 255;
     auto write = [&](const char* name, const std::string& extra) {
         std::ofstream f(dir / name, std::ios::binary);
         f << "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 16 16 16\nencoding: raw\n" << extra << "\n";
@@ -115,7 +117,8 @@ TEST(Window, PriorityGivenThenTfThenFile) {
     EXPECT_EQ(*render::chooseWindow({}, plain, v), glm::dvec2(40, 400));
     v.window.reset();
     EXPECT_FALSE(render::chooseWindow({}, plain, v).has_value());
-    EXPECT_THROW(TransferFunction::fromJson(R"({"window": {"level": 1, "width": 0}, "points": []})", "w.json"), Error);
+    EXPECT_THROW(
+        TransferFunction::fromJson(R"({"window": {"level": 1, "width": 0}, "points": []})", "w.json"), Error);
 }
 
 // The occupancy grid is conservative: a cell is empty only when no TF entry a lookup could touch
@@ -123,7 +126,8 @@ TEST(Window, PriorityGivenThenTfThenFile) {
 TEST(Cells, ClassificationIsConservative) {
     Volume v = makeBuiltinVolume("box", 24);
     for (std::uint32_t z = 0; z < 24; ++z)
-        for (std::uint32_t i = 0; i < 24 * 24; ++i) v.texels8[z * 24 * 24 + i] = z < 10 ? 10 : 200;
+        for (std::uint32_t i = 0; i < 24 * 24; ++i)
+            v.texels8[z * 24 * 24 + i] = z < 10 ? 10 : 200;
     auto cells = render::buildCellRanges(v);
     ASSERT_EQ(cells.dims, glm::uvec3(3));
     TransferFunction tf = TransferFunction::fromJson(
@@ -134,12 +138,14 @@ TEST(Cells, ClassificationIsConservative) {
     EXPECT_EQ(occ[9], 1) << "cell z = 1 (voxels 7..16) reaches the opaque part through its apron";
     EXPECT_EQ(occ[18], 1) << "cell z = 2: values 200/255, opaque";
     auto all = render::classifyCells(cells, tf, {0.0f, 0.9f}); // a window that maps everything to 0.9
-    for (auto o : all) EXPECT_EQ(o, 1);
+    for (auto o : all)
+        EXPECT_EQ(o, 1);
 }
 
 TEST(Downsample, AveragesBlocks) {
     Volume v = makeBuiltinVolume("box", 4);
-    for (std::size_t i = 0; i < v.texels8.size(); ++i) v.texels8[i] = std::uint8_t(i % 2 ? 100 : 200);
+    for (std::size_t i = 0; i < v.texels8.size(); ++i)
+        v.texels8[i] = std::uint8_t(i % 2 ? 100 : 200);
     Volume d = downsample(v, 2);
     EXPECT_EQ(d.dims, glm::uvec3(2));
     EXPECT_EQ(d.spacing, glm::vec3(2));

@@ -33,7 +33,8 @@ Pair renderPair(const Scene& s) {
     return p;
 }
 
-class LayersQuality : public GpuTest, public ::testing::WithParamInterface<std::tuple<const char*, double>> {};
+class LayersQuality : public GpuTest,
+                      public ::testing::WithParamInterface<std::tuple<const char*, double>> {};
 
 TEST_P(LayersQuality, DssimBelowOnePercent) {
     auto [volume, angle] = GetParam();
@@ -54,7 +55,8 @@ INSTANTIATE_TEST_SUITE_P(Phantoms, LayersQuality,
 
 // The right eye reuses the left's shaded samples; with shading the result still matches.
 TEST_F(GpuTest, ShadedLayersQuality) {
-    for (auto model : {render::ShadingModel::Phong, render::ShadingModel::Shadow, render::ShadingModel::Random}) {
+    for (auto model :
+         {render::ShadingModel::Phong, render::ShadingModel::Shadow, render::ShadingModel::Random}) {
         Scene s;
         s.angle = 40.0;
         s.shading = {model, 16};
@@ -99,11 +101,13 @@ void expectDisparity(const std::string& hmd, double z) {
 }
 
 TEST_F(GpuTest, DisparityOfASphereMatchesTheClosedForm) {
-    for (double z : {0.8, 1.0, 1.3}) expectDisparity("paper", z);
+    for (double z : {0.8, 1.0, 1.3})
+        expectDisparity("paper", z);
 }
 
 TEST_F(GpuTest, AsymmetricProfileDisparityIncludesPrincipalShift) {
-    for (double z : {0.8, 1.1}) expectDisparity("vive", z);
+    for (double z : {0.8, 1.1})
+        expectDisparity("vive", z);
 }
 
 // With L at the estimate no texel is written by two rays; below it the debug counter sees overlaps,
@@ -140,7 +144,8 @@ TEST_F(GpuTest, LayersLeftEyeEqualsTwoPassLeftEye) {
     s.angle = 33.0;
     s.shading = {render::ShadingModel::Phong};
     Pair p = renderPair(s);
-    EXPECT_EQ(0, std::memcmp(p.left.pixels.data(), p.leftTwoPass.pixels.data(), p.left.pixels.size() * sizeof(glm::vec4)));
+    EXPECT_EQ(0, std::memcmp(p.left.pixels.data(), p.leftTwoPass.pixels.data(),
+                             p.left.pixels.size() * sizeof(glm::vec4)));
 }
 
 // Empty-space skipping leaps only over samples of opacity exactly 0: both eyes, both modes, shaded
@@ -154,8 +159,10 @@ TEST_F(GpuTest, EmptySpaceSkippingChangesNothing) {
         Pair off = renderPair(s);
         s.skipEmpty = true;
         Pair on = renderPair(s);
-        for (auto [a, b] : {std::pair{&off.left, &on.left}, {&off.right, &on.right}, {&off.reference, &on.reference}})
-            EXPECT_EQ(0, std::memcmp(a->pixels.data(), b->pixels.data(), a->pixels.size() * sizeof(glm::vec4)))
+        for (auto [a, b] :
+             {std::pair{&off.left, &on.left}, {&off.right, &on.right}, {&off.reference, &on.reference}})
+            EXPECT_EQ(0,
+                      std::memcmp(a->pixels.data(), b->pixels.data(), a->pixels.size() * sizeof(glm::vec4)))
                 << render::shadingModelName(shading.model);
     }
 }
@@ -165,8 +172,10 @@ TEST_F(GpuTest, BitIdenticalAcrossRuns) {
     s.angle = 20.0;
     Pair a = renderPair(s), b = renderPair(s);
     ASSERT_EQ(a.right.pixels.size(), b.right.pixels.size());
-    EXPECT_EQ(0, std::memcmp(a.right.pixels.data(), b.right.pixels.data(), a.right.pixels.size() * sizeof(glm::vec4)));
-    EXPECT_EQ(0, std::memcmp(a.left.pixels.data(), b.left.pixels.data(), a.left.pixels.size() * sizeof(glm::vec4)));
+    EXPECT_EQ(0, std::memcmp(a.right.pixels.data(), b.right.pixels.data(),
+                             a.right.pixels.size() * sizeof(glm::vec4)));
+    EXPECT_EQ(
+        0, std::memcmp(a.left.pixels.data(), b.left.pixels.data(), a.left.pixels.size() * sizeof(glm::vec4)));
     EXPECT_EQ(0, std::memcmp(a.reference.pixels.data(), b.reference.pixels.data(),
                              a.reference.pixels.size() * sizeof(glm::vec4)));
 }
@@ -202,15 +211,19 @@ TEST_F(GpuTest, GuardBandKeepsTheRightEdge) {
         double err = 0;
         for (std::uint32_t y = 0; y < p.right.height; ++y)
             for (std::uint32_t x = x0; x < x1; ++x) {
-                for (int c = 0; c < 3; ++c) err += std::abs(p.right.at(x, y)[c] - p.reference.at(x, y)[c]);
-                EXPECT_NEAR(p.right.at(x, y).a, p.reference.at(x, y).a, 0.05) << "column " << x << " row " << y;
+                for (int c = 0; c < 3; ++c)
+                    err += std::abs(p.right.at(x, y)[c] - p.reference.at(x, y)[c]);
+                EXPECT_NEAR(p.right.at(x, y).a, p.reference.at(x, y).a, 0.05)
+                    << "column " << x << " row " << y;
             }
         return err / double((x1 - x0) * p.right.height);
     };
     double content = 0;
     for (std::uint32_t y = 0; y < p.right.height; ++y)
-        for (std::uint32_t x = W - n; x < W; ++x) content += p.reference.at(x, y).a;
-    EXPECT_GT(content / double(n * p.right.height), 0.2) << "the edge must show the volume for this test to mean anything";
+        for (std::uint32_t x = W - n; x < W; ++x)
+            content += p.reference.at(x, y).a;
+    EXPECT_GT(content / double(n * p.right.height), 0.2)
+        << "the edge must show the volume for this test to mean anything";
     double right = columnsError(W - n, W), left = columnsError(0, n);
     EXPECT_LE(right, 2.0 * left + 1.0 / 255.0) << "right edge " << right << " vs left edge " << left;
 }

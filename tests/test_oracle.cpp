@@ -28,8 +28,9 @@ struct OracleCase {
 };
 
 void PrintTo(const OracleCase& c, std::ostream* os) {
-    *os << c.volume << "/" << c.tf << "/" << c.angle << "deg/" << (c.distance ? std::to_string(*c.distance) : "touch")
-        << "/" << render::shadingModelName(c.shading.model) << c.shading.samples;
+    *os << c.volume << "/" << c.tf << "/" << c.angle << "deg/"
+        << (c.distance ? std::to_string(*c.distance) : "touch") << "/"
+        << render::shadingModelName(c.shading.model) << c.shading.samples;
 }
 
 struct Rendered {
@@ -73,7 +74,8 @@ TEST_P(OracleTest, GpuMatchesCpu) {
         EXPECT_LT(d.maxAbs, kMaxTolerance) << "eye " << eye;
         // The oracle must see something, or the comparison proves nothing.
         double coverage = 0;
-        for (const auto& p : c.pixels) coverage += p.a > 0.01f;
+        for (const auto& p : c.pixels)
+            coverage += p.a > 0.01f;
         EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
     }
 }
@@ -83,19 +85,21 @@ INSTANTIATE_TEST_SUITE_P(
     Shading, OracleTest,
     ::testing::Values(OracleCase{"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Phong}},
                       OracleCase{"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Shadow}},
-                      OracleCase{"marschner-lobb", "phantom", 50.0, 1.3, 64, {ShadingModel::AmbientOcclusion}},
+                      OracleCase{
+                          "marschner-lobb", "phantom", 50.0, 1.3, 64, {ShadingModel::AmbientOcclusion}},
                       OracleCase{"phantom", "phantom", 80.0, 1.4, 64, {ShadingModel::Random, 0}},
                       OracleCase{"phantom", "phantom", 80.0, 1.4, 64, {ShadingModel::Random, 16, 7}},
                       OracleCase{"box", "grayscale", 30.0, 1.6, 64, {ShadingModel::Random, 64}}));
 
-INSTANTIATE_TEST_SUITE_P(
-    Volumes, OracleTest,
-    ::testing::Values(OracleCase{"phantom", "phantom", 0.0, 1.4, 96}, OracleCase{"phantom", "phantom", 37.0, 1.4, 96},
-                      OracleCase{"phantom", "grayscale", 120.0, std::nullopt, 96},
-                      OracleCase{"box", "grayscale", 0.0, 2.0, 64}, OracleCase{"box", "ct-bone", 45.0, 1.6, 64},
-                      OracleCase{"marschner-lobb", "phantom", 10.0, 1.3, 96},
-                      OracleCase{"marschner-lobb", "mri", 200.0, 1.3, 64},
-                      OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96}));
+INSTANTIATE_TEST_SUITE_P(Volumes, OracleTest,
+                         ::testing::Values(OracleCase{"phantom", "phantom", 0.0, 1.4, 96},
+                                           OracleCase{"phantom", "phantom", 37.0, 1.4, 96},
+                                           OracleCase{"phantom", "grayscale", 120.0, std::nullopt, 96},
+                                           OracleCase{"box", "grayscale", 0.0, 2.0, 64},
+                                           OracleCase{"box", "ct-bone", 45.0, 1.6, 64},
+                                           OracleCase{"marschner-lobb", "phantom", 10.0, 1.3, 96},
+                                           OracleCase{"marschner-lobb", "mri", 200.0, 1.3, 64},
+                                           OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96}));
 
 // Camera inside the volume: rays start at the near plane, inside the box.
 TEST_F(GpuTest, CameraInsideVolumeMatchesCpu) {
@@ -105,7 +109,8 @@ TEST_F(GpuTest, CameraInsideVolumeMatchesCpu) {
     EXPECT_LT(d.fractionOver, kFractionTolerance);
     EXPECT_LT(d.maxAbs, kMaxTolerance);
     double covered = 0;
-    for (const auto& p : r.cpuLeft.pixels) covered += p.a > 0.01f;
+    for (const auto& p : r.cpuLeft.pixels)
+        covered += p.a > 0.01f;
     EXPECT_GT(covered / double(r.cpuLeft.pixels.size()), 0.5) << "inside the volume most rays see it";
 }
 
@@ -139,7 +144,8 @@ TEST_F(GpuTest, MissesShowBackgroundAndGrazingRaysMatch) {
 TEST_F(GpuTest, EarlyRayTerminationInvariant) {
     Volume box = makeBuiltinVolume("box");
     TransferFunction opaque = TransferFunction::fromJson(
-        R"({"points":[{"value":0,"color":[1,1,1],"alpha":0.3},{"value":1,"color":[1,1,1],"alpha":0.3}]})", "opaque");
+        R"({"points":[{"value":0,"color":[1,1,1],"alpha":0.3},{"value":1,"color":[1,1,1],"alpha":0.3}]})",
+        "opaque");
     stereo::RigOptions ro;
     ro.width = ro.height = 64;
     ro.distance = 1.2;
@@ -171,7 +177,8 @@ TEST_F(GpuTest, ShadingModelsDifferAndAreSeeded) {
     Rendered none = renderBoth({"phantom", "phantom", 20.0, 1.4, 64});
     for (auto model : {ShadingModel::Phong, ShadingModel::Shadow, ShadingModel::AmbientOcclusion}) {
         Rendered shaded = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {model}});
-        EXPECT_GT(compareImages(shaded.cpuLeft, none.cpuLeft, 0.0).meanAbs, 1e-4) << render::shadingModelName(model);
+        EXPECT_GT(compareImages(shaded.cpuLeft, none.cpuLeft, 0.0).meanAbs, 1e-4)
+            << render::shadingModelName(model);
     }
     Rendered a = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 3}});
     Rendered b = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 3}});

@@ -22,9 +22,9 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
         return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},  {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler}};
     case Program::RaycastLayers:
-        return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
-                {3, D::eStorageImage},  {4, D::eStorageImage},         {5, D::eStorageBuffer},
-                {6, D::eStorageBuffer}, {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
+        return {{0, D::eUniformBuffer},       {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},        {4, D::eStorageImage},         {5, D::eStorageBuffer},
+                {6, D::eStorageBuffer},       {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
                 {9, D::eCombinedImageSampler}};
     case Program::Fused:
     case Program::FusedSubpixel:
@@ -32,7 +32,10 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
                 {3, D::eStorageImage},  {4, D::eUniformBuffer},        {5, D::eCombinedImageSampler},
                 {6, D::eStorageImage}};
     case Program::Composite:
-        return {{0, D::eUniformBuffer}, {1, D::eStorageImage}, {2, D::eStorageImage}, {3, D::eStorageBuffer},
+        return {{0, D::eUniformBuffer},
+                {1, D::eStorageImage},
+                {2, D::eStorageImage},
+                {3, D::eStorageBuffer},
                 {4, D::eStorageBuffer}};
     }
     return {};
@@ -49,7 +52,8 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
         }
         EXPECT_EQ(got, declared(s.variant.program)) << s.name;
         std::map<std::uint32_t, vk::DescriptorType> listed;
-        for (const auto& b : render::programBindings(s.variant.program)) listed[b.binding] = render::descriptorType(b.slot);
+        for (const auto& b : render::programBindings(s.variant.program))
+            listed[b.binding] = render::descriptorType(b.slot);
         EXPECT_EQ(listed, got) << s.name << ": the program's binding list and its SPIR-V disagree";
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
@@ -88,9 +92,12 @@ TEST_F(PipelineChecks, WriterAndPipelineRefuseMismatches) {
     internal([&] { gpu::DescriptorWriter(set, layout).storageBuffer(0, ubo); });           // wrong type
     internal([&] { gpu::DescriptorWriter(set, layout).uniform(5, ubo); });                 // no such binding
     internal([&] { gpu::DescriptorWriter(set, layout).uniform(0, ubo).uniform(0, ubo); }); // twice
-    internal([&] { gpu::DescriptorWriter(set, layout).uniform(0, ubo).commit(context()); }); // binding 1 unwritten
+    internal(
+        [&] { gpu::DescriptorWriter(set, layout).uniform(0, ubo).commit(context()); }); // binding 1 unwritten
     // The composite shader declares five bindings; a layout of two cannot run it.
-    internal([&] { gpu::ComputePipeline(context(), "composite", shader::findShader({Program::Composite})->code, layout); });
+    internal([&] {
+        gpu::ComputePipeline(context(), "composite", shader::findShader({Program::Composite})->code, layout);
+    });
 }
 
 TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
@@ -130,8 +137,9 @@ TEST(ImageExpectation, FailureNamesTheLineAndKeepsTheImages) {
     auto dir = tempDir("image-failures");
     bool found = false;
     for (const auto& e : std::filesystem::directory_iterator(dir))
-        found |= e.path().filename().string().find("FailureNamesTheLineAndKeepsTheImages") != std::string::npos &&
-                 e.path().filename().string().find("-diff.png") != std::string::npos;
+        found |=
+            e.path().filename().string().find("FailureNamesTheLineAndKeepsTheImages") != std::string::npos &&
+            e.path().filename().string().find("-diff.png") != std::string::npos;
     EXPECT_TRUE(found) << "no diff image in " << dir;
     EXPECT_IMAGE_NEAR(a, a, 0.0);
 }

@@ -17,7 +17,9 @@ Shot runPreview(const std::string& args) {
                                 "/stereocast-preview " + args);
 }
 
-bool haveXvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
+bool haveXvfb() {
+    return std::system("command -v xvfb-run >/dev/null 2>&1") == 0;
+}
 
 // Brightness-weighted centroid column of one half of the screenshot, in that half's coordinates.
 double centroid(const sc::ImageRGBA& img, std::uint32_t x0, std::uint32_t x1, double& mass) {
@@ -36,8 +38,10 @@ double centroid(const sc::ImageRGBA& img, std::uint32_t x0, std::uint32_t x1, do
 // A 2160x1200 screenshot with both halves rendered, different, and the right eye's content further
 // left (disparity).
 void checkScreenshot(const std::string& args, const std::string& tag) {
-    fs::path shot = fs::temp_directory_path() / ("stereocast-preview-" + tag + std::to_string(::getpid()) + ".png");
-    Shot s = runPreview("--frames 6 --scale 0.125 --no-rotate --validation --screenshot " + shot.string() + " " + args);
+    fs::path shot =
+        fs::temp_directory_path() / ("stereocast-preview-" + tag + std::to_string(::getpid()) + ".png");
+    Shot s = runPreview("--frames 6 --scale 0.125 --no-rotate --validation --screenshot " + shot.string() +
+                        " " + args);
     ASSERT_EQ(s.code, 0) << s.output;
     EXPECT_EQ(s.output.find("validation:"), std::string::npos) << s.output;
     ASSERT_TRUE(fs::exists(shot)) << s.output;
@@ -50,7 +54,8 @@ void checkScreenshot(const std::string& args, const std::string& tag) {
     EXPECT_GT(massR, 1000.0) << "right half empty";
     double diff = 0;
     for (std::uint32_t y = 0; y < img.height; ++y)
-        for (std::uint32_t x = 0; x < 1080; ++x) diff += std::abs(img.at(x, y).g - img.at(x + 1080, y).g);
+        for (std::uint32_t x = 0; x < 1080; ++x)
+            diff += std::abs(img.at(x, y).g - img.at(x + 1080, y).g);
     EXPECT_GT(diff, 100.0) << "the halves are identical";
     // The Vive's right eye sees the volume further left: principal-point shift plus e / z.
     EXPECT_GT(xl - xr, 20.0) << "left centroid " << xl << ", right centroid " << xr;
@@ -71,7 +76,8 @@ TEST(Preview, LayerKeysRebuildOnlyTheTargets) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
     Shot s = runPreview("--frames 5 --scale 0.1 --no-rotate --validation --keys =-=");
     ASSERT_EQ(s.code, 0) << s.output;
-    EXPECT_NE(s.output.find("volume uploaded 1 time(s), stereo targets built 4 time(s)"), std::string::npos) << s.output;
+    EXPECT_NE(s.output.find("volume uploaded 1 time(s), stereo targets built 4 time(s)"), std::string::npos)
+        << s.output;
     Shot bad = runPreview("--frames 2 --keys '=?'");
     EXPECT_EQ(bad.code, 2) << bad.output;
     EXPECT_NE(bad.output.find("--keys"), std::string::npos) << bad.output;

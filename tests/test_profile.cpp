@@ -5,8 +5,8 @@
 #include "support.hpp"
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <gtest/gtest.h>
+#include <set>
 
 namespace {
 
@@ -41,13 +41,15 @@ TEST(Profile, BadConfigsExitWithTwo) {
         fs::path f = temp("bad.json");
         std::ofstream(f) << text;
         std::string out;
-        EXPECT_EQ(runProfile(f.string() + " --out " + temp("bad-out").string(), out), 2) << text << "\n" << out;
+        EXPECT_EQ(runProfile(f.string() + " --out " + temp("bad-out").string(), out), 2) << text << "\n"
+                                                                                         << out;
         EXPECT_NE(out.find(needle), std::string::npos) << out;
     };
     bad("{", "not valid JSON");
     bad(R"({"datasets": []})", "datasets");
     bad(R"({"datasets": [{"volume": "phantom"}], "resolutions": [0]})", "resolutions");
-    bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "random", "samples": 6}]})", "multiple of 4");
+    bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "random", "samples": 6}]})",
+        "multiple of 4");
     bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "toon"}]})", "toon");
     bad(R"({"datasets": [{"volume": "/nonexistent/v.raw"}]})", "v.raw");
     bad(R"({"datasets": [{"volume": "phantom"}], "variants": [{"mode": "two-pass"}]})", "baseline");
@@ -72,7 +74,8 @@ TEST(Profile, TinySweepWritesAllOutputs) {
         EXPECT_TRUE(fs::exists(out / f)) << f;
     std::ifstream frames(out / "frames.csv");
     int lines = 0;
-    for (std::string line; std::getline(frames, line);) ++lines;
+    for (std::string line; std::getline(frames, line);)
+        ++lines;
     EXPECT_EQ(lines, 1 + 2 * 2) << "header + frames x shading runs";
     auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
     ASSERT_EQ(summary["runs"].size(), 2u);
@@ -84,8 +87,10 @@ TEST(Profile, TinySweepWritesAllOutputs) {
     }
     auto trace = nlohmann::json::parse(std::ifstream(out / "trace.json"));
     std::set<std::string> names;
-    for (const auto& e : trace["traceEvents"]) names.insert(e["name"].get<std::string>());
-    for (const char* n : {"left", "right", "clear", "cast-layers", "composite", "stereo"}) EXPECT_TRUE(names.count(n)) << n;
+    for (const auto& e : trace["traceEvents"])
+        names.insert(e["name"].get<std::string>());
+    for (const char* n : {"left", "right", "clear", "cast-layers", "composite", "stereo"})
+        EXPECT_TRUE(names.count(n)) << n;
 }
 
 // Every variant is measured against the same two-pass frames; sub-pixel runs are left out with
@@ -108,13 +113,15 @@ TEST(Profile, VariantsAndSkippingSweep) {
             EXPECT_EQ(r["extra_memory_bytes"].get<std::uint64_t>(), 0u);
             EXPECT_GT(r["shared_memory_bytes"].get<std::uint64_t>(), 0u);
         } else {
-            EXPECT_GE(r["extra_memory_bytes"].get<std::uint64_t>(), 64u * 64u * 8u * 8u) << "the layer array at least";
+            EXPECT_GE(r["extra_memory_bytes"].get<std::uint64_t>(), 64u * 64u * 8u * 8u)
+                << "the layer array at least";
         }
         if (r["variant"] == "fused-sub") EXPECT_FALSE(r["skip_empty"].get<bool>());
     }
     auto trace = nlohmann::json::parse(std::ifstream(out / "trace.json"));
     std::set<std::string> names;
-    for (const auto& e : trace["traceEvents"]) names.insert(e["name"].get<std::string>());
+    for (const auto& e : trace["traceEvents"])
+        names.insert(e["name"].get<std::string>());
     EXPECT_TRUE(names.count("fused"));
 }
 

@@ -42,7 +42,8 @@ TEST(Equations, Table2Memory) {
     for (const auto& r : rows)
         for (int k = 0; k < 3; ++k) {
             double mib = double(eq::layerBytes(r.w, r.w, 32u * (k + 1))) / (1024.0 * 1024.0);
-            EXPECT_DOUBLE_EQ(std::floor(mib * 100.0 + 1e-9) / 100.0, r.mib[k]) << r.w << "^2, " << 32 * (k + 1);
+            EXPECT_DOUBLE_EQ(std::floor(mib * 100.0 + 1e-9) / 100.0, r.mib[k])
+                << r.w << "^2, " << 32 * (k + 1);
         }
 }
 
@@ -111,7 +112,8 @@ TEST(Rig, OffAxisViveShift) {
     double k = 1080.0 / (1.2505 + 1.3973);
     EXPECT_NEAR(rig.pixelsPerTangent(), k, 1e-9);
     EXPECT_NEAR(rig.principalShift(), 0.1468, 1e-12);
-    EXPECT_NEAR(rig.shiftPixels(1e15), k * 0.1468, 1e-6) << "points at infinity shift by the principal-point offset";
+    EXPECT_NEAR(rig.shiftPixels(1e15), k * 0.1468, 1e-6)
+        << "points at infinity shift by the principal-point offset";
     EXPECT_NEAR(rig.shiftPixels(2.0), k * (0.065 / 2.0 + 0.1468), 1e-9);
     // The guard band covers the larger shift on the right.
     auto w = rig.boundingWindow();
@@ -128,10 +130,11 @@ TEST(Rig, LayerMemoryAt1080x1200) {
 
 TEST(Profiles, OpenXrAnglesEqualOpenVrTangents) {
     // The Vive's tangents given as OpenXR XrFovf angles (radians, left and down negative).
-    std::string text = R"({"width": 1080, "height": 1200, "eye_distance_m": 0.065, "left_eye_angles_rad": {"left": )" +
-                       std::to_string(std::atan(-1.3973)) + R"(, "right": )" + std::to_string(std::atan(1.2505)) +
-                       R"(, "up": )" + std::to_string(std::atan(1.4642)) + R"(, "down": )" +
-                       std::to_string(std::atan(-1.4775)) + "}}";
+    std::string text =
+        R"({"width": 1080, "height": 1200, "eye_distance_m": 0.065, "left_eye_angles_rad": {"left": )" +
+        std::to_string(std::atan(-1.3973)) + R"(, "right": )" + std::to_string(std::atan(1.2505)) +
+        R"(, "up": )" + std::to_string(std::atan(1.4642)) + R"(, "down": )" +
+        std::to_string(std::atan(-1.4775)) + "}}";
     HmdProfile xr = hmdProfileFromJson(text, "xr.json"), vr = loadHmdProfile("vive");
     for (int eye = 0; eye < 2; ++eye) {
         EXPECT_NEAR(xr.eyes[eye].left, vr.eyes[eye].left, 1e-5);
@@ -154,7 +157,8 @@ TEST(Profiles, BadProfilesAreInputErrors) {
     };
     expectInput("{", "not valid JSON");
     expectInput(R"({"width": 666e666666665})", "not valid JSON"); // found by fuzz_hmd: number overflow
-    expectInput(R"({"name": 5, "width": 10, "height": 10, "eye_distance_m": 0.06, "fov_deg": 90})", "bad.json");
+    expectInput(R"({"name": 5, "width": 10, "height": 10, "eye_distance_m": 0.06, "fov_deg": 90})",
+                "bad.json");
     expectInput(R"({"height": 10, "eye_distance_m": 0.06, "fov_deg": 90})", "width");
     expectInput(R"({"width": 0, "height": 10, "eye_distance_m": 0.06, "fov_deg": 90})", "width");
     expectInput(R"({"width": 10, "height": 10, "eye_distance_m": 0.06})", "fov_deg");

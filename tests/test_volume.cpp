@@ -14,10 +14,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tempDir() { return test::tempDir("volume"); }
+fs::path tempDir() {
+    return test::tempDir("volume");
+}
 
 void writeFile(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
-    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    std::ofstream(p, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
 }
 
 void writeGzip(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
@@ -43,7 +46,8 @@ TEST(Builtins, AllGenerate) {
 TEST(Raw, LoadsPlainAndGzip) {
     fs::path d = tempDir();
     std::vector<std::uint8_t> bytes(4 * 3 * 2);
-    for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = std::uint8_t(i * 10);
+    for (std::size_t i = 0; i < bytes.size(); ++i)
+        bytes[i] = std::uint8_t(i * 10);
     writeFile(d / "a.raw", bytes);
     writeGzip(d / "a.raw.gz", bytes);
     for (const char* name : {"a.raw", "a.raw.gz"}) {
@@ -82,16 +86,28 @@ TEST(Raw, DimsFromFileName) {
 TEST(Raw, BadInputIsAClearError) {
     fs::path d = tempDir();
     writeFile(d / "small.raw", std::vector<std::uint8_t>(10));
-    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {4, 4, 4}, .type = ScalarType::U8}); },
-                     {"small.raw", "10 bytes", "64"});
-    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {2, 2, 2}, .type = ScalarType::U8}); }, {"small.raw", "10 bytes"});
+    expectInputError(
+        [&] {
+            loadRaw(d / "small.raw", {.dims = {4, 4, 4}, .type = ScalarType::U8});
+        },
+        {"small.raw", "10 bytes", "64"});
+    expectInputError(
+        [&] {
+            loadRaw(d / "small.raw", {.dims = {2, 2, 2}, .type = ScalarType::U8});
+        },
+        {"small.raw", "10 bytes"});
     // Truncated gzip stream: the first half of a compressed file.
     std::vector<std::uint8_t> big(4096);
-    for (std::size_t i = 0; i < big.size(); ++i) big[i] = std::uint8_t((i * 7919) >> 3);
+    for (std::size_t i = 0; i < big.size(); ++i)
+        big[i] = std::uint8_t((i * 7919) >> 3);
     writeGzip(d / "t.raw.gz", big);
     auto size = fs::file_size(d / "t.raw.gz");
     fs::resize_file(d / "t.raw.gz", size / 2);
-    expectInputError([&] { loadRaw(d / "t.raw.gz", {.dims = {16, 16, 16}, .type = ScalarType::U8}); }, {"t.raw.gz"});
+    expectInputError(
+        [&] {
+            loadRaw(d / "t.raw.gz", {.dims = {16, 16, 16}, .type = ScalarType::U8});
+        },
+        {"t.raw.gz"});
     // Corrupt gzip: valid header, garbage body.
     writeGzip(d / "c.raw.gz", big);
     {
@@ -100,13 +116,20 @@ TEST(Raw, BadInputIsAClearError) {
         std::string junk(64, '\x5a');
         f.write(junk.data(), std::streamsize(junk.size()));
     }
-    expectInputError([&] { loadRaw(d / "c.raw.gz", {.dims = {16, 16, 16}, .type = ScalarType::U8}); }, {"c.raw.gz"});
+    expectInputError(
+        [&] {
+            loadRaw(d / "c.raw.gz", {.dims = {16, 16, 16}, .type = ScalarType::U8});
+        },
+        {"c.raw.gz"});
     // Absurd dimensions are rejected before any allocation.
     expectInputError([&] { parseDims("1000000x1x1", "v.raw"); }, {"v.raw", "1000000"});
     expectInputError([&] { parseDims("0x4x4", "v.raw"); }, {"v.raw"});
     expectInputError([&] { parseDims("4x4", "v.raw"); }, {"XxYxZ"});
-    expectInputError([&] { loadRaw(d / "small.raw", {.dims = {16384, 16384, 16384}, .type = ScalarType::F32}); },
-                     {"8 GiB"});
+    expectInputError(
+        [&] {
+            loadRaw(d / "small.raw", {.dims = {16384, 16384, 16384}, .type = ScalarType::F32});
+        },
+        {"8 GiB"});
     // NaN voxels.
     float nan = std::nanf("");
     std::vector<std::uint8_t> fb(8);
@@ -114,7 +137,11 @@ TEST(Raw, BadInputIsAClearError) {
     std::memcpy(fb.data(), vals, 8);
     writeFile(d / "nan.raw", fb);
     expectInputError([&] { loadRaw(d / "nan.raw", {.dims = {2, 1, 1}, .type = ScalarType::F32}); }, {"NaN"});
-    expectInputError([&] { loadRaw(d / "missing.raw", {.dims = {2, 1, 1}}); }, {"missing.raw", "no such file"});
+    expectInputError(
+        [&] {
+            loadRaw(d / "missing.raw", {.dims = {2, 1, 1}});
+        },
+        {"missing.raw", "no such file"});
     expectInputError([] { parseScalarType("complex64"); }, {"complex64"});
     expectInputError([] { loadVolume({.spec = "/nonexistent/vol.raw"}); }, {"vol.raw"});
 }
@@ -130,7 +157,8 @@ TEST(TransferFunction, TableInterpolatesControlPoints) {
         EXPECT_NEAR(tf.table()[i].g, 0.5f * x, 1e-3);
         EXPECT_NEAR(tf.table()[i].a, x, 1e-3);
     }
-    for (const auto& name : TransferFunction::presetNames()) EXPECT_NO_THROW(TransferFunction::load(name)) << name;
+    for (const auto& name : TransferFunction::presetNames())
+        EXPECT_NO_THROW(TransferFunction::load(name)) << name;
     EXPECT_GE(TransferFunction::presetNames().size(), 4u);
 }
 
@@ -143,11 +171,15 @@ TEST(TransferFunction, BadFilesAreClearErrors) {
     bad("[1,2]", {"my_tf.json", "object"});
     bad(R"({"name":"x"})", {"my_tf.json", "points"});
     bad(R"({"points":[{"value":0,"color":[0,0,0],"alpha":0}]})", {"at least 2"});
-    bad(R"({"points":[{"value":0.5,"color":[0,0,0],"alpha":0},{"value":0.2,"color":[0,0,0],"alpha":0}]})", {"sorted"});
-    bad(R"({"points":[{"value":0,"color":[0,0],"alpha":0},{"value":1,"color":[0,0,0],"alpha":0}]})", {"[r, g, b]"});
-    bad(R"({"points":[{"value":0,"color":[0,0,0],"alpha":2},{"value":1,"color":[0,0,0],"alpha":0}]})", {"alpha", "[0, 1]"});
+    bad(R"({"points":[{"value":0.5,"color":[0,0,0],"alpha":0},{"value":0.2,"color":[0,0,0],"alpha":0}]})",
+        {"sorted"});
+    bad(R"({"points":[{"value":0,"color":[0,0],"alpha":0},{"value":1,"color":[0,0,0],"alpha":0}]})",
+        {"[r, g, b]"});
+    bad(R"({"points":[{"value":0,"color":[0,0,0],"alpha":2},{"value":1,"color":[0,0,0],"alpha":0}]})",
+        {"alpha", "[0, 1]"});
     bad(R"({"points":[{"value":0,"color":[0,0,0]},{"value":1,"color":[0,0,0],"alpha":0}]})", {"points[0]"});
-    expectInputError([] { TransferFunction::load("/nonexistent/tf.json"); }, {"/nonexistent/tf.json", "presets"});
+    expectInputError([] { TransferFunction::load("/nonexistent/tf.json"); },
+                     {"/nonexistent/tf.json", "presets"});
 }
 
 } // namespace

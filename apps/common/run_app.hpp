@@ -47,22 +47,26 @@ inline std::optional<glm::dvec2> parseWindow(const std::string& text) {
     if (text.empty()) return std::nullopt;
     double level = 0, width = 0;
     char tail;
-    if (std::sscanf(text.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0) || !std::isfinite(level))
+    if (std::sscanf(text.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0) ||
+        !std::isfinite(level))
         inputError("--window '" + text + "' is not LEVEL,WIDTH with a positive width");
     return glm::dvec2(level, width);
 }
 
 // The switches beyond the paper, shared by the render tool and the preview.
 inline void addImprovementOptions(CLI::App& cli, render::Improvements& im) {
-    cli.add_flag("!--no-stereo-ert", im.stereoErt,
-                 "fused: stop a ray when its own pixel is opaque (the paper's rule) instead of when its pixel and "
-                 "the right pixels it feeds are");
+    cli.add_flag(
+        "!--no-stereo-ert", im.stereoErt,
+        "fused: stop a ray when its own pixel is opaque (the paper's rule) instead of when its pixel and "
+        "the right pixels it feeds are");
     cli.add_flag("--path-correction", im.pathCorrection,
                  "layers, fused: correct segment opacity for the right ray's path length through it");
-    cli.add_flag("--subpixel", im.subpixel,
-                 "fused: each right pixel takes samples interpolated between the two left rays around its centre");
-    cli.add_option("--fused-span", im.fusedSpan,
-                   "fused: right columns per workgroup, rays reaching them from outside cast as halo (0: whole rows)")
+    cli.add_flag(
+        "--subpixel", im.subpixel,
+        "fused: each right pixel takes samples interpolated between the two left rays around its centre");
+    cli.add_option(
+           "--fused-span", im.fusedSpan,
+           "fused: right columns per workgroup, rays reaching them from outside cast as halo (0: whole rows)")
         ->capture_default_str();
 }
 

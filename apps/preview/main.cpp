@@ -6,14 +6,19 @@
 int main(int argc, char** argv) {
     using namespace sc;
     present::PreviewOptions o;
-    CLI::App cli{"stereocast-preview: live side-by-side stereo (window = 2 x per-eye width, 2160x1200 for the Vive).\n"
-                 "Mouse: drag to orbit, wheel to zoom. Keys: Space auto-rotate, M mode (layers/fused/two-pass), S shading,\n"
-                 "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, R stereo-aware ERT,\n"
-                 "X sub-pixel re-projection, P path-length correction (fused), Esc/Q quit.\n"
-                 "The title shows per-pass GPU times, V, L, h and the device."};
+    CLI::App cli{
+        "stereocast-preview: live side-by-side stereo (window = 2 x per-eye width, 2160x1200 for the Vive).\n"
+        "Mouse: drag to orbit, wheel to zoom. Keys: Space auto-rotate, M mode (layers/fused/two-pass), S "
+        "shading,\n"
+        "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, R stereo-aware ERT,\n"
+        "X sub-pixel re-projection, P path-length correction (fused), Esc/Q quit.\n"
+        "The title shows per-pass GPU times, V, L, h and the device."};
     std::string volume = "phantom", mode = "layers", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
-    cli.add_option("--volume", volume, "Built-in volume or a file: NRRD, NIfTI, DICOM folder or file, MetaImage, VTK, SLC, raw (as stereocast-render)")->capture_default_str();
+    cli.add_option("--volume", volume,
+                   "Built-in volume or a file: NRRD, NIfTI, DICOM folder or file, MetaImage, VTK, SLC, raw "
+                   "(as stereocast-render)")
+        ->capture_default_str();
     cli.add_option("--dims", dims, "Raw volume dimensions XxYxZ");
     cli.add_option("--type", type, "Raw voxel type: u8, u16, i16, f32, i8, u32, i32, f64");
     cli.add_option("--tf", o.tf, "Transfer function preset or JSON file");
@@ -25,11 +30,14 @@ int main(int argc, char** argv) {
     app::addImprovementOptions(cli, o.improvements);
     cli.add_option("--layers", layers, "Layer count L, or auto (the estimate)")->capture_default_str();
     cli.add_option("--shading", shading, "none, phong, shadow, ao, random")->capture_default_str();
-    cli.add_option("--shading-samples", o.shading.samples, "random: extra samples per sample")->capture_default_str();
-    cli.add_option("--scale", o.scale, "Render the eyes at this fraction of the panel size and upscale (lavapipe: 0.25)")
+    cli.add_option("--shading-samples", o.shading.samples, "random: extra samples per sample")
+        ->capture_default_str();
+    cli.add_option("--scale", o.scale,
+                   "Render the eyes at this fraction of the panel size and upscale (lavapipe: 0.25)")
         ->capture_default_str();
     cli.add_option("--present", o.present, "Present mode: fifo, mailbox, immediate")->capture_default_str();
-    cli.add_option("--frames", o.frames, "Render this many frames, then exit (0: until closed)")->capture_default_str();
+    cli.add_option("--frames", o.frames, "Render this many frames, then exit (0: until closed)")
+        ->capture_default_str();
     cli.add_option("--screenshot", o.screenshot, "With --frames: save the last presented image as PNG");
     cli.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
     cli.add_option("--keys", o.keys, "Tests: press these keys, one per frame from frame 1 (e.g. =-L)");

@@ -4,13 +4,17 @@
 
 int main(int argc, char** argv) {
     using namespace sc;
-    CLI::App cli{"stereocast-profile: sweeps datasets x resolutions x layers x shading over a 360 degree turn, "
-                 "interleaving two-pass and the stereo variants (layers, fused) frame by frame; writes CSV/JSON, a Chrome "
-                 "trace and SVG plots."};
+    CLI::App cli{
+        "stereocast-profile: sweeps datasets x resolutions x layers x shading over a 360 degree turn, "
+        "interleaving two-pass and the stereo variants (layers, fused) frame by frame; writes CSV/JSON, a "
+        "Chrome "
+        "trace and SVG plots."};
     std::string config = "quick", out = "out/profile";
     std::optional<std::uint32_t> frames;
     render::ProfileOptions o;
-    cli.add_option("config", config, "Sweep: a preset (quick, paper, beyond, beyond-chest) or a JSON file (config/bench/*.json)")
+    cli.add_option(
+           "config", config,
+           "Sweep: a preset (quick, paper, beyond, beyond-chest) or a JSON file (config/bench/*.json)")
         ->capture_default_str();
     cli.add_option("--frames", frames, "Override the number of rotation steps");
     cli.add_option("--out", out, "Output folder")->capture_default_str();

@@ -12,7 +12,9 @@ inline bool envFlag(const char* name) {
 }
 
 // STEREOCAST_VALIDATION=1: enable VK_LAYER_KHRONOS_validation with synchronization validation.
-inline bool validationFromEnv() { return envFlag("STEREOCAST_VALIDATION"); }
+inline bool validationFromEnv() {
+    return envFlag("STEREOCAST_VALIDATION");
+}
 
 // STEREOCAST_DEVICE=substring: pick the physical device whose name contains it (e.g. llvmpipe).
 inline std::string deviceFromEnv() {
@@ -22,9 +24,13 @@ inline std::string deviceFromEnv() {
 
 // STEREOCAST_COUNT_OVERLAP=1: the layers pass counts layer texels written by two different rays,
 // which only happens when L is below the estimate (costs an owner buffer of W*H*L uints).
-inline bool countOverlapFromEnv() { return envFlag("STEREOCAST_COUNT_OVERLAP"); }
+inline bool countOverlapFromEnv() {
+    return envFlag("STEREOCAST_COUNT_OVERLAP");
+}
 
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
-inline bool verboseFromEnv() { return envFlag("STEREOCAST_VERBOSE"); }
+inline bool verboseFromEnv() {
+    return envFlag("STEREOCAST_VERBOSE");
+}
 
 } // namespace sc::debug

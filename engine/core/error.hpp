@@ -14,17 +14,21 @@ enum class ErrorKind {
 };
 
 class Error : public std::runtime_error {
-public:
+  public:
     Error(ErrorKind kind, const std::string& message) : std::runtime_error(message), kind_(kind) {}
     ErrorKind kind() const { return kind_; }
     // Exit code convention of every stereocast app.
     int exitCode() const { return kind_ == ErrorKind::Input || kind_ == ErrorKind::DeviceLimit ? 2 : 1; }
 
-private:
+  private:
     ErrorKind kind_;
 };
 
-[[noreturn]] inline void inputError(const std::string& what) { throw Error(ErrorKind::Input, what); }
-[[noreturn]] inline void deviceLimitError(const std::string& what) { throw Error(ErrorKind::DeviceLimit, what); }
+[[noreturn]] inline void inputError(const std::string& what) {
+    throw Error(ErrorKind::Input, what);
+}
+[[noreturn]] inline void deviceLimitError(const std::string& what) {
+    throw Error(ErrorKind::DeviceLimit, what);
+}
 
 } // namespace sc

@@ -20,11 +20,13 @@ template <class E, std::size_t N> const char* nameOf(const Named<E> (&table)[N],
 }
 
 // `aliases`: further accepted spellings are entries with a repeated value (the first names it).
-template <class E, std::size_t N> E parseNamed(const Named<E> (&table)[N], std::string_view text, const char* what) {
+template <class E, std::size_t N>
+E parseNamed(const Named<E> (&table)[N], std::string_view text, const char* what) {
     for (const auto& n : table)
         if (text == n.name) return n.value;
     std::string list;
-    for (std::size_t i = 0; i < N; ++i) list += (i ? ", " : "") + std::string(table[i].name);
+    for (std::size_t i = 0; i < N; ++i)
+        list += (i ? ", " : "") + std::string(table[i].name);
     inputError("unknown " + std::string(what) + " '" + std::string(text) + "' (" + list + ")");
 }
 

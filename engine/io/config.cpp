@@ -7,7 +7,9 @@
 
 namespace sc::config {
 
-void throwInputError(const std::string& message) { inputError(message); }
+void throwInputError(const std::string& message) {
+    inputError(message);
+}
 
 std::vector<std::string> presetNames(const std::string& folder) {
     std::vector<std::string> names;
@@ -27,7 +29,8 @@ std::string loadText(const std::string& folder, const std::string& nameOrPath, c
     if (std::filesystem::is_regular_file(nameOrPath, ec)) in.open(nameOrPath);
     if (!in.is_open() || !in) {
         std::string names;
-        for (const auto& n : presetNames(folder)) names += (names.empty() ? "" : ", ") + n;
+        for (const auto& n : presetNames(folder))
+            names += (names.empty() ? "" : ", ") + n;
         inputError(nameOrPath + ": neither a " + kind + " file nor a preset (presets: " + names + ")");
     }
     std::stringstream ss;

@@ -37,8 +37,10 @@ void writePng(const std::filesystem::path& path, const ImageRGBA& image) {
     std::vector<unsigned char> rgb(image.pixels.size() * 3);
     for (std::size_t i = 0; i < image.pixels.size(); ++i)
         for (int c = 0; c < 3; ++c)
-            rgb[3 * i + c] = static_cast<unsigned char>(std::lround(std::clamp(image.pixels[i][c], 0.0f, 1.0f) * 255.0f));
-    if (!stbi_write_png(path.c_str(), int(image.width), int(image.height), 3, rgb.data(), int(image.width) * 3))
+            rgb[3 * i + c] =
+                static_cast<unsigned char>(std::lround(std::clamp(image.pixels[i][c], 0.0f, 1.0f) * 255.0f));
+    if (!stbi_write_png(path.c_str(), int(image.width), int(image.height), 3, rgb.data(),
+                        int(image.width) * 3))
         writeFailed(path, "stb_image_write failed");
 }
 
@@ -63,7 +65,8 @@ void writeMultiPartExr(const std::filesystem::path& path, const std::vector<Imag
             std::snprintf(name, sizeof name, "layer%02zu", i);
             h.setName(name);
             h.setType(Imf::SCANLINEIMAGE);
-            for (const char* c : {"R", "G", "B", "A"}) h.channels().insert(c, Imf::Channel(Imf::HALF));
+            for (const char* c : {"R", "G", "B", "A"})
+                h.channels().insert(c, Imf::Channel(Imf::HALF));
             headers.push_back(h);
         }
         Imf::MultiPartOutputFile file(path.c_str(), headers.data(), int(headers.size()));
@@ -73,10 +76,14 @@ void writeMultiPartExr(const std::filesystem::path& path, const std::vector<Imag
             Imf::FrameBuffer fb;
             std::size_t stride = sizeof(Imf::Rgba);
             char* base = reinterpret_cast<char*>(px.data());
-            fb.insert("R", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, r), stride, stride * images[i].width));
-            fb.insert("G", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, g), stride, stride * images[i].width));
-            fb.insert("B", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, b), stride, stride * images[i].width));
-            fb.insert("A", Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, a), stride, stride * images[i].width));
+            fb.insert("R",
+                      Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, r), stride, stride * images[i].width));
+            fb.insert("G",
+                      Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, g), stride, stride * images[i].width));
+            fb.insert("B",
+                      Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, b), stride, stride * images[i].width));
+            fb.insert("A",
+                      Imf::Slice(Imf::HALF, base + offsetof(Imf::Rgba, a), stride, stride * images[i].width));
             part.setFrameBuffer(fb);
             part.writePixels(int(images[i].height));
         }
@@ -88,9 +95,11 @@ void writeMultiPartExr(const std::filesystem::path& path, const std::vector<Imag
 ImageRGBA sideBySide(const ImageRGBA& left, const ImageRGBA& right) {
     ImageRGBA out(left.width + right.width, std::max(left.height, right.height));
     for (std::uint32_t y = 0; y < left.height; ++y)
-        for (std::uint32_t x = 0; x < left.width; ++x) out.at(x, y) = left.at(x, y);
+        for (std::uint32_t x = 0; x < left.width; ++x)
+            out.at(x, y) = left.at(x, y);
     for (std::uint32_t y = 0; y < right.height; ++y)
-        for (std::uint32_t x = 0; x < right.width; ++x) out.at(left.width + x, y) = right.at(x, y);
+        for (std::uint32_t x = 0; x < right.width; ++x)
+            out.at(left.width + x, y) = right.at(x, y);
     return out;
 }
 
@@ -100,7 +109,8 @@ ImageRGBA readPng(const std::filesystem::path& path) {
     if (!data) inputError(path.string() + ": cannot read PNG (" + stbi_failure_reason() + ")");
     ImageRGBA img{std::uint32_t(w), std::uint32_t(h)};
     for (std::size_t i = 0; i < img.pixels.size(); ++i)
-        img.pixels[i] = glm::vec4(data[3 * i] / 255.0f, data[3 * i + 1] / 255.0f, data[3 * i + 2] / 255.0f, 1.0f);
+        img.pixels[i] =
+            glm::vec4(data[3 * i] / 255.0f, data[3 * i + 1] / 255.0f, data[3 * i + 2] / 255.0f, 1.0f);
     stbi_image_free(data);
     return img;
 }

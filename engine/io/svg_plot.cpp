@@ -18,11 +18,13 @@ double niceStep(double range, int n) {
 
 std::string esc(const std::string& s) {
     std::string o;
-    for (char c : s) o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
+    for (char c : s)
+        o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
     return o;
 }
 
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                         "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
 } // namespace
 
@@ -44,30 +46,37 @@ void writeSvgPlot(const std::filesystem::path& path, const Plot& plot) {
     std::ostringstream o;
     o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
       << "' font-family='sans-serif' font-size='12'>\n<rect width='100%' height='100%' fill='white'/>\n";
-    o << "<text x='" << W / 2 - R / 2 << "' y='22' text-anchor='middle' font-size='14'>" << esc(plot.title) << "</text>\n";
+    o << "<text x='" << W / 2 - R / 2 << "' y='22' text-anchor='middle' font-size='14'>" << esc(plot.title)
+      << "</text>\n";
     for (double x = x0; x <= x1 + xs * 1e-6; x += xs) {
-        o << "<line x1='" << px(x) << "' y1='" << T << "' x2='" << px(x) << "' y2='" << H - B << "' stroke='#ddd'/>";
+        o << "<line x1='" << px(x) << "' y1='" << T << "' x2='" << px(x) << "' y2='" << H - B
+          << "' stroke='#ddd'/>";
         o << "<text x='" << px(x) << "' y='" << H - B + 16 << "' text-anchor='middle'>" << x << "</text>\n";
     }
     for (double y = y0; y <= y1 + ys * 1e-6; y += ys) {
-        o << "<line x1='" << L << "' y1='" << py(y) << "' x2='" << W - R << "' y2='" << py(y) << "' stroke='#ddd'/>";
+        o << "<line x1='" << L << "' y1='" << py(y) << "' x2='" << W - R << "' y2='" << py(y)
+          << "' stroke='#ddd'/>";
         o << "<text x='" << L - 6 << "' y='" << py(y) + 4 << "' text-anchor='end'>" << y << "</text>\n";
     }
     o << "<rect x='" << L << "' y='" << T << "' width='" << W - L - R << "' height='" << H - T - B
       << "' fill='none' stroke='black'/>\n";
-    o << "<text x='" << (L + W - R) / 2 << "' y='" << H - 15 << "' text-anchor='middle'>" << esc(plot.xLabel) << "</text>\n";
-    o << "<text x='18' y='" << (T + H - B) / 2 << "' text-anchor='middle' transform='rotate(-90 18 " << (T + H - B) / 2
-      << ")'>" << esc(plot.yLabel) << "</text>\n";
+    o << "<text x='" << (L + W - R) / 2 << "' y='" << H - 15 << "' text-anchor='middle'>" << esc(plot.xLabel)
+      << "</text>\n";
+    o << "<text x='18' y='" << (T + H - B) / 2 << "' text-anchor='middle' transform='rotate(-90 18 "
+      << (T + H - B) / 2 << ")'>" << esc(plot.yLabel) << "</text>\n";
     for (std::size_t i = 0; i < plot.series.size(); ++i) {
         const auto& s = plot.series[i];
         const char* c = kColors[i % 8];
         o << "<polyline fill='none' stroke='" << c << "' stroke-width='2' points='";
-        for (auto [x, y] : s.points) o << px(x) << "," << py(y) << " ";
+        for (auto [x, y] : s.points)
+            o << px(x) << "," << py(y) << " ";
         o << "'/>\n";
-        for (auto [x, y] : s.points) o << "<circle cx='" << px(x) << "' cy='" << py(y) << "' r='3' fill='" << c << "'/>";
+        for (auto [x, y] : s.points)
+            o << "<circle cx='" << px(x) << "' cy='" << py(y) << "' r='3' fill='" << c << "'/>";
         double ly = T + 10 + 18 * double(i);
-        o << "\n<line x1='" << W - R + 12 << "' y1='" << ly << "' x2='" << W - R + 32 << "' y2='" << ly << "' stroke='" << c
-          << "' stroke-width='2'/><text x='" << W - R + 38 << "' y='" << ly + 4 << "'>" << esc(s.label) << "</text>\n";
+        o << "\n<line x1='" << W - R + 12 << "' y1='" << ly << "' x2='" << W - R + 32 << "' y2='" << ly
+          << "' stroke='" << c << "' stroke-width='2'/><text x='" << W - R + 38 << "' y='" << ly + 4 << "'>"
+          << esc(s.label) << "</text>\n";
     }
     o << "</svg>\n";
     std::ofstream f(path);

@@ -16,7 +16,8 @@ struct Sat {
     double& at(int x, int y) { return s[std::size_t(y) * (w + 1) + x]; }
     void build() {
         for (int y = 1; y <= h; ++y)
-            for (int x = 1; x <= w; ++x) at(x, y) += at(x - 1, y) + at(x, y - 1) - at(x - 1, y - 1);
+            for (int x = 1; x <= w; ++x)
+                at(x, y) += at(x - 1, y) + at(x, y - 1) - at(x - 1, y - 1);
     }
     double box(int x0, int y0, int x1, int y1) { // sum over [x0, x1) x [y0, y1)
         return at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
@@ -47,7 +48,8 @@ DssimResult dssim(const ImageRGBA& a, const ImageRGBA& b) {
                 syy.at(x + 1, y + 1) = q * q;
                 sxy.at(x + 1, y + 1) = p * q;
             }
-        for (Sat* s : {&sx, &sy, &sxx, &syy, &sxy}) s->build();
+        for (Sat* s : {&sx, &sy, &sxx, &syy, &sxy})
+            s->build();
         for (int y = 0; y < ny; ++y)
             for (int x = 0; x < nx; ++x) {
                 int x1 = x + kWindow, y1 = y + kWindow;
@@ -55,7 +57,8 @@ DssimResult dssim(const ImageRGBA& a, const ImageRGBA& b) {
                 double vx = std::max(0.0, sxx.box(x, y, x1, y1) / N - mx * mx);
                 double vy = std::max(0.0, syy.box(x, y, x1, y1) / N - my * my);
                 double cxy = sxy.box(x, y, x1, y1) / N - mx * my;
-                double ssim = ((2 * mx * my + C1) * (2 * cxy + C2)) / ((mx * mx + my * my + C1) * (vx + vy + C2));
+                double ssim =
+                    ((2 * mx * my + C1) * (2 * cxy + C2)) / ((mx * mx + my * my + C1) * (vx + vy + C2));
                 ssimSum += ssim;
                 windowDssim[std::size_t(y) * nx + x] += (1.0 - ssim) / 2.0 / 3.0;
             }
@@ -68,7 +71,8 @@ DssimResult dssim(const ImageRGBA& a, const ImageRGBA& b) {
     // Per pixel: mean over the windows covering it.
     Sat cover(nx, ny);
     for (int y = 0; y < ny; ++y)
-        for (int x = 0; x < nx; ++x) cover.at(x + 1, y + 1) = windowDssim[std::size_t(y) * nx + x];
+        for (int x = 0; x < nx; ++x)
+            cover.at(x + 1, y + 1) = windowDssim[std::size_t(y) * nx + x];
     cover.build();
     r.map.resize(std::size_t(W) * H);
     for (int y = 0; y < H; ++y)
@@ -85,7 +89,8 @@ ImageRGBA dssimHeatmap(const DssimResult& r, float fullScale) {
     ImageRGBA img(r.width, r.height);
     for (std::size_t i = 0; i < r.map.size(); ++i) {
         float t = std::clamp(r.map[i] / fullScale, 0.0f, 1.0f) * 3.0f;
-        img.pixels[i] = glm::vec4(std::min(t, 1.0f), std::clamp(t - 1.0f, 0.0f, 1.0f), std::clamp(t - 2.0f, 0.0f, 1.0f), 1.0f);
+        img.pixels[i] = glm::vec4(std::min(t, 1.0f), std::clamp(t - 1.0f, 0.0f, 1.0f),
+                                  std::clamp(t - 2.0f, 0.0f, 1.0f), 1.0f);
     }
     return img;
 }

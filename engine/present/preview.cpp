@@ -16,7 +16,8 @@ namespace {
 struct Glfw {
     Glfw() {
         if (!glfwInit())
-            inputError("cannot open a window: no display (set DISPLAY, or run under xvfb-run for an offscreen X server)");
+            inputError("cannot open a window: no display (set DISPLAY, or run under xvfb-run for an "
+                       "offscreen X server)");
         if (!glfwVulkanSupported()) {
             glfwTerminate();
             deviceLimitError("GLFW finds no Vulkan loader able to present to this display");
@@ -60,7 +61,8 @@ int keyForChar(char c) {
     if (c == '=' || c == '+') return GLFW_KEY_EQUAL;
     if (c == '-') return GLFW_KEY_MINUS;
     if (c == ' ') return GLFW_KEY_SPACE;
-    if (std::isalpha(static_cast<unsigned char>(c))) return GLFW_KEY_A + (std::toupper(static_cast<unsigned char>(c)) - 'A');
+    if (std::isalpha(static_cast<unsigned char>(c)))
+        return GLFW_KEY_A + (std::toupper(static_cast<unsigned char>(c)) - 'A');
     inputError(std::string("--keys: no key for '") + c + "'");
 }
 
@@ -98,7 +100,7 @@ gpu::Context makeContext(const PreviewOptions& o) {
 
 // The preview's pieces, in the order they are built and the reverse order they are destroyed.
 class Preview {
-public:
+  public:
     explicit Preview(const PreviewOptions& o);
     // Nothing may still be in flight when the semaphores, fence and images go (vkDeviceWaitIdle: a
     // destructor must not throw).
@@ -107,7 +109,7 @@ public:
     Preview& operator=(const Preview&) = delete;
     std::uint32_t run();
 
-private:
+  private:
     stereo::StereoRig makeRig() const;
     void rebuildTargets();
     bool handleKeys(); // true: the targets need a rebuild
@@ -141,7 +143,8 @@ private:
     vk::raii::CommandBuffers cmds_{nullptr};
     vk::raii::Fence fence_{nullptr};
     vk::raii::Semaphore acquired_{nullptr};
-    std::vector<vk::raii::Semaphore> rendered_; // one per swapchain image: reused only after that image returns
+    std::vector<vk::raii::Semaphore>
+        rendered_; // one per swapchain image: reused only after that image returns
     std::optional<gpu::Buffer> shot_;
     Times times_;
     bool pending_ = false;
@@ -157,8 +160,11 @@ Preview::Preview(const PreviewOptions& o)
       window_((glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API),
                glfwCreateWindow(windowW_, windowH_, "stereocast-preview", nullptr, nullptr))),
       windowGuard_{window_}, view_{.mode = o.mode, .autoRotate = o.autoRotate}, shading_(o.shading),
-      improvements_(o.improvements), pipelines_(ctx_), scene_(ctx_, loaded_.volume, loaded_.tf), pendingMode_(o.mode) {
-    if (!window_) deviceLimitError("cannot create a " + std::to_string(windowW_) + "x" + std::to_string(windowH_) + " window");
+      improvements_(o.improvements), pipelines_(ctx_), scene_(ctx_, loaded_.volume, loaded_.tf),
+      pendingMode_(o.mode) {
+    if (!window_)
+        deviceLimitError("cannot create a " + std::to_string(windowW_) + "x" + std::to_string(windowH_) +
+                         " window");
     installCallbacks(window_, input_);
     VkSurfaceKHR rawSurface = VK_NULL_HANDLE;
     SC_VK_CHECK(glfwCreateWindowSurface(*ctx_.instance(), window_, nullptr, &rawSurface));
@@ -168,8 +174,10 @@ Preview::Preview(const PreviewOptions& o)
                                                   gpu::parsePresentMode(o.present),
                                                   vk::Extent2D{std::uint32_t(fbw), std::uint32_t(fbh)});
     auto blit = vk::FormatFeatureFlagBits::eBlitDst;
-    if ((ctx_.physicalDevice().getFormatProperties(swapchain_->format()).optimalTilingFeatures & blit) != blit)
-        deviceLimitError(ctx_.deviceName() + " cannot blit into the swapchain format " + vk::to_string(swapchain_->format()));
+    if ((ctx_.physicalDevice().getFormatProperties(swapchain_->format()).optimalTilingFeatures & blit) !=
+        blit)
+        deviceLimitError(ctx_.deviceName() + " cannot blit into the swapchain format " +
+                         vk::to_string(swapchain_->format()));
     // Eye images at a fraction of the panel size; the blit scales them to the window.
     eyeW_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.width)));
     eyeH_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.height)));
@@ -179,13 +187,16 @@ Preview::Preview(const PreviewOptions& o)
         if (kShadings[i].model == o.shading.model) view_.shadingIndex = i;
     if (o.layers) view_.manualLayers = true, view_.layers = *o.layers;
     rebuildTargets();
-    pool_ = SC_VK(ctx_.device().createCommandPool(
-        {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = ctx_.queueFamily()}));
+    pool_ =
+        SC_VK(ctx_.device().createCommandPool({.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
+                                               .queueFamilyIndex = ctx_.queueFamily()}));
     cmds_ = SC_VK(vk::raii::CommandBuffers(
-        ctx_.device(), {.commandPool = *pool_, .level = vk::CommandBufferLevel::ePrimary, .commandBufferCount = 1}));
+        ctx_.device(),
+        {.commandPool = *pool_, .level = vk::CommandBufferLevel::ePrimary, .commandBufferCount = 1}));
     fence_ = SC_VK(ctx_.device().createFence({.flags = vk::FenceCreateFlagBits::eSignaled}));
     acquired_ = SC_VK(ctx_.device().createSemaphore({}));
-    for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i) rendered_.push_back(SC_VK(ctx_.device().createSemaphore({})));
+    for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i)
+        rendered_.push_back(SC_VK(ctx_.device().createSemaphore({})));
 }
 
 stereo::StereoRig Preview::makeRig() const {
@@ -216,16 +227,26 @@ bool Preview::handleKeys() {
     for (int key : input_.keys) {
         switch (key) {
         case GLFW_KEY_ESCAPE:
-        case GLFW_KEY_Q: glfwSetWindowShouldClose(window_, GLFW_TRUE); break;
-        case GLFW_KEY_SPACE: view_.autoRotate = !view_.autoRotate; break;
+        case GLFW_KEY_Q:
+            glfwSetWindowShouldClose(window_, GLFW_TRUE);
+            break;
+        case GLFW_KEY_SPACE:
+            view_.autoRotate = !view_.autoRotate;
+            break;
         case GLFW_KEY_M: // layers -> fused -> two-pass -> layers
             view_.mode = view_.mode == render::Mode::Layers  ? render::Mode::Fused
                          : view_.mode == render::Mode::Fused ? render::Mode::TwoPass
                                                              : render::Mode::Layers;
             break;
-        case GLFW_KEY_R: improvements_.stereoErt = !improvements_.stereoErt; break;
-        case GLFW_KEY_P: improvements_.pathCorrection = !improvements_.pathCorrection; break;
-        case GLFW_KEY_X: improvements_.subpixel = !improvements_.subpixel; break;
+        case GLFW_KEY_R:
+            improvements_.stereoErt = !improvements_.stereoErt;
+            break;
+        case GLFW_KEY_P:
+            improvements_.pathCorrection = !improvements_.pathCorrection;
+            break;
+        case GLFW_KEY_X:
+            improvements_.subpixel = !improvements_.subpixel;
+            break;
         case GLFW_KEY_S:
             view_.shadingIndex = (view_.shadingIndex + 1) % std::size(kShadings);
             shading_ = kShadings[view_.shadingIndex];
@@ -236,13 +257,22 @@ bool Preview::handleKeys() {
             loaded_.tf = TransferFunction::load(tfs_[view_.tfIndex]);
             scene_.setTransferFunction(loaded_.tf);
             break;
-        case GLFW_KEY_E: view_.swapEyes = !view_.swapEyes; break;
-        case GLFW_KEY_L: view_.manualLayers = !view_.manualLayers, rebuild = true; break;
+        case GLFW_KEY_E:
+            view_.swapEyes = !view_.swapEyes;
+            break;
+        case GLFW_KEY_L:
+            view_.manualLayers = !view_.manualLayers, rebuild = true;
+            break;
         case GLFW_KEY_EQUAL:
-        case GLFW_KEY_KP_ADD: view_.manualLayers = true, view_.layers = std::min(2048u, view_.layers + 1), rebuild = true; break;
+        case GLFW_KEY_KP_ADD:
+            view_.manualLayers = true, view_.layers = std::min(2048u, view_.layers + 1), rebuild = true;
+            break;
         case GLFW_KEY_MINUS:
-        case GLFW_KEY_KP_SUBTRACT: view_.manualLayers = true, view_.layers = std::max(2u, view_.layers - 1), rebuild = true; break;
-        default: break;
+        case GLFW_KEY_KP_SUBTRACT:
+            view_.manualLayers = true, view_.layers = std::max(2u, view_.layers - 1), rebuild = true;
+            break;
+        default:
+            break;
         }
     }
     input_.keys.clear();
@@ -267,20 +297,23 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
     vk::Extent2D ext = swapchain_->extent();
     using gpu::access::transferRead, gpu::access::transferWrite;
     gpu::pipelineBarrier(
-        cmd, {gpu::imageBarrier(left, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite, transferRead),
-              gpu::imageBarrier(right, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite, transferRead),
+        cmd, {gpu::imageBarrier(left, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite,
+                                transferRead),
+              gpu::imageBarrier(right, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite,
+                                transferRead),
               gpu::rawImageBarrier(target, vk::ImageLayout::eUndefined, vk::ImageLayout::eTransferDstOptimal,
-                                   {vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eNone}, transferWrite)});
+                                   {vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eNone},
+                                   transferWrite)});
     auto blit = [&](const gpu::Image& src, std::int32_t x0, std::int32_t x1) {
-        vk::ImageBlit region{
-            .srcSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
-            .srcOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{0, 0, 0},
-                                                      vk::Offset3D{std::int32_t(eyeW_), std::int32_t(eyeH_), 1}},
-            .dstSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
-            .dstOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{x0, 0, 0},
-                                                      vk::Offset3D{x1, std::int32_t(ext.height), 1}}};
-        cmd.blitImage(src.handle(), vk::ImageLayout::eTransferSrcOptimal, target, vk::ImageLayout::eTransferDstOptimal,
-                      region, vk::Filter::eLinear);
+        vk::ImageBlit region{.srcSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+                             .srcOffsets = std::array<vk::Offset3D, 2>{vk::Offset3D{0, 0, 0},
+                                                                       vk::Offset3D{std::int32_t(eyeW_),
+                                                                                    std::int32_t(eyeH_), 1}},
+                             .dstSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+                             .dstOffsets = std::array<vk::Offset3D, 2>{
+                                 vk::Offset3D{x0, 0, 0}, vk::Offset3D{x1, std::int32_t(ext.height), 1}}};
+        cmd.blitImage(src.handle(), vk::ImageLayout::eTransferSrcOptimal, target,
+                      vk::ImageLayout::eTransferDstOptimal, region, vk::Filter::eLinear);
     };
     std::int32_t half = std::int32_t(ext.width / 2);
     blit(view_.swapEyes ? right : left, 0, half);
@@ -288,8 +321,8 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
     vk::ImageLayout last = vk::ImageLayout::eTransferDstOptimal;
     gpu::Access lastAccess = transferWrite;
     if (takeShot) {
-        gpu::pipelineBarrier(cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::eTransferSrcOptimal, transferWrite,
-                                                        transferRead)});
+        gpu::pipelineBarrier(cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::eTransferSrcOptimal,
+                                                        transferWrite, transferRead)});
         vk::BufferImageCopy copy{.imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
                                  .imageExtent = {ext.width, ext.height, 1}};
         cmd.copyImageToBuffer(target, vk::ImageLayout::eTransferSrcOptimal, shot_->handle(), copy);
@@ -298,9 +331,10 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
         lastAccess = transferRead;
     }
     gpu::pipelineBarrier(
-        cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::ePresentSrcKHR, lastAccess, gpu::access::none),
-              gpu::imageBarrier(left, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite),
-              gpu::imageBarrier(right, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite)});
+        cmd,
+        {gpu::rawImageBarrier(target, last, vk::ImageLayout::ePresentSrcKHR, lastAccess, gpu::access::none),
+         gpu::imageBarrier(left, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite),
+         gpu::imageBarrier(right, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite)});
 }
 
 void Preview::saveScreenshot() {
@@ -308,13 +342,16 @@ void Preview::saveScreenshot() {
     vk::Extent2D ext = swapchain_->extent();
     ImageRGBA img(ext.width, ext.height);
     const auto* p = static_cast<const std::uint8_t*>(shot_->mapped());
-    bool bgra = swapchain_->format() == vk::Format::eB8G8R8A8Unorm || swapchain_->format() == vk::Format::eB8G8R8A8Srgb;
+    bool bgra = swapchain_->format() == vk::Format::eB8G8R8A8Unorm ||
+                swapchain_->format() == vk::Format::eB8G8R8A8Srgb;
     for (std::size_t i = 0; i < img.pixels.size(); ++i) {
         const std::uint8_t* q = p + 4 * i;
-        img.pixels[i] = bgra ? glm::vec4(q[2], q[1], q[0], 255) / 255.0f : glm::vec4(q[0], q[1], q[2], 255) / 255.0f;
+        img.pixels[i] =
+            bgra ? glm::vec4(q[2], q[1], q[0], 255) / 255.0f : glm::vec4(q[0], q[1], q[2], 255) / 255.0f;
     }
     io::writePng(o_.screenshot, img);
-    std::fprintf(stderr, "stereocast-preview: wrote %s (%ux%u)\n", o_.screenshot.c_str(), ext.width, ext.height);
+    std::fprintf(stderr, "stereocast-preview: wrote %s (%ux%u)\n", o_.screenshot.c_str(), ext.width,
+                 ext.height);
 }
 
 // One frame: input, the stereo pair, the blit, present. False when the swapchain needs recreating.
@@ -323,7 +360,8 @@ bool Preview::frame(std::uint32_t n) {
     bool rebuild = handleKeys();
     view_.angle += input_.dx * 0.3 + (view_.autoRotate ? 1.0 : 0.0);
     view_.pitch = std::clamp(view_.pitch + input_.dy * 0.3, -89.0, 89.0);
-    if (input_.wheel != 0) view_.distanceScale = std::clamp(view_.distanceScale * std::pow(0.9, input_.wheel), 0.3, 5.0);
+    if (input_.wheel != 0)
+        view_.distanceScale = std::clamp(view_.distanceScale * std::pow(0.9, input_.wheel), 0.3, 5.0);
     bool zoomed = input_.wheel != 0;
     input_.dx = input_.dy = input_.wheel = 0;
 
@@ -335,8 +373,10 @@ bool Preview::frame(std::uint32_t n) {
     if (zoomed) rig_.emplace(makeRig());
     auto index = swapchain_->acquire(*acquired_);
     if (!index) return false;
-    render::FrameOptions fo{.angleDeg = view_.angle, .pitchDeg = view_.pitch,
-                            .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume), .shading = shading_};
+    render::FrameOptions fo{.angleDeg = view_.angle,
+                            .pitchDeg = view_.pitch,
+                            .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume),
+                            .shading = shading_};
     render::FrameSetup setup = render::makeFrame(*rig_, loaded_.volume, fo);
     // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
     render::Mode mode = view_.mode;
@@ -347,8 +387,8 @@ bool Preview::frame(std::uint32_t n) {
     bool takeShot = !o_.screenshot.empty() && o_.frames != 0 && n + 1 == o_.frames;
     vk::Extent2D ext = swapchain_->extent();
     if (takeShot && (!shot_ || shot_->size() < vk::DeviceSize(ext.width) * ext.height * 4))
-        shot_.emplace(ctx_, vk::DeviceSize(ext.width) * ext.height * 4, vk::BufferUsageFlagBits::eTransferDst, true,
-                      "screenshot");
+        shot_.emplace(ctx_, vk::DeviceSize(ext.width) * ext.height * 4, vk::BufferUsageFlagBits::eTransferDst,
+                      true, "screenshot");
     vk::CommandBuffer cmd = *cmds_[0];
     cmd.reset();
     cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
@@ -357,11 +397,15 @@ bool Preview::frame(std::uint32_t n) {
     cmd.end();
     ctx_.device().resetFences(*fence_);
     vk::SemaphoreSubmitInfo wait{.semaphore = *acquired_, .stageMask = vk::PipelineStageFlagBits2::eTransfer};
-    vk::SemaphoreSubmitInfo signal{.semaphore = *rendered_[*index], .stageMask = vk::PipelineStageFlagBits2::eAllCommands};
+    vk::SemaphoreSubmitInfo signal{.semaphore = *rendered_[*index],
+                                   .stageMask = vk::PipelineStageFlagBits2::eAllCommands};
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1, .pWaitSemaphoreInfos = &wait,
-                                               .commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo,
-                                               .signalSemaphoreInfoCount = 1, .pSignalSemaphoreInfos = &signal},
+    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1,
+                                               .pWaitSemaphoreInfos = &wait,
+                                               .commandBufferInfoCount = 1,
+                                               .pCommandBufferInfos = &cmdInfo,
+                                               .signalSemaphoreInfoCount = 1,
+                                               .pSignalSemaphoreInfos = &signal},
                                *fence_));
     pending_ = true;
     pendingMode_ = mode;
@@ -381,22 +425,25 @@ void Preview::updateTitle() {
     std::string device = ctx_.deviceName();
     char title[512];
     if (view_.mode == render::Mode::Layers)
-        std::snprintf(title, sizeof title,
-                      "stereocast-preview | layers | cast %.1f ms, composite %.1f ms, stereo %.1f ms | left %.1f ms, "
-                      "right %.1f ms | V %.2f | L %u%s h %.3f m | %s | %s | %.1f fps",
-                      t.cast, t.composite, t.stereo, t.left, t.right, v, rig_->layers(),
-                      view_.manualLayers ? " (manual)" : "", rig_->nearPlane(), shading, device.c_str(), t.fps);
+        std::snprintf(
+            title, sizeof title,
+            "stereocast-preview | layers | cast %.1f ms, composite %.1f ms, stereo %.1f ms | left %.1f ms, "
+            "right %.1f ms | V %.2f | L %u%s h %.3f m | %s | %s | %.1f fps",
+            t.cast, t.composite, t.stereo, t.left, t.right, v, rig_->layers(),
+            view_.manualLayers ? " (manual)" : "", rig_->nearPlane(), shading, device.c_str(), t.fps);
     else if (view_.mode == render::Mode::Fused)
-        std::snprintf(title, sizeof title,
-                      "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f | "
-                      "h %.3f m | %u B shared | %s | %s | %.1f fps",
-                      improvements_.stereoErt ? " +stereo-ERT" : "", improvements_.subpixel ? " +sub-pixel" : "",
-                      improvements_.pathCorrection ? " +path" : "", t.stereo, t.left, t.right, v, rig_->nearPlane(),
-                      renderer_->fusedSharedBytes(), shading, device.c_str(), t.fps);
+        std::snprintf(
+            title, sizeof title,
+            "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f | "
+            "h %.3f m | %u B shared | %s | %s | %.1f fps",
+            improvements_.stereoErt ? " +stereo-ERT" : "", improvements_.subpixel ? " +sub-pixel" : "",
+            improvements_.pathCorrection ? " +path" : "", t.stereo, t.left, t.right, v, rig_->nearPlane(),
+            renderer_->fusedSharedBytes(), shading, device.c_str(), t.fps);
     else
-        std::snprintf(title, sizeof title,
-                      "stereocast-preview | two-pass | left %.1f ms, right %.1f ms | h %.3f m | %s | %s | %.1f fps",
-                      t.left, t.right, rig_->nearPlane(), shading, device.c_str(), t.fps);
+        std::snprintf(
+            title, sizeof title,
+            "stereocast-preview | two-pass | left %.1f ms, right %.1f ms | h %.3f m | %s | %s | %.1f fps",
+            t.left, t.right, rig_->nearPlane(), shading, device.c_str(), t.fps);
     glfwSetWindowTitle(window_, title);
 }
 
@@ -427,8 +474,8 @@ std::uint32_t Preview::run() {
     }
     ctx_.device().waitIdle();
     if (o_.frames >= 10) std::fprintf(stderr, "\n");
-    std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", times_.fps, eyeW_, eyeH_,
-                 render::modeName(view_.mode));
+    std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", times_.fps,
+                 eyeW_, eyeH_, render::modeName(view_.mode));
     std::fprintf(stderr, "stereocast-preview: volume uploaded %u time(s), stereo targets built %u time(s)\n",
                  scene_.volumeUploads(), targetBuilds_);
     return ctx_.validationMessages();
@@ -438,7 +485,8 @@ std::uint32_t Preview::run() {
 
 std::uint32_t runPreview(const PreviewOptions& o) {
     if (!(o.scale > 0.0 && o.scale <= 4.0)) inputError("--scale must lie in (0, 4]");
-    for (char c : o.keys) keyForChar(c); // refuse unknown keys before opening anything
+    for (char c : o.keys)
+        keyForChar(c); // refuse unknown keys before opening anything
     Preview preview(o);
     return preview.run();
 }

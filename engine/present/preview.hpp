@@ -16,12 +16,12 @@ struct PreviewOptions {
     render::Improvements improvements;   // fused mode's switches (keys R, P, X toggle them)
     std::optional<std::uint32_t> layers; // nullopt: the estimate
     render::ShadingOptions shading;
-    double scale = 1.0;                  // eye images at scale x the profile's size, upscaled by the blit
+    double scale = 1.0; // eye images at scale x the profile's size, upscaled by the blit
     std::string present = "fifo";
-    std::uint32_t frames = 0;            // 0: until the window closes
-    std::filesystem::path screenshot;    // with frames: the last presented image as PNG
-    bool resizeTest = false;             // resize the window during the run (tests)
-    std::string keys;                    // tests: press these keys, one per frame from frame 1 ('=' '-' letters)
+    std::uint32_t frames = 0;         // 0: until the window closes
+    std::filesystem::path screenshot; // with frames: the last presented image as PNG
+    bool resizeTest = false;          // resize the window during the run (tests)
+    std::string keys;                 // tests: press these keys, one per frame from frame 1 ('=' '-' letters)
     bool autoRotate = true;
     std::string device;
     bool validation = false;

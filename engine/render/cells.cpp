@@ -14,7 +14,8 @@ CellRanges buildCellRanges(const Volume& v) {
     for (std::uint32_t cz = 0; cz < c.dims.z; ++cz)
         for (std::uint32_t cy = 0; cy < c.dims.y; ++cy)
             for (std::uint32_t cx = 0; cx < c.dims.x; ++cx) {
-                glm::ivec3 cell(cx, cy, cz), first = cell * int(SC_CELL_SIZE) - 1, last = first + int(SC_CELL_SIZE) + 1;
+                glm::ivec3 cell(cx, cy, cz), first = cell * int(SC_CELL_SIZE) - 1,
+                                             last = first + int(SC_CELL_SIZE) + 1;
                 first = glm::max(first, glm::ivec3(0));
                 last = glm::min(last, glm::ivec3(v.dims) - 1);
                 float lo = 1.0f, hi = 0.0f;
@@ -37,7 +38,8 @@ std::vector<std::uint8_t> classifyCells(const CellRanges& cells, const TransferF
     const int n = int(table.size());
     // visible[i]: entries i-1..i+1 have opacity; a lookup at x blends entries floor(x n - 0.5) and +1.
     std::vector<int> prefix(std::size_t(n) + 1, 0);
-    for (int i = 0; i < n; ++i) prefix[std::size_t(i) + 1] = prefix[std::size_t(i)] + (table[std::size_t(i)].a > 0.0f ? 1 : 0);
+    for (int i = 0; i < n; ++i)
+        prefix[std::size_t(i) + 1] = prefix[std::size_t(i)] + (table[std::size_t(i)].a > 0.0f ? 1 : 0);
     std::vector<std::uint8_t> out(cells.lo.size(), 0);
     for (std::size_t c = 0; c < cells.lo.size(); ++c) {
         float x0 = map.x * cells.lo[c] + map.y, x1 = map.x * cells.hi[c] + map.y;

@@ -19,6 +19,7 @@ CellRanges buildCellRanges(const Volume& volume);
 // 1 where a sample in the cell can have non-zero opacity under `tf` seen through `classifyMap`
 // (TF coordinate = map.x * texel + map.y), 0 where every sample is transparent. Conservative: one
 // TF entry of margin on each side covers the linear lookup and rounding.
-std::vector<std::uint8_t> classifyCells(const CellRanges& cells, const TransferFunction& tf, glm::vec2 classifyMap);
+std::vector<std::uint8_t> classifyCells(const CellRanges& cells, const TransferFunction& tf,
+                                        glm::vec2 classifyMap);
 
 } // namespace sc::render

@@ -21,7 +21,9 @@ Tap tap(float u, std::uint32_t n) {
 
 float sampleVolume(const Volume& v, glm::vec3 p) {
     Tap tx = tap(p.x, v.dims.x), ty = tap(p.y, v.dims.y), tz = tap(p.z, v.dims.z);
-    auto at = [&](int x, int y, int z) { return v.texel(std::uint32_t(x), std::uint32_t(y), std::uint32_t(z)); };
+    auto at = [&](int x, int y, int z) {
+        return v.texel(std::uint32_t(x), std::uint32_t(y), std::uint32_t(z));
+    };
     auto lerp = [](float a, float b, float w) { return a + (b - a) * w; };
     float c00 = lerp(at(tx.i0, ty.i0, tz.i0), at(tx.i1, ty.i0, tz.i0), tx.w);
     float c10 = lerp(at(tx.i0, ty.i1, tz.i0), at(tx.i1, ty.i1, tz.i0), tx.w);
@@ -73,7 +75,8 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Classifier& cl, glm::ve
     }
     case SHADING_AO: {
         float occlusion = 0.0f;
-        for (int m = 0; m < SHADING_AO_SAMPLES; ++m) occlusion += probeOpacity(sh, cl, p + glm::vec3(sh.offsets[m]));
+        for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
+            occlusion += probeOpacity(sh, cl, p + glm::vec3(sh.offsets[m]));
         return rgb * (1.0f - occlusion / float(SHADING_AO_SAMPLES));
     }
     case SHADING_RANDOM: {
@@ -86,7 +89,8 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Classifier& cl, glm::ve
         }
         return rgb * light / float(sh.model.y);
     }
-    default: return rgb;
+    default:
+        return rgb;
     }
 }
 
@@ -112,8 +116,9 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
     tEnter = std::max(tEnter, f.march.x);
     // The depth grid of the ray's 8x8 tile: step over the tile's longest direction (its corners).
     int i0 = i & ~7, j0 = j & ~7;
-    float longest = std::max(std::max(glm::length(direction(i0, j0)), glm::length(direction(i0 + 7, j0))),
-                             std::max(glm::length(direction(i0, j0 + 7)), glm::length(direction(i0 + 7, j0 + 7))));
+    float longest =
+        std::max(std::max(glm::length(direction(i0, j0)), glm::length(direction(i0 + 7, j0))),
+                 std::max(glm::length(direction(i0, j0 + 7)), glm::length(direction(i0 + 7, j0 + 7))));
     float dt = f.march.y / longest;
     float exponent = f.march.w * glm::length(d) / longest;
     glm::vec4 acc(0.0f);
@@ -145,9 +150,11 @@ ImageRGBA castEyeCpu(const FrameSetup& f, int eye, const Volume& volume, const T
     for (unsigned t = 0; t < threads; ++t)
         pool.emplace_back([&, t] {
             for (std::uint32_t y = t; y < img.height; y += threads)
-                for (std::uint32_t x = 0; x < img.width; ++x) img.at(x, y) = castPixel(f, eye, int(x), int(y), cl);
+                for (std::uint32_t x = 0; x < img.width; ++x)
+                    img.at(x, y) = castPixel(f, eye, int(x), int(y), cl);
         });
-    for (auto& th : pool) th.join();
+    for (auto& th : pool)
+        th.join();
     return img;
 }
 

@@ -12,7 +12,8 @@ double volumeScale(const Volume& volume, double radius) {
 
 FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& o) {
     if (!(o.stepFactor > 0.0 && o.stepFactor <= 64.0)) inputError("step factor must lie in (0, 64]");
-    if (!(o.terminationOpacity > 0.0 && o.terminationOpacity <= 1.0)) inputError("termination opacity must lie in (0, 1]");
+    if (!(o.terminationOpacity > 0.0 && o.terminationOpacity <= 1.0))
+        inputError("termination opacity must lie in (0, 1]");
     FrameSetup f;
     glm::dvec3 extent = glm::dvec3(volume.extent());
     double scale = volumeScale(volume, rig.radius());
@@ -44,11 +45,13 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.classifyMap = glm::vec4(1.0f, 0.0f, 0.0f, 0.0f);
     if (o.window) {
         double level = (*o.window)[0], width = (*o.window)[1];
-        if (!(width > 0) || !std::isfinite(level)) inputError("window width must be positive and the level finite");
+        if (!(width > 0) || !std::isfinite(level))
+            inputError("window width must be positive and the level finite");
         double range = volume.valueMax - volume.valueMin, lo = level - 0.5 * width;
         u.classifyMap = glm::vec4(float(range / width), float((volume.valueMin - lo) / width), 0.0f, 0.0f);
     }
-    u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity), float(o.stepFactor));
+    u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity),
+                        float(o.stepFactor));
 
     // Depth range of this pose: the rotated box's corners (always inside the bounding sphere).
     double zMin = 1e30, zMax = -1e30;

@@ -10,12 +10,12 @@
 namespace sc::render {
 
 struct FrameOptions {
-    double angleDeg = 0.0;              // rotation of the volume about the y axis
-    double pitchDeg = 0.0;              // then about the x axis (the preview's vertical drag)
-    glm::vec3 background{0.0f};         // composited behind the volume
-    double stepFactor = 1.0;            // step = stepFactor * (half the smallest voxel extent)
-    double terminationOpacity = 0.99;   // early ray termination threshold
-    std::optional<glm::dvec2> window;   // level, width in data units; nothing: the whole value range
+    double angleDeg = 0.0;            // rotation of the volume about the y axis
+    double pitchDeg = 0.0;            // then about the x axis (the preview's vertical drag)
+    glm::vec3 background{0.0f};       // composited behind the volume
+    double stepFactor = 1.0;          // step = stepFactor * (half the smallest voxel extent)
+    double terminationOpacity = 0.99; // early ray termination threshold
+    std::optional<glm::dvec2> window; // level, width in data units; nothing: the whole value range
     // Leap over macro cells the transfer function makes transparent. Off by default: the figures in
     // docs/results.md were measured without it, and the layers pass gains less from it than the
     // plain cast (docs/notes.md §10).
@@ -26,7 +26,7 @@ struct FrameOptions {
 struct FrameSetup {
     shader::FrameUniforms uniforms{};
     shader::ShadingUniforms shading{};
-    CastVariant variant; // which pipeline variant casts this frame (shading model, skipping)
+    CastVariant variant;               // which pipeline variant casts this frame (shading model, skipping)
     stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
     glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)
     double stepMetres = 0.0;

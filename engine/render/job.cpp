@@ -21,7 +21,8 @@ double median(std::vector<double> v) {
 FrameTimes medianTimes(const std::vector<FrameTimes>& runs) {
     auto pick = [&](double FrameTimes::*m) {
         std::vector<double> v;
-        for (const auto& r : runs) v.push_back(r.*m);
+        for (const auto& r : runs)
+            v.push_back(r.*m);
         return median(v);
     };
     FrameTimes t;
@@ -96,7 +97,8 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
         first.reference = std::move(reference);
     }
     if (o.frames > 1 && !o.quiet) {
-        std::fprintf(stderr, "\rstereocast: frame %u/%u  angle %6.1f  dssim %.4f", f + 1, o.frames, fo.angleDeg, rec.dssim);
+        std::fprintf(stderr, "\rstereocast: frame %u/%u  angle %6.1f  dssim %.4f", f + 1, o.frames,
+                     fo.angleDeg, rec.dssim);
         if (f + 1 == o.frames) std::fprintf(stderr, "\n");
     }
     return rec;
@@ -131,14 +133,21 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
         double st = stereo ? r.stereo.stereoMs : r.twoPass.leftMs + r.twoPass.rightMs;
         double v = speedup(st, r.twoPass.leftMs, r.twoPass.rightMs);
         t.tLeft += r.twoPass.leftMs / n, t.tRight += r.twoPass.rightMs / n, t.tStereo += st / n;
-        t.tClear += r.stereo.clearMs / n, t.tCast += r.stereo.castMs / n, t.tComposite += r.stereo.compositeMs / n;
+        t.tClear += r.stereo.clearMs / n, t.tCast += r.stereo.castMs / n,
+            t.tComposite += r.stereo.compositeMs / n;
         t.dssimMean += r.dssim / n;
         t.dssimMax = std::max(t.dssimMax, r.dssim);
         t.overlaps = std::max(t.overlaps, r.overlappingWrites);
         vs.push_back(v);
-        t.perFrame.push_back({{"angle_deg", r.angleDeg}, {"t_left_ms", r.twoPass.leftMs}, {"t_right_ms", r.twoPass.rightMs},
-                              {"t_stereo_ms", st}, {"t_clear_ms", r.stereo.clearMs}, {"t_cast_layers_ms", r.stereo.castMs},
-                              {"t_composite_ms", r.stereo.compositeMs}, {"speedup_v", v}, {"dssim", r.dssim},
+        t.perFrame.push_back({{"angle_deg", r.angleDeg},
+                              {"t_left_ms", r.twoPass.leftMs},
+                              {"t_right_ms", r.twoPass.rightMs},
+                              {"t_stereo_ms", st},
+                              {"t_clear_ms", r.stereo.clearMs},
+                              {"t_cast_layers_ms", r.stereo.castMs},
+                              {"t_composite_ms", r.stereo.compositeMs},
+                              {"speedup_v", v},
+                              {"dssim", r.dssim},
                               {"overlapping_writes", r.overlappingWrites}});
     }
     t.vFrameMean = std::accumulate(vs.begin(), vs.end(), 0.0) / n;
@@ -151,34 +160,39 @@ nlohmann::json rigJson(const Job& job, const Renderer& renderer) {
     auto bound = rig.boundingWindow();
     bool layers = job.o.mode == Mode::Layers;
     glm::dvec3 centre(0.0, 0.0, rig.distance());
-    return {{"hmd", rig.profile().name},
-            {"refresh_hz", rig.profile().refreshHz},
-            {"width", rig.width()},
-            {"height", rig.height()},
-            {"layers", layers ? rig.layers() : 0},
-            {"layers_estimate", rig.estimatedLayers()},
-            // The paper's focal length h: the image plane both eyes share, which is also the near plane.
-            {"focal_length_m", rig.nearPlane()},
-            {"eye_distance_m", rig.eyeDistance()},
-            {"pixel_range", rig.pixelRange()},
-            {"pixels_per_tangent", rig.pixelsPerTangent()},
-            {"principal_shift", rig.principalShift()},
-            {"window", {{"lo", bound.lo}, {"hi", bound.hi}, {"cast_begin", bound.castBegin}, {"cast_end", bound.castEnd}}},
-            {"tangents", {{"left", tangentsJson(rig.tangents(0))}, {"right", tangentsJson(rig.tangents(1))}}},
-            {"volume_center_m", {centre.x, centre.y, centre.z}},
-            {"volume_radius_m", rig.radius()},
-            {"layer_memory_bytes", renderer.layerMemoryBytes()},
-            {"span_memory_bytes", renderer.spanMemoryBytes()},
-            {"extra_memory_bytes", renderer.extraMemoryBytes()},
-            {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0}};
+    return {
+        {"hmd", rig.profile().name},
+        {"refresh_hz", rig.profile().refreshHz},
+        {"width", rig.width()},
+        {"height", rig.height()},
+        {"layers", layers ? rig.layers() : 0},
+        {"layers_estimate", rig.estimatedLayers()},
+        // The paper's focal length h: the image plane both eyes share, which is also the near plane.
+        {"focal_length_m", rig.nearPlane()},
+        {"eye_distance_m", rig.eyeDistance()},
+        {"pixel_range", rig.pixelRange()},
+        {"pixels_per_tangent", rig.pixelsPerTangent()},
+        {"principal_shift", rig.principalShift()},
+        {"window",
+         {{"lo", bound.lo}, {"hi", bound.hi}, {"cast_begin", bound.castBegin}, {"cast_end", bound.castEnd}}},
+        {"tangents", {{"left", tangentsJson(rig.tangents(0))}, {"right", tangentsJson(rig.tangents(1))}}},
+        {"volume_center_m", {centre.x, centre.y, centre.z}},
+        {"volume_radius_m", rig.radius()},
+        {"layer_memory_bytes", renderer.layerMemoryBytes()},
+        {"span_memory_bytes", renderer.spanMemoryBytes()},
+        {"extra_memory_bytes", renderer.extraMemoryBytes()},
+        {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0}};
 }
 
 nlohmann::json sceneJson(const Job& job) {
     const Volume& v = job.scene.volume;
     const auto& w = job.frame.window;
-    return {{"volume", {{"name", v.name}, {"dims", {v.dims.x, v.dims.y, v.dims.z}},
-                        {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}}, {"type", scalarTypeName(v.sourceType)},
-                        {"value_range", {v.valueMin, v.valueMax}}}},
+    return {{"volume",
+             {{"name", v.name},
+              {"dims", {v.dims.x, v.dims.y, v.dims.z}},
+              {"spacing", {v.spacing.x, v.spacing.y, v.spacing.z}},
+              {"type", scalarTypeName(v.sourceType)},
+              {"value_range", {v.valueMin, v.valueMax}}}},
             {"transfer_function", job.scene.tf.name()},
             {"shading", shadingModelName(job.o.frame.shading.model)},
             {"shading_samples", extraSamples(job.o.frame.shading)},
@@ -187,7 +201,8 @@ nlohmann::json sceneJson(const Job& job) {
             {"oriented", v.oriented}};
 }
 
-nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Renderer& renderer, const Totals& t) {
+nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Renderer& renderer,
+                           const Totals& t) {
     const JobOptions& o = job.o;
     const char* threads = std::getenv("LP_NUM_THREADS");
     nlohmann::json s = {
@@ -227,31 +242,35 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
     const JobOptions& o = job.o;
     double v = speedup(t.tStereo, t.tLeft, t.tRight);
     log << std::fixed << std::setprecision(2);
-    log << "stereocast: " << modeName(o.mode) << ", " << job.rig.width() << "x" << job.rig.height() << " per eye, "
-        << job.scene.volume.name << ", " << o.frames << " frame(s)\n";
+    log << "stereocast: " << modeName(o.mode) << ", " << job.rig.width() << "x" << job.rig.height()
+        << " per eye, " << job.scene.volume.name << ", " << o.frames << " frame(s)\n";
     log << "  two-pass   left " << t.tLeft << " ms   right " << t.tRight << " ms\n";
     if (o.mode == Mode::Fused) {
         log << "  fused      " << t.tStereo << " ms (one dispatch, " << renderer.fusedSharedBytes()
             << " B shared memory per workgroup, no layer array)\n";
-        log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max " << t.dssimMax << "\n";
+        log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max "
+            << t.dssimMax << "\n";
     }
     if (o.mode == Mode::Layers) {
         log << "  layers     clear " << t.tClear << " ms   cast+reproject " << t.tCast << " ms   composite "
             << t.tComposite << " ms   stereo " << t.tStereo << " ms\n";
-        log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max " << t.dssimMax
-            << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
+        log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max "
+            << t.dssimMax << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
             << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
     }
-    if (o.writeImages) log << "  wrote " << o.out.string() << "/{left,right,sbs}.png, EXRs and summary.json\n";
+    if (o.writeImages)
+        log << "  wrote " << o.out.string() << "/{left,right,sbs}.png, EXRs and summary.json\n";
 }
 
 Job prepareJob(const JobOptions& o, std::ostream& log) {
     if (o.frames < 1 || o.frames > 100000) inputError("--frames must lie in 1..100000");
     if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
-    LoadedScene scene = loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
+    LoadedScene scene =
+        loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
     FrameOptions frame = o.frame;
     frame.window = scene.window;
-    Job job{o, std::move(scene), frame, stereo::StereoRig(stereo::loadHmdProfile(o.hmd), o.rig), o.mode != Mode::TwoPass};
+    Job job{o, std::move(scene), frame, stereo::StereoRig(stereo::loadHmdProfile(o.hmd), o.rig),
+            o.mode != Mode::TwoPass};
     if (o.explain) log << job.rig.explain();
     if (!job.rig.layersFromEstimate() && job.rig.layers() < job.rig.estimatedLayers())
         log << "stereocast: warning: " << job.rig.layers() << " layers are below the estimate of "
@@ -278,7 +297,8 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     }
     JobResult result;
     FirstFrame first;
-    for (std::uint32_t f = 0; f < o.frames; ++f) result.frames.push_back(renderFrame(job, renderer, f, first));
+    for (std::uint32_t f = 0; f < o.frames; ++f)
+        result.frames.push_back(renderFrame(job, renderer, f, first));
     if (o.writeImages) writeImages(o, first, job.stereo);
     Totals t = totals(result.frames, job.stereo);
     result.summary = summaryJson(job, ctx, renderer, t);

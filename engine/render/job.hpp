@@ -13,22 +13,23 @@ namespace sc::render {
 
 struct JobOptions {
     VolumeSource volume;
-    std::string tf;                  // preset or file; empty: the volume's default
-    std::optional<glm::dvec2> window; // level, width in data units; else the TF's, the file's, or the whole range
-    std::uint32_t maxDim = 0;        // downsample so no side exceeds this (0: never)
+    std::string tf; // preset or file; empty: the volume's default
+    std::optional<glm::dvec2>
+        window;               // level, width in data units; else the TF's, the file's, or the whole range
+    std::uint32_t maxDim = 0; // downsample so no side exceeds this (0: never)
     std::string hmd = "vive";
     stereo::RigOptions rig;
     Mode mode = Mode::Layers;
     LayerInit layerInit = LayerInit::Spans;
     Improvements improvements;
     FrameOptions frame;
-    std::uint32_t frames = 1;        // frames of a 360 degree turn about y, starting at frame.angleDeg
-    std::uint32_t repeat = 1;        // timed repetitions per frame and mode (medians reported)
-    bool reference = false;          // write right_reference.* (two-pass right eye)
-    bool sequence = false;           // write every frame's side-by-side image
-    bool dumpLayers = false;         // write layers.exr (multi-part, one part per layer)
-    bool countOverlap = false;       // debug counter of overlapping layer writes
-    bool explain = false;            // print the rig's parameters and why
+    std::uint32_t frames = 1;  // frames of a 360 degree turn about y, starting at frame.angleDeg
+    std::uint32_t repeat = 1;  // timed repetitions per frame and mode (medians reported)
+    bool reference = false;    // write right_reference.* (two-pass right eye)
+    bool sequence = false;     // write every frame's side-by-side image
+    bool dumpLayers = false;   // write layers.exr (multi-part, one part per layer)
+    bool countOverlap = false; // debug counter of overlapping layer writes
+    bool explain = false;      // print the rig's parameters and why
     bool writeImages = true;
     std::filesystem::path out = "out";
     std::string device;
@@ -51,7 +52,9 @@ struct JobResult {
 };
 
 // V of the paper's eq. 10.
-inline double speedup(double tStereo, double tLeft, double tRight) { return 1.0 - (tStereo - tLeft) / tRight; }
+inline double speedup(double tStereo, double tLeft, double tRight) {
+    return 1.0 - (tStereo - tLeft) / tRight;
+}
 
 JobResult runRenderJob(const JobOptions& options, std::ostream& log);
 

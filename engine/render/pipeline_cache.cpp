@@ -7,18 +7,21 @@ namespace sc::render {
 namespace {
 
 constexpr SlotBinding kRaycast[] = {
-    {RAYCAST_BINDING_FRAME, Slot::Frame}, {RAYCAST_BINDING_VOLUME, Slot::Volume},   {RAYCAST_BINDING_TF, Slot::Tf},
-    {RAYCAST_BINDING_IMAGE, Slot::Eye},   {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
+    {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
+    {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
 };
 constexpr SlotBinding kRaycastLayers[] = {
-    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},   {RAYCAST_BINDING_TF, Slot::Tf},
-    {RAYCAST_BINDING_IMAGE, Slot::Eye},       {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
-    {RAYCAST_BINDING_LAYERS, Slot::Layers},   {RAYCAST_BINDING_OVERLAP, Slot::Overlap}, {RAYCAST_BINDING_SPANS, Slot::Spans},
-    {RAYCAST_BINDING_ROWS, Slot::Rows},
+    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
+    {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
+    {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_LAYERS, Slot::Layers},   {RAYCAST_BINDING_OVERLAP, Slot::Overlap},
+    {RAYCAST_BINDING_SPANS, Slot::Spans},     {RAYCAST_BINDING_ROWS, Slot::Rows},
 };
 constexpr SlotBinding kFused[] = {
-    {FUSED_BINDING_FRAME, Slot::Frame}, {FUSED_BINDING_VOLUME, Slot::Volume},   {FUSED_BINDING_TF, Slot::Tf},
-    {FUSED_BINDING_LEFT, Slot::Eye},    {FUSED_BINDING_SHADING, Slot::Shading}, {FUSED_BINDING_CELLS, Slot::Cells},
+    {FUSED_BINDING_FRAME, Slot::Frame},     {FUSED_BINDING_VOLUME, Slot::Volume},
+    {FUSED_BINDING_TF, Slot::Tf},           {FUSED_BINDING_LEFT, Slot::Eye},
+    {FUSED_BINDING_SHADING, Slot::Shading}, {FUSED_BINDING_CELLS, Slot::Cells},
     {FUSED_BINDING_RIGHT, Slot::Right},
 };
 constexpr SlotBinding kComposite[] = {
@@ -30,21 +33,29 @@ constexpr SlotBinding kComposite[] = {
 std::uint32_t pushBytes(Program p) {
     switch (p) {
     case Program::Raycast:
-    case Program::RaycastLayers: return sizeof(shader::RaycastPush);
+    case Program::RaycastLayers:
+        return sizeof(shader::RaycastPush);
     case Program::Fused:
-    case Program::FusedSubpixel: return sizeof(shader::FusedPush);
-    case Program::Composite: return sizeof(shader::CompositePush);
+    case Program::FusedSubpixel:
+        return sizeof(shader::FusedPush);
+    case Program::Composite:
+        return sizeof(shader::CompositePush);
     }
     return 0;
 }
 
 const char* programName(Program p) {
     switch (p) {
-    case Program::Raycast: return "raycast";
-    case Program::RaycastLayers: return "raycast-layers";
-    case Program::Fused: return "fused";
-    case Program::FusedSubpixel: return "fused-subpixel";
-    case Program::Composite: return "composite";
+    case Program::Raycast:
+        return "raycast";
+    case Program::RaycastLayers:
+        return "raycast-layers";
+    case Program::Fused:
+        return "fused";
+    case Program::FusedSubpixel:
+        return "fused-subpixel";
+    case Program::Composite:
+        return "composite";
     }
     return "?";
 }
@@ -54,27 +65,35 @@ const char* programName(Program p) {
 vk::DescriptorType descriptorType(Slot slot) {
     switch (slot) {
     case Slot::Frame:
-    case Slot::Shading: return vk::DescriptorType::eUniformBuffer;
+    case Slot::Shading:
+        return vk::DescriptorType::eUniformBuffer;
     case Slot::Volume:
     case Slot::Tf:
-    case Slot::Cells: return vk::DescriptorType::eCombinedImageSampler;
+    case Slot::Cells:
+        return vk::DescriptorType::eCombinedImageSampler;
     case Slot::Eye:
     case Slot::Right:
-    case Slot::Layers: return vk::DescriptorType::eStorageImage;
+    case Slot::Layers:
+        return vk::DescriptorType::eStorageImage;
     case Slot::Overlap:
     case Slot::Spans:
-    case Slot::Rows: return vk::DescriptorType::eStorageBuffer;
+    case Slot::Rows:
+        return vk::DescriptorType::eStorageBuffer;
     }
     return vk::DescriptorType::eSampler;
 }
 
 std::span<const SlotBinding> programBindings(Program p) {
     switch (p) {
-    case Program::Raycast: return kRaycast;
-    case Program::RaycastLayers: return kRaycastLayers;
+    case Program::Raycast:
+        return kRaycast;
+    case Program::RaycastLayers:
+        return kRaycastLayers;
     case Program::Fused:
-    case Program::FusedSubpixel: return kFused;
-    case Program::Composite: return kComposite;
+    case Program::FusedSubpixel:
+        return kFused;
+    case Program::Composite:
+        return kComposite;
     }
     return {};
 }
@@ -94,8 +113,10 @@ const gpu::PipelineLayout& PipelineCache::layout(Program program) {
     auto& slot = layouts_[std::size_t(program)];
     if (!slot) {
         std::vector<gpu::Binding> bindings;
-        for (const auto& b : programBindings(program)) bindings.push_back({b.binding, descriptorType(b.slot)});
-        slot = std::make_unique<gpu::PipelineLayout>(ctx_, programName(program), bindings, pushBytes(program));
+        for (const auto& b : programBindings(program))
+            bindings.push_back({b.binding, descriptorType(b.slot)});
+        slot =
+            std::make_unique<gpu::PipelineLayout>(ctx_, programName(program), bindings, pushBytes(program));
     }
     return *slot;
 }
@@ -105,16 +126,21 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
     if (it != pipelines_.end()) return *it->second;
     const shader::EmbeddedShader* shader = shader::findShader(key.variant);
     if (!shader)
-        throw Error(ErrorKind::Internal, std::string("no embedded SPIR-V for ") + programName(key.variant.program) +
-                                             " shading " + std::to_string(key.variant.shading) +
-                                             (key.variant.skip ? " with skipping" : ""));
+        throw Error(ErrorKind::Internal,
+                    std::string("no embedded SPIR-V for ") + programName(key.variant.program) + " shading " +
+                        std::to_string(key.variant.shading) + (key.variant.skip ? " with skipping" : ""));
     std::vector<std::int32_t> spec;
     switch (key.variant.program) {
     case Program::Raycast:
-    case Program::RaycastLayers: spec = {key.directions, key.steps}; break;
+    case Program::RaycastLayers:
+        spec = {key.directions, key.steps};
+        break;
     case Program::Fused:
-    case Program::FusedSubpixel: spec = {key.directions, key.steps, key.ring, key.halfSlots}; break;
-    case Program::Composite: break;
+    case Program::FusedSubpixel:
+        spec = {key.directions, key.steps, key.ring, key.halfSlots};
+        break;
+    case Program::Composite:
+        break;
     }
     auto pipeline = std::make_unique<gpu::ComputePipeline>(ctx_, std::string(shader->name), shader->code,
                                                            layout(key.variant.program), spec);

@@ -19,17 +19,17 @@ using shader::Program;
 
 // The resource a binding of a program's set refers to; its descriptor type follows from it.
 enum class Slot {
-    Frame,    // uniform FrameUniforms
-    Shading,  // uniform ShadingUniforms
-    Volume,   // sampler3D, linear
-    Tf,       // sampler1D, linear
-    Cells,    // usampler3D, nearest
-    Eye,      // storage image: the eye the program casts (left, or the two-pass right eye)
-    Right,    // storage image: the right eye a stereo program writes
-    Layers,   // storage image array: re-projection layers
-    Overlap,  // storage buffer: overlapping-write counter
-    Spans,    // storage buffer: span records
-    Rows,     // storage buffer: row records
+    Frame,   // uniform FrameUniforms
+    Shading, // uniform ShadingUniforms
+    Volume,  // sampler3D, linear
+    Tf,      // sampler1D, linear
+    Cells,   // usampler3D, nearest
+    Eye,     // storage image: the eye the program casts (left, or the two-pass right eye)
+    Right,   // storage image: the right eye a stereo program writes
+    Layers,  // storage image array: re-projection layers
+    Overlap, // storage buffer: overlapping-write counter
+    Spans,   // storage buffer: span records
+    Rows,    // storage buffer: row records
 };
 vk::DescriptorType descriptorType(Slot slot);
 
@@ -52,7 +52,7 @@ struct PipelineKey {
 PipelineKey castKey(Program program, const CastVariant& variant, int ring = 0, bool halfSlots = false);
 
 class PipelineCache {
-public:
+  public:
     explicit PipelineCache(const gpu::Context& ctx);
     PipelineCache(const PipelineCache&) = delete;
     PipelineCache& operator=(const PipelineCache&) = delete;
@@ -62,7 +62,7 @@ public:
     // Pipelines created so far (each key once).
     std::size_t pipelinesCreated() const { return pipelines_.size(); }
 
-private:
+  private:
     const gpu::Context& ctx_;
     std::array<std::unique_ptr<gpu::PipelineLayout>, shader::kProgramCount> layouts_;
     std::map<PipelineKey, std::unique_ptr<gpu::ComputePipeline>> pipelines_;

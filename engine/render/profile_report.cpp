@@ -10,7 +10,9 @@
 namespace sc::render {
 namespace {
 
-nlohmann::json statJson(const Stat& x) { return {{"median", x.median}, {"min", x.min}, {"max", x.max}}; }
+nlohmann::json statJson(const Stat& x) {
+    return {{"median", x.median}, {"min", x.min}, {"max", x.max}};
+}
 
 nlohmann::json frameJson(const FrameSample& f) {
     return {{"frame", f.frame},
@@ -27,61 +29,97 @@ nlohmann::json frameJson(const FrameSample& f) {
 
 nlohmann::json runJson(const ProfileRun& r, std::uint32_t frames) {
     nlohmann::json perFrame = nlohmann::json::array();
-    for (const auto& f : r.frames) perFrame.push_back(frameJson(f));
+    for (const auto& f : r.frames)
+        perFrame.push_back(frameJson(f));
     const Improvements& im = r.variant.improvements;
-    return {{"dataset", r.dataset}, {"width", r.width}, {"height", r.width}, {"layers", r.layers},
-            {"variant", r.variant.name}, {"mode", modeName(r.variant.mode)}, {"stereo_ert", im.stereoErt},
-            {"path_correction", im.pathCorrection}, {"subpixel", im.subpixel}, {"fused_span", im.fusedSpan},
-            {"skip_empty", r.skipEmpty}, {"focal_length_m", r.nearPlane}, {"shading", shadingModelName(r.shading.model)},
-            {"shading_samples", extraSamples(r.shading)}, {"frames", frames}, {"t_left_ms", statJson(r.left)},
-            {"t_right_ms", statJson(r.right)}, {"t_stereo_ms", statJson(r.stereo)}, {"t_clear_ms", statJson(r.clear)},
-            {"t_cast_layers_ms", statJson(r.cast)}, {"t_composite_ms", statJson(r.composite)},
-            {"speedup_v", r.speedupV}, {"speedup_v_frames", statJson(r.vFrames)}, {"dssim_mean", r.dssimMean},
-            {"dssim_max", r.dssimMax}, {"layer_memory_bytes", r.layerBytes}, {"span_memory_bytes", r.spanBytes},
-            {"extra_memory_bytes", r.extraBytes}, {"shared_memory_bytes", r.sharedBytes}, {"per_frame", perFrame}};
+    return {{"dataset", r.dataset},
+            {"width", r.width},
+            {"height", r.width},
+            {"layers", r.layers},
+            {"variant", r.variant.name},
+            {"mode", modeName(r.variant.mode)},
+            {"stereo_ert", im.stereoErt},
+            {"path_correction", im.pathCorrection},
+            {"subpixel", im.subpixel},
+            {"fused_span", im.fusedSpan},
+            {"skip_empty", r.skipEmpty},
+            {"focal_length_m", r.nearPlane},
+            {"shading", shadingModelName(r.shading.model)},
+            {"shading_samples", extraSamples(r.shading)},
+            {"frames", frames},
+            {"t_left_ms", statJson(r.left)},
+            {"t_right_ms", statJson(r.right)},
+            {"t_stereo_ms", statJson(r.stereo)},
+            {"t_clear_ms", statJson(r.clear)},
+            {"t_cast_layers_ms", statJson(r.cast)},
+            {"t_composite_ms", statJson(r.composite)},
+            {"speedup_v", r.speedupV},
+            {"speedup_v_frames", statJson(r.vFrames)},
+            {"dssim_mean", r.dssimMean},
+            {"dssim_max", r.dssimMax},
+            {"layer_memory_bytes", r.layerBytes},
+            {"span_memory_bytes", r.spanBytes},
+            {"extra_memory_bytes", r.extraBytes},
+            {"shared_memory_bytes", r.sharedBytes},
+            {"per_frame", perFrame}};
 }
 
 nlohmann::json configJson(const ProfileReport& p) {
     const BenchConfig& c = p.config;
-    nlohmann::json config = {{"name", c.name}, {"hmd", c.hmd}, {"frames", c.frames}, {"warmup", c.warmup},
-                             {"repeat", c.repeat}, {"layer_init", layerInitName(c.layerInit)},
-                             {"resolutions", c.resolutions}, {"layers", c.layers}, {"skip_empty", c.skipEmpty}};
-    for (const auto& d : p.datasets) config["datasets"].push_back({{"name", d.name}, {"volume", d.source.spec}, {"tf", d.tf}});
+    nlohmann::json config = {{"name", c.name},
+                             {"hmd", c.hmd},
+                             {"frames", c.frames},
+                             {"warmup", c.warmup},
+                             {"repeat", c.repeat},
+                             {"layer_init", layerInitName(c.layerInit)},
+                             {"resolutions", c.resolutions},
+                             {"layers", c.layers},
+                             {"skip_empty", c.skipEmpty}};
+    for (const auto& d : p.datasets)
+        config["datasets"].push_back({{"name", d.name}, {"volume", d.source.spec}, {"tf", d.tf}});
     for (const auto& sh : c.shading)
-        config["shading"].push_back({{"model", shadingModelName(sh.model)}, {"samples", sh.samples}, {"seed", sh.seed}});
+        config["shading"].push_back(
+            {{"model", shadingModelName(sh.model)}, {"samples", sh.samples}, {"seed", sh.seed}});
     for (const auto& v : c.variants)
-        config["variants"].push_back({{"name", v.name}, {"mode", modeName(v.mode)}, {"stereo_ert", v.improvements.stereoErt},
+        config["variants"].push_back({{"name", v.name},
+                                      {"mode", modeName(v.mode)},
+                                      {"stereo_ert", v.improvements.stereoErt},
                                       {"path_correction", v.improvements.pathCorrection},
-                                      {"subpixel", v.improvements.subpixel}, {"fused_span", v.improvements.fusedSpan}});
+                                      {"subpixel", v.improvements.subpixel},
+                                      {"fused_span", v.improvements.fusedSpan}});
     return config;
 }
 
 void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
     std::ofstream frames(out / "frames.csv");
-    frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,t_right_ms,"
+    frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,t_"
+              "right_ms,"
               "t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim\n";
     std::ofstream s(out / "summary.csv");
-    s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,t_stereo_min_ms,"
-         "t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,speedup_v_frames_median,dssim_mean,"
+    s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,t_"
+         "stereo_min_ms,"
+         "t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,speedup_v_frames_median,dssim_"
+         "mean,"
          "dssim_max,extra_memory_bytes,shared_memory_bytes\n";
     for (const auto& r : p.runs) {
         std::ostringstream key;
-        key << r.dataset << "," << r.width << "," << r.layers << "," << shadingModelName(r.shading.model) << ","
-            << extraSamples(r.shading) << "," << (r.skipEmpty ? 1 : 0) << "," << r.variant.name << ","
+        key << r.dataset << "," << r.width << "," << r.layers << "," << shadingModelName(r.shading.model)
+            << "," << extraSamples(r.shading) << "," << (r.skipEmpty ? 1 : 0) << "," << r.variant.name << ","
             << modeName(r.variant.mode);
         for (const auto& f : r.frames)
             frames << key.str() << "," << f.frame << "," << f.angleDeg << "," << f.twoPass.leftMs << ","
                    << f.twoPass.rightMs << "," << f.stereo.clearMs << "," << f.stereo.castMs << ","
                    << f.stereo.compositeMs << "," << f.stereo.stereoMs << "," << f.dssim << "\n";
-        s << key.str() << "," << r.left.median << "," << r.right.median << "," << r.stereo.median << "," << r.stereo.min
-          << "," << r.stereo.max << "," << r.clear.median << "," << r.cast.median << "," << r.composite.median << ","
-          << r.speedupV << "," << r.vFrames.median << "," << r.dssimMean << "," << r.dssimMax << "," << r.extraBytes
-          << "," << r.sharedBytes << "\n";
+        s << key.str() << "," << r.left.median << "," << r.right.median << "," << r.stereo.median << ","
+          << r.stereo.min << "," << r.stereo.max << "," << r.clear.median << "," << r.cast.median << ","
+          << r.composite.median << "," << r.speedupV << "," << r.vFrames.median << "," << r.dssimMean << ","
+          << r.dssimMax << "," << r.extraBytes << "," << r.sharedBytes << "\n";
     }
     std::ofstream o(out / "overhead.csv");
     o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
     for (const auto& r : p.overhead)
-        o << r.width << "," << r.layers << "," << r.clearMs << "," << r.compositeMs << "," << r.layerBytes << "\n";
+        o << r.width << "," << r.layers << "," << r.clearMs << "," << r.compositeMs << "," << r.layerBytes
+          << "\n";
 }
 
 void writeFigures(const ProfileReport& p, const std::filesystem::path& out) {
@@ -90,16 +128,19 @@ void writeFigures(const ProfileReport& p, const std::filesystem::path& out) {
     for (const auto& r : p.runs) {
         std::string model = shadingModelName(r.shading.model);
         std::string key = r.dataset + " " + std::to_string(r.width) + " L" + std::to_string(r.layers) + " " +
-                          r.variant.name + (r.skipEmpty ? " skip" : "") + (model == "random" ? "" : " " + model);
+                          r.variant.name + (r.skipEmpty ? " skip" : "") +
+                          (model == "random" ? "" : " " + model);
         bySeries[key].label = key;
         bySeries[key].points.push_back({double(extraSamples(r.shading)), r.speedupV});
     }
-    for (auto& [k, s] : bySeries) fig10.series.push_back(s);
+    for (auto& [k, s] : bySeries)
+        fig10.series.push_back(s);
     io::writeSvgPlot(out / "fig10_speedup_vs_samples.svg", fig10);
     if (!p.overhead.empty()) {
         io::Plot fig11{"Overhead against layers (Fig. 11)", "layers L", "GPU time (ms)", {}};
         for (std::uint32_t res : p.config.overheadResolutions) {
-            io::PlotSeries clear{"clear " + std::to_string(res) + "^2", {}}, comp{"composite " + std::to_string(res) + "^2", {}};
+            io::PlotSeries clear{"clear " + std::to_string(res) + "^2", {}},
+                comp{"composite " + std::to_string(res) + "^2", {}};
             for (const auto& r : p.overhead)
                 if (r.width == res) {
                     clear.points.push_back({double(r.layers), r.clearMs});
@@ -116,7 +157,8 @@ void writePaperFigures(const std::filesystem::path& out) {
     io::Plot table2{"Layer memory (Table 2)", "layers L", "MiB (RGBA16F)", {}};
     for (std::uint32_t w : {512u, 768u, 1080u, 1512u}) {
         io::PlotSeries s{std::to_string(w) + "^2", {}};
-        for (std::uint32_t L : {32u, 64u, 96u}) s.points.push_back({double(L), double(stereo::eq::layerBytes(w, w, L)) / 1048576.0});
+        for (std::uint32_t L : {32u, 64u, 96u})
+            s.points.push_back({double(L), double(stereo::eq::layerBytes(w, w, L)) / 1048576.0});
         table2.series.push_back(s);
     }
     io::writeSvgPlot(out / "table2_memory.svg", table2);
@@ -135,20 +177,29 @@ void writePaperFigures(const std::filesystem::path& out) {
 
 } // namespace
 
-nlohmann::json traceEvents(const std::vector<ProfileRun>& runs, std::size_t first, const std::string& dataset) {
+nlohmann::json traceEvents(const std::vector<ProfileRun>& runs, std::size_t first,
+                           const std::string& dataset) {
     nlohmann::json trace = nlohmann::json::array();
     if (first >= runs.size() || runs[first].frames.empty()) return trace;
     std::vector<std::pair<std::string, const FrameTimes*>> all{{"two-pass", &runs[first].frames[0].twoPass}};
-    for (std::size_t i = first; i < runs.size(); ++i) all.push_back({runs[i].variant.name, &runs[i].frames[0].stereo});
+    for (std::size_t i = first; i < runs.size(); ++i)
+        all.push_back({runs[i].variant.name, &runs[i].frames[0].stereo});
     double offset = 0;
     int tid = 1;
     for (const auto& [variant, ft] : all) {
         double end = 0;
         for (const auto& sec : ft->sections) {
-            trace.push_back({{"name", std::string(sec.name)}, {"ph", "X"}, {"pid", 1}, {"tid", tid},
-                             {"ts", (offset + sec.beginMs) * 1000.0}, {"dur", (sec.endMs - sec.beginMs) * 1000.0},
-                             {"args", {{"dataset", dataset}, {"width", runs[first].width},
-                                       {"layers", runs[first].layers}, {"variant", variant}}}});
+            trace.push_back({{"name", std::string(sec.name)},
+                             {"ph", "X"},
+                             {"pid", 1},
+                             {"tid", tid},
+                             {"ts", (offset + sec.beginMs) * 1000.0},
+                             {"dur", (sec.endMs - sec.beginMs) * 1000.0},
+                             {"args",
+                              {{"dataset", dataset},
+                               {"width", runs[first].width},
+                               {"layers", runs[first].layers},
+                               {"variant", variant}}}});
             end = std::max(end, sec.endMs);
         }
         offset += end + 1.0;
@@ -160,18 +211,29 @@ nlohmann::json traceEvents(const std::vector<ProfileRun>& runs, std::size_t firs
 nlohmann::json profileSummaryJson(const ProfileReport& p) {
     const char* threads = std::getenv("LP_NUM_THREADS");
     nlohmann::json runs = nlohmann::json::array(), overhead = nlohmann::json::array();
-    for (const auto& r : p.runs) runs.push_back(runJson(r, p.config.frames));
+    for (const auto& r : p.runs)
+        runs.push_back(runJson(r, p.config.frames));
     for (const auto& r : p.overhead)
-        overhead.push_back({{"width", r.width}, {"layers", r.layers}, {"t_clear_ms", r.clearMs},
-                            {"t_composite_ms", r.compositeMs}, {"layer_memory_bytes", r.layerBytes}});
-    return {{"config", p.config.name}, {"configuration", configJson(p)}, {"device", p.device}, {"driver", p.driver},
-            {"lp_num_threads", threads ? threads : ""}, {"hmd", p.config.hmd},
-            {"layer_init", layerInitName(p.config.layerInit)}, {"runs", runs}, {"overhead", overhead}};
+        overhead.push_back({{"width", r.width},
+                            {"layers", r.layers},
+                            {"t_clear_ms", r.clearMs},
+                            {"t_composite_ms", r.compositeMs},
+                            {"layer_memory_bytes", r.layerBytes}});
+    return {{"config", p.config.name},
+            {"configuration", configJson(p)},
+            {"device", p.device},
+            {"driver", p.driver},
+            {"lp_num_threads", threads ? threads : ""},
+            {"hmd", p.config.hmd},
+            {"layer_init", layerInitName(p.config.layerInit)},
+            {"runs", runs},
+            {"overhead", overhead}};
 }
 
 void writeProfileFiles(const ProfileReport& p, const std::filesystem::path& out) {
     std::ofstream(out / "summary.json") << std::setw(2) << profileSummaryJson(p) << "\n";
-    std::ofstream(out / "trace.json") << nlohmann::json{{"traceEvents", p.trace}, {"displayTimeUnit", "ms"}} << "\n";
+    std::ofstream(out / "trace.json")
+        << nlohmann::json{{"traceEvents", p.trace}, {"displayTimeUnit", "ms"}} << "\n";
     writeCsvs(p, out);
     writeFigures(p, out);
     writePaperFigures(out);
@@ -179,24 +241,27 @@ void writeProfileFiles(const ProfileReport& p, const std::filesystem::path& out)
 
 void printProfileTable(const ProfileReport& p, const std::filesystem::path& out, std::ostream& log) {
     const char* threads = std::getenv("LP_NUM_THREADS");
-    log << std::fixed << std::setprecision(2) << "\nstereocast-profile: " << p.config.name << " on " << p.device
-        << (threads ? std::string(", LP_NUM_THREADS=") + threads : "") << " (medians of " << p.config.frames
-        << " frames; [min-max] for the stereo frame)\n";
-    log << "dataset          size    L  shading      samples variant            skip  T_left   T_right  T_stereo "
+    log << std::fixed << std::setprecision(2) << "\nstereocast-profile: " << p.config.name << " on "
+        << p.device << (threads ? std::string(", LP_NUM_THREADS=") + threads : "") << " (medians of "
+        << p.config.frames << " frames; [min-max] for the stereo frame)\n";
+    log << "dataset          size    L  shading      samples variant            skip  T_left   T_right  "
+           "T_stereo "
            "[min-max]        clear   cast    comp     V   V(frames)  DSSIM    max\n";
     for (const auto& r : p.runs) {
         char line[400];
-        std::snprintf(line, sizeof line,
-                      "%-16s %4u %4u  %-12s %4u    %-18s %4s %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f "
-                      "%7.3f %7.4f%% %6.3f%%\n",
-                      r.dataset.c_str(), r.width, r.layers, shadingModelName(r.shading.model), extraSamples(r.shading),
-                      r.variant.name.c_str(), r.skipEmpty ? "yes" : "no", r.left.median, r.right.median, r.stereo.median,
-                      r.stereo.min, r.stereo.max, r.clear.median, r.cast.median, r.composite.median, r.speedupV,
-                      r.vFrames.median, 100.0 * r.dssimMean, 100.0 * r.dssimMax);
+        std::snprintf(
+            line, sizeof line,
+            "%-16s %4u %4u  %-12s %4u    %-18s %4s %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f "
+            "%7.3f %7.4f%% %6.3f%%\n",
+            r.dataset.c_str(), r.width, r.layers, shadingModelName(r.shading.model), extraSamples(r.shading),
+            r.variant.name.c_str(), r.skipEmpty ? "yes" : "no", r.left.median, r.right.median,
+            r.stereo.median, r.stereo.min, r.stereo.max, r.clear.median, r.cast.median, r.composite.median,
+            r.speedupV, r.vFrames.median, 100.0 * r.dssimMean, 100.0 * r.dssimMax);
         log << line;
     }
     log << "wrote " << out.string()
-        << "/{summary.json,summary.csv,frames.csv,overhead.csv,trace.json,fig10_*.svg,fig11_*.svg,table2_memory.svg,"
+        << "/{summary.json,summary.csv,frames.csv,overhead.csv,trace.json,fig10_*.svg,fig11_*.svg,table2_"
+           "memory.svg,"
            "fig6_*.svg}\n";
 }
 

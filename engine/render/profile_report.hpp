@@ -16,7 +16,8 @@ struct ProfileReport {
 };
 
 // Trace events of frame 0 of runs[first...] (the baseline, then each variant, one after the other).
-nlohmann::json traceEvents(const std::vector<ProfileRun>& runs, std::size_t first, const std::string& dataset);
+nlohmann::json traceEvents(const std::vector<ProfileRun>& runs, std::size_t first,
+                           const std::string& dataset);
 
 nlohmann::json profileSummaryJson(const ProfileReport& report);
 void writeProfileFiles(const ProfileReport& report, const std::filesystem::path& out);

@@ -8,7 +8,9 @@ namespace sc::render {
 namespace {
 
 std::string shadingLabel(const ShadingOptions& s) {
-    return std::string(shadingModelName(s.model)) + (s.model == ShadingModel::Random ? "-" + std::to_string(s.samples) : "");
+    std::string label = shadingModelName(s.model);
+    if (s.model == ShadingModel::Random) label.append("-").append(std::to_string(s.samples));
+    return label;
 }
 
 // What the whole sweep shares: the device, its pipelines, the profile, the progress bar and the trace.
@@ -41,7 +43,8 @@ struct Setting {
 
 // One frame: every variant `repeat` times, interleaved with the baseline, the order rotating from
 // frame to frame; each keeps its fastest run (interference only adds time).
-std::vector<FrameSample> measureFrame(Sweep& s, const Setting& st, const std::vector<const BenchVariant*>& variants,
+std::vector<FrameSample> measureFrame(Sweep& s, const Setting& st,
+                                      const std::vector<const BenchVariant*>& variants,
                                       const FrameSetup& setup, std::uint32_t f, double angle) {
     const BenchConfig& c = s.po.config;
     auto run = [&](const BenchVariant* v) {
@@ -51,7 +54,8 @@ std::vector<FrameSample> measureFrame(Sweep& s, const Setting& st, const std::ve
     if (f == 0)
         for (std::uint32_t w = 0; w < c.warmup; ++w) {
             run(nullptr);
-            for (const auto* v : variants) run(v);
+            for (const auto* v : variants)
+                run(v);
         }
     std::size_t n = variants.size() + 1;
     FrameTimes two;
@@ -72,29 +76,42 @@ std::vector<FrameSample> measureFrame(Sweep& s, const Setting& st, const std::ve
     ImageRGBA reference = st.renderer.readRight(Mode::TwoPass);
     std::vector<FrameSample> out;
     for (std::size_t vi = 0; vi < variants.size(); ++vi)
-        out.push_back({.frame = f, .angleDeg = angle, .twoPass = two, .stereo = best[vi],
+        out.push_back({.frame = f,
+                       .angleDeg = angle,
+                       .twoPass = two,
+                       .stereo = best[vi],
                        .dssim = metrics::dssim(rights[vi], reference).dssim});
     return out;
 }
 
 // All frames of one shading and skipping setting: one run per variant that can take it.
-void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool skip, std::vector<ProfileRun>& runs) {
+void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool skip,
+                    std::vector<ProfileRun>& runs) {
     const BenchConfig& c = s.po.config;
     std::vector<const BenchVariant*> variants; // sub-pixel cannot run with skipping: left out there
     for (const auto& v : c.variants)
         if (!(skip && v.mode == Mode::Fused && v.improvements.subpixel)) variants.push_back(&v);
     std::size_t first = runs.size();
     for (const auto* v : variants)
-        runs.push_back({.dataset = st.dataset.name, .width = st.rig.width(), .layers = st.rig.layers(), .variant = *v,
-                        .shading = sh, .skipEmpty = skip, .nearPlane = st.rig.nearPlane()});
+        runs.push_back({.dataset = st.dataset.name,
+                        .width = st.rig.width(),
+                        .layers = st.rig.layers(),
+                        .variant = *v,
+                        .shading = sh,
+                        .skipEmpty = skip,
+                        .nearPlane = st.rig.nearPlane()});
     for (std::uint32_t f = 0; f < c.frames; ++f) {
-        FrameOptions fo{.angleDeg = 360.0 * f / c.frames, .window = chooseWindow(std::nullopt, st.tf, st.volume),
-                        .skipEmpty = skip, .shading = sh};
+        FrameOptions fo{.angleDeg = 360.0 * f / c.frames,
+                        .window = chooseWindow(std::nullopt, st.tf, st.volume),
+                        .skipEmpty = skip,
+                        .shading = sh};
         auto samples = measureFrame(s, st, variants, makeFrame(st.rig, st.volume, fo), f, fo.angleDeg);
-        for (std::size_t vi = 0; vi < samples.size(); ++vi) runs[first + vi].frames.push_back(samples[vi]);
+        for (std::size_t vi = 0; vi < samples.size(); ++vi)
+            runs[first + vi].frames.push_back(samples[vi]);
         if (s.trace.empty()) s.trace = traceEvents(runs, first, st.dataset.name);
-        s.progress(st.dataset.name + " " + std::to_string(st.rig.width()) + " L" + std::to_string(st.rig.layers()) + " " +
-                   shadingLabel(sh) + (skip ? " skip" : "") + " frame " + std::to_string(f + 1));
+        s.progress(st.dataset.name + " " + std::to_string(st.rig.width()) + " L" +
+                   std::to_string(st.rig.layers()) + " " + shadingLabel(sh) + (skip ? " skip" : "") +
+                   " frame " + std::to_string(f + 1));
     }
     for (std::size_t i = first; i < runs.size(); ++i) {
         ProfileRun& r = runs[i];
@@ -116,7 +133,8 @@ stereo::StereoRig benchRig(const stereo::HmdProfile& profile, std::uint32_t res,
 
 void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& runs) {
     const BenchConfig& c = s.po.config;
-    bool anyFused = std::any_of(c.variants.begin(), c.variants.end(), [](const BenchVariant& v) { return v.mode == Mode::Fused; });
+    bool anyFused = std::any_of(c.variants.begin(), c.variants.end(),
+                                [](const BenchVariant& v) { return v.mode == Mode::Fused; });
     Volume volume = loadVolume(d.source);
     TransferFunction tf = TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf);
     VolumeScene scene(s.ctx, volume, tf);
@@ -131,7 +149,8 @@ void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& ru
                 renderer = std::make_unique<Renderer>(s.ctx, s.pipelines, scene, ro);
             Setting setting{d, volume, tf, rig, *renderer};
             for (const auto& sh : c.shading)
-                for (bool skip : c.skipEmpty) measureShading(s, setting, sh, skip, runs);
+                for (bool skip : c.skipEmpty)
+                    measureShading(s, setting, sh, skip, runs);
         }
 }
 
@@ -141,7 +160,8 @@ std::vector<OverheadRow> measureOverhead(Sweep& s, const BenchDataset& d) {
     std::vector<OverheadRow> rows;
     if (c.overheadLayers.empty()) return rows;
     Volume volume = loadVolume(d.source);
-    VolumeScene scene(s.ctx, volume, TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf));
+    VolumeScene scene(s.ctx, volume,
+                      TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf));
     std::unique_ptr<Renderer> renderer;
     for (std::uint32_t res : c.overheadResolutions)
         for (std::uint32_t L : c.overheadLayers) {
@@ -160,7 +180,8 @@ std::vector<OverheadRow> measureOverhead(Sweep& s, const BenchDataset& d) {
                 composite.push_back(lay.compositeMs);
                 s.progress("overhead " + std::to_string(res) + " L" + std::to_string(L));
             }
-            rows.push_back({res, L, stat(clear).median, stat(composite).median, renderer->layerMemoryBytes()});
+            rows.push_back(
+                {res, L, stat(clear).median, stat(composite).median, renderer->layerMemoryBytes()});
         }
     return rows;
 }
@@ -188,7 +209,8 @@ void ProfileRun::finish() {
         dssimMean += f.dssim / double(frames.size());
         dssimMax = std::max(dssimMax, f.dssim);
     }
-    left = stat(l), right = stat(r), stereo = stat(st), clear = stat(cl), cast = stat(ca), composite = stat(co);
+    left = stat(l), right = stat(r), stereo = stat(st), clear = stat(cl), cast = stat(ca),
+    composite = stat(co);
     vFrames = stat(v);
     speedupV = speedup(stereo.median, left.median, right.median);
 }
@@ -211,11 +233,12 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
         datasets.push_back(d);
     }
     if (datasets.empty()) inputError(c.name + ": no dataset is available");
-    sweep.total = datasets.size() * c.resolutions.size() * c.layers.size() * c.shading.size() * c.skipEmpty.size() *
-                      c.frames +
+    sweep.total = datasets.size() * c.resolutions.size() * c.layers.size() * c.shading.size() *
+                      c.skipEmpty.size() * c.frames +
                   c.overheadResolutions.size() * c.overheadLayers.size() * c.overheadFrames;
     std::vector<ProfileRun> runs;
-    for (const auto& d : datasets) measureDataset(sweep, d, runs);
+    for (const auto& d : datasets)
+        measureDataset(sweep, d, runs);
     std::vector<OverheadRow> overhead = measureOverhead(sweep, datasets.front());
     if (!po.quiet) std::fprintf(stderr, "\n");
 

@@ -26,9 +26,9 @@ struct BenchVariant {
 struct BenchConfig {
     std::string name;
     std::string hmd = "paper";
-    std::uint32_t frames = 50;     // steps of the 360 degree turn
-    std::uint32_t warmup = 1;      // untimed frames per configuration
-    std::uint32_t repeat = 2;      // interleaved runs per frame and variant; the fastest counts
+    std::uint32_t frames = 50; // steps of the 360 degree turn
+    std::uint32_t warmup = 1;  // untimed frames per configuration
+    std::uint32_t repeat = 2;  // interleaved runs per frame and variant; the fastest counts
     LayerInit layerInit = LayerInit::Spans;
     std::vector<std::uint32_t> resolutions{512};
     std::vector<std::uint32_t> layers{32}; // h from eq. 9 for each L

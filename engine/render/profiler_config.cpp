@@ -1,6 +1,6 @@
-#include "render/profiler.hpp"
 #include "core/limits.hpp"
 #include "io/config.hpp"
+#include "render/profiler.hpp"
 
 namespace sc::render {
 namespace {
@@ -9,7 +9,8 @@ std::uint32_t uintField(const nlohmann::json& j, const char* key, std::uint32_t 
                         std::uint32_t hi, const std::string& src) {
     if (!j.contains(key)) return def;
     if (!j[key].is_number_unsigned() || j[key].get<std::uint64_t>() < lo || j[key].get<std::uint64_t>() > hi)
-        inputError(src + ": \"" + key + "\" must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi));
+        inputError(src + ": \"" + key + "\" must be an integer in " + std::to_string(lo) + ".." +
+                   std::to_string(hi));
     return j[key].get<std::uint32_t>();
 }
 
@@ -29,7 +30,8 @@ std::vector<std::uint32_t> uintList(const nlohmann::json& j, const char* key, st
 
 // Relative volume paths resolve against the working directory, then the source tree.
 std::string resolveVolume(const std::string& spec) {
-    if (isBuiltinVolume(spec) || std::filesystem::path(spec).is_absolute() || std::filesystem::exists(spec)) return spec;
+    if (isBuiltinVolume(spec) || std::filesystem::path(spec).is_absolute() || std::filesystem::exists(spec))
+        return spec;
     auto p = std::filesystem::path(STEREOCAST_SOURCE_DIR) / spec;
     return std::filesystem::exists(p) ? p.string() : spec;
 }
@@ -56,10 +58,12 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
     c.resolutions = uintList(j, "resolutions", {512}, 16, 8192, src);
     c.layers = uintList(j, "layers", {32}, 2, 2048, src);
     if (j.contains("shading")) {
-        if (!j["shading"].is_array() || j["shading"].empty()) inputError(src + ": \"shading\" must be a non-empty array");
+        if (!j["shading"].is_array() || j["shading"].empty())
+            inputError(src + ": \"shading\" must be a non-empty array");
         c.shading.clear();
         for (const auto& s : j["shading"]) {
-            if (!s.is_object()) inputError(src + ": \"shading\" entries must be {\"model\": ..., \"samples\": ...}");
+            if (!s.is_object())
+                inputError(src + ": \"shading\" entries must be {\"model\": ..., \"samples\": ...}");
             ShadingOptions o;
             o.model = parseShadingModel(s.value("model", "none"));
             o.samples = uintField(s, "samples", 0, 0, 64, src);
@@ -69,14 +73,16 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
         }
     }
     if (j.contains("variants")) {
-        if (!j["variants"].is_array() || j["variants"].empty()) inputError(src + ": \"variants\" must be a non-empty array");
+        if (!j["variants"].is_array() || j["variants"].empty())
+            inputError(src + ": \"variants\" must be a non-empty array");
         c.variants.clear();
         for (const auto& v : j["variants"]) {
             if (!v.is_object() || !v.contains("mode") || !v["mode"].is_string())
                 inputError(src + ": each variant needs a \"mode\" (layers or fused)");
             BenchVariant b;
             b.mode = parseMode(v["mode"].get<std::string>());
-            if (b.mode == Mode::TwoPass) inputError(src + ": two-pass is the baseline of every variant, not a variant");
+            if (b.mode == Mode::TwoPass)
+                inputError(src + ": two-pass is the baseline of every variant, not a variant");
             b.name = v.value("name", v["mode"].get<std::string>());
             b.improvements.stereoErt = v.value("stereo_ert", true);
             b.improvements.pathCorrection = v.value("path_correction", false);
@@ -86,7 +92,8 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
         }
     }
     if (j.contains("skip_empty")) {
-        if (!j["skip_empty"].is_array() || j["skip_empty"].empty()) inputError(src + ": \"skip_empty\" must be a non-empty array");
+        if (!j["skip_empty"].is_array() || j["skip_empty"].empty())
+            inputError(src + ": \"skip_empty\" must be a non-empty array");
         c.skipEmpty.clear();
         for (const auto& v : j["skip_empty"]) {
             if (!v.is_boolean()) inputError(src + ": \"skip_empty\" entries must be true or false");
@@ -114,6 +121,5 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
     }
     return c;
 }
-
 
 } // namespace sc::render

@@ -13,12 +13,16 @@ using gpu::access::computeRead;
 using gpu::access::computeReadWrite;
 using gpu::access::computeWrite;
 
-std::uint32_t groups(int n, int size) { return std::uint32_t((n + size - 1) / size); }
+std::uint32_t groups(int n, int size) {
+    return std::uint32_t((n + size - 1) / size);
+}
 
-constexpr std::string_view kPassNames[] = {"left", "right", "stereo", "clear", "cast-layers", "composite", "fused"};
+constexpr std::string_view kPassNames[] = {"left",        "right",     "stereo", "clear",
+                                           "cast-layers", "composite", "fused"};
 static_assert(std::size(kPassNames) == std::size_t(Pass::Count));
 
-constexpr Named<Mode> kModes[] = {{Mode::TwoPass, "two-pass"}, {Mode::Layers, "layers"}, {Mode::Fused, "fused"}};
+constexpr Named<Mode> kModes[] = {
+    {Mode::TwoPass, "two-pass"}, {Mode::Layers, "layers"}, {Mode::Fused, "fused"}};
 constexpr Named<LayerInit> kLayerInits[] = {
     {LayerInit::Clear, "clear"}, {LayerInit::FullWrite, "full-write"}, {LayerInit::Spans, "spans"}};
 
@@ -31,8 +35,8 @@ ImageRGBA imageFromHalves(const std::uint16_t* h, std::uint32_t width, std::uint
     return out;
 }
 
-void bindAndPush(vk::CommandBuffer cmd, const gpu::ComputePipeline& p, vk::DescriptorSet set, const void* push,
-                 std::uint32_t bytes) {
+void bindAndPush(vk::CommandBuffer cmd, const gpu::ComputePipeline& p, vk::DescriptorSet set,
+                 const void* push, std::uint32_t bytes) {
     cmd.bindPipeline(vk::PipelineBindPoint::eCompute, p.handle());
     cmd.bindDescriptorSets(vk::PipelineBindPoint::eCompute, p.layout().handle(), 0, set, {});
     cmd.pushConstants(p.layout().handle(), vk::ShaderStageFlagBits::eCompute, 0, bytes, push);
@@ -44,47 +48,65 @@ constexpr std::uint64_t kLoopLimit = 65535, kLoopBudget = 60000;
 
 } // namespace
 
-const char* modeName(Mode m) { return nameOf(kModes, m); }
-Mode parseMode(const std::string& t) { return parseNamed(kModes, t, "mode"); }
-const char* layerInitName(LayerInit i) { return nameOf(kLayerInits, i); }
-LayerInit parseLayerInit(const std::string& t) { return parseNamed(kLayerInits, t, "layer init"); }
+const char* modeName(Mode m) {
+    return nameOf(kModes, m);
+}
+Mode parseMode(const std::string& t) {
+    return parseNamed(kModes, t, "mode");
+}
+const char* layerInitName(LayerInit i) {
+    return nameOf(kLayerInits, i);
+}
+LayerInit parseLayerInit(const std::string& t) {
+    return parseNamed(kLayerInits, t, "layer init");
+}
 
 RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bool fused, LayerInit init,
                                    bool countOverlap) {
     auto bound = rig.boundingWindow();
-    return {.width = rig.width(), .height = rig.height(), .layers = layers ? rig.layers() : 0,
-            .castColumns = std::uint32_t(bound.castEnd - bound.castBegin), .layerInit = init,
-            .countOverlap = countOverlap, .maxWindow = fused ? std::uint32_t(bound.hi - bound.lo + 1) : 0u};
+    return {.width = rig.width(),
+            .height = rig.height(),
+            .layers = layers ? rig.layers() : 0,
+            .castColumns = std::uint32_t(bound.castEnd - bound.castBegin),
+            .layerInit = init,
+            .countOverlap = countOverlap,
+            .maxWindow = fused ? std::uint32_t(bound.hi - bound.lo + 1) : 0u};
 }
 
-Renderer::Renderer(const gpu::Context& ctx, PipelineCache& pipelines, VolumeScene& scene, const RendererOptions& options)
+Renderer::Renderer(const gpu::Context& ctx, PipelineCache& pipelines, VolumeScene& scene,
+                   const RendererOptions& options)
     : ctx_(ctx), pipelines_(pipelines), scene_(scene), timer_(ctx, kPassNames, 8) {
     checkDevice();
     loopLimited_ = ctx.driverId() == vk::DriverId::eMesaLlvmpipe;
     targets_ = std::make_unique<StereoTargets>(ctx, pipelines, scene, options);
-    cmdPool_ = SC_VK(ctx.device().createCommandPool(
-        {.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer, .queueFamilyIndex = ctx.queueFamily()}));
-    cmds_ = SC_VK(vk::raii::CommandBuffers(ctx.device(), {.commandPool = *cmdPool_,
-                                                          .level = vk::CommandBufferLevel::ePrimary,
-                                                          .commandBufferCount = 1}));
+    cmdPool_ =
+        SC_VK(ctx.device().createCommandPool({.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
+                                              .queueFamilyIndex = ctx.queueFamily()}));
+    cmds_ = SC_VK(vk::raii::CommandBuffers(
+        ctx.device(),
+        {.commandPool = *cmdPool_, .level = vk::CommandBufferLevel::ePrimary, .commandBufferCount = 1}));
     ctx.name(*cmds_[0], "frame-commands");
     fence_ = SC_VK(ctx.device().createFence({}));
 }
 
 // vkDeviceWaitIdle rather than vk::raii's waitIdle(): a destructor must not throw (a lost device).
-Renderer::~Renderer() { vkDeviceWaitIdle(*ctx_.device()); }
+Renderer::~Renderer() {
+    vkDeviceWaitIdle(*ctx_.device());
+}
 
 void Renderer::checkDevice() const {
     using F = vk::FormatFeatureFlagBits;
     requireFormat(ctx_, vk::Format::eR16G16B16A16Sfloat, F::eStorageImage | F::eSampledImageFilterLinear,
                   "storage images and the transfer function");
-    auto subgroups = ctx_.physicalDevice()
-                         .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
-                         .get<vk::PhysicalDeviceSubgroupProperties>();
+    auto subgroups =
+        ctx_.physicalDevice()
+            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
+            .get<vk::PhysicalDeviceSubgroupProperties>();
     auto needOps = vk::SubgroupFeatureFlagBits::eArithmetic | vk::SubgroupFeatureFlagBits::eVote;
     if ((subgroups.supportedOperations & needOps) != needOps ||
         !(subgroups.supportedStages & vk::ShaderStageFlagBits::eCompute))
-        deviceLimitError(ctx_.deviceName() + " lacks subgroup arithmetic and vote operations in compute shaders");
+        deviceLimitError(ctx_.deviceName() +
+                         " lacks subgroup arithmetic and vote operations in compute shaders");
 }
 
 void Renderer::resize(const RendererOptions& options) {
@@ -98,11 +120,14 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
     const RendererOptions& o = targets_->options();
     if (mode == Mode::Layers && !targets_->layers)
         throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
-    if (mode == Mode::Fused && (!targets_->ring.slots || frame.window.y - frame.window.x + 1 > int(o.maxWindow)))
-        throw Error(ErrorKind::Internal, "fused mode on a renderer without it, or a window wider than maxWindow");
+    if (mode == Mode::Fused &&
+        (!targets_->ring.slots || frame.window.y - frame.window.x + 1 > int(o.maxWindow)))
+        throw Error(ErrorKind::Internal,
+                    "fused mode on a renderer without it, or a window wider than maxWindow");
     if (mode == Mode::Fused && improvements_.subpixel && setup.variant.skip)
-        inputError("sub-pixel re-projection and empty-space skipping cannot be combined: a ray's empty stretch "
-                   "may be its neighbour's visible one");
+        inputError(
+            "sub-pixel re-projection and empty-space skipping cannot be combined: a ray's empty stretch "
+            "may be its neighbour's visible one");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
         (mode == Mode::Layers && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
@@ -120,9 +145,15 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
         checkLoopBudget(setup);
     timer_.reset(cmd);
     switch (mode) {
-    case Mode::TwoPass: recordTwoPass(cmd, setup.variant); break;
-    case Mode::Layers: recordLayers(cmd, setup); break;
-    case Mode::Fused: recordFused(cmd, setup.variant); break;
+    case Mode::TwoPass:
+        recordTwoPass(cmd, setup.variant);
+        break;
+    case Mode::Layers:
+        recordLayers(cmd, setup);
+        break;
+    case Mode::Fused:
+        recordFused(cmd, setup.variant);
+        break;
     }
 }
 
@@ -130,7 +161,8 @@ FrameTimes Renderer::times(Mode mode) {
     FrameTimes out;
     out.sections = timer_.sections();
     double t[std::size_t(Pass::Count)] = {};
-    for (const auto& sec : out.sections) t[sec.id] += sec.endMs - sec.beginMs;
+    for (const auto& sec : out.sections)
+        t[sec.id] += sec.endMs - sec.beginMs;
     out.leftMs = t[std::size_t(Pass::Left)];
     out.rightMs = t[std::size_t(Pass::Right)];
     out.clearMs = t[std::size_t(Pass::Clear)];
@@ -149,7 +181,8 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     record(cmd, mode, setup);
     cmd.end();
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_));
+    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo},
+                               *fence_));
     SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
     ctx_.device().resetFences(*fence_);
     return times(mode);
@@ -157,15 +190,17 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
 
 void Renderer::recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant) {
     StereoTargets& t = *targets_;
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
-                               gpu::imageBarrier(t.reference, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+              gpu::imageBarrier(t.reference, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
     const auto& raycast = pipelines_.pipeline(castKey(Program::Raycast, variant));
     const std::pair<Pass, vk::DescriptorSet> eyes[] = {{Pass::Left, t.setLeft}, {Pass::Right, t.setRight}};
     for (int eye = 0; eye < 2; ++eye) {
         auto scope = timer_.scope(cmd, eyes[eye].first);
         shader::RaycastPush push{.eye = eye, .firstColumn = 0, .flags = 0, .pad = 0};
         bindAndPush(cmd, raycast, eyes[eye].second, &push, sizeof(push));
-        cmd.dispatch(groups(int(t.options().width), RAYCAST_WG_X), groups(int(t.options().height), RAYCAST_WG_Y), 1);
+        cmd.dispatch(groups(int(t.options().width), RAYCAST_WG_X),
+                     groups(int(t.options().height), RAYCAST_WG_Y), 1);
     }
 }
 
@@ -174,16 +209,19 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
     const RendererOptions& o = t.options();
     bool clear = o.layerInit == LayerInit::Clear;
     auto layerFirst = clear ? gpu::access::clearWrite : computeWrite;
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
-                               gpu::imageBarrier(t.right, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
-                               gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeReadWrite, layerFirst)});
-    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.spans, computeRead, computeWrite),
-                                   gpu::bufferBarrier(t.rows, computeRead, gpu::access::transferWrite)});
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+              gpu::imageBarrier(t.right, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+              gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeReadWrite, layerFirst)});
+    gpu::pipelineBarrier(cmd, {},
+                         {gpu::bufferBarrier(t.spans, computeRead, computeWrite),
+                          gpu::bufferBarrier(t.rows, computeRead, gpu::access::transferWrite)});
     cmd.fillBuffer(t.rows.handle(), 0, VK_WHOLE_SIZE, 0);
     gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.rows, gpu::access::transferWrite, computeReadWrite)});
     if (o.countOverlap) {
         cmd.fillBuffer(t.overlap.handle(), 0, VK_WHOLE_SIZE, 0);
-        gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.overlap, gpu::access::transferWrite, computeReadWrite)});
+        gpu::pipelineBarrier(cmd, {},
+                             {gpu::bufferBarrier(t.overlap, gpu::access::transferWrite, computeReadWrite)});
     }
     {
         auto stereo = timer_.scope(cmd, Pass::Stereo);
@@ -191,7 +229,8 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
             auto scope = timer_.scope(cmd, Pass::Clear);
             if (clear) {
                 vk::ClearColorValue zero(std::array<float, 4>{0.0f, 0.0f, 0.0f, 0.0f});
-                cmd.clearColorImage(t.layers->handle(), vk::ImageLayout::eGeneral, zero, gpu::wholeImage(*t.layers));
+                cmd.clearColorImage(t.layers->handle(), vk::ImageLayout::eGeneral, zero,
+                                    gpu::wholeImage(*t.layers));
                 gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral,
                                                              gpu::access::clearWrite, computeWrite)});
             }
@@ -200,9 +239,14 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
             auto scope = timer_.scope(cmd, Pass::CastLayers);
             int flags = o.countOverlap ? RAYCAST_FLAG_COUNT_OVERLAP : 0;
             switch (o.layerInit) {
-            case LayerInit::Clear: break; // non-empty segments only, into a cleared array
-            case LayerInit::FullWrite: flags |= RAYCAST_FLAG_FULL_WRITE; break;
-            case LayerInit::Spans: flags |= RAYCAST_FLAG_SPANS; break;
+            case LayerInit::Clear:
+                break; // non-empty segments only, into a cleared array
+            case LayerInit::FullWrite:
+                flags |= RAYCAST_FLAG_FULL_WRITE;
+                break;
+            case LayerInit::Spans:
+                flags |= RAYCAST_FLAG_SPANS;
+                break;
             }
             if (improvements_.pathCorrection) flags |= RAYCAST_FLAG_PATH_CORRECTION;
             // Workgroups start on a multiple of 8 so that they coincide with the 8x8 tiles whose rays
@@ -210,22 +254,25 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
             const auto& window = setup.uniforms.window;
             int first = window.z & ~7;
             shader::RaycastPush push{.eye = 0, .firstColumn = first, .flags = flags, .pad = 0};
-            bindAndPush(cmd, pipelines_.pipeline(castKey(Program::RaycastLayers, setup.variant)), t.setLayers, &push,
-                        sizeof(push));
+            bindAndPush(cmd, pipelines_.pipeline(castKey(Program::RaycastLayers, setup.variant)), t.setLayers,
+                        &push, sizeof(push));
             cmd.dispatch(groups(window.w - first, RAYCAST_WG_X), groups(int(o.height), RAYCAST_WG_Y), 1);
         }
-        gpu::pipelineBarrier(cmd, {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
-                             {gpu::bufferBarrier(t.spans, computeWrite, computeRead),
-                              gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
+        gpu::pipelineBarrier(
+            cmd, {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
+            {gpu::bufferBarrier(t.spans, computeWrite, computeRead),
+             gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
         {
             auto scope = timer_.scope(cmd, Pass::Composite);
             shader::CompositePush push{.useSpans = o.layerInit == LayerInit::Spans ? 1 : 0};
-            bindAndPush(cmd, pipelines_.pipeline({.variant = {Program::Composite}}), t.setComposite, &push, sizeof(push));
+            bindAndPush(cmd, pipelines_.pipeline({.variant = {Program::Composite}}), t.setComposite, &push,
+                        sizeof(push));
             cmd.dispatch(groups(int(o.width), COMPOSITE_WG_X), groups(int(o.height), COMPOSITE_WG_Y), 1);
         }
     }
     if (o.countOverlap)
-        gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.overlap, computeReadWrite, gpu::access::hostRead)});
+        gpu::pipelineBarrier(cmd, {},
+                             {gpu::bufferBarrier(t.overlap, computeReadWrite, gpu::access::hostRead)});
 }
 
 void Renderer::checkLoopBudget(const FrameSetup& setup) const {
@@ -235,9 +282,10 @@ void Renderer::checkLoopBudget(const FrameSetup& setup) const {
     std::uint64_t window = std::uint64_t(setup.uniforms.window.y - setup.uniforms.window.x + 1);
     std::uint64_t perRay = std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
     if (perRay > kLoopBudget)
-        deviceLimitError("a ray of up to " + std::to_string(setup.maxSamplesPerRay) + " samples needs about " +
-                         std::to_string(perRay) + " loop iterations, past llvmpipe's limit of " +
-                         std::to_string(kLoopLimit) + " per invocation (it would end the loops silently); use a " +
+        deviceLimitError("a ray of up to " + std::to_string(setup.maxSamplesPerRay) +
+                         " samples needs about " + std::to_string(perRay) +
+                         " loop iterations, past llvmpipe's limit of " + std::to_string(kLoopLimit) +
+                         " per invocation (it would end the loops silently); use a " +
                          "larger --step-factor or a GPU");
 }
 
@@ -253,16 +301,18 @@ std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
     std::int64_t chunks = std::int64_t(kLoopBudget) / perChunk;
     std::int64_t span = (chunks - 2) * stride - window;
     if (span < stride)
-        deviceLimitError("fused mode: rays of up to " + std::to_string(setup.maxSamplesPerRay) + " samples leave no span of " +
-                         "right columns within llvmpipe's limit of " + std::to_string(kLoopLimit) +
+        deviceLimitError("fused mode: rays of up to " + std::to_string(setup.maxSamplesPerRay) +
+                         " samples leave no span of " + "right columns within llvmpipe's limit of " +
+                         std::to_string(kLoopLimit) +
                          " loop iterations per invocation; use --mode layers or a larger --step-factor");
     return std::uint32_t(std::min<std::int64_t>(requested, span));
 }
 
 void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
     StereoTargets& t = *targets_;
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
-                               gpu::imageBarrier(t.fusedRight, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+              gpu::imageBarrier(t.fusedRight, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
     auto stereo = timer_.scope(cmd, Pass::Stereo);
     auto scope = timer_.scope(cmd, Pass::Fused);
     int span = int(fusedSpanUsed_);
@@ -279,9 +329,12 @@ void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
 
 gpu::Image& Renderer::rightImage(Mode mode) {
     switch (mode) {
-    case Mode::Layers: return targets_->right;
-    case Mode::Fused: return targets_->fusedRight;
-    case Mode::TwoPass: break;
+    case Mode::Layers:
+        return targets_->right;
+    case Mode::Fused:
+        return targets_->fusedRight;
+    case Mode::TwoPass:
+        break;
     }
     return targets_->reference;
 }
@@ -289,11 +342,16 @@ gpu::Image& Renderer::rightImage(Mode mode) {
 ImageRGBA Renderer::read(gpu::Image& image) {
     auto bytes = gpu::downloadImage(ctx_, image);
     const auto& d = image.desc();
-    return imageFromHalves(reinterpret_cast<const std::uint16_t*>(bytes.data()), d.extent.width, d.extent.height);
+    return imageFromHalves(reinterpret_cast<const std::uint16_t*>(bytes.data()), d.extent.width,
+                           d.extent.height);
 }
 
-ImageRGBA Renderer::readLeft() { return read(targets_->left); }
-ImageRGBA Renderer::readRight(Mode mode) { return read(rightImage(mode)); }
+ImageRGBA Renderer::readLeft() {
+    return read(targets_->left);
+}
+ImageRGBA Renderer::readRight(Mode mode) {
+    return read(rightImage(mode));
+}
 
 std::vector<ImageRGBA> Renderer::readLayers() {
     if (!targets_->layers) return {};
@@ -302,7 +360,8 @@ std::vector<ImageRGBA> Renderer::readLayers() {
     std::size_t texels = std::size_t(o.width) * o.height;
     const auto* h = reinterpret_cast<const std::uint16_t*>(bytes.data());
     std::vector<ImageRGBA> out;
-    for (std::uint32_t l = 0; l < o.layers; ++l) out.push_back(imageFromHalves(h + 4 * l * texels, o.width, o.height));
+    for (std::uint32_t l = 0; l < o.layers; ++l)
+        out.push_back(imageFromHalves(h + 4 * l * texels, o.width, o.height));
     return out;
 }
 

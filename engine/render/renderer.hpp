@@ -25,7 +25,7 @@ const char* layerInitName(LayerInit i);
 
 // Switches beyond the paper, per frame.
 struct Improvements {
-    bool stereoErt = true;       // fused: a ray stops when its pixel and the right pixels it feeds are opaque
+    bool stereoErt = true; // fused: a ray stops when its pixel and the right pixels it feeds are opaque
     // layers, fused: segment opacity corrected for the right ray's path length. Off by default: it
     // changed DSSIM by under 0.005 percentage points on every dataset (docs/notes.md §11).
     bool pathCorrection = false;
@@ -46,12 +46,13 @@ struct FrameTimes {
 };
 
 // The renderer options a rig implies: its size, layers when `layers` and a fused window when `fused`.
-RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bool fused, LayerInit init = LayerInit::Spans,
-                                   bool countOverlap = false);
+RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bool fused,
+                                   LayerInit init = LayerInit::Spans, bool countOverlap = false);
 
 class Renderer {
-public:
-    Renderer(const gpu::Context& ctx, PipelineCache& pipelines, VolumeScene& scene, const RendererOptions& options);
+  public:
+    Renderer(const gpu::Context& ctx, PipelineCache& pipelines, VolumeScene& scene,
+             const RendererOptions& options);
     ~Renderer();
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
@@ -74,7 +75,7 @@ public:
     // The right eye of the last frame rendered in `mode`: each mode keeps its own image, so a frame
     // can render several modes and read them all afterwards.
     ImageRGBA readRight(Mode mode);
-    std::vector<ImageRGBA> readLayers();                // one image per layer (layers mode)
+    std::vector<ImageRGBA> readLayers(); // one image per layer (layers mode)
     std::uint64_t layerMemoryBytes() const { return targets_->layerMemoryBytes(); }
     std::uint64_t spanMemoryBytes() const { return targets_->spans.allocationSize(); } // span records
     // Device memory a stereo mode adds to the two-pass renderer's (layers, spans, row and debug
@@ -88,7 +89,7 @@ public:
     const RendererOptions& options() const { return targets_->options(); }
     VolumeScene& scene() { return scene_; }
 
-private:
+  private:
     void checkDevice() const;
     void checkFrame(Mode mode, const FrameSetup& setup) const;
     void recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant);

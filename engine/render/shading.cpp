@@ -14,8 +14,12 @@ constexpr Named<ShadingModel> kShadingModels[] = {{ShadingModel::None, "none"},
                                                   {ShadingModel::Random, "random"}};
 } // namespace
 
-ShadingModel parseShadingModel(const std::string& t) { return parseNamed(kShadingModels, t, "shading model"); }
-const char* shadingModelName(ShadingModel m) { return nameOf(kShadingModels, m); }
+ShadingModel parseShadingModel(const std::string& t) {
+    return parseNamed(kShadingModels, t, "shading model");
+}
+const char* shadingModelName(ShadingModel m) {
+    return nameOf(kShadingModels, m);
+}
 
 namespace {
 // Random parameters: 0 samples = 1 unoccluded direction; else N = samples / 4 directions of 4 steps.
@@ -30,10 +34,14 @@ void randomLayout(const ShadingOptions& o, int& directions, int& steps) {
 
 std::uint32_t extraSamples(const ShadingOptions& o) {
     switch (o.model) {
-    case ShadingModel::None: return 0;
-    case ShadingModel::Phong: return 6;
-    case ShadingModel::Shadow: return SHADING_SHADOW_SAMPLES;
-    case ShadingModel::AmbientOcclusion: return SHADING_AO_SAMPLES;
+    case ShadingModel::None:
+        return 0;
+    case ShadingModel::Phong:
+        return 6;
+    case ShadingModel::Shadow:
+        return SHADING_SHADOW_SAMPLES;
+    case ShadingModel::AmbientOcclusion:
+        return SHADING_AO_SAMPLES;
     case ShadingModel::Random: {
         int d, s;
         randomLayout(o, d, s);
@@ -52,8 +60,8 @@ CastVariant castVariant(const ShadingOptions& o, bool skipEmpty) {
     return v;
 }
 
-shader::ShadingUniforms makeShading(const ShadingOptions& o, const glm::dmat4& textureToHead, double stepMetres,
-                                    const Volume& volume) {
+shader::ShadingUniforms makeShading(const ShadingOptions& o, const glm::dmat4& textureToHead,
+                                    double stepMetres, const Volume& volume) {
     shader::ShadingUniforms u{};
     glm::dmat3 toHead(textureToHead);
     glm::dmat3 toTexture = glm::inverse(toHead);

@@ -13,8 +13,8 @@ const char* shadingModelName(ShadingModel m);
 
 struct ShadingOptions {
     ShadingModel model = ShadingModel::None;
-    std::uint32_t samples = 0;  // random: extra samples per sample (0, 4, 8, ..., 64: N directions x 4 steps)
-    std::uint32_t seed = 1;     // random directions
+    std::uint32_t samples = 0; // random: extra samples per sample (0, 4, 8, ..., 64: N directions x 4 steps)
+    std::uint32_t seed = 1;    // random directions
 };
 
 // Extra volume samples each shaded sample takes (0, 6, 24, 14, N*steps).
@@ -32,7 +32,7 @@ struct CastVariant {
 CastVariant castVariant(const ShadingOptions& o, bool skipEmpty);
 
 // textureToHead: the frame's volume pose; stepMetres: the march step (probes step twice that).
-shader::ShadingUniforms makeShading(const ShadingOptions& o, const glm::dmat4& textureToHead, double stepMetres,
-                                    const Volume& volume);
+shader::ShadingUniforms makeShading(const ShadingOptions& o, const glm::dmat4& textureToHead,
+                                    double stepMetres, const Volume& volume);
 
 } // namespace sc::render

@@ -13,23 +13,45 @@ struct SlotResources {
     const gpu::Image* eye;
 };
 
-void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::PipelineLayout& layout, Program program,
-              const SlotResources& r) {
+void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::PipelineLayout& layout,
+              Program program, const SlotResources& r) {
     gpu::DescriptorWriter w(set, layout);
     const auto& t = r.targets;
     for (const auto& b : programBindings(program)) {
         switch (b.slot) {
-        case Slot::Frame: w.uniform(b.binding, t.frame); break;
-        case Slot::Shading: w.uniform(b.binding, t.shading); break;
-        case Slot::Volume: w.sampled(b.binding, r.scene.volumeImage(), r.scene.linear()); break;
-        case Slot::Tf: w.sampled(b.binding, r.scene.tfImage(), r.scene.linear()); break;
-        case Slot::Cells: w.sampled(b.binding, r.scene.cellsImage(), r.scene.nearest()); break;
-        case Slot::Eye: w.storageImage(b.binding, *r.eye); break;
-        case Slot::Right: w.storageImage(b.binding, program == Program::Composite ? t.right : t.fusedRight); break;
-        case Slot::Layers: w.storageImage(b.binding, *t.layers); break;
-        case Slot::Overlap: w.storageBuffer(b.binding, t.overlap); break;
-        case Slot::Spans: w.storageBuffer(b.binding, t.spans); break;
-        case Slot::Rows: w.storageBuffer(b.binding, t.rows); break;
+        case Slot::Frame:
+            w.uniform(b.binding, t.frame);
+            break;
+        case Slot::Shading:
+            w.uniform(b.binding, t.shading);
+            break;
+        case Slot::Volume:
+            w.sampled(b.binding, r.scene.volumeImage(), r.scene.linear());
+            break;
+        case Slot::Tf:
+            w.sampled(b.binding, r.scene.tfImage(), r.scene.linear());
+            break;
+        case Slot::Cells:
+            w.sampled(b.binding, r.scene.cellsImage(), r.scene.nearest());
+            break;
+        case Slot::Eye:
+            w.storageImage(b.binding, *r.eye);
+            break;
+        case Slot::Right:
+            w.storageImage(b.binding, program == Program::Composite ? t.right : t.fusedRight);
+            break;
+        case Slot::Layers:
+            w.storageImage(b.binding, *t.layers);
+            break;
+        case Slot::Overlap:
+            w.storageBuffer(b.binding, t.overlap);
+            break;
+        case Slot::Spans:
+            w.storageBuffer(b.binding, t.spans);
+            break;
+        case Slot::Rows:
+            w.storageBuffer(b.binding, t.rows);
+            break;
         }
     }
     w.commit(ctx);
@@ -39,21 +61,24 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
 
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow) {
     // fused.comp relies on its 8 invocations forming one subgroup (workgroup-uniform rounds).
-    auto subgroups = ctx.physicalDevice()
-                         .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
-                         .get<vk::PhysicalDeviceSubgroupProperties>();
+    auto subgroups =
+        ctx.physicalDevice()
+            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
+            .get<vk::PhysicalDeviceSubgroupProperties>();
     if (subgroups.subgroupSize < FUSED_WG_X)
         deviceLimitError(ctx.deviceName() + " has subgroups of " + std::to_string(subgroups.subgroupSize) +
                          " invocations; fused mode needs at least " + std::to_string(FUSED_WG_X));
     // Accumulators for the columns a chunk of 8 rays reaches plus those still pending.
     FusedRing ring{.slots = 16};
-    while (ring.slots < maxWindow + 2 * FUSED_WG_X) ring.slots *= 2;
+    while (ring.slots < maxWindow + 2 * FUSED_WG_X)
+        ring.slots *= 2;
     std::uint32_t limit = ctx.limits().maxComputeSharedMemorySize;
     ring.halfSlots = ring.slots * 16u > limit;
     if (ring.bytes() > limit)
-        deviceLimitError("fused mode needs " + std::to_string(ring.bytes()) + " bytes of shared memory for a " +
-                         std::to_string(maxWindow) + "-column re-projection window but " + ctx.deviceName() +
-                         " allows " + std::to_string(limit) + " (maxComputeSharedMemorySize); use fewer layers");
+        deviceLimitError("fused mode needs " + std::to_string(ring.bytes()) +
+                         " bytes of shared memory for a " + std::to_string(maxWindow) +
+                         "-column re-projection window but " + ctx.deviceName() + " allows " +
+                         std::to_string(limit) + " (maxComputeSharedMemorySize); use fewer layers");
     return ring;
 }
 
@@ -81,10 +106,13 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
     for (std::uint32_t i = 0; i < memory.memoryHeapCount; ++i)
         largest = std::max<std::uint64_t>(largest, memory.memoryHeaps[i].size);
     if (bytes > largest)
-        deviceLimitError("the layer array needs " + std::to_string(bytes >> 20) + " MiB but the largest memory heap of " +
-                         ctx.deviceName() + " has " + std::to_string(largest >> 20) + " MiB");
+        deviceLimitError("the layer array needs " + std::to_string(bytes >> 20) +
+                         " MiB but the largest memory heap of " + ctx.deviceName() + " has " +
+                         std::to_string(largest >> 20) + " MiB");
     layers.emplace(ctx,
-                   gpu::ImageDesc{.kind = gpu::ImageKind::e2DArray, .extent = eyeExtent, .layers = options_.layers,
+                   gpu::ImageDesc{.kind = gpu::ImageKind::e2DArray,
+                                  .extent = eyeExtent,
+                                  .layers = options_.layers,
                                   .usage = U::eStorage | U::eTransferDst | U::eTransferSrc},
                    "reprojection-layers");
 }
@@ -95,10 +123,12 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
     shading = gpu::Buffer(ctx, sizeof(shader::ShadingUniforms), B::eUniformBuffer, true, "shading-uniforms");
     if (!layers) return; // the layers mode's bookkeeping; a renderer without layers allocates none of it
     vk::DeviceSize overlapBytes =
-        options_.countOverlap ? 4 + 4 * vk::DeviceSize(options_.width) * options_.height * options_.layers : 16;
+        options_.countOverlap ? 4 + 4 * vk::DeviceSize(options_.width) * options_.height * options_.layers
+                              : 16;
     overlap = gpu::Buffer(ctx, overlapBytes, B::eStorageBuffer | B::eTransferDst, true, "overlap-counter");
     std::uint32_t columns = std::max(options_.castColumns, options_.width);
-    spans = gpu::Buffer(ctx, 4 * vk::DeviceSize(columns) * options_.height, B::eStorageBuffer, false, "span-records");
+    spans = gpu::Buffer(ctx, 4 * vk::DeviceSize(columns) * options_.height, B::eStorageBuffer, false,
+                        "span-records");
     rows = gpu::Buffer(ctx, 8 * vk::DeviceSize(options_.height), B::eStorageBuffer | B::eTransferDst, false,
                        "row-records");
 }
@@ -106,7 +136,9 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
 void StereoTargets::writeSets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene) {
     const gpu::PipelineLayout& cast = pipelines.layout(Program::Raycast);
     std::vector<const gpu::PipelineLayout*> sets{&cast, &cast};
-    if (layers) sets.insert(sets.end(), {&pipelines.layout(Program::RaycastLayers), &pipelines.layout(Program::Composite)});
+    if (layers)
+        sets.insert(sets.end(),
+                    {&pipelines.layout(Program::RaycastLayers), &pipelines.layout(Program::Composite)});
     if (ring.slots) sets.push_back(&pipelines.layout(Program::Fused));
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, sets, "stereo-targets");
     auto make = [&](Program program, const gpu::Image* eye, const char* name) {

@@ -22,7 +22,7 @@ struct RendererOptions {
     std::uint32_t layers = 0;            // 0: no layer array (two-pass only)
     std::uint32_t castColumns = 0;       // most left columns a layers frame casts (guard bands included)
     LayerInit layerInit = LayerInit::Spans;
-    bool countOverlap = false;           // debug: count layer texels written by two rays
+    bool countOverlap = false; // debug: count layer texels written by two rays
     // Fused mode: created when maxWindow > 0, the widest re-projection window (window.y - window.x + 1)
     // a frame may have; it sizes the shared-memory accumulators.
     std::uint32_t maxWindow = 0;
@@ -38,7 +38,7 @@ struct FusedRing {
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow);
 
 class StereoTargets {
-public:
+  public:
     StereoTargets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene,
                   const RendererOptions& options);
     StereoTargets(const StereoTargets&) = delete;
@@ -57,7 +57,7 @@ public:
         return spans.allocationSize() + rows.allocationSize() + overlap.allocationSize();
     }
 
-private:
+  private:
     void createImages(const gpu::Context& ctx);
     void createBuffers(const gpu::Context& ctx);
     void writeSets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene);

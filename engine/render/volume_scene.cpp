@@ -6,13 +6,14 @@ namespace sc::render {
 namespace {
 
 vk::raii::Sampler clampSampler(const gpu::Context& ctx, vk::Filter filter, const char* name) {
-    vk::raii::Sampler sampler = SC_VK(ctx.device().createSampler({.magFilter = filter,
-                                                                  .minFilter = filter,
-                                                                  .mipmapMode = vk::SamplerMipmapMode::eNearest,
-                                                                  .addressModeU = vk::SamplerAddressMode::eClampToEdge,
-                                                                  .addressModeV = vk::SamplerAddressMode::eClampToEdge,
-                                                                  .addressModeW = vk::SamplerAddressMode::eClampToEdge,
-                                                                  .maxLod = 0.0f}));
+    vk::raii::Sampler sampler =
+        SC_VK(ctx.device().createSampler({.magFilter = filter,
+                                          .minFilter = filter,
+                                          .mipmapMode = vk::SamplerMipmapMode::eNearest,
+                                          .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                          .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                          .addressModeW = vk::SamplerAddressMode::eClampToEdge,
+                                          .maxLod = 0.0f}));
     ctx.name(*sampler, name);
     return sampler;
 }
@@ -33,25 +34,34 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
     requireFormat(ctx, volumeFormat, F::eSampledImage | F::eSampledImageFilterLinear, "the volume texture");
     std::uint32_t largest = std::max({volume.dims.x, volume.dims.y, volume.dims.z});
     if (largest > ctx.limits().maxImageDimension3D)
-        deviceLimitError(volume.name + ": " + std::to_string(volume.dims.x) + "x" + std::to_string(volume.dims.y) + "x" +
-                         std::to_string(volume.dims.z) + " exceeds the 3D image limit of " + ctx.deviceName() + " (" +
+        deviceLimitError(volume.name + ": " + std::to_string(volume.dims.x) + "x" +
+                         std::to_string(volume.dims.y) + "x" + std::to_string(volume.dims.z) +
+                         " exceeds the 3D image limit of " + ctx.deviceName() + " (" +
                          std::to_string(ctx.limits().maxImageDimension3D) +
                          " per side, maxImageDimension3D); pass --max-dim N to downsample");
     linear_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
     nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
-    volume_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = volumeFormat,
-                               .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
-                               .usage = U::eSampled | U::eTransferDst},
+    volume_ = gpu::Image(ctx,
+                         {.kind = gpu::ImageKind::e3D,
+                          .format = volumeFormat,
+                          .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
+                          .usage = U::eSampled | U::eTransferDst},
                          "volume:" + volume.name);
-    gpu::uploadImage(ctx, volume_, {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
+    gpu::uploadImage(ctx, volume_,
+                     {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
     ++volumeUploads_;
-    tfImage_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e1D, .format = vk::Format::eR16G16B16A16Sfloat,
-                                .extent = {TransferFunction::kTableSize, 1, 1}, .usage = U::eSampled | U::eTransferDst},
+    tfImage_ = gpu::Image(ctx,
+                          {.kind = gpu::ImageKind::e1D,
+                           .format = vk::Format::eR16G16B16A16Sfloat,
+                           .extent = {TransferFunction::kTableSize, 1, 1},
+                           .usage = U::eSampled | U::eTransferDst},
                           "transfer-function");
     cellRanges_ = buildCellRanges(volume);
-    cells_ = gpu::Image(ctx, {.kind = gpu::ImageKind::e3D, .format = vk::Format::eR8Uint,
-                              .extent = {cellRanges_.dims.x, cellRanges_.dims.y, cellRanges_.dims.z},
-                              .usage = U::eSampled | U::eTransferDst},
+    cells_ = gpu::Image(ctx,
+                        {.kind = gpu::ImageKind::e3D,
+                         .format = vk::Format::eR8Uint,
+                         .extent = {cellRanges_.dims.x, cellRanges_.dims.y, cellRanges_.dims.z},
+                         .usage = U::eSampled | U::eTransferDst},
                         "macro-cells");
     setTransferFunction(tf);
 }

@@ -12,7 +12,7 @@
 namespace sc::render {
 
 class VolumeScene {
-public:
+  public:
     // Checks the device's formats and 3D image limit for this volume, then uploads it.
     VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
     VolumeScene(const VolumeScene&) = delete;
@@ -33,7 +33,7 @@ public:
     // Uploads of the volume texture so far: 1 for the scene's life (the preview's tests check it).
     std::uint32_t volumeUploads() const { return volumeUploads_; }
 
-private:
+  private:
     const gpu::Context& ctx_;
     std::string name_;
     vk::raii::Sampler linear_{nullptr}, nearest_{nullptr};

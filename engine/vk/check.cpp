@@ -5,8 +5,8 @@ namespace sc::gpu {
 
 const char* resultName(VkResult r) {
     switch (r) {
-#define SC_CASE(x)                                                                                          \
-    case x:                                                                                                 \
+#define SC_CASE(x)                                                                                           \
+    case x:                                                                                                  \
         return #x
         SC_CASE(VK_SUCCESS);
         SC_CASE(VK_NOT_READY);

@@ -22,11 +22,16 @@ bool hasInstanceExtension(const vk::raii::Context& ctx, const char* name) {
 
 int deviceRank(vk::PhysicalDeviceType t) {
     switch (t) {
-    case vk::PhysicalDeviceType::eDiscreteGpu: return 0;
-    case vk::PhysicalDeviceType::eIntegratedGpu: return 1;
-    case vk::PhysicalDeviceType::eVirtualGpu: return 2;
-    case vk::PhysicalDeviceType::eCpu: return 3;
-    default: return 4;
+    case vk::PhysicalDeviceType::eDiscreteGpu:
+        return 0;
+    case vk::PhysicalDeviceType::eIntegratedGpu:
+        return 1;
+    case vk::PhysicalDeviceType::eVirtualGpu:
+        return 2;
+    case vk::PhysicalDeviceType::eCpu:
+        return 3;
+    default:
+        return 4;
     }
 }
 
@@ -62,7 +67,8 @@ void Context::createInstance(const ContextOptions& options) {
                             .engineVersion = VK_MAKE_VERSION(0, 1, 0),
                             .apiVersion = VK_API_VERSION_1_3};
     vk::ValidationFeatureEnableEXT enables[] = {vk::ValidationFeatureEnableEXT::eSynchronizationValidation};
-    vk::ValidationFeaturesEXT features{.enabledValidationFeatureCount = 1, .pEnabledValidationFeatures = enables};
+    vk::ValidationFeaturesEXT features{.enabledValidationFeatureCount = 1,
+                                       .pEnabledValidationFeatures = enables};
     vk::DebugUtilsMessengerCreateInfoEXT messengerInfo{
         .messageSeverity = vk::DebugUtilsMessageSeverityFlagBitsEXT::eWarning |
                            vk::DebugUtilsMessageSeverityFlagBitsEXT::eError,
@@ -86,7 +92,8 @@ void Context::createInstance(const ContextOptions& options) {
 void Context::pickPhysicalDevice(const std::string& wanted) {
     // Device choice: the named one, else the best-ranked type (discrete first, lavapipe last).
     auto devices = SC_VK(instance_.enumeratePhysicalDevices());
-    if (devices.empty()) throw Error(ErrorKind::Vulkan, "no Vulkan device found (Debian: mesa-vulkan-drivers)");
+    if (devices.empty())
+        throw Error(ErrorKind::Vulkan, "no Vulkan device found (Debian: mesa-vulkan-drivers)");
     std::optional<std::size_t> pick;
     std::string names;
     for (std::size_t i = 0; i < devices.size(); ++i) {
@@ -95,7 +102,8 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
         names += (names.empty() ? "" : ", ") + n;
         if (!wanted.empty()) {
             if (!pick && n.find(wanted) != std::string::npos) pick = i;
-        } else if (!pick || deviceRank(p.deviceType) < deviceRank(devices[*pick].getProperties().deviceType)) {
+        } else if (!pick ||
+                   deviceRank(p.deviceType) < deviceRank(devices[*pick].getProperties().deviceType)) {
             pick = i;
         }
     }
@@ -103,7 +111,8 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
     physical_ = std::move(devices[*pick]);
     properties_ = physical_.getProperties();
     memory_ = physical_.getMemoryProperties();
-    auto props2 = physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties>();
+    auto props2 =
+        physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties>();
     const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
     driverId_ = drv.driverID;
@@ -122,8 +131,8 @@ void Context::createDevice(const ContextOptions& options) {
     if (!found) throw Error(ErrorKind::Vulkan, deviceName() + " has no compute queue");
 
     float priority = 1.0f;
-    vk::DeviceQueueCreateInfo queueInfo{.queueFamilyIndex = queueFamily_, .queueCount = 1,
-                                        .pQueuePriorities = &priority};
+    vk::DeviceQueueCreateInfo queueInfo{
+        .queueFamilyIndex = queueFamily_, .queueCount = 1, .pQueuePriorities = &priority};
     // maintenance4: glslang's SPIR-V 1.6 declares workgroup sizes with LocalSizeId.
     vk::PhysicalDeviceVulkan13Features f13{.synchronization2 = VK_TRUE, .maintenance4 = VK_TRUE};
     vk::PhysicalDeviceVulkan12Features f12{.pNext = &f13, .hostQueryReset = VK_TRUE};
@@ -134,8 +143,9 @@ void Context::createDevice(const ContextOptions& options) {
                                     .enabledExtensionCount = std::uint32_t(options.deviceExtensions.size()),
                                     .ppEnabledExtensionNames = options.deviceExtensions.data()};
     if (properties_.apiVersion < VK_API_VERSION_1_3)
-        deviceLimitError(deviceName() + " supports Vulkan " + std::to_string(VK_API_VERSION_MAJOR(properties_.apiVersion)) +
-                         "." + std::to_string(VK_API_VERSION_MINOR(properties_.apiVersion)) +
+        deviceLimitError(deviceName() + " supports Vulkan " +
+                         std::to_string(VK_API_VERSION_MAJOR(properties_.apiVersion)) + "." +
+                         std::to_string(VK_API_VERSION_MINOR(properties_.apiVersion)) +
                          "; stereocast needs Vulkan 1.3");
     device_ = SC_VK(physical_.createDevice(deviceInfo));
     queue_ = SC_VK(device_.getQueue(queueFamily_, 0));
@@ -171,7 +181,8 @@ void Context::submitAndWait(const std::function<void(vk::CommandBuffer)>& record
 
 void Context::setName(vk::ObjectType type, std::uint64_t handle, const std::string& text) const {
     if (!debugUtils_ || !*device_) return;
-    vk::DebugUtilsObjectNameInfoEXT info{.objectType = type, .objectHandle = handle, .pObjectName = text.c_str()};
+    vk::DebugUtilsObjectNameInfoEXT info{
+        .objectType = type, .objectHandle = handle, .pObjectName = text.c_str()};
     device_.setDebugUtilsObjectNameEXT(info);
 }
 
@@ -180,7 +191,8 @@ VkBool32 Context::onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT, VkDebugUtils
     auto* ctx = static_cast<Context*>(self);
     std::uint32_t n = ++ctx->validationMessages_;
     if (n <= 20 || debug::verboseFromEnv())
-        std::fprintf(stderr, "stereocast: validation: %s\n", data && data->pMessage ? data->pMessage : "(no text)");
+        std::fprintf(stderr, "stereocast: validation: %s\n",
+                     data && data->pMessage ? data->pMessage : "(no text)");
     return VK_FALSE;
 }
 

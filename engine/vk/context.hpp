@@ -10,16 +10,16 @@
 namespace sc::gpu {
 
 struct ContextOptions {
-    bool validation = false;   // VK_LAYER_KHRONOS_validation + synchronization validation
-    std::string device;        // substring of the device name to pick; empty: prefer a discrete GPU
-    bool quiet = false;        // do not print the chosen device
+    bool validation = false; // VK_LAYER_KHRONOS_validation + synchronization validation
+    std::string device;      // substring of the device name to pick; empty: prefer a discrete GPU
+    bool quiet = false;      // do not print the chosen device
     // Instance extensions a window system needs (e.g. from glfwGetRequiredInstanceExtensions).
     std::vector<const char*> instanceExtensions;
     std::vector<const char*> deviceExtensions;
 };
 
 class Context {
-public:
+  public:
     explicit Context(ContextOptions options = {});
     Context(const Context&) = delete;
     Context& operator=(const Context&) = delete;
@@ -51,7 +51,7 @@ public:
         setName(Handle::objectType, reinterpret_cast<std::uint64_t>(static_cast<C>(handle)), text);
     }
 
-private:
+  private:
     void createInstance(const ContextOptions& options);
     void pickPhysicalDevice(const std::string& wanted);
     void createDevice(const ContextOptions& options);

@@ -13,15 +13,19 @@ PipelineLayout::PipelineLayout(const Context& ctx, const std::string& name, std:
                          ctx.deviceName() + " offers " + std::to_string(ctx.limits().maxPushConstantsSize));
     std::vector<vk::DescriptorSetLayoutBinding> layoutBindings;
     for (const auto& b : bindings) {
-        if (std::count_if(bindings.begin(), bindings.end(), [&](const Binding& o) { return o.binding == b.binding; }) > 1)
-            throw Error(ErrorKind::Internal, name + ": binding " + std::to_string(b.binding) + " listed twice");
-        layoutBindings.push_back({.binding = b.binding, .descriptorType = b.type, .descriptorCount = 1,
+        if (std::count_if(bindings.begin(), bindings.end(),
+                          [&](const Binding& o) { return o.binding == b.binding; }) > 1)
+            throw Error(ErrorKind::Internal,
+                        name + ": binding " + std::to_string(b.binding) + " listed twice");
+        layoutBindings.push_back({.binding = b.binding,
+                                  .descriptorType = b.type,
+                                  .descriptorCount = 1,
                                   .stageFlags = vk::ShaderStageFlagBits::eCompute});
     }
     setLayout_ = SC_VK(ctx.device().createDescriptorSetLayout(
         {.bindingCount = std::uint32_t(layoutBindings.size()), .pBindings = layoutBindings.data()}));
-    vk::PushConstantRange range{.stageFlags = vk::ShaderStageFlagBits::eCompute, .offset = 0,
-                                .size = pushConstantBytes};
+    vk::PushConstantRange range{
+        .stageFlags = vk::ShaderStageFlagBits::eCompute, .offset = 0, .size = pushConstantBytes};
     vk::DescriptorSetLayout setLayout = *setLayout_;
     layout_ = SC_VK(ctx.device().createPipelineLayout({.setLayoutCount = 1,
                                                        .pSetLayouts = &setLayout,
@@ -37,20 +41,21 @@ const Binding* PipelineLayout::find(std::uint32_t binding) const {
     return nullptr;
 }
 
-ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name, std::span<const std::uint32_t> code,
-                                 const PipelineLayout& layout, std::span<const std::int32_t> specialization)
+ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name,
+                                 std::span<const std::uint32_t> code, const PipelineLayout& layout,
+                                 std::span<const std::int32_t> specialization)
     : layout_(layout) {
     if (code.empty()) throw Error(ErrorKind::Internal, "no SPIR-V for " + name);
     for (const auto& r : reflectBindings(code, name)) {
         const Binding* b = layout.find(r.binding);
         if (r.set != 0 || !b || b->type != r.type)
-            throw Error(ErrorKind::Internal, name + " declares binding " + std::to_string(r.binding) + " (set " +
-                                                 std::to_string(r.set) + ") as " + vk::to_string(r.type) +
-                                                 " but the layout " + layout.name() + " says " +
-                                                 (b ? vk::to_string(b->type) : std::string("nothing")));
+            throw Error(ErrorKind::Internal,
+                        name + " declares binding " + std::to_string(r.binding) + " (set " +
+                            std::to_string(r.set) + ") as " + vk::to_string(r.type) + " but the layout " +
+                            layout.name() + " says " + (b ? vk::to_string(b->type) : std::string("nothing")));
     }
-    vk::raii::ShaderModule module = SC_VK(ctx.device().createShaderModule(
-        {.codeSize = code.size_bytes(), .pCode = code.data()}));
+    vk::raii::ShaderModule module =
+        SC_VK(ctx.device().createShaderModule({.codeSize = code.size_bytes(), .pCode = code.data()}));
     std::vector<vk::SpecializationMapEntry> entries;
     for (std::uint32_t i = 0; i < specialization.size(); ++i)
         entries.push_back({.constantID = i, .offset = 4 * i, .size = 4});
@@ -68,17 +73,21 @@ ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name, st
     ctx.name(*pipeline_, name);
 }
 
-DescriptorPool::DescriptorPool(const Context& ctx, std::span<const PipelineLayout* const> sets, const std::string& name)
+DescriptorPool::DescriptorPool(const Context& ctx, std::span<const PipelineLayout* const> sets,
+                               const std::string& name)
     : ctx_(ctx) {
     std::map<vk::DescriptorType, std::uint32_t> count;
     for (const auto* layout : sets)
-        for (const auto& b : layout->bindings()) ++count[b.type];
+        for (const auto& b : layout->bindings())
+            ++count[b.type];
     std::vector<vk::DescriptorPoolSize> sizes;
-    for (auto [type, n] : count) sizes.push_back({type, n});
-    pool_ = SC_VK(ctx.device().createDescriptorPool({.flags = vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet,
-                                                     .maxSets = std::max<std::uint32_t>(1, std::uint32_t(sets.size())),
-                                                     .poolSizeCount = std::uint32_t(sizes.size()),
-                                                     .pPoolSizes = sizes.data()}));
+    for (auto [type, n] : count)
+        sizes.push_back({type, n});
+    pool_ = SC_VK(
+        ctx.device().createDescriptorPool({.flags = vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet,
+                                           .maxSets = std::max<std::uint32_t>(1, std::uint32_t(sets.size())),
+                                           .poolSizeCount = std::uint32_t(sizes.size()),
+                                           .pPoolSizes = sizes.data()}));
     ctx.name(*pool_, name);
 }
 
@@ -94,12 +103,14 @@ vk::DescriptorSet DescriptorPool::allocate(const PipelineLayout& pipelineLayout,
 void DescriptorWriter::add(std::uint32_t binding, vk::DescriptorType type, bool isBuffer) {
     const Binding* b = layout_.find(binding);
     if (!b || b->type != type)
-        throw Error(ErrorKind::Internal, layout_.name() + ": write of " + vk::to_string(type) + " to binding " +
-                                             std::to_string(binding) + ", which the layout " +
-                                             (b ? "declares as " + vk::to_string(b->type) : std::string("lacks")));
+        throw Error(ErrorKind::Internal,
+                    layout_.name() + ": write of " + vk::to_string(type) + " to binding " +
+                        std::to_string(binding) + ", which the layout " +
+                        (b ? "declares as " + vk::to_string(b->type) : std::string("lacks")));
     for (const auto& p : pending_)
         if (p.binding == binding)
-            throw Error(ErrorKind::Internal, layout_.name() + ": binding " + std::to_string(binding) + " written twice");
+            throw Error(ErrorKind::Internal,
+                        layout_.name() + ": binding " + std::to_string(binding) + " written twice");
     pending_.push_back({binding, type, isBuffer, isBuffer ? buffers_.size() - 1 : images_.size() - 1});
 }
 
@@ -133,7 +144,8 @@ void DescriptorWriter::commit(const Context& ctx) {
                                              std::to_string(layout_.bindings().size()) + " bindings written");
     std::vector<vk::WriteDescriptorSet> writes;
     for (const auto& p : pending_) {
-        vk::WriteDescriptorSet w{.dstSet = set_, .dstBinding = p.binding, .descriptorCount = 1, .descriptorType = p.type};
+        vk::WriteDescriptorSet w{
+            .dstSet = set_, .dstBinding = p.binding, .descriptorCount = 1, .descriptorType = p.type};
         if (p.isBuffer)
             w.pBufferInfo = &buffers_[p.index];
         else

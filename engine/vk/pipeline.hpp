@@ -16,7 +16,7 @@ struct Binding {
 };
 
 class PipelineLayout {
-public:
+  public:
     PipelineLayout(const Context& ctx, const std::string& name, std::span<const Binding> bindings,
                    std::uint32_t pushConstantBytes);
     vk::PipelineLayout handle() const { return *layout_; }
@@ -25,7 +25,7 @@ public:
     const Binding* find(std::uint32_t binding) const;
     const std::string& name() const { return name_; }
 
-private:
+  private:
     std::string name_;
     std::vector<Binding> bindings_;
     vk::raii::DescriptorSetLayout setLayout_{nullptr};
@@ -33,7 +33,7 @@ private:
 };
 
 class ComputePipeline {
-public:
+  public:
     // specialization: values of constant_id 0, 1, ... (32-bit ints). A binding that `code` declares
     // and `layout` lacks, or declares with another type, is an internal error.
     ComputePipeline(const Context& ctx, const std::string& name, std::span<const std::uint32_t> code,
@@ -41,18 +41,18 @@ public:
     vk::Pipeline handle() const { return *pipeline_; }
     const PipelineLayout& layout() const { return layout_; }
 
-private:
+  private:
     const PipelineLayout& layout_;
     vk::raii::Pipeline pipeline_{nullptr};
 };
 
 // Descriptor sets, from a pool sized for one set of each listed layout (a layout listed twice: two).
 class DescriptorPool {
-public:
+  public:
     DescriptorPool(const Context& ctx, std::span<const PipelineLayout* const> sets, const std::string& name);
     vk::DescriptorSet allocate(const PipelineLayout& layout, const std::string& name);
 
-private:
+  private:
     const Context& ctx_;
     vk::raii::DescriptorPool pool_{nullptr};
     std::vector<vk::raii::DescriptorSet> sets_;
@@ -61,7 +61,7 @@ private:
 // Collects the writes of one set and commits them together. Each write must name a binding of the
 // set's layout with that descriptor type, and commit() requires every binding written exactly once.
 class DescriptorWriter {
-public:
+  public:
     DescriptorWriter(vk::DescriptorSet set, const PipelineLayout& layout) : set_(set), layout_(layout) {}
     DescriptorWriter& uniform(std::uint32_t binding, const Buffer& buffer);
     DescriptorWriter& storageBuffer(std::uint32_t binding, const Buffer& buffer);
@@ -69,7 +69,7 @@ public:
     DescriptorWriter& storageImage(std::uint32_t binding, const Image& image);
     void commit(const Context& ctx);
 
-private:
+  private:
     void add(std::uint32_t binding, vk::DescriptorType type, bool isBuffer);
     vk::DescriptorSet set_;
     const PipelineLayout& layout_;

@@ -27,8 +27,9 @@ Buffer::Buffer(const Context& ctx, vk::DeviceSize size, vk::BufferUsageFlags usa
     : size_(size) {
     buffer_ = SC_VK(ctx.device().createBuffer({.size = size, .usage = usage}));
     auto req = buffer_.getMemoryRequirements();
-    auto flags = hostVisible ? vk::MemoryPropertyFlagBits::eHostVisible | vk::MemoryPropertyFlagBits::eHostCoherent
-                             : vk::MemoryPropertyFlagBits::eDeviceLocal;
+    auto flags = hostVisible
+                     ? vk::MemoryPropertyFlagBits::eHostVisible | vk::MemoryPropertyFlagBits::eHostCoherent
+                     : vk::MemoryPropertyFlagBits::eDeviceLocal;
     memory_ = allocate(ctx, req, flags, name);
     allocation_ = req.size;
     buffer_.bindMemory(*memory_, 0);
@@ -38,21 +39,32 @@ Buffer::Buffer(const Context& ctx, vk::DeviceSize size, vk::BufferUsageFlags usa
 }
 
 void Buffer::write(const void* data, vk::DeviceSize bytes, vk::DeviceSize offset) {
-    if (!mapped_ || offset + bytes > size_) throw Error(ErrorKind::Internal, "Buffer::write outside a mapped buffer");
+    if (!mapped_ || offset + bytes > size_)
+        throw Error(ErrorKind::Internal, "Buffer::write outside a mapped buffer");
     std::memcpy(static_cast<std::byte*>(mapped_) + offset, data, bytes);
 }
 
 std::uint32_t texelBytes(vk::Format format) {
     switch (format) {
-    case vk::Format::eR8Unorm: return 1;
-    case vk::Format::eR8Uint: return 1;
-    case vk::Format::eR16Unorm: return 2;
-    case vk::Format::eR32Sfloat: return 4;
-    case vk::Format::eR32Uint: return 4;
-    case vk::Format::eR8G8B8A8Unorm: return 4;
-    case vk::Format::eR16G16B16A16Sfloat: return 8;
-    case vk::Format::eR32G32B32A32Sfloat: return 16;
-    default: throw Error(ErrorKind::Internal, "texelBytes: format " + vk::to_string(format) + " not used by the engine");
+    case vk::Format::eR8Unorm:
+        return 1;
+    case vk::Format::eR8Uint:
+        return 1;
+    case vk::Format::eR16Unorm:
+        return 2;
+    case vk::Format::eR32Sfloat:
+        return 4;
+    case vk::Format::eR32Uint:
+        return 4;
+    case vk::Format::eR8G8B8A8Unorm:
+        return 4;
+    case vk::Format::eR16G16B16A16Sfloat:
+        return 8;
+    case vk::Format::eR32G32B32A32Sfloat:
+        return 16;
+    default:
+        throw Error(ErrorKind::Internal,
+                    "texelBytes: format " + vk::to_string(format) + " not used by the engine");
     }
 }
 
@@ -72,11 +84,13 @@ Image::Image(const Context& ctx, const ImageDesc& desc, const std::string& name)
         tooBig(desc.extent.width, lim.maxImageDimension1D, "a 1D image width of");
         break;
     case ImageKind::e2D:
-        tooBig(std::max(desc.extent.width, desc.extent.height), lim.maxImageDimension2D, "a 2D image side of");
+        tooBig(std::max(desc.extent.width, desc.extent.height), lim.maxImageDimension2D,
+               "a 2D image side of");
         break;
     case ImageKind::e2DArray:
         viewType = vk::ImageViewType::e2DArray;
-        tooBig(std::max(desc.extent.width, desc.extent.height), lim.maxImageDimension2D, "a 2D image side of");
+        tooBig(std::max(desc.extent.width, desc.extent.height), lim.maxImageDimension2D,
+               "a 2D image side of");
         tooBig(desc.layers, lim.maxImageArrayLayers, "an image array of layers");
         break;
     case ImageKind::e3D:
@@ -100,11 +114,11 @@ Image::Image(const Context& ctx, const ImageDesc& desc, const std::string& name)
     memory_ = allocate(ctx, req, vk::MemoryPropertyFlagBits::eDeviceLocal, name);
     allocation_ = req.size;
     image_.bindMemory(*memory_, 0);
-    view_ = SC_VK(ctx.device().createImageView({.image = *image_,
-                                                .viewType = viewType,
-                                                .format = desc.format,
-                                                .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0,
-                                                                     desc.layers}}));
+    view_ = SC_VK(ctx.device().createImageView(
+        {.image = *image_,
+         .viewType = viewType,
+         .format = desc.format,
+         .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0, desc.layers}}));
     ctx.name(*image_, name);
     ctx.name(*view_, name + "-view");
     ctx.name(*memory_, name + "-memory");
@@ -121,22 +135,24 @@ static vk::BufferImageCopy wholeCopy(const Image& image) {
 
 static vk::DeviceSize imageBytes(const Image& image) {
     const auto& d = image.desc();
-    return vk::DeviceSize(d.extent.width) * d.extent.height * d.extent.depth * d.layers * texelBytes(d.format);
+    return vk::DeviceSize(d.extent.width) * d.extent.height * d.extent.depth * d.layers *
+           texelBytes(d.format);
 }
 
 void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> data) {
     vk::DeviceSize bytes = imageBytes(image);
     if (data.size() != bytes)
-        throw Error(ErrorKind::Internal, "uploadImage: " + std::to_string(data.size()) + " bytes for an image of " +
-                                             std::to_string(bytes));
+        throw Error(ErrorKind::Internal, "uploadImage: " + std::to_string(data.size()) +
+                                             " bytes for an image of " + std::to_string(bytes));
     Buffer staging(ctx, bytes, vk::BufferUsageFlagBits::eTransferSrc, true, "upload-staging");
     staging.write(data.data(), bytes);
     ctx.submitAndWait([&](vk::CommandBuffer cmd) {
         pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eTransferDstOptimal, access::none,
                                            access::transferWrite)});
-        cmd.copyBufferToImage(staging.handle(), image.handle(), vk::ImageLayout::eTransferDstOptimal, wholeCopy(image));
-        pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eShaderReadOnlyOptimal, access::transferWrite,
-                                           access::computeRead)});
+        cmd.copyBufferToImage(staging.handle(), image.handle(), vk::ImageLayout::eTransferDstOptimal,
+                              wholeCopy(image));
+        pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eShaderReadOnlyOptimal,
+                                           access::transferWrite, access::computeRead)});
     });
 }
 
@@ -144,10 +160,12 @@ std::vector<std::byte> downloadImage(const Context& ctx, Image& image, vk::Image
     vk::DeviceSize bytes = imageBytes(image);
     Buffer staging(ctx, bytes, vk::BufferUsageFlagBits::eTransferDst, true, "download-staging");
     ctx.submitAndWait([&](vk::CommandBuffer cmd) {
-        pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eTransferSrcOptimal, access::computeReadWrite,
-                                           access::transferRead)});
-        cmd.copyImageToBuffer(image.handle(), vk::ImageLayout::eTransferSrcOptimal, staging.handle(), wholeCopy(image));
-        pipelineBarrier(cmd, {imageBarrier(image, finalLayout, access::transferRead, access::computeReadWrite)},
+        pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eTransferSrcOptimal,
+                                           access::computeReadWrite, access::transferRead)});
+        cmd.copyImageToBuffer(image.handle(), vk::ImageLayout::eTransferSrcOptimal, staging.handle(),
+                              wholeCopy(image));
+        pipelineBarrier(cmd,
+                        {imageBarrier(image, finalLayout, access::transferRead, access::computeReadWrite)},
                         {bufferBarrier(staging, access::transferWrite, access::hostRead)});
     });
     std::vector<std::byte> out(bytes);
@@ -155,6 +173,8 @@ std::vector<std::byte> downloadImage(const Context& ctx, Image& image, vk::Image
     return out;
 }
 
-float halfToFloat(std::uint16_t h) { return glm::unpackHalf1x16(h); }
+float halfToFloat(std::uint16_t h) {
+    return glm::unpackHalf1x16(h);
+}
 
 } // namespace sc::gpu

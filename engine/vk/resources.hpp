@@ -8,7 +8,7 @@
 namespace sc::gpu {
 
 class Buffer {
-public:
+  public:
     Buffer() = default;
     // hostVisible: mapped for the buffer's lifetime (host-coherent memory).
     Buffer(const Context& ctx, vk::DeviceSize size, vk::BufferUsageFlags usage, bool hostVisible,
@@ -19,7 +19,7 @@ public:
     void* mapped() const { return mapped_; }
     void write(const void* data, vk::DeviceSize bytes, vk::DeviceSize offset = 0);
 
-private:
+  private:
     vk::raii::Buffer buffer_{nullptr};
     vk::raii::DeviceMemory memory_{nullptr};
     vk::DeviceSize size_ = 0;
@@ -38,7 +38,7 @@ struct ImageDesc {
 };
 
 class Image {
-public:
+  public:
     Image() = default;
     Image(const Context& ctx, const ImageDesc& desc, const std::string& name);
     vk::Image handle() const { return *image_; }
@@ -48,7 +48,7 @@ public:
     // Layout the image is in after the commands recorded so far (kept by the sync helpers).
     vk::ImageLayout layout = vk::ImageLayout::eUndefined;
 
-private:
+  private:
     ImageDesc desc_;
     vk::raii::Image image_{nullptr};
     vk::raii::DeviceMemory memory_{nullptr};

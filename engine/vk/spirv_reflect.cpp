@@ -8,8 +8,15 @@ namespace {
 
 // Opcodes, decorations and storage classes of the SPIR-V specification (unified, 1.6).
 enum Op : std::uint32_t {
-    OpTypeSampler = 26, OpTypeImage = 25, OpTypeSampledImage = 27, OpTypeArray = 28, OpTypeRuntimeArray = 29,
-    OpTypeStruct = 30, OpTypePointer = 32, OpVariable = 59, OpDecorate = 71,
+    OpTypeSampler = 26,
+    OpTypeImage = 25,
+    OpTypeSampledImage = 27,
+    OpTypeArray = 28,
+    OpTypeRuntimeArray = 29,
+    OpTypeStruct = 30,
+    OpTypePointer = 32,
+    OpVariable = 59,
+    OpDecorate = 71,
 };
 enum Decoration : std::uint32_t { Block = 2, BufferBlock = 3, Binding = 33, DescriptorSet = 34 };
 enum StorageClass : std::uint32_t { UniformConstant = 0, Uniform = 2, StorageBuffer = 12 };
@@ -49,13 +56,18 @@ std::vector<ReflectedBinding> reflectBindings(std::span<const std::uint32_t> cod
             if (count >= 3 && w[2] == Block) id(1).block = true;
             if (count >= 3 && w[2] == BufferBlock) id(1).bufferBlock = true;
             break;
-        case OpTypeSampler: case OpTypeStruct: id(1).op = op; break;
+        case OpTypeSampler:
+        case OpTypeStruct:
+            id(1).op = op;
+            break;
         case OpTypeImage:
             if (count < 9) return fail("short OpTypeImage");
             id(1).op = op;
             id(1).sampled = w[7];
             break;
-        case OpTypeSampledImage: case OpTypeArray: case OpTypeRuntimeArray:
+        case OpTypeSampledImage:
+        case OpTypeArray:
+        case OpTypeRuntimeArray:
             id(1).op = op;
             id(1).type = w[2];
             break;
@@ -70,31 +82,37 @@ std::vector<ReflectedBinding> reflectBindings(std::span<const std::uint32_t> cod
             id(2).type = w[1];
             id(2).storageClass = w[3];
             break;
-        default: break;
+        default:
+            break;
         }
         i += count;
     }
     std::vector<ReflectedBinding> out;
     for (const Id& v : ids) {
         if (v.op != OpVariable || !v.binding) continue;
-        if (v.type >= bound || ids[v.type].op != OpTypePointer) return fail("resource without a pointer type");
+        if (v.type >= bound || ids[v.type].op != OpTypePointer)
+            return fail("resource without a pointer type");
         std::uint32_t t = ids[v.type].type;
-        while (t < bound && (ids[t].op == OpTypeArray || ids[t].op == OpTypeRuntimeArray)) t = ids[t].type;
+        while (t < bound && (ids[t].op == OpTypeArray || ids[t].op == OpTypeRuntimeArray))
+            t = ids[t].type;
         if (t >= bound) return fail("resource type out of range");
         const Id& type = ids[t];
         ReflectedBinding b{.set = v.set.value_or(0), .binding = *v.binding};
         if (type.op == OpTypeSampledImage)
             b.type = vk::DescriptorType::eCombinedImageSampler;
         else if (type.op == OpTypeImage)
-            b.type = type.sampled == 2 ? vk::DescriptorType::eStorageImage : vk::DescriptorType::eSampledImage;
+            b.type =
+                type.sampled == 2 ? vk::DescriptorType::eStorageImage : vk::DescriptorType::eSampledImage;
         else if (type.op == OpTypeSampler)
             b.type = vk::DescriptorType::eSampler;
         else if (type.op == OpTypeStruct && v.storageClass == StorageBuffer)
             b.type = vk::DescriptorType::eStorageBuffer;
         else if (type.op == OpTypeStruct && v.storageClass == Uniform)
-            b.type = type.bufferBlock ? vk::DescriptorType::eStorageBuffer : vk::DescriptorType::eUniformBuffer;
+            b.type =
+                type.bufferBlock ? vk::DescriptorType::eStorageBuffer : vk::DescriptorType::eUniformBuffer;
         else
-            return fail("binding " + std::to_string(b.binding) + " has a resource type the engine does not use");
+            return fail("binding " + std::to_string(b.binding) +
+                        " has a resource type the engine does not use");
         out.push_back(b);
     }
     return out;

@@ -10,9 +10,12 @@ constexpr Named<vk::PresentModeKHR> kPresentModes[] = {{vk::PresentModeKHR::eFif
                                                        {vk::PresentModeKHR::eImmediate, "immediate"}};
 } // namespace
 
-vk::PresentModeKHR parsePresentMode(const std::string& t) { return parseNamed(kPresentModes, t, "present mode"); }
+vk::PresentModeKHR parsePresentMode(const std::string& t) {
+    return parseNamed(kPresentModes, t, "present mode");
+}
 
-Swapchain::Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::PresentModeKHR preferred, vk::Extent2D size)
+Swapchain::Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::PresentModeKHR preferred,
+                     vk::Extent2D size)
     : ctx_(ctx), surface_(std::move(surface)), preferred_(preferred) {
     if (!ctx.physicalDevice().getSurfaceSupportKHR(ctx.queueFamily(), *surface_))
         deviceLimitError(ctx.deviceName() + " cannot present to this window from its compute queue");
@@ -34,7 +37,8 @@ void Swapchain::recreate(vk::Extent2D size) {
             colorSpace = f.colorSpace;
             break;
         }
-    mode_ = std::find(modes.begin(), modes.end(), preferred_) != modes.end() ? preferred_ : vk::PresentModeKHR::eFifo;
+    mode_ = std::find(modes.begin(), modes.end(), preferred_) != modes.end() ? preferred_
+                                                                             : vk::PresentModeKHR::eFifo;
     if (caps.currentExtent.width != 0xFFFFFFFFu) {
         extent_ = caps.currentExtent;
     } else {
@@ -45,7 +49,8 @@ void Swapchain::recreate(vk::Extent2D size) {
     if (caps.maxImageCount) count = std::min(count, caps.maxImageCount);
     auto usage = vk::ImageUsageFlagBits::eTransferDst | vk::ImageUsageFlagBits::eTransferSrc;
     if ((caps.supportedUsageFlags & usage) != usage)
-        deviceLimitError("the window's swapchain does not support transfer writes and reads on " + ctx_.deviceName());
+        deviceLimitError("the window's swapchain does not support transfer writes and reads on " +
+                         ctx_.deviceName());
     vk::SwapchainCreateInfoKHR info{.surface = *surface_,
                                     .minImageCount = count,
                                     .imageFormat = format_,
@@ -67,7 +72,8 @@ void Swapchain::recreate(vk::Extent2D size) {
 
 std::optional<std::uint32_t> Swapchain::acquire(vk::Semaphore signal) {
     std::uint32_t index = 0;
-    VkResult r = vkAcquireNextImageKHR(*ctx_.device(), *swapchain_, UINT64_MAX, signal, VK_NULL_HANDLE, &index);
+    VkResult r =
+        vkAcquireNextImageKHR(*ctx_.device(), *swapchain_, UINT64_MAX, signal, VK_NULL_HANDLE, &index);
     if (r == VK_ERROR_OUT_OF_DATE_KHR) return std::nullopt;
     if (r != VK_SUBOPTIMAL_KHR) SC_VK_CHECK(r); // suboptimal: the semaphore is signalled, use the image
     return index;

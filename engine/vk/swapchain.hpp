@@ -10,8 +10,9 @@ namespace sc::gpu {
 vk::PresentModeKHR parsePresentMode(const std::string& text); // fifo|mailbox|immediate
 
 class Swapchain {
-public:
-    Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::PresentModeKHR preferred, vk::Extent2D size);
+  public:
+    Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::PresentModeKHR preferred,
+              vk::Extent2D size);
     // Recreates for a new window size (waits for the device to be idle).
     void recreate(vk::Extent2D size);
     // Index of the acquired image, or nothing when the swapchain is out of date (recreate, try again).
@@ -25,7 +26,7 @@ public:
     vk::Extent2D extent() const { return extent_; }
     vk::PresentModeKHR presentMode() const { return mode_; }
 
-private:
+  private:
     const Context& ctx_;
     vk::raii::SurfaceKHR surface_;
     vk::PresentModeKHR preferred_;

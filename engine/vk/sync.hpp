@@ -12,11 +12,18 @@ struct Access {
 
 namespace access {
 inline constexpr Access none{vk::PipelineStageFlagBits2::eNone, vk::AccessFlagBits2::eNone};
-inline constexpr Access computeRead{vk::PipelineStageFlagBits2::eComputeShader, vk::AccessFlagBits2::eShaderStorageRead | vk::AccessFlagBits2::eShaderSampledRead};
-inline constexpr Access computeWrite{vk::PipelineStageFlagBits2::eComputeShader, vk::AccessFlagBits2::eShaderStorageWrite};
-inline constexpr Access computeReadWrite{vk::PipelineStageFlagBits2::eComputeShader, vk::AccessFlagBits2::eShaderStorageRead | vk::AccessFlagBits2::eShaderStorageWrite};
-inline constexpr Access transferWrite{vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eTransferWrite};
-inline constexpr Access transferRead{vk::PipelineStageFlagBits2::eTransfer, vk::AccessFlagBits2::eTransferRead};
+inline constexpr Access computeRead{vk::PipelineStageFlagBits2::eComputeShader,
+                                    vk::AccessFlagBits2::eShaderStorageRead |
+                                        vk::AccessFlagBits2::eShaderSampledRead};
+inline constexpr Access computeWrite{vk::PipelineStageFlagBits2::eComputeShader,
+                                     vk::AccessFlagBits2::eShaderStorageWrite};
+inline constexpr Access computeReadWrite{vk::PipelineStageFlagBits2::eComputeShader,
+                                         vk::AccessFlagBits2::eShaderStorageRead |
+                                             vk::AccessFlagBits2::eShaderStorageWrite};
+inline constexpr Access transferWrite{vk::PipelineStageFlagBits2::eTransfer,
+                                      vk::AccessFlagBits2::eTransferWrite};
+inline constexpr Access transferRead{vk::PipelineStageFlagBits2::eTransfer,
+                                     vk::AccessFlagBits2::eTransferRead};
 inline constexpr Access clearWrite{vk::PipelineStageFlagBits2::eClear, vk::AccessFlagBits2::eTransferWrite};
 inline constexpr Access hostRead{vk::PipelineStageFlagBits2::eHost, vk::AccessFlagBits2::eHostRead};
 } // namespace access
@@ -26,8 +33,9 @@ inline vk::ImageSubresourceRange wholeImage(const Image& image) {
 }
 
 // For images the engine does not own (swapchain images): layouts are the caller's to track.
-inline vk::ImageMemoryBarrier2 rawImageBarrier(vk::Image image, vk::ImageLayout oldLayout, vk::ImageLayout newLayout,
-                                               Access src, Access dst, std::uint32_t layers = 1) {
+inline vk::ImageMemoryBarrier2 rawImageBarrier(vk::Image image, vk::ImageLayout oldLayout,
+                                               vk::ImageLayout newLayout, Access src, Access dst,
+                                               std::uint32_t layers = 1) {
     return {.srcStageMask = src.stage,
             .srcAccessMask = src.access,
             .dstStageMask = dst.stage,

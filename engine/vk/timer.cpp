@@ -4,10 +4,12 @@
 namespace sc::gpu {
 
 GpuTimer::GpuTimer(const Context& ctx, std::span<const std::string_view> names, std::uint32_t maxScopes)
-    : ctx_(ctx), names_(names.begin(), names.end()), capacity_(maxScopes), periodNs_(ctx.limits().timestampPeriod) {
+    : ctx_(ctx), names_(names.begin(), names.end()), capacity_(maxScopes),
+      periodNs_(ctx.limits().timestampPeriod) {
     if (ctx.limits().timestampComputeAndGraphics == VK_FALSE)
         deviceLimitError(ctx.deviceName() + " does not support timestamps on its compute queue");
-    pool_ = SC_VK(ctx.device().createQueryPool({.queryType = vk::QueryType::eTimestamp, .queryCount = 2 * maxScopes}));
+    pool_ = SC_VK(
+        ctx.device().createQueryPool({.queryType = vk::QueryType::eTimestamp, .queryCount = 2 * maxScopes}));
     ctx.name(*pool_, "gpu-timer");
 }
 
@@ -19,7 +21,8 @@ void GpuTimer::reset(vk::CommandBuffer cmd) {
 GpuTimer::Scope GpuTimer::open(vk::CommandBuffer cmd, std::uint32_t id) {
     if (recorded_.size() >= capacity_)
         throw Error(ErrorKind::Internal, "GpuTimer: more scopes than " + std::to_string(capacity_));
-    if (id >= names_.size()) throw Error(ErrorKind::Internal, "GpuTimer: unknown section " + std::to_string(id));
+    if (id >= names_.size())
+        throw Error(ErrorKind::Internal, "GpuTimer: unknown section " + std::to_string(id));
     recorded_.push_back(id);
     return Scope(*this, cmd, std::uint32_t(recorded_.size() - 1));
 }

@@ -12,18 +12,18 @@
 namespace sc::gpu {
 
 class GpuTimer {
-public:
+  public:
     // names[i]: the name of section id i; maxScopes: scopes per submission.
     GpuTimer(const Context& ctx, std::span<const std::string_view> names, std::uint32_t maxScopes);
 
     class Scope {
-    public:
+      public:
         Scope(GpuTimer& timer, vk::CommandBuffer cmd, std::uint32_t index);
         Scope(const Scope&) = delete;
         Scope& operator=(const Scope&) = delete;
         ~Scope();
 
-    private:
+      private:
         GpuTimer& timer_;
         vk::CommandBuffer cmd_;
         std::uint32_t index_;
@@ -42,7 +42,7 @@ public:
     // Waits for and returns the sections recorded since reset().
     std::vector<Section> sections();
 
-private:
+  private:
     Scope open(vk::CommandBuffer cmd, std::uint32_t id);
     const Context& ctx_;
     std::vector<std::string_view> names_;

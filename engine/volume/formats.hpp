@@ -27,8 +27,9 @@ Volume loadVtk(const std::filesystem::path& path);
 Volume loadSlc(const std::filesystem::path& path);
 
 // Voxels of any numeric type, with optional rescale, into a Volume (see volumeFromVoxels).
-Volume volumeFromScalars(std::string name, glm::uvec3 dims, glm::vec3 spacing, ScalarType type, bool swapBytes,
-                         const std::uint8_t* bytes, std::size_t size, double slope = 1.0, double intercept = 0.0);
+Volume volumeFromScalars(std::string name, glm::uvec3 dims, glm::vec3 spacing, ScalarType type,
+                         bool swapBytes, const std::uint8_t* bytes, std::size_t size, double slope = 1.0,
+                         double intercept = 0.0);
 
 // Rejects zero, negative, NaN and absurd sizes before anything is allocated.
 void checkGeometry(const std::string& what, glm::uvec3 dims, glm::vec3 spacing, std::size_t bytesPerVoxel);

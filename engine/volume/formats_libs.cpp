@@ -1,26 +1,26 @@
 // NRRD through Teem's nrrd, NIfTI through niftilib, DICOM through GDCM. Headers are read and their
 // sizes checked before any voxel is allocated; the libraries' own messages end up in ours.
-#include "core/limits.hpp"
 #include "core/error.hpp"
+#include "core/limits.hpp"
 #include "volume/formats.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <glm/glm.hpp>
+#include <iostream>
 #include <memory>
 #include <optional>
-#include <fstream>
-#include <iostream>
 #include <set>
 
-#include <teem/nrrd.h>
-#include <nifti2_io.h>
 #include <gdcmDirectory.h>
 #include <gdcmIPPSorter.h>
 #include <gdcmImageReader.h>
 #include <gdcmScanner.h>
 #include <gdcmTrace.h>
+#include <nifti2_io.h>
 #include <sstream>
+#include <teem/nrrd.h>
 
 namespace sc {
 
@@ -34,7 +34,8 @@ std::string biffMessage() {
     free(err);
     for (auto& c : msg)
         if (c == '\n') c = ' ';
-    while (!msg.empty() && msg.back() == ' ') msg.pop_back();
+    while (!msg.empty() && msg.back() == ' ')
+        msg.pop_back();
     return msg;
 }
 
@@ -47,18 +48,26 @@ struct NrrdIoDeleter {
 
 ScalarType nrrdScalar(int type, const std::string& what) {
     switch (type) {
-    case nrrdTypeChar: return ScalarType::I8;
-    case nrrdTypeUChar: return ScalarType::U8;
-    case nrrdTypeShort: return ScalarType::I16;
-    case nrrdTypeUShort: return ScalarType::U16;
-    case nrrdTypeInt: return ScalarType::I32;
-    case nrrdTypeUInt: return ScalarType::U32;
-    case nrrdTypeFloat: return ScalarType::F32;
-    case nrrdTypeDouble: return ScalarType::F64;
-    default: inputError(what + ": unsupported NRRD type " + std::string(airEnumStr(nrrdType, type)));
+    case nrrdTypeChar:
+        return ScalarType::I8;
+    case nrrdTypeUChar:
+        return ScalarType::U8;
+    case nrrdTypeShort:
+        return ScalarType::I16;
+    case nrrdTypeUShort:
+        return ScalarType::U16;
+    case nrrdTypeInt:
+        return ScalarType::I32;
+    case nrrdTypeUInt:
+        return ScalarType::U32;
+    case nrrdTypeFloat:
+        return ScalarType::F32;
+    case nrrdTypeDouble:
+        return ScalarType::F64;
+    default:
+        inputError(what + ": unsupported NRRD type " + std::string(airEnumStr(nrrdType, type)));
     }
 }
-
 
 // Teem reads an explicit "nan" spacing as unset: look for it in the header text.
 void rejectNanSpacing(const fs::path& path) {
@@ -66,7 +75,8 @@ void rejectNanSpacing(const fs::path& path) {
     std::string line;
     for (int n = 0; n < 256 && std::getline(in, line) && !line.empty(); ++n) {
         std::string lower = line;
-        std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        std::transform(lower.begin(), lower.end(), lower.begin(),
+                       [](unsigned char c) { return char(std::tolower(c)); });
         if ((lower.rfind("spacings:", 0) == 0 || lower.rfind("space directions:", 0) == 0) &&
             lower.find("nan") != std::string::npos && lower.find("none") == std::string::npos)
             inputError(path.string() + ": NaN voxel spacing (" + line + ")");
@@ -85,18 +95,23 @@ Volume loadNrrd(const fs::path& path) {
         nio->skipData = AIR_TRUE;
         if (nrrdLoad(nrrd.get(), path.c_str(), nio.get())) inputError(what + ": " + biffMessage());
     }
-    if (nrrd->dim != 3) inputError(what + ": only 3-dimensional NRRDs are supported (dimension " + std::to_string(nrrd->dim) + ")");
+    if (nrrd->dim != 3)
+        inputError(what + ": only 3-dimensional NRRDs are supported (dimension " + std::to_string(nrrd->dim) +
+                   ")");
     glm::uvec3 dims;
     glm::vec3 spacing(1.0f);
     for (int i = 0; i < 3; ++i) {
         std::size_t s = nrrd->axis[i].size;
-        if (s == 0 || s > 16384) inputError(what + ": size " + std::to_string(s) + " of axis " + std::to_string(i) + " is outside 1..16384");
+        if (s == 0 || s > 16384)
+            inputError(what + ": size " + std::to_string(s) + " of axis " + std::to_string(i) +
+                       " is outside 1..16384");
         dims[i] = std::uint32_t(s);
         double sp = nrrd->axis[i].spacing;
         if (nrrd->spaceDim > 0 && !std::isnan(nrrd->axis[i].spaceDirection[0])) {
             // Space directions: the voxel extent is the direction's length.
             double len = 0;
-            for (unsigned k = 0; k < nrrd->spaceDim; ++k) len += nrrd->axis[i].spaceDirection[k] * nrrd->axis[i].spaceDirection[k];
+            for (unsigned k = 0; k < nrrd->spaceDim; ++k)
+                len += nrrd->axis[i].spaceDirection[k] * nrrd->axis[i].spaceDirection[k];
             sp = std::sqrt(len);
         }
         if (std::isnan(sp)) sp = 1.0;
@@ -108,7 +123,8 @@ Volume loadNrrd(const fs::path& path) {
     glm::mat3 axes(1.0f);
     bool oriented = nrrd->spaceDim == 3 && !std::isnan(nrrd->axis[0].spaceDirection[0]);
     if (oriented) {
-        bool ras = nrrd->space == nrrdSpaceRightAnteriorSuperior || nrrd->space == nrrdSpaceRightAnteriorSuperiorTime;
+        bool ras = nrrd->space == nrrdSpaceRightAnteriorSuperior ||
+                   nrrd->space == nrrdSpaceRightAnteriorSuperiorTime;
         for (int i = 0; i < 3; ++i) {
             glm::vec3 d(float(nrrd->axis[i].spaceDirection[0]), float(nrrd->axis[i].spaceDirection[1]),
                         float(nrrd->axis[i].spaceDirection[2]));
@@ -119,7 +135,8 @@ Volume loadNrrd(const fs::path& path) {
     nrrd.reset(nrrdNew());
     if (nrrdLoad(nrrd.get(), path.c_str(), nullptr)) inputError(what + ": " + biffMessage());
     std::size_t bytes = std::size_t(dims.x) * dims.y * dims.z * scalarBytes(type);
-    if (nrrdElementNumber(nrrd.get()) * nrrdElementSize(nrrd.get()) < bytes) inputError(what + ": fewer voxels than its header says");
+    if (nrrdElementNumber(nrrd.get()) * nrrdElementSize(nrrd.get()) < bytes)
+        inputError(what + ": fewer voxels than its header says");
     // Teem has already converted to host byte order.
     Volume v = volumeFromScalars(path.filename().string(), dims, spacing, type, false,
                                  static_cast<const std::uint8_t*>(nrrd->data), bytes);
@@ -145,7 +162,8 @@ Volume loadNifti(const fs::path& path) {
     bool vector = header->nu > 1 || (header->nt > 1 && header->intent_code == NIFTI_INTENT_VECTOR) ||
                   (header->nt > 1 && header->nt <= 9);
     if (components > 1 && !vector)
-        inputError(what + ": has " + std::to_string(components) + " volumes; stereocast renders one scalar volume");
+        inputError(what + ": has " + std::to_string(components) +
+                   " volumes; stereocast renders one scalar volume");
     if (components > 64) inputError(what + ": " + std::to_string(components) + " components per voxel");
     for (auto n : {header->nx, header->ny, header->nz})
         if (n > 16384) inputError(what + ": dimension " + std::to_string(n) + " is outside 1..16384");
@@ -153,15 +171,32 @@ Volume loadNifti(const fs::path& path) {
     glm::vec3 spacing(float(std::abs(header->dx)), float(std::abs(header->dy)), float(std::abs(header->dz)));
     ScalarType type;
     switch (header->datatype) {
-    case NIFTI_TYPE_INT8: type = ScalarType::I8; break;
-    case NIFTI_TYPE_UINT8: type = ScalarType::U8; break;
-    case NIFTI_TYPE_INT16: type = ScalarType::I16; break;
-    case NIFTI_TYPE_UINT16: type = ScalarType::U16; break;
-    case NIFTI_TYPE_INT32: type = ScalarType::I32; break;
-    case NIFTI_TYPE_UINT32: type = ScalarType::U32; break;
-    case NIFTI_TYPE_FLOAT32: type = ScalarType::F32; break;
-    case NIFTI_TYPE_FLOAT64: type = ScalarType::F64; break;
-    default: inputError(what + ": unsupported NIfTI datatype " + std::to_string(header->datatype));
+    case NIFTI_TYPE_INT8:
+        type = ScalarType::I8;
+        break;
+    case NIFTI_TYPE_UINT8:
+        type = ScalarType::U8;
+        break;
+    case NIFTI_TYPE_INT16:
+        type = ScalarType::I16;
+        break;
+    case NIFTI_TYPE_UINT16:
+        type = ScalarType::U16;
+        break;
+    case NIFTI_TYPE_INT32:
+        type = ScalarType::I32;
+        break;
+    case NIFTI_TYPE_UINT32:
+        type = ScalarType::U32;
+        break;
+    case NIFTI_TYPE_FLOAT32:
+        type = ScalarType::F32;
+        break;
+    case NIFTI_TYPE_FLOAT64:
+        type = ScalarType::F64;
+        break;
+    default:
+        inputError(what + ": unsupported NIfTI datatype " + std::to_string(header->datatype));
     }
     checkGeometry(what, dims, spacing, scalarBytes(type));
     std::unique_ptr<nifti_image, Free> image(nifti_image_read(path.c_str(), 1));
@@ -171,7 +206,9 @@ Volume loadNifti(const fs::path& path) {
     std::size_t n = std::size_t(dims.x) * dims.y * dims.z, bytes = n * scalarBytes(type);
     // Orientation: sform, else qform (both RAS), converted to LPS.
     auto orient = [&](Volume v) {
-        const nifti_dmat44* m = image->sform_code > 0 ? &image->sto_xyz : image->qform_code > 0 ? &image->qto_xyz : nullptr;
+        const nifti_dmat44* m = image->sform_code > 0   ? &image->sto_xyz
+                                : image->qform_code > 0 ? &image->qto_xyz
+                                                        : nullptr;
         if (!m) return v;
         for (int i = 0; i < 3; ++i) {
             glm::vec3 d(-float(m->m[0][i]), -float(m->m[1][i]), float(m->m[2][i]));
@@ -186,18 +223,21 @@ Volume loadNifti(const fs::path& path) {
                                         static_cast<const std::uint8_t*>(image->data), bytes, slope, inter));
     std::vector<float> magnitude(n, 0.0f);
     for (std::int64_t c = 0; c < components; ++c) {
-        Volume part = volumeFromScalars("component", dims, spacing, type, false,
-                                        static_cast<const std::uint8_t*>(image->data) + std::size_t(c) * bytes, bytes, slope, inter);
+        Volume part = volumeFromScalars(
+            "component", dims, spacing, type, false,
+            static_cast<const std::uint8_t*>(image->data) + std::size_t(c) * bytes, bytes, slope, inter);
         double lo = part.valueMin, range = part.valueMax - part.valueMin;
         for (std::size_t i = 0; i < n; ++i) {
-            double v = part.format == TexelFormat::R8 ? part.texels8[i] : lo + part.texels16[i] / 65535.0 * range;
+            double v =
+                part.format == TexelFormat::R8 ? part.texels8[i] : lo + part.texels16[i] / 65535.0 * range;
             magnitude[i] += float(v * v);
         }
     }
-    for (auto& m : magnitude) m = std::sqrt(m);
-    return orient(volumeFromScalars(path.filename().string() + " (|" + std::to_string(components) + " components|)", dims,
-                                    spacing, ScalarType::F32, false, reinterpret_cast<const std::uint8_t*>(magnitude.data()),
-                                    n * 4));
+    for (auto& m : magnitude)
+        m = std::sqrt(m);
+    return orient(volumeFromScalars(
+        path.filename().string() + " (|" + std::to_string(components) + " components|)", dims, spacing,
+        ScalarType::F32, false, reinterpret_cast<const std::uint8_t*>(magnitude.data()), n * 4));
 }
 
 namespace {
@@ -225,8 +265,8 @@ std::vector<std::string> dicomFiles(const fs::path& input) {
     std::vector<std::string> files = dir.GetFilenames();
     if (files.empty()) inputError(what + ": an empty folder (no DICOM files)");
     if (files.size() > kMaxImageSide)
-        inputError(what + ": " + std::to_string(files.size()) + " files; at most " + std::to_string(kMaxImageSide) +
-                   " slices");
+        inputError(what + ": " + std::to_string(files.size()) + " files; at most " +
+                   std::to_string(kMaxImageSide) + " slices");
     gdcm::Scanner scanner;
     const gdcm::Tag seriesUid(0x0020, 0x000e);
     scanner.AddTag(seriesUid);
@@ -244,8 +284,10 @@ std::vector<std::string> dicomFiles(const fs::path& input) {
         std::string list;
         for (const auto& s : series)
             list += "\n  " + s + " (" +
-                    std::to_string(scanner.GetAllFilenamesFromTagToValue(seriesUid, s.c_str()).size()) + " files)";
-        inputError(what + ": holds " + std::to_string(series.size()) + " series; pass a folder with one:" + list);
+                    std::to_string(scanner.GetAllFilenamesFromTagToValue(seriesUid, s.c_str()).size()) +
+                    " files)";
+        inputError(what + ": holds " + std::to_string(series.size()) +
+                   " series; pass a folder with one:" + list);
     }
     return dicom;
 }
@@ -266,19 +308,29 @@ double sortSlices(std::vector<std::string>& files, const std::string& what) {
 }
 
 ScalarType dicomScalarType(const gdcm::Image& img, const std::string& file) {
-    if (img.GetPixelFormat().GetSamplesPerPixel() != 1) inputError(file + ": colour DICOM images are not supported");
+    if (img.GetPixelFormat().GetSamplesPerPixel() != 1)
+        inputError(file + ": colour DICOM images are not supported");
     switch (img.GetPixelFormat().GetScalarType()) {
-    case gdcm::PixelFormat::UINT8: return ScalarType::U8;
-    case gdcm::PixelFormat::INT8: return ScalarType::I8;
+    case gdcm::PixelFormat::UINT8:
+        return ScalarType::U8;
+    case gdcm::PixelFormat::INT8:
+        return ScalarType::I8;
     case gdcm::PixelFormat::UINT12:
-    case gdcm::PixelFormat::UINT16: return ScalarType::U16;
+    case gdcm::PixelFormat::UINT16:
+        return ScalarType::U16;
     case gdcm::PixelFormat::INT12:
-    case gdcm::PixelFormat::INT16: return ScalarType::I16;
-    case gdcm::PixelFormat::UINT32: return ScalarType::U32;
-    case gdcm::PixelFormat::INT32: return ScalarType::I32;
-    case gdcm::PixelFormat::FLOAT32: return ScalarType::F32;
-    case gdcm::PixelFormat::FLOAT64: return ScalarType::F64;
-    default: inputError(file + ": unsupported DICOM pixel format");
+    case gdcm::PixelFormat::INT16:
+        return ScalarType::I16;
+    case gdcm::PixelFormat::UINT32:
+        return ScalarType::U32;
+    case gdcm::PixelFormat::INT32:
+        return ScalarType::I32;
+    case gdcm::PixelFormat::FLOAT32:
+        return ScalarType::F32;
+    case gdcm::PixelFormat::FLOAT64:
+        return ScalarType::F64;
+    default:
+        inputError(file + ": unsupported DICOM pixel format");
     }
 }
 
@@ -304,7 +356,8 @@ struct DicomGeometry {
     std::optional<glm::dvec2> window;
 };
 
-DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount, double zSpacing, const std::string& what) {
+DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount, double zSpacing,
+                         const std::string& what) {
     const gdcm::Image& img = reader.GetImage();
     const gdcm::DataSet& header = reader.GetFile().GetDataSet();
     const unsigned* d = img.GetDimensions();
@@ -359,15 +412,16 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
                 img.GetSlope() != g.slope || img.GetIntercept() != g.intercept)
                 inputError(files[k] + ": differs from the first slice in size, pixel format or rescale");
         }
-        if (img.GetBufferLength() != g.sliceBytes) inputError(files[k] + ": pixel data has an unexpected length");
+        if (img.GetBufferLength() != g.sliceBytes)
+            inputError(files[k] + ": pixel data has an unexpected length");
         if (!reader.GetFile().GetDataSet().FindDataElement(gdcm::Tag(0x7fe0, 0x0010)))
             inputError(files[k] + ": has no pixel data");
         if (!img.GetBuffer(reinterpret_cast<char*>(data.data() + k * g.sliceBytes)))
             inputError(files[k] + ": cannot decode pixel data");
         if (progress) progress(k + 1, files.size());
     }
-    Volume v = volumeFromScalars(input.filename().string(), g.dims, g.spacing, g.type, false, data.data(), data.size(),
-                                 g.slope, g.intercept);
+    Volume v = volumeFromScalars(input.filename().string(), g.dims, g.spacing, g.type, false, data.data(),
+                                 data.size(), g.slope, g.intercept);
     v.oriented = g.oriented;
     v.axes = g.axes;
     v.window = g.window;

@@ -40,7 +40,7 @@ float ellipsoid(glm::vec3 p, glm::vec3 centre, glm::vec3 radii, float soft) {
 float phantom(glm::vec3 p) {
     const float soft = 0.03f;
     float v = 0.0f;
-    v = std::max(v, 0.25f * ellipsoid(p, {0, 0, 0}, {0.85f, 0.7f, 0.75f}, soft));     // body
+    v = std::max(v, 0.25f * ellipsoid(p, {0, 0, 0}, {0.85f, 0.7f, 0.75f}, soft)); // body
     v = std::max(v, 0.45f * ellipsoid(p, {-0.3f, 0.05f, 0.1f}, {0.3f, 0.45f, 0.35f}, soft));
     v = std::max(v, 0.6f * ellipsoid(p, {0.35f, -0.15f, -0.1f}, {0.25f, 0.2f, 0.4f}, soft));
     v = std::max(v, 0.8f * ellipsoid(p, {0.0f, 0.35f, 0.2f}, {0.15f, 0.12f, 0.15f}, soft));
@@ -63,7 +63,9 @@ float marschnerLobb(glm::vec3 p) {
 
 } // namespace
 
-std::vector<std::string> builtinVolumeNames() { return {"phantom", "box", "marschner-lobb", "sphere"}; }
+std::vector<std::string> builtinVolumeNames() {
+    return {"phantom", "box", "marschner-lobb", "sphere"};
+}
 
 bool isBuiltinVolume(const std::string& name) {
     auto names = builtinVolumeNames();
@@ -76,7 +78,9 @@ Volume makeBuiltinVolume(const std::string& name, std::uint32_t size) {
     if (name == "phantom") return sampled(name, size ? size : 128, phantom);
     if (name == "marschner-lobb") return sampled(name, size ? size : 64, marschnerLobb);
     if (name == "sphere")
-        return sampled(name, size ? size : 64, [](glm::vec3 p) { return ellipsoid(p, {0, 0, 0}, glm::vec3(0.2f), 0.02f); });
+        return sampled(name, size ? size : 64, [](glm::vec3 p) {
+            return ellipsoid(p, {0, 0, 0}, glm::vec3(0.2f), 0.02f);
+        });
     if (name == "box") {
         // The paper's solid box: every voxel of a 64^3 grid at one density.
         Volume v;
@@ -88,7 +92,8 @@ Volume makeBuiltinVolume(const std::string& name, std::uint32_t size) {
         return v;
     }
     std::string all;
-    for (const auto& n : builtinVolumeNames()) all += (all.empty() ? "" : ", ") + n;
+    for (const auto& n : builtinVolumeNames())
+        all += (all.empty() ? "" : ", ") + n;
     inputError("unknown built-in volume '" + name + "' (built-ins: " + all + ")");
 }
 

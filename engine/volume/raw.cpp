@@ -1,9 +1,9 @@
 // Raw voxel files, plain or gzip-compressed (zlib's gzread reads both). Sizes are checked before
 // anything large is allocated.
 #include "core/error.hpp"
-#include "volume/volume.hpp"
-#include "volume/formats.hpp"
 #include "core/limits.hpp"
+#include "volume/formats.hpp"
+#include "volume/volume.hpp"
 #include <algorithm>
 #include <cmath>
 #include <regex>
@@ -12,14 +12,15 @@
 namespace sc {
 
 namespace {
-constexpr std::uint64_t kMaxAxis = kMaxImageSide;             // larger than any device's 3D image limit
-constexpr std::uint64_t kMaxBytes = 8ull << 30;       // 8 GiB of voxels
+constexpr std::uint64_t kMaxAxis = kMaxImageSide; // larger than any device's 3D image limit
+constexpr std::uint64_t kMaxBytes = 8ull << 30;   // 8 GiB of voxels
 } // namespace
 
 glm::uvec3 parseDims(const std::string& text, const std::string& what) {
     static const std::regex re(R"(^\s*(\d+)\s*[xX, ]\s*(\d+)\s*[xX, ]\s*(\d+)\s*$)");
     std::smatch m;
-    if (!std::regex_match(text, m, re)) inputError(what + ": dimensions '" + text + "' are not of the form XxYxZ");
+    if (!std::regex_match(text, m, re))
+        inputError(what + ": dimensions '" + text + "' are not of the form XxYxZ");
     glm::uvec3 d;
     for (int i = 0; i < 3; ++i) {
         std::string s = m[i + 1].str();
@@ -46,7 +47,8 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
     if (!std::filesystem::is_regular_file(path, ec)) inputError(what + ": no such file");
     for (int i = 0; i < 3; ++i)
         if (desc.dims[i] == 0 || desc.dims[i] > kMaxAxis)
-            inputError(what + ": dimension " + std::to_string(desc.dims[i]) + " is outside 1.." + std::to_string(kMaxAxis));
+            inputError(what + ": dimension " + std::to_string(desc.dims[i]) + " is outside 1.." +
+                       std::to_string(kMaxAxis));
     for (int i = 0; i < 3; ++i)
         if (!(desc.spacing[i] > 0.0f) || !std::isfinite(desc.spacing[i]))
             inputError(what + ": spacing must be positive and finite");
@@ -63,9 +65,10 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
         auto size = std::filesystem::file_size(path, ec);
         if (!ec && size != expected) {
             gzclose(f);
-            inputError(what + ": file has " + std::to_string(size) + " bytes but " + std::to_string(desc.dims.x) +
-                       "x" + std::to_string(desc.dims.y) + "x" + std::to_string(desc.dims.z) + " " +
-                       scalarTypeName(desc.type) + " needs " + std::to_string(expected));
+            inputError(what + ": file has " + std::to_string(size) + " bytes but " +
+                       std::to_string(desc.dims.x) + "x" + std::to_string(desc.dims.y) + "x" +
+                       std::to_string(desc.dims.z) + " " + scalarTypeName(desc.type) + " needs " +
+                       std::to_string(expected));
         }
     }
     std::vector<std::uint8_t> bytes(expected);
@@ -91,9 +94,10 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
         inputError(what + ": truncated: " + std::to_string(got) + " bytes of voxels where " +
                    std::to_string(expected) + " are needed");
     if (more < 0) inputError(what + ": corrupt compressed data (" + gzmsg + ")");
-    if (more > 0) inputError(what + ": holds more than the " + std::to_string(expected) + " bytes its dimensions need");
-    return volumeFromScalars(path.filename().string(), desc.dims, desc.spacing, desc.type, false, bytes.data(),
-                             bytes.size());
+    if (more > 0)
+        inputError(what + ": holds more than the " + std::to_string(expected) + " bytes its dimensions need");
+    return volumeFromScalars(path.filename().string(), desc.dims, desc.spacing, desc.type, false,
+                             bytes.data(), bytes.size());
 }
 
 } // namespace sc

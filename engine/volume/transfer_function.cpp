@@ -17,7 +17,9 @@ float number(const nlohmann::json& j, const std::string& source, const std::stri
 
 } // namespace
 
-std::vector<std::string> TransferFunction::presetNames() { return config::presetNames("tf"); }
+std::vector<std::string> TransferFunction::presetNames() {
+    return config::presetNames("tf");
+}
 
 TransferFunction TransferFunction::load(const std::string& presetOrPath) {
     return fromJson(config::loadText("tf", presetOrPath, "transfer-function"), presetOrPath);
@@ -36,7 +38,8 @@ TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std
     if (j.contains("window")) {
         const auto& w = j["window"];
         if (!w.is_object() || !w.contains("level") || !w.contains("width") || !w["level"].is_number() ||
-            !w["width"].is_number() || !(w["width"].get<double>() > 0) || !std::isfinite(w["level"].get<double>()))
+            !w["width"].is_number() || !(w["width"].get<double>() > 0) ||
+            !std::isfinite(w["level"].get<double>()))
             inputError(source + ": \"window\" must be {\"level\": number, \"width\": positive number}");
         tf.window_ = glm::dvec2(w["level"].get<double>(), w["width"].get<double>());
     }
@@ -52,10 +55,12 @@ TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std
             inputError(source + ": " + where + ".color must be [r, g, b]");
         TfPoint tp;
         tp.value = number(p["value"], source, where + ".value");
-        for (int c = 0; c < 3; ++c) tp.color[c] = number(p["color"][c], source, where + ".color");
+        for (int c = 0; c < 3; ++c)
+            tp.color[c] = number(p["color"][c], source, where + ".color");
         tp.alpha = number(p["alpha"], source, where + ".alpha");
         if (!tf.points_.empty() && tp.value < tf.points_.back().value)
-            inputError(source + ": " + where + ".value is smaller than the previous point's (points must be sorted)");
+            inputError(source + ": " + where +
+                       ".value is smaller than the previous point's (points must be sorted)");
         tf.points_.push_back(tp);
     }
     // Piecewise linear between points, constant beyond the ends; sampled at texel centres so that a
@@ -71,7 +76,8 @@ TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std
             c = glm::vec4(P.back().color, P.back().alpha);
         } else {
             std::size_t k = 1;
-            while (P[k].value < x) ++k;
+            while (P[k].value < x)
+                ++k;
             float span = P[k].value - P[k - 1].value;
             float w = span > 0.0f ? (x - P[k - 1].value) / span : 1.0f;
             c = glm::mix(glm::vec4(P[k - 1].color, P[k - 1].alpha), glm::vec4(P[k].color, P[k].alpha), w);
@@ -85,7 +91,8 @@ std::vector<std::uint16_t> TransferFunction::halfTable() const {
     std::vector<std::uint16_t> out;
     out.reserve(table_.size() * 4);
     for (const auto& c : table_)
-        for (int k = 0; k < 4; ++k) out.push_back(glm::packHalf1x16(c[k]));
+        for (int k = 0; k < 4; ++k)
+            out.push_back(glm::packHalf1x16(c[k]));
     return out;
 }
 

@@ -3,11 +3,11 @@
 #pragma once
 #include <cstdint>
 #include <filesystem>
-#include <nlohmann/json_fwd.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
-#include <optional>
 #include <glm/vec4.hpp>
+#include <nlohmann/json_fwd.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,7 +20,7 @@ struct TfPoint {
 };
 
 class TransferFunction {
-public:
+  public:
     static constexpr std::uint32_t kTableSize = 256;
 
     // `source` names the file or preset in error messages.
@@ -37,7 +37,7 @@ public:
     const std::vector<glm::vec4>& table() const { return table_; }
     std::vector<std::uint16_t> halfTable() const;
 
-private:
+  private:
     static TransferFunction fromParsed(const nlohmann::json& j, const std::string& source);
     std::string name_;
     std::vector<TfPoint> points_;
