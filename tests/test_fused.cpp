@@ -59,11 +59,6 @@ Frames renderFused(const Scene& s, bool withOracle = false) {
     return f;
 }
 
-bool same(const ImageRGBA& a, const ImageRGBA& b) {
-    return a.pixels.size() == b.pixels.size() &&
-           std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)) == 0;
-}
-
 double dssim(const ImageRGBA& a, const ImageRGBA& b) {
     return metrics::dssim(a, b).dssim;
 }
@@ -122,7 +117,7 @@ TEST_F(GpuTest, FusedLeftEyeEqualsLayersLeftEye) {
         s.shading = {render::ShadingModel::Phong};
         s.improvements = with(stereoErt, false);
         Frames f = renderFused(s);
-        EXPECT_TRUE(same(f.left, f.layersLeft)) << "stereo ERT " << stereoErt;
+        EXPECT_IMAGE_NEAR(f.left, f.layersLeft, 0.0) << "stereo ERT " << stereoErt;
     }
 }
 
@@ -136,7 +131,7 @@ TEST_F(GpuTest, FusedShadedLeftEyeMatchesLayersAndOracle) {
         s.volumeSize = 128;
         s.shading = {render::ShadingModel::Random, samples};
         Frames f = renderFused(s, true);
-        EXPECT_TRUE(same(f.left, f.layersLeft)) << samples;
+        EXPECT_IMAGE_NEAR(f.left, f.layersLeft, 0.0) << samples;
         ImageDiff d = compareImages(f.left, f.oracleLeft, 1.0 / 255.0);
         EXPECT_LT(d.maxAbs, 0.05) << samples;
         ImageDiff l = compareImages(f.layersLeft, f.oracleLeft, 1.0 / 255.0);
@@ -187,8 +182,8 @@ TEST_F(GpuTest, HaloSpansMatchWholeRows) {
     for (std::uint32_t span : {16u, 40u}) {
         s.improvements.fusedSpan = span;
         Frames spans = renderFused(s);
-        EXPECT_TRUE(same(rows.right, spans.right)) << "span " << span;
-        EXPECT_TRUE(same(rows.left, spans.left)) << "span " << span;
+        EXPECT_IMAGE_NEAR(rows.right, spans.right, 0.0) << "span " << span;
+        EXPECT_IMAGE_NEAR(rows.left, spans.left, 0.0) << "span " << span;
     }
     s.improvements = with(true, false);
     Frames awareRows = renderFused(s);
@@ -226,7 +221,7 @@ TEST_F(GpuTest, LoopLimitSplitsRowsOrRefuses) {
     s.stepFactor = 0.25; // 4x the samples
     Frames f = renderFused(s);
     EXPECT_LT(f.span, 128u) << "whole rows would exceed the loop limit";
-    EXPECT_TRUE(same(f.left, f.layersLeft));
+    EXPECT_IMAGE_NEAR(f.left, f.layersLeft, 0.0);
     EXPECT_LT(dssim(f.right, f.layersRight), 0.002);
     s.stepFactor = 0.005;
     expectError(ErrorKind::DeviceLimit, [&] { renderFused(s); }, {"65535"});
@@ -238,8 +233,8 @@ TEST_F(GpuTest, FusedBitIdenticalAcrossRuns) {
         s.angle = 20.0;
         s.improvements = with(true, subpixel);
         Frames a = renderFused(s), b = renderFused(s);
-        EXPECT_TRUE(same(a.right, b.right)) << subpixel;
-        EXPECT_TRUE(same(a.left, b.left)) << subpixel;
+        EXPECT_IMAGE_NEAR(a.right, b.right, 0.0) << subpixel;
+        EXPECT_IMAGE_NEAR(a.left, b.left, 0.0) << subpixel;
     }
 }
 
@@ -250,8 +245,8 @@ TEST_F(GpuTest, FusedSkippingChangesNothing) {
     Frames off = renderFused(s);
     s.skipEmpty = true;
     Frames on = renderFused(s);
-    EXPECT_TRUE(same(off.right, on.right));
-    EXPECT_TRUE(same(off.left, on.left));
+    EXPECT_IMAGE_NEAR(off.right, on.right, 0.0);
+    EXPECT_IMAGE_NEAR(off.left, on.left, 0.0);
     s.improvements.subpixel = true;
     expectInputError([&] { renderFused(s); }, {"sub-pixel", "skipping"});
 }

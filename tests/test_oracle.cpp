@@ -71,7 +71,7 @@ TEST_P(OracleTest, GpuMatchesCpu) {
         ImageDiff d = compareImages(g, c, kPixelTolerance);
         EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
         EXPECT_LT(d.fractionOver, kFractionTolerance) << "eye " << eye;
-        EXPECT_LT(d.maxAbs, kMaxTolerance) << "eye " << eye;
+        EXPECT_IMAGE_NEAR(g, c, kMaxTolerance) << "eye " << eye;
         // The oracle must see something, or the comparison proves nothing.
         double coverage = 0;
         for (const auto& p : c.pixels)
@@ -107,7 +107,7 @@ TEST_F(GpuTest, CameraInsideVolumeMatchesCpu) {
     ImageDiff d = compareImages(r.gpuLeft, r.cpuLeft, kPixelTolerance);
     EXPECT_LT(d.meanAbs, kMeanTolerance);
     EXPECT_LT(d.fractionOver, kFractionTolerance);
-    EXPECT_LT(d.maxAbs, kMaxTolerance);
+    EXPECT_IMAGE_NEAR(r.gpuLeft, r.cpuLeft, kMaxTolerance);
     double covered = 0;
     for (const auto& p : r.cpuLeft.pixels)
         covered += p.a > 0.01f;
@@ -136,7 +136,7 @@ TEST_F(GpuTest, MissesShowBackgroundAndGrazingRaysMatch) {
     ImageDiff d = compareImages(r.gpuLeft, r.cpuLeft, kPixelTolerance);
     EXPECT_LT(d.fractionOver, kFractionTolerance);
     EXPECT_LT(d.meanAbs, kMeanTolerance);
-    EXPECT_LT(d.maxAbs, kMaxTolerance);
+    EXPECT_IMAGE_NEAR(r.gpuLeft, r.cpuLeft, kMaxTolerance);
 }
 
 // Early ray termination: with an opaque TF no ray accumulates past the threshold by more than one
@@ -183,7 +183,7 @@ TEST_F(GpuTest, ShadingModelsDifferAndAreSeeded) {
     Rendered a = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 3}});
     Rendered b = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 3}});
     Rendered c = renderBoth({"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Random, 16, 4}});
-    EXPECT_EQ(compareImages(a.gpuLeft, b.gpuLeft, 0.0).maxAbs, 0.0);
+    EXPECT_IMAGE_NEAR(a.gpuLeft, b.gpuLeft, 0.0);
     EXPECT_GT(compareImages(a.gpuLeft, c.gpuLeft, 0.0).maxAbs, 0.0);
     EXPECT_THROW(render::extraSamples({ShadingModel::Random, 6}), Error);
     EXPECT_EQ(render::extraSamples({ShadingModel::Random, 64}), 64u);

@@ -1,7 +1,8 @@
 // The live side-by-side stereo view: a GLFW window with a Vulkan swapchain twice the per-eye width,
 // each frame rendered in the chosen mode and blitted into the swapchain image (no CPU round trip).
 #pragma once
-#include "render/job.hpp"
+#include "render/renderer.hpp"
+#include "render/scene_source.hpp"
 #include <filesystem>
 
 namespace sc::present {

@@ -51,11 +51,6 @@ struct JobResult {
     std::filesystem::path summaryPath;
 };
 
-// V of the paper's eq. 10.
-inline double speedup(double tStereo, double tLeft, double tRight) {
-    return 1.0 - (tStereo - tLeft) / tRight;
-}
-
 JobResult runRenderJob(const JobOptions& options, std::ostream& log);
 
 } // namespace sc::render

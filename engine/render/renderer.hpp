@@ -45,6 +45,11 @@ struct FrameTimes {
     std::vector<gpu::GpuTimer::Section> sections; // for traces
 };
 
+// V of the paper's eq. 10.
+inline double speedup(double tStereo, double tLeft, double tRight) {
+    return 1.0 - (tStereo - tLeft) / tRight;
+}
+
 // The renderer options a rig implies: its size, layers when `layers` and a fused window when `fused`.
 RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bool fused,
                                    LayerInit init = LayerInit::Spans, bool countOverlap = false);

@@ -3,6 +3,7 @@
 #include "volume/formats.hpp"
 #include "core/error.hpp"
 #include "core/limits.hpp"
+#include "core/names.hpp"
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -17,24 +18,15 @@ namespace sc {
 
 namespace fs = std::filesystem;
 
+namespace {
+constexpr Named<VolumeFormat> kFormats[] = {
+    {VolumeFormat::Raw, "raw"},     {VolumeFormat::Nrrd, "NRRD"},           {VolumeFormat::Nifti, "NIfTI"},
+    {VolumeFormat::Dicom, "DICOM"}, {VolumeFormat::MetaImage, "MetaImage"}, {VolumeFormat::Vtk, "VTK"},
+    {VolumeFormat::Slc, "SLC"}};
+} // namespace
+
 const char* volumeFormatName(VolumeFormat f) {
-    switch (f) {
-    case VolumeFormat::Raw:
-        return "raw";
-    case VolumeFormat::Nrrd:
-        return "NRRD";
-    case VolumeFormat::Nifti:
-        return "NIfTI";
-    case VolumeFormat::Dicom:
-        return "DICOM";
-    case VolumeFormat::MetaImage:
-        return "MetaImage";
-    case VolumeFormat::Vtk:
-        return "VTK";
-    case VolumeFormat::Slc:
-        return "SLC";
-    }
-    return "?";
+    return nameOf(kFormats, f);
 }
 
 void checkGeometry(const std::string& what, glm::uvec3 dims, glm::vec3 spacing, std::size_t bytesPerVoxel) {

@@ -102,9 +102,9 @@ Volume loadNrrd(const fs::path& path) {
     glm::vec3 spacing(1.0f);
     for (int i = 0; i < 3; ++i) {
         std::size_t s = nrrd->axis[i].size;
-        if (s == 0 || s > 16384)
+        if (s == 0 || s > kMaxImageSide)
             inputError(what + ": size " + std::to_string(s) + " of axis " + std::to_string(i) +
-                       " is outside 1..16384");
+                       " is outside 1.." + std::to_string(kMaxImageSide));
         dims[i] = std::uint32_t(s);
         double sp = nrrd->axis[i].spacing;
         if (nrrd->spaceDim > 0 && !std::isnan(nrrd->axis[i].spaceDirection[0])) {
@@ -166,7 +166,9 @@ Volume loadNifti(const fs::path& path) {
                    " volumes; stereocast renders one scalar volume");
     if (components > 64) inputError(what + ": " + std::to_string(components) + " components per voxel");
     for (auto n : {header->nx, header->ny, header->nz})
-        if (n > 16384) inputError(what + ": dimension " + std::to_string(n) + " is outside 1..16384");
+        if (n > kMaxImageSide)
+            inputError(what + ": dimension " + std::to_string(n) + " is outside 1.." +
+                       std::to_string(kMaxImageSide));
     glm::uvec3 dims(std::uint32_t(header->nx), std::uint32_t(header->ny), std::uint32_t(header->nz));
     glm::vec3 spacing(float(std::abs(header->dx)), float(std::abs(header->dy)), float(std::abs(header->dz)));
     ScalarType type;
