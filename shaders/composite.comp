@@ -36,7 +36,7 @@ void main() {
             uint span = spans[rowBase + uint(i)];
             if (p.x < int(span & 0xFFFFu) || p.x > int(span >> 16)) continue;
         }
-        int layer = ((i % L) + L) % L;
+        int layer = layerOf(i, L, frame.window.z);
         vec4 s = imageLoad(layers, ivec3(p, layer));
         acc += (1.0 - acc.a) * s;
         if (acc.a >= frame.march.z) break;

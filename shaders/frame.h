@@ -37,6 +37,16 @@ struct FrameUniforms {
 
 SC_SHADER_NAMESPACE_END
 
+#ifndef __cplusplus
+// The layer (paper §3.2) of left ray i >= firstRay: i mod L. Guard-band rays have i < 0, and GLSL's %
+// (and /) are undefined for negative operands, so i is first raised by a multiple of L that makes it
+// non-negative; every operand below is non-negative.
+int layerOf(int i, int L, int firstRay) {
+    int bias = L * ((max(-firstRay, 0) + L - 1) / L);
+    return (i + bias) % L;
+}
+#endif
+
 #ifdef __cplusplus
 static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
 static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 6 * 16, "std140 layout of FrameUniforms");

@@ -145,7 +145,9 @@ void main() {
                 for (int guard = 0; guard <= hi - lo + 1; ++guard) {
                     // Start from the projection of sample k, then settle on the table.
                     float shift = frame.reproject.x / (float(k) * ray.dt) + frame.reproject.y;
-                    int rr = clamp(int(floor(0.5 + kHalf - shift)), r + 1, hi);
+                    // min(max()) rather than clamp(): r + 1 exceeds hi once r reached hi, and clamp
+                    // with min > max is undefined in GLSL.
+                    int rr = min(max(int(floor(0.5 + kHalf - shift)), r + 1), hi);
                     while (rr > r + 1 && segmentEnd(rr - 1, ray.dt) > k) --rr;
                     while (rr < hi && segmentEnd(rr, ray.dt) <= k) ++rr;
                     r = rr;
@@ -218,8 +220,10 @@ void main() {
         }
         if (own)
             imageStore(leftImage, ivec2(i, j), vec4(acc.rgb + (1.0 - acc.a) * frame.background.rgb, acc.a));
-        // Columns >= b + window.y are reached only by rays >= b, all cast now.
-        int newTop = b - 1 < rayLo ? s0 : max(b + hi, s0);
+        // Columns >= b + window.y are reached only by rays >= b, all cast now. The bound only falls:
+        // a chunk whose reach ends past the span's top has nothing new to write (and columns >= s1
+        // belong to the next span, or lie past the image edge).
+        int newTop = b - 1 < rayLo ? s0 : min(max(b + hi, s0), top);
         for (int c = newTop + lane; c < top; c += FUSED_WG_X) {
             vec4 a = loadSlot(c);
             imageStore(rightImage, ivec2(c, j), vec4(a.rgb + (1.0 - a.a) * frame.background.rgb, a.a));

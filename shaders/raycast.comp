@@ -39,7 +39,7 @@ int gFirst = -1, gDataLast = -1; // first and last right columns with a non-empt
 void storeTexel(int column, vec4 value) {
     if (column < 0 || column >= frame.size.x) return;
     int L = frame.size.z;
-    int layer = ((gI % L) + L) % L; // GLSL % is undefined for negative operands
+    int layer = layerOf(gI, L, frame.window.z);
     imageStore(layers, ivec3(column, gRow, layer), value);
     if ((pc.flags & RAYCAST_FLAG_COUNT_OVERLAP) != 0) {
         uint texel = (uint(layer) * uint(frame.size.y) + uint(gRow)) * uint(frame.size.x) + uint(column);
@@ -110,7 +110,7 @@ void main() {
         if (live && startSegment) {
             float t = float(k) * ray.dt;
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
-            column = clamp(c, column + 1, windowLast);
+            column = min(max(c, column + 1), windowLast); // a ray ends at windowLast: column + 1 fits
             kStop = column == windowLast ? ray.kEnd + 1 : columnEnd(i, column, ray.dt, ray.kEnd + 1);
             before = acc;
             startSegment = false;

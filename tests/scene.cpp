@@ -17,7 +17,8 @@ SceneSetup setUp(const Scene& s) {
     Volume volume = s.custom ? *s.custom : makeBuiltinVolume(s.volume, s.volume == "box" ? 0 : s.volumeSize);
     TransferFunction tf = TransferFunction::load(s.tf);
     stereo::RigOptions ro;
-    ro.width = ro.height = s.size;
+    ro.width = s.size;
+    ro.height = s.height.value_or(s.size);
     ro.distance = s.distance;
     ro.nearPlane = s.nearPlane;
     ro.layers = s.layers;

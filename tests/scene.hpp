@@ -16,6 +16,7 @@ double paperNearPlane();
 struct Scene {
     std::string volume = "phantom", tf = "phantom", hmd = "paper";
     std::uint32_t size = 128, volumeSize = 64;
+    std::optional<std::uint32_t> height; // nothing: size x size
     double angle = 0.0, radius = 1.0;
     std::optional<double> distance, nearPlane = paperNearPlane();
     std::optional<std::uint32_t> layers;

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +24,7 @@ ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold
         double m = 0;
         for (int c = 0; c < 4; ++c) {
             double e = std::abs(double(a.pixels[i][c]) - double(b.pixels[i][c]));
+            if (std::isnan(e)) e = std::numeric_limits<double>::infinity(); // NaN differs from everything
             m = std::max(m, e);
             sum += e;
         }

@@ -191,6 +191,36 @@ TEST_F(GpuTest, HaloSpansMatchWholeRows) {
     EXPECT_LT(dssim(awareRows.right, renderFused(s).right), 0.001);
 }
 
+// Review defect (issue 11): a chunk's write-out bound rose past the span's right end, so columns of
+// the neighbouring span (stale, unzeroed ring slots) or past the image edge were written. Spans of 36
+// columns over the Vive window, and llvmpipe's automatic span over a 3001-column row.
+TEST_F(GpuTest, SpansWriteOnlyTheirOwnColumns) {
+    struct Case {
+        std::uint32_t width, span;
+        double angle;
+    };
+    for (Case c : {Case{256, 36, 0.0}, Case{3001, 0, 33.0}}) {
+        Scene s;
+        s.hmd = "vive";
+        s.nearPlane.reset();
+        s.size = c.width;
+        s.height = 9;
+        s.volumeSize = 0; // the built-in's own size, as stereocast-render uses it
+        s.angle = c.angle;
+        s.improvements = with(false, false);
+        Frames rows = renderFused(s);
+        s.improvements.fusedSpan =
+            c.span ? c.span : c.width; // 0 width: llvmpipe lowers it to fit its loop limit
+        Frames spans = renderFused(s);
+        EXPECT_IMAGE_NEAR(spans.right, rows.right, 0.0) << c.width << " columns, span " << spans.span;
+        EXPECT_IMAGE_NEAR(spans.right, spans.layersRight, 0.02) << c.width << " columns, span " << spans.span;
+        s.improvements = with(true, false);
+        s.improvements.fusedSpan = c.span;
+        Frames aware = renderFused(s);
+        EXPECT_IMAGE_NEAR(aware.right, aware.layersRight, 0.1) << c.width << " columns, stereo ERT";
+    }
+}
+
 // A window too wide for float accumulators in shared memory switches to packed halves; past that the
 // renderer stops with a device-limit error naming the limit.
 TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {

@@ -132,10 +132,9 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
     for (const auto& r : frames) {
         double st = stereo ? r.stereo.stereoMs : r.twoPass.leftMs + r.twoPass.rightMs;
         double v = speedup(st, r.twoPass.leftMs, r.twoPass.rightMs);
-        t.tLeft += r.twoPass.leftMs / n, t.tRight += r.twoPass.rightMs / n, t.tStereo += st / n;
-        t.tClear += r.stereo.clearMs / n, t.tCast += r.stereo.castMs / n,
-            t.tComposite += r.stereo.compositeMs / n;
-        t.dssimMean += r.dssim / n;
+        t.tLeft += r.twoPass.leftMs, t.tRight += r.twoPass.rightMs, t.tStereo += st;
+        t.tClear += r.stereo.clearMs, t.tCast += r.stereo.castMs, t.tComposite += r.stereo.compositeMs;
+        t.dssimMean += r.dssim;
         t.dssimMax = std::max(t.dssimMax, r.dssim);
         t.overlaps = std::max(t.overlaps, r.overlappingWrites);
         vs.push_back(v);
@@ -150,6 +149,9 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
                               {"dssim", r.dssim},
                               {"overlapping_writes", r.overlappingWrites}});
     }
+    for (double* x : {&t.tLeft, &t.tRight, &t.tStereo, &t.tClear, &t.tCast, &t.tComposite, &t.dssimMean})
+        *x /= n;
+    if (!stereo) t.tStereo = t.tLeft + t.tRight;
     t.vFrameMean = std::accumulate(vs.begin(), vs.end(), 0.0) / n;
     t.vFrameMedian = median(vs);
     return t;

@@ -90,36 +90,62 @@ nlohmann::json configJson(const ProfileReport& p) {
     return config;
 }
 
-void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
+std::string runKey(const ProfileRun& r) {
+    std::ostringstream key;
+    key << r.dataset << "," << r.width << "," << r.layers << "," << shadingModelName(r.shading.model) << ","
+        << extraSamples(r.shading) << "," << (r.skipEmpty ? 1 : 0) << "," << r.variant.name << ","
+        << modeName(r.variant.mode);
+    return key.str();
+}
+
+bool sameSetting(const ProfileRun& a, const ProfileRun& b) {
+    return a.dataset == b.dataset && a.width == b.width && a.layers == b.layers &&
+           a.skipEmpty == b.skipEmpty && a.shading.model == b.shading.model &&
+           a.shading.samples == b.shading.samples && a.shading.seed == b.shading.seed;
+}
+
+// Numbers as the JSON summary writes them (shortest round trip).
+std::string num(double x) {
+    return nlohmann::json(x).dump();
+}
+
+// Frame-major within each setting, as measured: frame 0 of every variant, then frame 1, ...
+void writeFramesCsv(const ProfileReport& p, const std::filesystem::path& out) {
     std::ofstream frames(out / "frames.csv");
-    frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,t_"
-              "right_ms,"
-              "t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim\n";
-    std::ofstream s(out / "summary.csv");
-    s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,t_"
-         "stereo_min_ms,"
-         "t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,speedup_v_frames_median,dssim_"
-         "mean,"
-         "dssim_max,extra_memory_bytes,shared_memory_bytes\n";
-    for (const auto& r : p.runs) {
-        std::ostringstream key;
-        key << r.dataset << "," << r.width << "," << r.layers << "," << shadingModelName(r.shading.model)
-            << "," << extraSamples(r.shading) << "," << (r.skipEmpty ? 1 : 0) << "," << r.variant.name << ","
-            << modeName(r.variant.mode);
-        for (const auto& f : r.frames)
-            frames << key.str() << "," << f.frame << "," << f.angleDeg << "," << f.twoPass.leftMs << ","
-                   << f.twoPass.rightMs << "," << f.stereo.clearMs << "," << f.stereo.castMs << ","
-                   << f.stereo.compositeMs << "," << f.stereo.stereoMs << "," << f.dssim << "\n";
-        s << key.str() << "," << r.left.median << "," << r.right.median << "," << r.stereo.median << ","
-          << r.stereo.min << "," << r.stereo.max << "," << r.clear.median << "," << r.cast.median << ","
-          << r.composite.median << "," << r.speedupV << "," << r.vFrames.median << "," << r.dssimMean << ","
-          << r.dssimMax << "," << r.extraBytes << "," << r.sharedBytes << "\n";
+    frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,"
+              "t_right_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim\n";
+    for (std::size_t first = 0; first < p.runs.size();) {
+        std::size_t last = first + 1;
+        while (last < p.runs.size() && sameSetting(p.runs[first], p.runs[last]))
+            ++last;
+        for (std::size_t f = 0; f < p.runs[first].frames.size(); ++f)
+            for (std::size_t i = first; i < last; ++i) {
+                const FrameSample& x = p.runs[i].frames[f];
+                frames << runKey(p.runs[i]) << "," << x.frame << "," << x.angleDeg << "," << x.twoPass.leftMs
+                       << "," << x.twoPass.rightMs << "," << x.stereo.clearMs << "," << x.stereo.castMs << ","
+                       << x.stereo.compositeMs << "," << x.stereo.stereoMs << "," << x.dssim << "\n";
+            }
+        first = last;
     }
+}
+
+void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
+    writeFramesCsv(p, out);
+    std::ofstream s(out / "summary.csv");
+    s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,"
+         "t_stereo_min_ms,t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,"
+         "speedup_v_frames_median,dssim_mean,dssim_max,extra_memory_bytes,shared_memory_bytes\n";
+    for (const auto& r : p.runs)
+        s << runKey(r) << "," << num(r.left.median) << "," << num(r.right.median) << ","
+          << num(r.stereo.median) << "," << num(r.stereo.min) << "," << num(r.stereo.max) << ","
+          << num(r.clear.median) << "," << num(r.cast.median) << "," << num(r.composite.median) << ","
+          << num(r.speedupV) << "," << num(r.vFrames.median) << "," << num(r.dssimMean) << ","
+          << num(r.dssimMax) << "," << r.extraBytes << "," << r.sharedBytes << "\n";
     std::ofstream o(out / "overhead.csv");
     o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
     for (const auto& r : p.overhead)
-        o << r.width << "," << r.layers << "," << r.clearMs << "," << r.compositeMs << "," << r.layerBytes
-          << "\n";
+        o << r.width << "," << r.layers << "," << num(r.clearMs) << "," << num(r.compositeMs) << ","
+          << r.layerBytes << "\n";
 }
 
 void writeFigures(const ProfileReport& p, const std::filesystem::path& out) {

@@ -109,10 +109,12 @@ void Renderer::checkDevice() const {
                          " lacks subgroup arithmetic and vote operations in compute shaders");
 }
 
+// The new targets are built before the old ones go, so a resize that fails (a device limit) leaves
+// the renderer as it was.
 void Renderer::resize(const RendererOptions& options) {
     ctx_.device().waitIdle();
-    targets_.reset();
-    targets_ = std::make_unique<StereoTargets>(ctx_, pipelines_, scene_, options);
+    auto targets = std::make_unique<StereoTargets>(ctx_, pipelines_, scene_, options);
+    targets_ = std::move(targets);
 }
 
 void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
@@ -133,8 +135,26 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
 }
 
+// The pipelines of a mode, created (or found) before anything of the frame is written or recorded.
+void Renderer::preparePipelines(Mode mode, const CastVariant& variant) {
+    switch (mode) {
+    case Mode::TwoPass:
+        pipelines_.pipeline(castKey(Program::Raycast, variant));
+        break;
+    case Mode::Layers:
+        pipelines_.pipeline(castKey(Program::RaycastLayers, variant));
+        pipelines_.pipeline({.variant = {Program::Composite}});
+        break;
+    case Mode::Fused:
+        pipelines_.pipeline(castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
+                                    int(targets_->ring.slots), targets_->ring.halfSlots));
+        break;
+    }
+}
+
 void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup) {
     checkFrame(mode, setup);
+    preparePipelines(mode, setup.variant);
     if (setup.variant.skip) scene_.prepareCells(glm::vec2(setup.uniforms.classifyMap));
     targets_->frame.write(&setup.uniforms, sizeof(setup.uniforms));
     targets_->shading.write(&setup.shading, sizeof(setup.shading));

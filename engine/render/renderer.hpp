@@ -97,6 +97,7 @@ class Renderer {
   private:
     void checkDevice() const;
     void checkFrame(Mode mode, const FrameSetup& setup) const;
+    void preparePipelines(Mode mode, const CastVariant& variant);
     void recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant);
     void recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);

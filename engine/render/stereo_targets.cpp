@@ -98,7 +98,7 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
     left = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "left-eye");
     right = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-layers");
     reference = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
-    fusedRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-fused");
+    if (ring.slots) fusedRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-fused");
     if (options_.layers == 0) return;
     std::uint64_t bytes = stereo::eq::layerBytes(options_.width, options_.height, options_.layers);
     auto memory = ctx.physicalDevice().getMemoryProperties();

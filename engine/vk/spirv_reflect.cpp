@@ -68,10 +68,12 @@ std::vector<ReflectedBinding> reflectBindings(std::span<const std::uint32_t> cod
         case OpTypeSampledImage:
         case OpTypeArray:
         case OpTypeRuntimeArray:
+            if (count < 3) return fail("short type instruction");
             id(1).op = op;
             id(1).type = w[2];
             break;
         case OpTypePointer:
+            if (count < 4) return fail("short OpTypePointer");
             id(1).op = op;
             id(1).storageClass = w[2];
             id(1).type = w[3];
@@ -93,8 +95,11 @@ std::vector<ReflectedBinding> reflectBindings(std::span<const std::uint32_t> cod
         if (v.type >= bound || ids[v.type].op != OpTypePointer)
             return fail("resource without a pointer type");
         std::uint32_t t = ids[v.type].type;
-        while (t < bound && (ids[t].op == OpTypeArray || ids[t].op == OpTypeRuntimeArray))
+        for (int depth = 0; t < bound && (ids[t].op == OpTypeArray || ids[t].op == OpTypeRuntimeArray);
+             ++depth) {
+            if (depth > 8) return fail("array types nested too deep (or cyclic)");
             t = ids[t].type;
+        }
         if (t >= bound) return fail("resource type out of range");
         const Id& type = ids[t];
         ReflectedBinding b{.set = v.set.value_or(0), .binding = *v.binding};
