@@ -99,7 +99,11 @@ void main() {
     bool live = ray.kBegin <= ray.kEnd;
     bool startSegment = true, terminated = false;
     int k = ray.kBegin, kStop = 0, column = windowBegin - 1;
-    vec4 before = vec4(0.0);
+    vec4 before = vec4(0.0), seg = vec4(0.0);
+    // A segment is acc's growth over it: (acc - before) / (1 - before.a), one blend per sample. Past
+    // an ERT threshold of 0.99 before.a can near 1 and that quotient loses its digits, so the segment
+    // is then blended on its own as well (uniform: the whole dispatch takes one path).
+    bool directSegments = frame.march.z > 0.99;
     while (subgroupAny(live)) {
 #if SC_SKIP
         if (live) {
@@ -113,13 +117,16 @@ void main() {
             column = min(max(c, column + 1), windowLast); // a ray ends at windowLast: column + 1 fits
             kStop = column == windowLast ? ray.kEnd + 1 : columnEnd(i, column, ray.dt, ray.kEnd + 1);
             before = acc;
+            seg = vec4(0.0);
             startSegment = false;
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
         for (int kk = kFrom; kk < kTo;) {
             if (live && !terminated && kk >= k) {
-                blendUnder(acc, classify(ray, float(kk) * ray.dt));
+                vec4 s = classify(ray, float(kk) * ray.dt);
+                blendUnder(acc, s);
+                if (directSegments) blendUnder(seg, s);
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
@@ -131,9 +138,9 @@ void main() {
 #endif
         }
         if (live && (terminated || k >= kStop || k > ray.kEnd)) {
-            // The segment is not accumulated on its own: with acc = before over segment,
-            // segment = (acc - before) / (1 - before.a), and 1 - before.a >= 1 - ERT threshold.
-            storeSegment(column, (acc - before) / (1.0 - before.a), windowBegin);
+            // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
+            // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
+            storeSegment(column, directSegments ? seg : (acc - before) / (1.0 - before.a), windowBegin);
             startSegment = true;
             live = !terminated && k <= ray.kEnd;
         }

@@ -113,4 +113,14 @@ TEST(Cli, BadInputExitsWithTwo) {
     expectBadInput("--window 40,-5", {"--window"});
 }
 
+// Review defect (issue 11): at the Vive size the overlap counter's buffer (4 B per layer texel,
+// 165,888,004 B) is above lavapipe's 128 MiB maxStorageBufferRange; it used to be bound anyway.
+TEST(Cli, OverlapCounterPastTheBufferRangeIsRefused) {
+    expectBadInput("--count-overlap --out " + temp("overlap").string(),
+                   {"--count-overlap", "maxStorageBufferRange"});
+    CommandResult small = run("--count-overlap --width 64 --height 64 --validation --quiet --out " +
+                              temp("overlap-small").string());
+    EXPECT_EQ(small.code, 0) << small.output;
+}
+
 } // namespace

@@ -221,6 +221,26 @@ TEST_F(GpuTest, SpansWriteOnlyTheirOwnColumns) {
     }
 }
 
+// Review defect (issue 11): without early termination (--termination 1) a left ray's accumulated
+// opacity reaches 1, and the layers mode's segment (acc - before) / (1 - before.a) lost its digits:
+// layers and fused (which accumulates segments directly) differed by 0.014.
+TEST_F(GpuTest, NoTerminationKeepsSegmentsExact) {
+    for (const char* volume : {"phantom", "marschner-lobb", "box", "sphere"}) {
+        Scene s;
+        s.volume = volume;
+        s.size = 96;
+        s.angle = 20.0;
+        s.termination = 1.0f;
+        s.stepFactor = 0.25;
+        s.hmd = "vive";
+        s.nearPlane.reset();
+        s.volumeSize = 0;
+        s.improvements = with(false, false);
+        Frames f = renderFused(s);
+        EXPECT_IMAGE_NEAR(f.layersRight, f.right, 0.0015) << volume; // half-float rounding of the layers
+    }
+}
+
 // A window too wide for float accumulators in shared memory switches to packed halves; past that the
 // renderer stops with a device-limit error naming the limit.
 TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {

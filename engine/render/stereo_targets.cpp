@@ -86,6 +86,7 @@ StereoTargets::StereoTargets(const gpu::Context& ctx, PipelineCache& pipelines, 
                              const RendererOptions& options)
     : options_(options) {
     if (options.maxWindow > 0) ring = fusedRingFor(ctx, options.maxWindow);
+    checkOverlapCounter(ctx);
     createImages(ctx);
     createBuffers(ctx);
     writeSets(ctx, pipelines, scene);
@@ -117,15 +118,30 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
                    "reprojection-layers");
 }
 
+// The debug counter keeps one owner per layer texel in one storage buffer binding.
+void StereoTargets::checkOverlapCounter(const gpu::Context& ctx) const {
+    if (!options_.countOverlap || options_.layers == 0) return;
+    std::uint64_t bytes = overlapBytes();
+    if (bytes > ctx.limits().maxStorageBufferRange)
+        deviceLimitError("--count-overlap needs a " + std::to_string(bytes) +
+                         "-byte buffer (4 bytes per layer texel, " + std::to_string(options_.width) + "x" +
+                         std::to_string(options_.height) + "x" + std::to_string(options_.layers) + ") but " +
+                         ctx.deviceName() + " binds at most " +
+                         std::to_string(ctx.limits().maxStorageBufferRange) +
+                         " (maxStorageBufferRange); count at a smaller --width/--height");
+}
+
+vk::DeviceSize StereoTargets::overlapBytes() const {
+    return options_.countOverlap ? 4 + 4 * vk::DeviceSize(options_.width) * options_.height * options_.layers
+                                 : 16;
+}
+
 void StereoTargets::createBuffers(const gpu::Context& ctx) {
     using B = vk::BufferUsageFlagBits;
     frame = gpu::Buffer(ctx, sizeof(shader::FrameUniforms), B::eUniformBuffer, true, "frame-uniforms");
     shading = gpu::Buffer(ctx, sizeof(shader::ShadingUniforms), B::eUniformBuffer, true, "shading-uniforms");
     if (!layers) return; // the layers mode's bookkeeping; a renderer without layers allocates none of it
-    vk::DeviceSize overlapBytes =
-        options_.countOverlap ? 4 + 4 * vk::DeviceSize(options_.width) * options_.height * options_.layers
-                              : 16;
-    overlap = gpu::Buffer(ctx, overlapBytes, B::eStorageBuffer | B::eTransferDst, true, "overlap-counter");
+    overlap = gpu::Buffer(ctx, overlapBytes(), B::eStorageBuffer | B::eTransferDst, true, "overlap-counter");
     std::uint32_t columns = std::max(options_.castColumns, options_.width);
     spans = gpu::Buffer(ctx, 4 * vk::DeviceSize(columns) * options_.height, B::eStorageBuffer, false,
                         "span-records");

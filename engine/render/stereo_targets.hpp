@@ -58,6 +58,8 @@ class StereoTargets {
     }
 
   private:
+    void checkOverlapCounter(const gpu::Context& ctx) const;
+    vk::DeviceSize overlapBytes() const;
     void createImages(const gpu::Context& ctx);
     void createBuffers(const gpu::Context& ctx);
     void writeSets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene);
