@@ -72,6 +72,10 @@ vec4 classify(Ray r, float t) {
     bool shaded = a > 0.0;
 #endif
     vec3 rgb = shaded ? shade(p, c.rgb) : c.rgb;
+#if defined(SC_COUNT_PROBE_LOOPS) && !defined(SC_UNROLL_PROBES)
+    // The probe loop runs for the subgroup when any active lane shades (raycast.comp counts).
+    if (kProbeLoopIterations > 0 && subgroupAny(shaded)) gLoops += kProbeLoopIterations;
+#endif
     return vec4(rgb * a, a);
 #endif
 }

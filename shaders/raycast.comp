@@ -1,10 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
-#if SC_REPROJECT
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_vote : require
-#endif
 // Front-to-back emission-absorption ray caster (paper §4). With SC_REPROJECT the left rays also
 // composite consecutive samples that fall into one right-eye pixel into a segment and store each
 // segment in layer (i mod L) at that right pixel (paper §3.1-3.2).
@@ -18,6 +16,7 @@ layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
 layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
 layout(binding = RAYCAST_BINDING_CELLS) uniform usampler3D cellsTex;
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform writeonly image2D eyeImage;
+layout(std430, binding = RAYCAST_BINDING_STATUS) buffer StatusBlock { uint status; };
 #if SC_REPROJECT
 layout(binding = RAYCAST_BINDING_LAYERS, rgba16f) uniform writeonly image2DArray layers;
 layout(std430, binding = RAYCAST_BINDING_OVERLAP) buffer OverlapBlock {
@@ -29,7 +28,16 @@ layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock { uint rows[]; };
 #endif
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
+// Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
+// a loop runs while any active lane needs it): march iterations plus the shading probes' (ray.glsl).
+int gLoops = 0;
+#define SC_COUNT_PROBE_LOOPS
 #include "ray.glsl"
+
+void reportLoops() {
+    if ((pc.flags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
+        atomicOr(status, SC_STATUS_LOOP_LIMIT);
+}
 
 #if SC_REPROJECT
 int gI, gRow;              // this invocation's left column and row
@@ -122,6 +130,7 @@ void main() {
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
+        gLoops += 1 + max(kTo - kFrom, 0); // the round and its samples (an upper bound with skipping)
         for (int kk = kFrom; kk < kTo;) {
             if (live && !terminated && kk >= k) {
                 vec4 s = classify(ray, float(kk) * ray.dt);
@@ -147,6 +156,7 @@ void main() {
     }
 #else
     for (int k = skipEmpty(ray, ray.kBegin); k <= ray.kEnd; k = skipEmpty(ray, k + 1)) {
+        ++gLoops;
         blendUnder(acc, classify(ray, float(k) * ray.dt));
         if (acc.a >= frame.march.z) break; // early ray termination
     }
@@ -166,7 +176,10 @@ void main() {
         atomicMax(rows[2 * j], uint(frame.size.x - dataFirst));
         atomicMax(rows[2 * j + 1], uint(dataLast + 1));
     }
+    reportLoops();
     if (i < 0 || i >= frame.size.x) return; // guard-band rays feed the right eye only
+#else
+    reportLoops();
 #endif
     vec3 rgb = acc.rgb + (1.0 - acc.a) * frame.background.rgb;
     imageStore(eyeImage, ivec2(i, j), vec4(rgb, acc.a));

@@ -19,14 +19,25 @@
 #define RAYCAST_BINDING_ROWS 7    // buffer: per row, the right columns any ray put data in (layers variant)
 #define RAYCAST_BINDING_SHADING 8 // uniform ShadingUniforms
 #define RAYCAST_BINDING_CELLS 9   // usampler3D: 1 where a macro cell can hold a visible sample
+#define RAYCAST_BINDING_STATUS 10 // buffer: uint status, SC_STATUS_* bits set by any invocation
 
 // RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE
 // nor SPANS the array was cleared: rays write non-empty segments only.
 #define RAYCAST_FLAG_FULL_WRITE 2    // write every texel of the ray's window, zeros where no segment
 #define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
 #define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)
-#define RAYCAST_FLAG_PATH_CORRECTION                                                                         \
-    16 // segment opacity corrected for the right ray's path length (ray.glsl)
+// RAYCAST_FLAG_PATH_CORRECTION: segment opacity corrected for the right ray's path length (ray.glsl).
+#define RAYCAST_FLAG_PATH_CORRECTION 16
+#define RAYCAST_FLAG_LOOP_LIMIT 32 // llvmpipe: report rays whose loop iterations near its limit
+
+// Status bits (RAYCAST_BINDING_STATUS), zeroed before each pass.
+#define SC_STATUS_LOOP_LIMIT 1u // a ray's loops (march and shading probes) passed SC_LOOP_BUDGET
+
+// llvmpipe ends an invocation's loops after 65535 iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS),
+// silently. The engine keeps every ray below this budget, which leaves a margin for the small loops
+// the counts leave out.
+#define SC_LOOP_LIMIT 65535
+#define SC_LOOP_BUDGET 60000
 
 // A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.
 #define SC_EMPTY_SPAN 0x0000FFFFu

@@ -18,6 +18,17 @@ layout(constant_id = 1) const int kRandomSteps = 0;
 #define SC_PROBE_LOOP [[dont_unroll]]
 #endif
 
+// Loop iterations one shaded sample's probes cost (when they stay loops).
+#if SC_SHADING == SHADING_SHADOW
+const int kProbeLoopIterations = SHADING_SHADOW_SAMPLES;
+#elif SC_SHADING == SHADING_AO
+const int kProbeLoopIterations = SHADING_AO_SAMPLES;
+#elif SC_SHADING == SHADING_RANDOM
+const int kProbeLoopIterations = kRandomSteps == 0 ? 0 : kRandomDirections * (kRandomSteps + 1);
+#else
+const int kProbeLoopIterations = 0;
+#endif
+
 // Opacity of a probe sample, corrected for the probe's step length.
 float probeOpacity(vec3 p) {
     float a = texture(tfTex, frame.classifyMap.x * texture(volumeTex, p).r + frame.classifyMap.y).a;

@@ -9,6 +9,7 @@
 #include "render/renderer.hpp"
 #include "scene.hpp"
 #include "support.hpp"
+#include <fstream>
 
 namespace sc::test {
 namespace {
@@ -207,6 +208,40 @@ TEST(FrameSetup, StepIsHalfTheSmallestVoxel) {
     auto f2 = render::makeFrame(rig, v, fo);
     EXPECT_NEAR(f2.stepMetres, 2.0 * f.stepMetres, 1e-12);
     EXPECT_FLOAT_EQ(f2.uniforms.march.w, 2.0f);
+}
+
+} // namespace
+} // namespace sc::test
+
+namespace sc::test {
+namespace {
+
+// Review defect (issue 11): llvmpipe ends an invocation's loops after 65535 iterations, and the
+// shading probes' loops were not counted: a faint TF with shadows and a fine step cut rays short
+// (left maximum 0.625 where the oracle has 0.755), exit 0. The casters now count their iterations
+// and the frame is refused; a coarser step still renders and matches the oracle.
+TEST_F(GpuTest, ProbeLoopsPastLlvmpipesLimitAreRefused) {
+    if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's loop limit only";
+    auto tfPath = tempDir("faint") / "faint.json";
+    std::ofstream(tfPath) << R"({"name": "faint", "points": [{"value": 0, "color": [1, 1, 1], "alpha": 0.01},
+                                  {"value": 1, "color": [1, 1, 1], "alpha": 0.01}]})";
+    Scene s;
+    s.volume = "box";
+    s.tf = tfPath.string();
+    s.size = 24;
+    s.shading.model = render::ShadingModel::Shadow;
+    s.stepFactor = 0.04;
+    SceneSetup fine = setUp(s);
+    auto tr = makeRenderer(s, fine, false);
+    for (auto mode : {render::Mode::TwoPass, render::Mode::Layers})
+        expectError(ErrorKind::DeviceLimit, [&] { tr->renderer.render(mode, fine.frame); },
+                    {"loop iterations", "65535", "--step-factor"});
+    s.stepFactor = 0.5;
+    SceneSetup coarse = setUp(s);
+    auto ok = makeRenderer(s, coarse, false);
+    ok->renderer.render(render::Mode::Layers, coarse.frame);
+    ImageRGBA cpu = render::castEyeCpu(coarse.frame, 0, coarse.volume, coarse.tf);
+    EXPECT_IMAGE_NEAR(ok->renderer.readLeft(), cpu, 0.02);
 }
 
 } // namespace

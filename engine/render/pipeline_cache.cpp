@@ -10,6 +10,7 @@ constexpr SlotBinding kRaycast[] = {
     {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
     {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
     {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_STATUS, Slot::Status},
 };
 constexpr SlotBinding kRaycastLayers[] = {
     {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
@@ -17,6 +18,7 @@ constexpr SlotBinding kRaycastLayers[] = {
     {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
     {RAYCAST_BINDING_LAYERS, Slot::Layers},   {RAYCAST_BINDING_OVERLAP, Slot::Overlap},
     {RAYCAST_BINDING_SPANS, Slot::Spans},     {RAYCAST_BINDING_ROWS, Slot::Rows},
+    {RAYCAST_BINDING_STATUS, Slot::Status},
 };
 constexpr SlotBinding kFused[] = {
     {FUSED_BINDING_FRAME, Slot::Frame},     {FUSED_BINDING_VOLUME, Slot::Volume},
@@ -78,6 +80,7 @@ vk::DescriptorType descriptorType(Slot slot) {
     case Slot::Overlap:
     case Slot::Spans:
     case Slot::Rows:
+    case Slot::Status:
         return vk::DescriptorType::eStorageBuffer;
     }
     return vk::DescriptorType::eSampler;

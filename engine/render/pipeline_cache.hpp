@@ -30,6 +30,7 @@ enum class Slot {
     Overlap, // storage buffer: overlapping-write counter
     Spans,   // storage buffer: span records
     Rows,    // storage buffer: row records
+    Status,  // storage buffer: SC_STATUS_* bits of a pass (raycast.h)
 };
 vk::DescriptorType descriptorType(Slot slot);
 

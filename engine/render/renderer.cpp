@@ -44,7 +44,7 @@ void bindAndPush(vk::CommandBuffer cmd, const gpu::ComputePipeline& p, vk::Descr
 
 // llvmpipe's loop limiter (LP_MAX_TGSI_LOOP_ITERATIONS, shared by all loops of an invocation) and
 // a margin for the rounds and small loops that the estimates below leave out.
-constexpr std::uint64_t kLoopLimit = 65535, kLoopBudget = 60000;
+constexpr std::uint64_t kLoopLimit = SC_LOOP_LIMIT, kLoopBudget = SC_LOOP_BUDGET;
 
 } // namespace
 
@@ -191,6 +191,16 @@ FrameTimes Renderer::times(Mode mode) {
     out.stereoMs = t[std::size_t(Pass::Stereo)];
     if (mode == Mode::Layers && targets_->options().countOverlap)
         std::memcpy(&out.overlappingWrites, targets_->overlap.mapped(), sizeof(std::uint32_t));
+    std::uint32_t status = 0;
+    if (mode != Mode::Fused) std::memcpy(&status, targets_->status.mapped(), sizeof(status));
+    if (status & SC_STATUS_LOOP_LIMIT)
+        deviceLimitError(
+            "a ray of this frame needed more than " + std::to_string(SC_LOOP_BUDGET) +
+            " loop iterations (its samples and shading probes): llvmpipe ends an invocation's loops "
+            "after " +
+            std::to_string(SC_LOOP_LIMIT) +
+            " and the image would be cut short; use a "
+            "larger --step-factor, a shading model with fewer samples, or a GPU");
     return out;
 }
 
@@ -208,8 +218,20 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     return times(mode);
 }
 
+// The ray casters report through the status buffer; it is zeroed before a two-pass or layers frame.
+void Renderer::resetStatus(vk::CommandBuffer cmd) {
+    cmd.fillBuffer(targets_->status.handle(), 0, VK_WHOLE_SIZE, 0);
+    gpu::pipelineBarrier(
+        cmd, {}, {gpu::bufferBarrier(targets_->status, gpu::access::transferWrite, computeReadWrite)});
+}
+
+int Renderer::castFlags() const {
+    return loopLimited_ ? RAYCAST_FLAG_LOOP_LIMIT : 0;
+}
+
 void Renderer::recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant) {
     StereoTargets& t = *targets_;
+    resetStatus(cmd);
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
               gpu::imageBarrier(t.reference, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
@@ -217,11 +239,12 @@ void Renderer::recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant) 
     const std::pair<Pass, vk::DescriptorSet> eyes[] = {{Pass::Left, t.setLeft}, {Pass::Right, t.setRight}};
     for (int eye = 0; eye < 2; ++eye) {
         auto scope = timer_.scope(cmd, eyes[eye].first);
-        shader::RaycastPush push{.eye = eye, .firstColumn = 0, .flags = 0, .pad = 0};
+        shader::RaycastPush push{.eye = eye, .firstColumn = 0, .flags = castFlags(), .pad = 0};
         bindAndPush(cmd, raycast, eyes[eye].second, &push, sizeof(push));
         cmd.dispatch(groups(int(t.options().width), RAYCAST_WG_X),
                      groups(int(t.options().height), RAYCAST_WG_Y), 1);
     }
+    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
 }
 
 void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
@@ -229,6 +252,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
     const RendererOptions& o = t.options();
     bool clear = o.layerInit == LayerInit::Clear;
     auto layerFirst = clear ? gpu::access::clearWrite : computeWrite;
+    resetStatus(cmd);
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
               gpu::imageBarrier(t.right, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
@@ -257,7 +281,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
         }
         {
             auto scope = timer_.scope(cmd, Pass::CastLayers);
-            int flags = o.countOverlap ? RAYCAST_FLAG_COUNT_OVERLAP : 0;
+            int flags = castFlags() | (o.countOverlap ? RAYCAST_FLAG_COUNT_OVERLAP : 0);
             switch (o.layerInit) {
             case LayerInit::Clear:
                 break; // non-empty segments only, into a cleared array
@@ -293,6 +317,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
     if (o.countOverlap)
         gpu::pipelineBarrier(cmd, {},
                              {gpu::bufferBarrier(t.overlap, computeReadWrite, gpu::access::hostRead)});
+    gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
 }
 
 void Renderer::checkLoopBudget(const FrameSetup& setup) const {

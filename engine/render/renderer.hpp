@@ -98,6 +98,8 @@ class Renderer {
     void checkDevice() const;
     void checkFrame(Mode mode, const FrameSetup& setup) const;
     void preparePipelines(Mode mode, const CastVariant& variant);
+    void resetStatus(vk::CommandBuffer cmd);
+    int castFlags() const;
     void recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant);
     void recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);

@@ -52,6 +52,9 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
         case Slot::Rows:
             w.storageBuffer(b.binding, t.rows);
             break;
+        case Slot::Status:
+            w.storageBuffer(b.binding, t.status);
+            break;
         }
     }
     w.commit(ctx);
@@ -140,6 +143,7 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
     using B = vk::BufferUsageFlagBits;
     frame = gpu::Buffer(ctx, sizeof(shader::FrameUniforms), B::eUniformBuffer, true, "frame-uniforms");
     shading = gpu::Buffer(ctx, sizeof(shader::ShadingUniforms), B::eUniformBuffer, true, "shading-uniforms");
+    status = gpu::Buffer(ctx, 16, B::eStorageBuffer | B::eTransferDst, true, "cast-status");
     if (!layers) return; // the layers mode's bookkeeping; a renderer without layers allocates none of it
     overlap = gpu::Buffer(ctx, overlapBytes(), B::eStorageBuffer | B::eTransferDst, true, "overlap-counter");
     std::uint32_t columns = std::max(options_.castColumns, options_.width);

@@ -47,7 +47,7 @@ class StereoTargets {
     const RendererOptions& options() const { return options_; }
     gpu::Image left, right, reference, fusedRight; // right: the layers mode's, reference: two-pass
     std::optional<gpu::Image> layers;
-    gpu::Buffer frame, shading, overlap, spans, rows;
+    gpu::Buffer frame, shading, status, overlap, spans, rows;
     FusedRing ring; // slots == 0 without fused mode
     vk::DescriptorSet setLeft{}, setRight{}, setLayers{}, setComposite{}, setFused{};
 
