@@ -23,9 +23,9 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
                 {3, D::eStorageImage},  {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
                 {10, D::eStorageBuffer}};
     case Program::RaycastLayers:
-        return {{0, D::eUniformBuffer},       {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
-                {3, D::eStorageImage},        {4, D::eStorageImage},         {5, D::eStorageBuffer},
-                {6, D::eStorageBuffer},       {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
+        return {{0, D::eUniformBuffer},        {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},         {4, D::eStorageImage},         {5, D::eStorageBuffer},
+                {6, D::eStorageBuffer},        {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
                 {9, D::eCombinedImageSampler}, {10, D::eStorageBuffer}};
     case Program::Fused:
     case Program::FusedSubpixel:
