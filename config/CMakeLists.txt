@@ -12,6 +12,7 @@ set(STEREOCAST_CONFIG_FILES
   bench/quick.json
   bench/paper.json
   bench/beyond.json
+  bench/fidelity.json
 )
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/config_embedded.cpp)
 stereocast_embed_files(OUTPUT ${gen} FUNCTION configFiles FILES ${STEREOCAST_CONFIG_FILES})

@@ -49,6 +49,7 @@ add_library(stereocast::stereo ALIAS sc_stereo)
 
 add_library(sc_metrics STATIC
   metrics/dssim.cpp
+  metrics/holes.cpp
 )
 target_link_libraries(sc_metrics PUBLIC sc_core)
 add_library(stereocast::metrics ALIAS sc_metrics)

@@ -39,9 +39,27 @@ TEST(Cli, SmallJobWritesImagesAndSummary) {
                           "right.exr", "right_reference.exr", "summary.json"})
         EXPECT_TRUE(fs::exists(out / f)) << f;
     nlohmann::json s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
-    for (const char* key : {"device", "mode", "width", "height", "layers", "focal_length_m", "eye_distance_m",
-                            "pixel_range", "tangents", "volume_center_m", "volume_radius_m", "t_left_ms",
-                            "t_right_ms", "t_stereo_ms", "speedup_v", "dssim", "layer_memory_bytes"})
+    for (const char* key : {"device",
+                            "mode",
+                            "width",
+                            "height",
+                            "layers",
+                            "focal_length_m",
+                            "eye_distance_m",
+                            "pixel_range",
+                            "tangents",
+                            "volume_center_m",
+                            "volume_radius_m",
+                            "t_left_ms",
+                            "t_right_ms",
+                            "t_stereo_ms",
+                            "speedup_v",
+                            "dssim",
+                            "layer_memory_bytes",
+                            "holes_25",
+                            "holes_25_max",
+                            "holes_10",
+                            "holes_10_max"})
         EXPECT_TRUE(s.contains(key)) << key;
     EXPECT_EQ(s["mode"], "layers");
     EXPECT_EQ(s["width"], 64);

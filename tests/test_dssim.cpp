@@ -1,5 +1,7 @@
 // DSSIM against a naive implementation of Wang et al.'s formula and hand-computed cases.
+#include "core/error.hpp"
 #include "metrics/dssim.hpp"
+#include "metrics/holes.hpp"
 #include <cmath>
 #include <gtest/gtest.h>
 #include <random>
@@ -94,3 +96,27 @@ TEST(Dssim, DifferenceIsLocalisedInTheMap) {
 
 } // namespace
 } // namespace sc::metrics
+
+namespace {
+
+// The holes figure by hand: 8 lit reference pixels; two off by 0.3 (green), one by 0.15 (alpha), one
+// NaN; an unlit pixel off by 0.9 does not count.
+TEST(Holes, CountsLitPixelsOffByAThreshold) {
+    sc::ImageRGBA ref(4, 4), img(4, 4);
+    for (std::uint32_t y = 0; y < 2; ++y)
+        for (std::uint32_t x = 0; x < 4; ++x)
+            ref.at(x, y) = img.at(x, y) = glm::vec4(0.5f, 0.5f, 0.5f, 1.0f);
+    img.at(0, 0).g += 0.3f;
+    img.at(1, 0).g -= 0.3f;
+    img.at(2, 0).a -= 0.15f;
+    img.at(3, 1).r = NAN;
+    img.at(0, 3) = glm::vec4(0.9f);
+    auto h = sc::metrics::holes(img, ref);
+    EXPECT_EQ(h.litPixels, 8u);
+    EXPECT_DOUBLE_EQ(h.over25, 3.0 / 8.0);
+    EXPECT_DOUBLE_EQ(h.over10, 4.0 / 8.0);
+    EXPECT_DOUBLE_EQ(sc::metrics::holes(ref, ref).over10, 0.0);
+    EXPECT_THROW(sc::metrics::holes(sc::ImageRGBA(2, 2), ref), sc::Error);
+}
+
+} // namespace

@@ -83,6 +83,15 @@ TEST(Preview, LayerKeysRebuildOnlyTheTargets) {
     EXPECT_NE(bad.output.find("--keys"), std::string::npos) << bad.output;
 }
 
+// Every 16 frames (at frame 8) the preview measures the right eye against the two-pass one.
+TEST(Preview, ReportsTheHolesFigure) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    Shot s = runPreview("--frames 10 --scale 0.1 --validation");
+    ASSERT_EQ(s.code, 0) << s.output;
+    EXPECT_NE(s.output.find("right eye against two-pass: DSSIM"), std::string::npos) << s.output;
+    EXPECT_NE(s.output.find("% of lit pixels"), std::string::npos) << s.output;
+}
+
 TEST(Preview, TwoPassModeAndBadOptions) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
     Shot s = runPreview("--frames 2 --scale 0.1 --mode two-pass --shading phong --validation");

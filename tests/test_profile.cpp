@@ -48,6 +48,7 @@ TEST(Profile, BadConfigsExitWithTwo) {
     bad("{", "not valid JSON");
     bad(R"({"datasets": []})", "datasets");
     bad(R"({"datasets": [{"volume": "phantom"}], "resolutions": [0]})", "resolutions");
+    bad(R"({"datasets": [{"volume": "phantom"}], "scales": [0]})", "scales");
     bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "random", "samples": 6}]})",
         "multiple of 4");
     bad(R"({"datasets": [{"volume": "phantom"}], "shading": [{"model": "toon"}]})", "toon");
@@ -91,6 +92,33 @@ TEST(Profile, TinySweepWritesAllOutputs) {
         names.insert(e["name"].get<std::string>());
     for (const char* n : {"left", "right", "clear", "cast-layers", "composite", "stereo"})
         EXPECT_TRUE(names.count(n)) << n;
+}
+
+// A sweep at a scale of the Vive profile keeps its aspect (1080x1200 -> 54x60), and every run reports
+// the holes figure beside DSSIM, in the JSON and both CSVs, from the same right eyes: the phantom's
+// right eye has no lit pixel off by 0.25 and few by 0.1.
+TEST(Profile, ScalesAndHolesFigure) {
+    fs::path cfg = temp("scales.json"), out = temp("scales-out");
+    std::ofstream(cfg) << R"({"name": "scales", "hmd": "vive", "frames": 2, "scales": [0.05], "layers": [8],
+        "shading": [{"model": "none"}], "variants": [{"name": "layers", "mode": "layers"}],
+        "datasets": [{"name": "phantom", "volume": "phantom", "size": 32}]})";
+    std::string log;
+    ASSERT_EQ(runProfile(cfg.string() + " --out " + out.string(), log), 0) << log;
+    auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    ASSERT_EQ(summary["runs"].size(), 1u);
+    const auto& r = summary["runs"][0];
+    EXPECT_EQ(r["width"], 54);
+    EXPECT_EQ(r["height"], 60);
+    EXPECT_LE(r["holes_25"].get<double>(), r["holes_10"].get<double>());
+    EXPECT_LT(r["holes_25_max"].get<double>(), 0.01);
+    EXPECT_LT(r["holes_10_max"].get<double>(), 0.2);
+    ASSERT_EQ(r["per_frame"].size(), 2u);
+    EXPECT_TRUE(r["per_frame"][0].contains("holes_25"));
+    std::ifstream csv(out / "summary.csv");
+    std::string header;
+    std::getline(csv, header);
+    EXPECT_NE(header.find("holes_25,holes_25_max,holes_10,holes_10_max,height"), std::string::npos) << header;
+    EXPECT_NE(log.find("54x60"), std::string::npos) << log;
 }
 
 // Every variant is measured against the same two-pass frames; sub-pixel runs are left out with

@@ -1,5 +1,7 @@
 #include "present/preview.hpp"
 #include "io/image_io.hpp"
+#include "metrics/dssim.hpp"
+#include "metrics/holes.hpp"
 #include "vk/swapchain.hpp"
 #include "vk/sync.hpp"
 #define GLFW_INCLUDE_VULKAN
@@ -49,6 +51,8 @@ struct View {
 // GPU times shown in the title, from the last completed frame of each kind.
 struct Times {
     double left = 0, right = 0, stereo = 0, cast = 0, composite = 0, fps = 0;
+    // Fidelity of the stereo right eye against the two-pass one, measured with the timing frame.
+    std::optional<double> dssim, holes25;
 };
 
 const render::ShadingOptions kShadings[] = {{render::ShadingModel::None},
@@ -117,6 +121,7 @@ class Preview {
     bool frame(std::uint32_t index);
     void recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint32_t image, bool takeShot);
     void saveScreenshot();
+    void measureAgainstTwoPass(render::Mode mode, const render::FrameSetup& setup);
     void updateTitle();
 
     const PreviewOptions& o_;
@@ -380,10 +385,7 @@ bool Preview::frame(std::uint32_t n) {
     render::FrameSetup setup = render::makeFrame(*rig_, loaded_.volume, fo);
     // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
     render::Mode mode = view_.mode;
-    if (mode != render::Mode::TwoPass && n % 16 == 8) {
-        auto t = renderer_->render(render::Mode::TwoPass, setup);
-        times_.left = t.leftMs, times_.right = t.rightMs;
-    }
+    if (mode != render::Mode::TwoPass && n % 16 == 8) measureAgainstTwoPass(mode, setup);
     bool takeShot = !o_.screenshot.empty() && o_.frames != 0 && n + 1 == o_.frames;
     vk::Extent2D ext = swapchain_->extent();
     if (takeShot && (!shot_ || shot_->size() < vk::DeviceSize(ext.width) * ext.height * 4))
@@ -414,6 +416,18 @@ bool Preview::frame(std::uint32_t n) {
     return presented;
 }
 
+// T_left and T_right (for V), and the stereo right eye's DSSIM and holes figure against the two-pass
+// right eye of the same pose: both rendered here, read back and compared (not shown).
+void Preview::measureAgainstTwoPass(render::Mode mode, const render::FrameSetup& setup) {
+    auto t = renderer_->render(render::Mode::TwoPass, setup);
+    times_.left = t.leftMs, times_.right = t.rightMs;
+    renderer_->render(mode, setup);
+    ImageRGBA reference = renderer_->readRight(render::Mode::TwoPass), right = renderer_->readRight(mode);
+    times_.holes25 = metrics::holes(right, reference).over25;
+    times_.dssim =
+        reference.width >= 8 && reference.height >= 8 ? metrics::dssim(right, reference).dssim : 0.0;
+}
+
 void Preview::updateTitle() {
     auto now = std::chrono::steady_clock::now();
     double dt = std::chrono::duration<double>(now - frameStart_).count();
@@ -423,22 +437,26 @@ void Preview::updateTitle() {
     double v = t.right > 0 && t.stereo > 0 ? render::speedup(t.stereo, t.left, t.right) : 0.0;
     const char* shading = render::shadingModelName(shading_.model);
     std::string device = ctx_.deviceName();
-    char title[512];
+    char fidelity[96] = "";
+    if (t.holes25 && view_.mode != render::Mode::TwoPass)
+        std::snprintf(fidelity, sizeof fidelity, " | DSSIM %.2f%% holes %.2f%%",
+                      100.0 * t.dssim.value_or(0.0), 100.0 * *t.holes25);
+    char title[640];
     if (view_.mode == render::Mode::Layers)
         std::snprintf(
             title, sizeof title,
             "stereocast-preview | layers | cast %.1f ms, composite %.1f ms, stereo %.1f ms | left %.1f ms, "
-            "right %.1f ms | V %.2f | L %u%s h %.3f m | %s | %s | %.1f fps",
-            t.cast, t.composite, t.stereo, t.left, t.right, v, rig_->layers(),
+            "right %.1f ms | V %.2f%s | L %u%s h %.3f m | %s | %s | %.1f fps",
+            t.cast, t.composite, t.stereo, t.left, t.right, v, fidelity, rig_->layers(),
             view_.manualLayers ? " (manual)" : "", rig_->nearPlane(), shading, device.c_str(), t.fps);
     else if (view_.mode == render::Mode::Fused)
         std::snprintf(
             title, sizeof title,
-            "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f | "
+            "stereocast-preview | fused%s%s%s | stereo %.1f ms | left %.1f ms, right %.1f ms | V %.2f%s | "
             "h %.3f m | %u B shared | %s | %s | %.1f fps",
             improvements_.stereoErt ? " +stereo-ERT" : "", improvements_.subpixel ? " +sub-pixel" : "",
-            improvements_.pathCorrection ? " +path" : "", t.stereo, t.left, t.right, v, rig_->nearPlane(),
-            renderer_->fusedSharedBytes(), shading, device.c_str(), t.fps);
+            improvements_.pathCorrection ? " +path" : "", t.stereo, t.left, t.right, v, fidelity,
+            rig_->nearPlane(), renderer_->fusedSharedBytes(), shading, device.c_str(), t.fps);
     else
         std::snprintf(
             title, sizeof title,
@@ -476,6 +494,11 @@ std::uint32_t Preview::run() {
     if (o_.frames >= 10) std::fprintf(stderr, "\n");
     std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", times_.fps,
                  eyeW_, eyeH_, render::modeName(view_.mode));
+    if (times_.holes25)
+        std::fprintf(
+            stderr,
+            "stereocast-preview: right eye against two-pass: DSSIM %.3f%%, holes %.3f%% of lit pixels\n",
+            100.0 * times_.dssim.value_or(0.0), 100.0 * *times_.holes25);
     std::fprintf(stderr, "stereocast-preview: volume uploaded %u time(s), stereo targets built %u time(s)\n",
                  scene_.volumeUploads(), targetBuilds_);
     return ctx_.validationMessages();

@@ -2,6 +2,7 @@
 #include "core/debug.hpp"
 #include "io/image_io.hpp"
 #include "metrics/dssim.hpp"
+#include "metrics/holes.hpp"
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -82,6 +83,8 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
         rec.overlappingWrites = rec.stereo.overlappingWrites;
         auto d = metrics::dssim(right, reference);
         rec.dssim = d.dssim;
+        auto h = metrics::holes(right, reference);
+        rec.holes25 = h.over25, rec.holes10 = h.over10;
         if (f == 0) first.dssim = std::move(d);
     }
     if (o.writeImages && o.sequence) {
@@ -121,6 +124,7 @@ void writeImages(const JobOptions& o, const FirstFrame& first, bool stereo) {
 struct Totals {
     double tLeft = 0, tRight = 0, tStereo = 0, tClear = 0, tCast = 0, tComposite = 0;
     double dssimMean = 0, dssimMax = 0, vFrameMean = 0, vFrameMedian = 0;
+    double holes25Mean = 0, holes25Max = 0, holes10Mean = 0, holes10Max = 0;
     std::uint32_t overlaps = 0;
     nlohmann::json perFrame = nlohmann::json::array();
 };
@@ -136,6 +140,8 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
         t.tClear += r.stereo.clearMs, t.tCast += r.stereo.castMs, t.tComposite += r.stereo.compositeMs;
         t.dssimMean += r.dssim;
         t.dssimMax = std::max(t.dssimMax, r.dssim);
+        t.holes25Mean += r.holes25, t.holes10Mean += r.holes10;
+        t.holes25Max = std::max(t.holes25Max, r.holes25), t.holes10Max = std::max(t.holes10Max, r.holes10);
         t.overlaps = std::max(t.overlaps, r.overlappingWrites);
         vs.push_back(v);
         t.perFrame.push_back({{"angle_deg", r.angleDeg},
@@ -147,9 +153,12 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
                               {"t_composite_ms", r.stereo.compositeMs},
                               {"speedup_v", v},
                               {"dssim", r.dssim},
+                              {"holes_25", r.holes25},
+                              {"holes_10", r.holes10},
                               {"overlapping_writes", r.overlappingWrites}});
     }
-    for (double* x : {&t.tLeft, &t.tRight, &t.tStereo, &t.tClear, &t.tCast, &t.tComposite, &t.dssimMean})
+    for (double* x : {&t.tLeft, &t.tRight, &t.tStereo, &t.tClear, &t.tCast, &t.tComposite, &t.dssimMean,
+                      &t.holes25Mean, &t.holes10Mean})
         *x /= n;
     if (!stereo) t.tStereo = t.tLeft + t.tRight;
     t.vFrameMean = std::accumulate(vs.begin(), vs.end(), 0.0) / n;
@@ -231,6 +240,10 @@ nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Render
         {"speedup_v_frame_median", t.vFrameMedian},
         {"dssim", t.dssimMean},
         {"dssim_max", t.dssimMax},
+        {"holes_25", t.holes25Mean},
+        {"holes_25_max", t.holes25Max},
+        {"holes_10", t.holes10Mean},
+        {"holes_10_max", t.holes10Max},
         {"overlapping_writes", t.overlaps},
         {"validation_messages", ctx.validationMessages()},
         {"per_frame", t.perFrame},
@@ -260,6 +273,10 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
             << t.dssimMax << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
             << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
     }
+    if (o.mode != Mode::TwoPass)
+        log << std::setprecision(3) << "  holes      " << 100.0 * t.holes25Mean
+            << "% of lit pixels off by > 0.25 (max " << 100.0 * t.holes25Max << "%), "
+            << 100.0 * t.holes10Mean << "% by > 0.1\n";
     if (o.writeImages)
         log << "  wrote " << o.out.string() << "/{left,right,sbs}.png, EXRs and summary.json\n";
 }

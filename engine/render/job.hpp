@@ -42,6 +42,7 @@ struct FrameRecord {
     double angleDeg = 0;
     FrameTimes twoPass, stereo; // stereo: the job's mode (layers or fused)
     double dssim = 0;
+    double holes25 = 0, holes10 = 0; // shares of the reference's lit pixels off by > 0.25, > 0.1
     std::uint32_t overlappingWrites = 0;
 };
 

@@ -24,7 +24,9 @@ nlohmann::json frameJson(const FrameSample& f) {
             {"t_composite_ms", f.stereo.compositeMs},
             {"t_stereo_ms", f.stereo.stereoMs},
             {"speedup_v", f.speedup()},
-            {"dssim", f.dssim}};
+            {"dssim", f.dssim},
+            {"holes_25", f.holes25},
+            {"holes_10", f.holes10}};
 }
 
 nlohmann::json runJson(const ProfileRun& r, std::uint32_t frames) {
@@ -34,7 +36,7 @@ nlohmann::json runJson(const ProfileRun& r, std::uint32_t frames) {
     const Improvements& im = r.variant.improvements;
     return {{"dataset", r.dataset},
             {"width", r.width},
-            {"height", r.width},
+            {"height", r.height},
             {"layers", r.layers},
             {"variant", r.variant.name},
             {"mode", modeName(r.variant.mode)},
@@ -57,6 +59,10 @@ nlohmann::json runJson(const ProfileRun& r, std::uint32_t frames) {
             {"speedup_v_frames", statJson(r.vFrames)},
             {"dssim_mean", r.dssimMean},
             {"dssim_max", r.dssimMax},
+            {"holes_25", r.holes25Mean},
+            {"holes_25_max", r.holes25Max},
+            {"holes_10", r.holes10Mean},
+            {"holes_10_max", r.holes10Max},
             {"layer_memory_bytes", r.layerBytes},
             {"span_memory_bytes", r.spanBytes},
             {"extra_memory_bytes", r.extraBytes},
@@ -99,7 +105,7 @@ std::string runKey(const ProfileRun& r) {
 }
 
 bool sameSetting(const ProfileRun& a, const ProfileRun& b) {
-    return a.dataset == b.dataset && a.width == b.width && a.layers == b.layers &&
+    return a.dataset == b.dataset && a.width == b.width && a.height == b.height && a.layers == b.layers &&
            a.skipEmpty == b.skipEmpty && a.shading.model == b.shading.model &&
            a.shading.samples == b.shading.samples && a.shading.seed == b.shading.seed;
 }
@@ -113,7 +119,8 @@ std::string num(double x) {
 void writeFramesCsv(const ProfileReport& p, const std::filesystem::path& out) {
     std::ofstream frames(out / "frames.csv");
     frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,"
-              "t_right_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim\n";
+              "t_right_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim,holes_25,holes_10,"
+              "height\n";
     for (std::size_t first = 0; first < p.runs.size();) {
         std::size_t last = first + 1;
         while (last < p.runs.size() && sameSetting(p.runs[first], p.runs[last]))
@@ -123,7 +130,8 @@ void writeFramesCsv(const ProfileReport& p, const std::filesystem::path& out) {
                 const FrameSample& x = p.runs[i].frames[f];
                 frames << runKey(p.runs[i]) << "," << x.frame << "," << x.angleDeg << "," << x.twoPass.leftMs
                        << "," << x.twoPass.rightMs << "," << x.stereo.clearMs << "," << x.stereo.castMs << ","
-                       << x.stereo.compositeMs << "," << x.stereo.stereoMs << "," << x.dssim << "\n";
+                       << x.stereo.compositeMs << "," << x.stereo.stereoMs << "," << x.dssim << ","
+                       << x.holes25 << "," << x.holes10 << "," << p.runs[i].height << "\n";
             }
         first = last;
     }
@@ -134,13 +142,16 @@ void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
     std::ofstream s(out / "summary.csv");
     s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,"
          "t_stereo_min_ms,t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,"
-         "speedup_v_frames_median,dssim_mean,dssim_max,extra_memory_bytes,shared_memory_bytes\n";
+         "speedup_v_frames_median,dssim_mean,dssim_max,extra_memory_bytes,shared_memory_bytes,holes_25,"
+         "holes_25_max,holes_10,holes_10_max,height\n";
     for (const auto& r : p.runs)
         s << runKey(r) << "," << num(r.left.median) << "," << num(r.right.median) << ","
           << num(r.stereo.median) << "," << num(r.stereo.min) << "," << num(r.stereo.max) << ","
           << num(r.clear.median) << "," << num(r.cast.median) << "," << num(r.composite.median) << ","
           << num(r.speedupV) << "," << num(r.vFrames.median) << "," << num(r.dssimMean) << ","
-          << num(r.dssimMax) << "," << r.extraBytes << "," << r.sharedBytes << "\n";
+          << num(r.dssimMax) << "," << r.extraBytes << "," << r.sharedBytes << "," << num(r.holes25Mean)
+          << "," << num(r.holes25Max) << "," << num(r.holes10Mean) << "," << num(r.holes10Max) << ","
+          << r.height << "\n";
     std::ofstream o(out / "overhead.csv");
     o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
     for (const auto& r : p.overhead)
@@ -270,19 +281,20 @@ void printProfileTable(const ProfileReport& p, const std::filesystem::path& out,
     log << std::fixed << std::setprecision(2) << "\nstereocast-profile: " << p.config.name << " on "
         << p.device << (threads ? std::string(", LP_NUM_THREADS=") + threads : "") << " (medians of "
         << p.config.frames << " frames; [min-max] for the stereo frame)\n";
-    log << "dataset          size    L  shading      samples variant            skip  T_left   T_right  "
-           "T_stereo "
-           "[min-max]        clear   cast    comp     V   V(frames)  DSSIM    max\n";
+    log << "dataset          size        L  shading      samples variant            skip  T_left   T_right  "
+           "T_stereo [min-max]        clear   cast    comp     V   V(frames)  DSSIM    max     holes>.25  "
+           "max\n";
     for (const auto& r : p.runs) {
         char line[400];
-        std::snprintf(
-            line, sizeof line,
-            "%-16s %4u %4u  %-12s %4u    %-18s %4s %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f %7.1f %6.1f %7.3f "
-            "%7.3f %7.4f%% %6.3f%%\n",
-            r.dataset.c_str(), r.width, r.layers, shadingModelName(r.shading.model), extraSamples(r.shading),
-            r.variant.name.c_str(), r.skipEmpty ? "yes" : "no", r.left.median, r.right.median,
-            r.stereo.median, r.stereo.min, r.stereo.max, r.clear.median, r.cast.median, r.composite.median,
-            r.speedupV, r.vFrames.median, 100.0 * r.dssimMean, 100.0 * r.dssimMax);
+        std::snprintf(line, sizeof line,
+                      "%-16s %4ux%-4u %4u  %-12s %4u    %-18s %4s %8.1f %8.1f %8.1f [%7.1f-%7.1f] %6.1f "
+                      "%7.1f %6.1f %7.3f "
+                      "%7.3f %7.4f%% %6.3f%% %8.3f%% %6.3f%%\n",
+                      r.dataset.c_str(), r.width, r.height, r.layers, shadingModelName(r.shading.model),
+                      extraSamples(r.shading), r.variant.name.c_str(), r.skipEmpty ? "yes" : "no",
+                      r.left.median, r.right.median, r.stereo.median, r.stereo.min, r.stereo.max,
+                      r.clear.median, r.cast.median, r.composite.median, r.speedupV, r.vFrames.median,
+                      100.0 * r.dssimMean, 100.0 * r.dssimMax, 100.0 * r.holes25Mean, 100.0 * r.holes25Max);
         log << line;
     }
     log << "wrote " << out.string()

@@ -1,7 +1,9 @@
 #include "render/profiler.hpp"
 #include "metrics/dssim.hpp"
+#include "metrics/holes.hpp"
 #include "render/profile_report.hpp"
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace sc::render {
@@ -75,12 +77,16 @@ std::vector<FrameSample> measureFrame(Sweep& s, const Setting& st,
         }
     ImageRGBA reference = st.renderer.readRight(Mode::TwoPass);
     std::vector<FrameSample> out;
-    for (std::size_t vi = 0; vi < variants.size(); ++vi)
+    for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+        auto h = metrics::holes(rights[vi], reference);
         out.push_back({.frame = f,
                        .angleDeg = angle,
                        .twoPass = two,
                        .stereo = best[vi],
-                       .dssim = metrics::dssim(rights[vi], reference).dssim});
+                       .dssim = metrics::dssim(rights[vi], reference).dssim,
+                       .holes25 = h.over25,
+                       .holes10 = h.over10});
+    }
     return out;
 }
 
@@ -95,6 +101,7 @@ void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool 
     for (const auto* v : variants)
         runs.push_back({.dataset = st.dataset.name,
                         .width = st.rig.width(),
+                        .height = st.rig.height(),
                         .layers = st.rig.layers(),
                         .variant = *v,
                         .shading = sh,
@@ -124,11 +131,24 @@ void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool 
     }
 }
 
-stereo::StereoRig benchRig(const stereo::HmdProfile& profile, std::uint32_t res, std::uint32_t L) {
+stereo::StereoRig benchRig(const stereo::HmdProfile& profile, glm::uvec2 size, std::uint32_t L) {
     stereo::RigOptions ro;
-    ro.width = ro.height = res;
+    ro.width = size.x;
+    ro.height = size.y;
     ro.layers = L; // h from eq. 9 for L
     return stereo::StereoRig(profile, ro);
+}
+
+// The per-eye sizes of the sweep: square resolutions, or scales of the profile's own size.
+std::vector<glm::uvec2> sweepSizes(const BenchConfig& c, const stereo::HmdProfile& profile) {
+    std::vector<glm::uvec2> sizes;
+    if (c.scales.empty())
+        for (std::uint32_t res : c.resolutions)
+            sizes.push_back(glm::uvec2(res));
+    for (double s : c.scales)
+        sizes.push_back(glm::uvec2(std::max(16u, std::uint32_t(std::lround(s * profile.width))),
+                                   std::max(16u, std::uint32_t(std::lround(s * profile.height)))));
+    return sizes;
 }
 
 void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& runs) {
@@ -139,9 +159,9 @@ void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& ru
     TransferFunction tf = TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf);
     VolumeScene scene(s.ctx, volume, tf);
     std::unique_ptr<Renderer> renderer;
-    for (std::uint32_t res : c.resolutions)
+    for (glm::uvec2 size : sweepSizes(c, s.profile))
         for (std::uint32_t L : c.layers) {
-            stereo::StereoRig rig = benchRig(s.profile, res, L);
+            stereo::StereoRig rig = benchRig(s.profile, size, L);
             RendererOptions ro = rendererOptionsFor(rig, true, anyFused, c.layerInit);
             if (renderer)
                 renderer->resize(ro);
@@ -165,7 +185,7 @@ std::vector<OverheadRow> measureOverhead(Sweep& s, const BenchDataset& d) {
     std::unique_ptr<Renderer> renderer;
     for (std::uint32_t res : c.overheadResolutions)
         for (std::uint32_t L : c.overheadLayers) {
-            stereo::StereoRig rig = benchRig(s.profile, res, L);
+            stereo::StereoRig rig = benchRig(s.profile, glm::uvec2(res), L);
             RendererOptions ro = rendererOptionsFor(rig, true, false, LayerInit::Clear);
             if (renderer)
                 renderer->resize(ro);
@@ -201,13 +221,15 @@ Stat stat(std::vector<double> v) {
 
 void ProfileRun::finish() {
     std::vector<double> l, r, st, cl, ca, co, v;
-    dssimMean = dssimMax = 0;
+    dssimMean = dssimMax = holes25Mean = holes25Max = holes10Mean = holes10Max = 0;
     for (const auto& f : frames) {
         l.push_back(f.twoPass.leftMs), r.push_back(f.twoPass.rightMs), st.push_back(f.stereo.stereoMs);
         cl.push_back(f.stereo.clearMs), ca.push_back(f.stereo.castMs), co.push_back(f.stereo.compositeMs);
         v.push_back(f.speedup());
         dssimMean += f.dssim / double(frames.size());
         dssimMax = std::max(dssimMax, f.dssim);
+        holes25Mean += f.holes25 / double(frames.size()), holes10Mean += f.holes10 / double(frames.size());
+        holes25Max = std::max(holes25Max, f.holes25), holes10Max = std::max(holes10Max, f.holes10);
     }
     left = stat(l), right = stat(r), stereo = stat(st), clear = stat(cl), cast = stat(ca),
     composite = stat(co);
@@ -233,7 +255,7 @@ nlohmann::json runProfile(const ProfileOptions& po, std::ostream& log) {
         datasets.push_back(d);
     }
     if (datasets.empty()) inputError(c.name + ": no dataset is available");
-    sweep.total = datasets.size() * c.resolutions.size() * c.layers.size() * c.shading.size() *
+    sweep.total = datasets.size() * sweepSizes(c, sweep.profile).size() * c.layers.size() * c.shading.size() *
                       c.skipEmpty.size() * c.frames +
                   c.overheadResolutions.size() * c.overheadLayers.size() * c.overheadFrames;
     std::vector<ProfileRun> runs;

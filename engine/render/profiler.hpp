@@ -31,6 +31,9 @@ struct BenchConfig {
     std::uint32_t repeat = 2;  // interleaved runs per frame and variant; the fastest counts
     LayerInit layerInit = LayerInit::Spans;
     std::vector<std::uint32_t> resolutions{512};
+    // Instead of square resolutions: per-eye sizes as these fractions of the profile's (0.5: 540x600
+    // for the Vive), so asymmetric frusta keep their aspect.
+    std::vector<double> scales;
     std::vector<std::uint32_t> layers{32}; // h from eq. 9 for each L
     std::vector<ShadingOptions> shading{{}};
     std::vector<BenchVariant> variants{{"layers", Mode::Layers, {}}};
@@ -65,13 +68,14 @@ struct FrameSample {
     double angleDeg = 0;
     FrameTimes twoPass, stereo;
     double dssim = 0;
+    double holes25 = 0, holes10 = 0; // lit reference pixels off by > 0.25, > 0.1 (metrics/holes.hpp)
     double speedup() const { return render::speedup(stereo.stereoMs, twoPass.leftMs, twoPass.rightMs); }
 };
 
 // One row of the sweep: a dataset, size, L, shading, skipping and variant over all frames.
 struct ProfileRun {
     std::string dataset;
-    std::uint32_t width = 0, layers = 0;
+    std::uint32_t width = 0, height = 0, layers = 0;
     BenchVariant variant;
     ShadingOptions shading;
     bool skipEmpty = false;
@@ -82,6 +86,7 @@ struct ProfileRun {
     // From the frames (ProfileRun::finish).
     Stat left, right, stereo, clear, cast, composite, vFrames;
     double speedupV = 0, dssimMean = 0, dssimMax = 0;
+    double holes25Mean = 0, holes25Max = 0, holes10Mean = 0, holes10Max = 0;
     void finish();
 };
 

@@ -57,6 +57,15 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
     c.layerInit = parseLayerInit(j.value("layer_init", "spans"));
     c.resolutions = uintList(j, "resolutions", {512}, 16, 8192, src);
     c.layers = uintList(j, "layers", {32}, 2, 2048, src);
+    if (j.contains("scales")) {
+        if (!j["scales"].is_array() || j["scales"].empty())
+            inputError(src + ": \"scales\" must be a non-empty array");
+        for (const auto& v : j["scales"]) {
+            if (!v.is_number() || !(v.get<double>() > 0.0 && v.get<double>() <= 4.0))
+                inputError(src + ": \"scales\" entries must be numbers in (0, 4]");
+            c.scales.push_back(v.get<double>());
+        }
+    }
     if (j.contains("shading")) {
         if (!j["shading"].is_array() || j["shading"].empty())
             inputError(src + ": \"shading\" must be a non-empty array");
