@@ -32,3 +32,13 @@ stereocast_test(test_formats test_formats.cpp)
 add_dependencies(test_formats stereocast-render)
 stereocast_test(test_geometry test_geometry.cpp)
 stereocast_test(test_pipelines test_pipelines.cpp)
+
+# Subgroups of 4 and 16 lanes (lavapipe's LP_NATIVE_VECTOR_WIDTH=128 and 512; 256 gives the 8 of the
+# runs above): the GPU tests again, whole binaries, one test each.
+foreach(width 128 512)
+  foreach(binary test_layers test_fused test_oracle test_pipelines)
+    add_test(NAME subgroups${width}.${binary} COMMAND ${binary})
+    set_tests_properties(subgroups${width}.${binary} PROPERTIES
+                         ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=${width};LP_NUM_THREADS=2")
+  endforeach()
+endforeach()

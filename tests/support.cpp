@@ -13,6 +13,14 @@ gpu::Context& context() {
     return ctx;
 }
 
+std::uint32_t subgroupSize() {
+    return context()
+        .physicalDevice()
+        .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
+        .get<vk::PhysicalDeviceSubgroupProperties>()
+        .subgroupSize;
+}
+
 ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold) {
     ImageDiff d;
     EXPECT_EQ(a.width, b.width);

@@ -13,6 +13,9 @@ namespace sc::test {
 
 gpu::Context& context();
 
+// The device's subgroup size (lavapipe: LP_NATIVE_VECTOR_WIDTH / 32 lanes).
+std::uint32_t subgroupSize();
+
 // Fixture for GPU tests: fails a test during which the validation layer spoke.
 class GpuTest : public ::testing::Test {
   protected:

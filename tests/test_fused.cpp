@@ -5,6 +5,7 @@
 #include "render/cpu_oracle.hpp"
 #include "render/renderer.hpp"
 #include "scene.hpp"
+#include "shaders/fused.h"
 #include "support.hpp"
 #include <cstring>
 
@@ -63,6 +64,27 @@ double dssim(const ImageRGBA& a, const ImageRGBA& b) {
     return metrics::dssim(a, b).dssim;
 }
 
+// fused.comp's 8-invocation workgroups must be one subgroup: on devices with narrower subgroups
+// (lavapipe at LP_NATIVE_VECTOR_WIDTH=128: 4 lanes) fused mode is refused, and its tests skip
+// (FusedRefusedOnNarrowSubgroups checks the refusal there).
+class FusedTest : public GpuTest {
+  protected:
+    void SetUp() override {
+        GpuTest::SetUp();
+        if (subgroupSize() < FUSED_WG_X) GTEST_SKIP() << "subgroups of " << subgroupSize() << " lanes";
+    }
+};
+
+TEST_F(GpuTest, FusedRefusedOnNarrowSubgroups) {
+    if (subgroupSize() >= FUSED_WG_X)
+        GTEST_SKIP() << "subgroups of " << subgroupSize() << " lanes run fused mode";
+    Scene s;
+    s.size = 64;
+    SceneSetup setup = setUp(s);
+    expectError(ErrorKind::DeviceLimit, [&] { makeRenderer(s, setup, true); },
+                {"subgroups of", "fused mode"});
+}
+
 render::Improvements with(bool stereoErt, bool subpixel) {
     render::Improvements im;
     im.stereoErt = stereoErt;
@@ -70,7 +92,7 @@ render::Improvements with(bool stereoErt, bool subpixel) {
     return im;
 }
 
-class FusedQuality : public GpuTest,
+class FusedQuality : public FusedTest,
                      public ::testing::WithParamInterface<std::tuple<const char*, double, bool, bool>> {};
 
 // The synthesized right eye stays within 1% DSSIM of the two-pass right eye for every switch, and
@@ -97,7 +119,7 @@ INSTANTIATE_TEST_SUITE_P(Phantoms, FusedQuality,
                                             ::testing::Bool()));
 
 // Against the CPU oracle's right eye (an independent ray cast of the right view).
-TEST_F(GpuTest, FusedRightEyeMatchesTheCpuOracle) {
+TEST_F(FusedTest, FusedRightEyeMatchesTheCpuOracle) {
     for (bool subpixel : {false, true}) {
         Scene s;
         s.size = 96;
@@ -110,7 +132,7 @@ TEST_F(GpuTest, FusedRightEyeMatchesTheCpuOracle) {
 
 // Fused mode casts the left rays exactly as the layers mode does (same tiles, same samples, same
 // termination): the left eyes are the same image. Sub-pixel chunks have their own depth grid.
-TEST_F(GpuTest, FusedLeftEyeEqualsLayersLeftEye) {
+TEST_F(FusedTest, FusedLeftEyeEqualsLayersLeftEye) {
     for (bool stereoErt : {false, true}) {
         Scene s;
         s.angle = 33.0;
@@ -123,7 +145,7 @@ TEST_F(GpuTest, FusedLeftEyeEqualsLayersLeftEye) {
 
 // Heavy shading (random directions, up to the most directions) leaves the left eye as the layers
 // mode's and the CPU oracle's.
-TEST_F(GpuTest, FusedShadedLeftEyeMatchesLayersAndOracle) {
+TEST_F(FusedTest, FusedShadedLeftEyeMatchesLayersAndOracle) {
     for (std::uint32_t samples : {16u, 60u, 64u}) {
         Scene s;
         s.size = 96;
@@ -142,7 +164,7 @@ TEST_F(GpuTest, FusedShadedLeftEyeMatchesLayersAndOracle) {
 
 // Sub-pixel re-projection resamples each right pixel at its centre: on the phantom's thin shells it
 // must come closer to the two-pass right eye than whole-pixel segments do.
-TEST_F(GpuTest, SubpixelIsCloserToTwoPass) {
+TEST_F(FusedTest, SubpixelIsCloserToTwoPass) {
     for (double angle : {0.0, 30.0, 120.0}) {
         Scene s;
         s.angle = angle;
@@ -157,7 +179,7 @@ TEST_F(GpuTest, SubpixelIsCloserToTwoPass) {
 
 // Stereo-aware termination keeps the rays that still feed unsaturated right pixels going: behind the
 // block, the paper's rule leaves a hole where the right eye sees the slab; stereo-aware ERT fills it.
-TEST_F(GpuTest, StereoAwareTerminationFillsHoles) {
+TEST_F(FusedTest, StereoAwareTerminationFillsHoles) {
     Scene s;
     s.custom = occluderScene();
     s.tf = "ct-bone";
@@ -174,7 +196,7 @@ TEST_F(GpuTest, StereoAwareTerminationFillsHoles) {
 // Spans of right columns per workgroup with halo rays: the paper's termination rule makes halo rays
 // behave as in whole rows, so the image is the same bit for bit; with stereo ERT a halo segment may
 // stop once its right pixel is opaque, a change below visibility.
-TEST_F(GpuTest, HaloSpansMatchWholeRows) {
+TEST_F(FusedTest, HaloSpansMatchWholeRows) {
     Scene s;
     s.angle = 50.0;
     s.improvements = with(false, false);
@@ -194,7 +216,7 @@ TEST_F(GpuTest, HaloSpansMatchWholeRows) {
 // Review defect (issue 11): a chunk's write-out bound rose past the span's right end, so columns of
 // the neighbouring span (stale, unzeroed ring slots) or past the image edge were written. Spans of 36
 // columns over the Vive window, and llvmpipe's automatic span over a 3001-column row.
-TEST_F(GpuTest, SpansWriteOnlyTheirOwnColumns) {
+TEST_F(FusedTest, SpansWriteOnlyTheirOwnColumns) {
     struct Case {
         std::uint32_t width, span;
         double angle;
@@ -224,7 +246,7 @@ TEST_F(GpuTest, SpansWriteOnlyTheirOwnColumns) {
 // Review defect (issue 11): without early termination (--termination 1) a left ray's accumulated
 // opacity reaches 1, and the layers mode's segment (acc - before) / (1 - before.a) lost its digits:
 // layers and fused (which accumulates segments directly) differed by 0.014.
-TEST_F(GpuTest, NoTerminationKeepsSegmentsExact) {
+TEST_F(FusedTest, NoTerminationKeepsSegmentsExact) {
     for (const char* volume : {"phantom", "marschner-lobb", "box", "sphere"}) {
         Scene s;
         s.volume = volume;
@@ -243,7 +265,7 @@ TEST_F(GpuTest, NoTerminationKeepsSegmentsExact) {
 
 // A window too wide for float accumulators in shared memory switches to packed halves; past that the
 // renderer stops with a device-limit error naming the limit.
-TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {
+TEST_F(FusedTest, SharedMemoryLimitPicksTheSlotFormat) {
     std::uint32_t limit = context().limits().maxComputeSharedMemorySize;
     Scene s;
     s.size = 64;
@@ -262,7 +284,7 @@ TEST_F(GpuTest, SharedMemoryLimitPicksTheSlotFormat) {
 // llvmpipe ends an invocation's loops after 65535 iterations in all. Fused invocations march many
 // rays, so long rays split rows into spans (and the image stays the layers mode's); rays too long
 // even for one ray per invocation are refused instead of rendered wrong.
-TEST_F(GpuTest, LoopLimitSplitsRowsOrRefuses) {
+TEST_F(FusedTest, LoopLimitSplitsRowsOrRefuses) {
     if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's limit";
     Scene s;
     s.size = 128;
@@ -277,7 +299,7 @@ TEST_F(GpuTest, LoopLimitSplitsRowsOrRefuses) {
     expectError(ErrorKind::DeviceLimit, [&] { renderFused(s); }, {"65535"});
 }
 
-TEST_F(GpuTest, FusedBitIdenticalAcrossRuns) {
+TEST_F(FusedTest, FusedBitIdenticalAcrossRuns) {
     for (bool subpixel : {false, true}) {
         Scene s;
         s.angle = 20.0;
@@ -289,7 +311,7 @@ TEST_F(GpuTest, FusedBitIdenticalAcrossRuns) {
 }
 
 // Empty-space skipping stays exact in fused mode; with sub-pixel re-projection it is refused.
-TEST_F(GpuTest, FusedSkippingChangesNothing) {
+TEST_F(FusedTest, FusedSkippingChangesNothing) {
     Scene s;
     s.angle = 40.0;
     Frames off = renderFused(s);
@@ -302,7 +324,7 @@ TEST_F(GpuTest, FusedSkippingChangesNothing) {
 }
 
 // Disparity: a small dense sphere at depth z moves left by k e / z pixels in the right eye.
-TEST_F(GpuTest, FusedDisparityMatchesTheClosedForm) {
+TEST_F(FusedTest, FusedDisparityMatchesTheClosedForm) {
     for (bool subpixel : {false, true})
         for (double z : {0.8, 1.3}) {
             Scene s;
@@ -319,7 +341,7 @@ TEST_F(GpuTest, FusedDisparityMatchesTheClosedForm) {
 }
 
 // The right-most columns come from guard-band rays beyond the left image (as in layers mode).
-TEST_F(GpuTest, FusedGuardBandKeepsTheRightEdge) {
+TEST_F(FusedTest, FusedGuardBandKeepsTheRightEdge) {
     for (bool subpixel : {false, true}) {
         Scene s;
         s.volume = "box";

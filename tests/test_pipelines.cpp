@@ -108,24 +108,25 @@ TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
     s.size = 64;
     s.angle = 30;
     SceneSetup small = setUp(s);
-    auto tr = makeRenderer(s, small, true);
+    bool fused = subgroupSize() >= 8; // fused.comp's workgroups of 8 must be one subgroup
+    auto tr = makeRenderer(s, small, fused);
     render::Renderer& r = tr->renderer;
     r.render(render::Mode::Layers, small.frame);
-    r.render(render::Mode::Fused, small.frame);
+    if (fused) r.render(render::Mode::Fused, small.frame);
     std::size_t created = pipelines().pipelinesCreated();
     // Another size and L (the fused ring keeps its size class: the window stays under 48 columns).
     Scene t = s;
     t.size = 96;
     t.layers = small.rig.layers() + 3;
     SceneSetup large = setUp(t);
-    r.resize(render::rendererOptionsFor(large.rig, true, true, t.init));
+    r.resize(render::rendererOptionsFor(large.rig, true, fused, t.init));
     r.render(render::Mode::Layers, large.frame);
     ImageRGBA right = r.readRight(render::Mode::Layers), left = r.readLeft();
     EXPECT_EQ(tr->scene.volumeUploads(), 1u);
     EXPECT_EQ(r.options().layers, t.layers.value());
-    EXPECT_EQ(r.fusedRing(), render::fusedRingFor(context(), r.options().maxWindow).slots);
+    if (fused) EXPECT_EQ(r.fusedRing(), render::fusedRingFor(context(), r.options().maxWindow).slots);
     EXPECT_LE(pipelines().pipelinesCreated(), created + 1) << "a resize recompiled the ray casters";
-    auto fresh = makeRenderer(t, large, true);
+    auto fresh = makeRenderer(t, large, fused);
     fresh->renderer.render(render::Mode::Layers, large.frame);
     EXPECT_IMAGE_NEAR(right, fresh->renderer.readRight(render::Mode::Layers), 0.0);
     EXPECT_IMAGE_NEAR(left, fresh->renderer.readLeft(), 0.0);
