@@ -37,8 +37,7 @@ struct Sweep {
 // One dataset at one size and L: the rig and the renderer (resized, never rebuilt with its scene).
 struct Setting {
     const BenchDataset& dataset;
-    const Volume& volume;
-    const TransferFunction& tf;
+    const LoadedScene& scene; // volume, TF and display window, as render and preview load them
     const stereo::StereoRig& rig;
     Renderer& renderer;
 };
@@ -108,11 +107,9 @@ void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool 
                         .skipEmpty = skip,
                         .nearPlane = st.rig.nearPlane()});
     for (std::uint32_t f = 0; f < c.frames; ++f) {
-        FrameOptions fo{.angleDeg = 360.0 * f / c.frames,
-                        .window = chooseWindow(std::nullopt, st.tf, st.volume),
-                        .skipEmpty = skip,
-                        .shading = sh};
-        auto samples = measureFrame(s, st, variants, makeFrame(st.rig, st.volume, fo), f, fo.angleDeg);
+        FrameOptions fo{
+            .angleDeg = 360.0 * f / c.frames, .window = st.scene.window, .skipEmpty = skip, .shading = sh};
+        auto samples = measureFrame(s, st, variants, makeFrame(st.rig, st.scene.volume, fo), f, fo.angleDeg);
         for (std::size_t vi = 0; vi < samples.size(); ++vi)
             runs[first + vi].frames.push_back(samples[vi]);
         if (s.trace.empty()) s.trace = traceEvents(runs, first, st.dataset.name);
@@ -155,9 +152,9 @@ void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& ru
     const BenchConfig& c = s.po.config;
     bool anyFused = std::any_of(c.variants.begin(), c.variants.end(),
                                 [](const BenchVariant& v) { return v.mode == Mode::Fused; });
-    Volume volume = loadVolume(d.source);
-    TransferFunction tf = TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf);
-    VolumeScene scene(s.ctx, volume, tf);
+    LoadedScene loaded =
+        loadScene({.volume = d.source, .tf = d.tf, .quiet = true}); // the sweep has its own bar
+    VolumeScene scene(s.ctx, loaded.volume, loaded.tf);
     std::unique_ptr<Renderer> renderer;
     for (glm::uvec2 size : sweepSizes(c, s.profile))
         for (std::uint32_t L : c.layers) {
@@ -167,7 +164,7 @@ void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& ru
                 renderer->resize(ro);
             else
                 renderer = std::make_unique<Renderer>(s.ctx, s.pipelines, scene, ro);
-            Setting setting{d, volume, tf, rig, *renderer};
+            Setting setting{d, loaded, rig, *renderer};
             for (const auto& sh : c.shading)
                 for (bool skip : c.skipEmpty)
                     measureShading(s, setting, sh, skip, runs);
@@ -179,9 +176,9 @@ std::vector<OverheadRow> measureOverhead(Sweep& s, const BenchDataset& d) {
     const BenchConfig& c = s.po.config;
     std::vector<OverheadRow> rows;
     if (c.overheadLayers.empty()) return rows;
-    Volume volume = loadVolume(d.source);
-    VolumeScene scene(s.ctx, volume,
-                      TransferFunction::load(d.tf.empty() ? defaultTransferFunction(volume) : d.tf));
+    LoadedScene loaded = loadScene({.volume = d.source, .tf = d.tf, .quiet = true});
+    const Volume& volume = loaded.volume;
+    VolumeScene scene(s.ctx, volume, loaded.tf);
     std::unique_ptr<Renderer> renderer;
     for (std::uint32_t res : c.overheadResolutions)
         for (std::uint32_t L : c.overheadLayers) {
