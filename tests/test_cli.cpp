@@ -129,6 +129,12 @@ TEST(Cli, BadInputExitsWithTwo) {
     expectBadInput("--background 1,2", {"background"});
     expectBadInput("--window 40", {"--window"});
     expectBadInput("--window 40,-5", {"--window"});
+    // Non-finite and out-of-range values (issue 15): refused, not rendered blank.
+    expectBadInput("--width 16 --height 16 --angle nan", {"--angle"});
+    expectBadInput("--width 16 --height 16 --angle inf", {"--angle"});
+    expectBadInput("--width 16 --height 16 --background nan,0,0", {"--background"});
+    expectBadInput("--width 16 --height 16 --background 2,0,0", {"--background"});
+    expectBadInput("--width 4 --height 4", {"--width", "8"});
 }
 
 // Review defect (issue 11): at the Vive size the overlap counter's buffer (4 B per layer texel,

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <zlib.h>
 
 namespace sc {
@@ -264,6 +265,48 @@ TEST(Formats, BadFileViaTheCliExitsWithTwo) {
                          " --width 32 --height 32 --out " + (d / "out").string());
     EXPECT_EQ(r.code, 2) << r.output;
     EXPECT_NE(r.output.find("cli.nrrd"), std::string::npos) << r.output;
+}
+
+// Inputs that are not files (issue 15): a FIFO blocked forever in open, /dev/zero and a symlink
+// loop were reported as "no such file". Each is refused by type, at once.
+TEST(Formats, FifosDevicesAndLinkLoopsAreRefusedByType) {
+    fs::path d = tempDir();
+    fs::path fifo = d / "volume.fifo";
+    fs::remove(fifo);
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    fs::path loop = d / "loop.nrrd";
+    fs::remove(loop);
+    fs::create_symlink(loop, loop);
+    struct Case {
+        std::string input, needle;
+    };
+    for (const Case& c : {Case{fifo.string(), "a FIFO"}, Case{"/dev/zero --dims 8x8x8 --type u8", "a device"},
+                          Case{loop.string(), "cannot be opened"}}) {
+        auto r = test::runCommand("timeout 20 " + std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " +
+                                  c.input + " --width 32 --height 32 --quiet --out " + (d / "out").string());
+        EXPECT_EQ(r.code, 2) << c.input << "\n" << r.output;
+        EXPECT_NE(r.output.find(c.needle), std::string::npos) << r.output;
+    }
+}
+
+// The reproducers of ../shared/repro (issue 15) that loaders handle themselves: each is an input
+// error naming the file, exit 2. (The GDCM assertion files need an isolated reader: issue 15.)
+TEST(Formats, ReproducersAreInputErrors) {
+    fs::path repro = fs::path(STEREOCAST_SOURCE_DIR) / "../shared/repro";
+    if (!fs::is_directory(repro)) GTEST_SKIP() << "no ../shared/repro";
+    int checked = 0;
+    for (const char* sub : {"nifti", "metaimage"})
+        for (const auto& e : fs::directory_iterator(repro / sub)) {
+            auto r =
+                test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + e.path().string() +
+                                 " --width 32 --height 32 --quiet --out " + (tempDir() / "repro").string());
+            EXPECT_EQ(r.code, 2) << e.path() << "\n" << r.output;
+            EXPECT_NE(r.output.find(e.path().filename().string()), std::string::npos) << r.output;
+            EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+            EXPECT_LT(r.output.size(), 600u) << "a message, not a dump: " << r.output;
+            ++checked;
+        }
+    EXPECT_GE(checked, 7);
 }
 
 } // namespace

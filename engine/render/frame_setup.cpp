@@ -1,6 +1,7 @@
 #include "render/frame_setup.hpp"
 #include "core/error.hpp"
 #include <algorithm>
+#include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
 
 namespace sc::render {
@@ -12,6 +13,11 @@ double volumeScale(const Volume& volume, double radius) {
 
 FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& o) {
     if (!(o.stepFactor > 0.0 && o.stepFactor <= 64.0)) inputError("step factor must lie in (0, 64]");
+    if (!std::isfinite(o.angleDeg) || !std::isfinite(o.pitchDeg))
+        inputError("the volume's angle must be a finite number of degrees (--angle)");
+    for (int c = 0; c < 3; ++c)
+        if (!(o.background[c] >= 0.0f && o.background[c] <= 1.0f))
+            inputError("background colour components must lie in [0, 1] (--background)");
     if (!(o.terminationOpacity > 0.0 && o.terminationOpacity <= 1.0))
         inputError("termination opacity must lie in (0, 1]");
     FrameSetup f;

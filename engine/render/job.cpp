@@ -284,6 +284,8 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
 Job prepareJob(const JobOptions& o, std::ostream& log) {
     if (o.frames < 1 || o.frames > 100000) inputError("--frames must lie in 1..100000");
     if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
+    if (o.mode != Mode::TwoPass && ((o.rig.width && *o.rig.width < 8) || (o.rig.height && *o.rig.height < 8)))
+        inputError("--width and --height must be at least 8 in a stereo mode: DSSIM compares 8x8 windows");
     LoadedScene scene =
         loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
     FrameOptions frame = o.frame;

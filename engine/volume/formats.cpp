@@ -6,7 +6,9 @@
 #include "core/names.hpp"
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -202,8 +204,17 @@ Volume loadMetaImage(const fs::path& path) {
         if (!h.count(k)) inputError(what + ": MetaImage header lacks " + std::string(k));
         return h[k];
     };
-    if (std::stoi("0" + need("NDims")) != 3)
-        inputError(what + ": only NDims = 3 is supported (got " + h["NDims"] + ")");
+    {
+        // Checked parse: std::stoi threw out_of_range (an internal error) for 11 digits or more.
+        const std::string& text = need("NDims");
+        char* end = nullptr;
+        errno = 0;
+        long n = std::strtol(text.c_str(), &end, 10);
+        bool number = end != text.c_str() && errno == 0 &&
+                      std::string(end).find_first_not_of(" \t\r") == std::string::npos;
+        std::string shown = text.size() > 24 ? text.substr(0, 24) + "..." : text;
+        if (!number || n != 3) inputError(what + ": only NDims = 3 is supported (got '" + shown + "')");
+    }
     glm::uvec3 dims;
     glm::vec3 spacing(1.0f);
     {

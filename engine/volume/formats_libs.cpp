@@ -157,8 +157,18 @@ Volume loadNifti(const fs::path& path) {
         inputError(what + ": a NIfTI volume needs 3 dimensions (ndim " + std::to_string(header->ndim) + ")");
     // More than one volume (4th to 7th dimension): a vector or tensor field (DTI eigenvectors, say) is
     // rendered as the magnitude over its components; time series are refused.
-    std::int64_t components = std::max<std::int64_t>(1, header->nt) * std::max<std::int64_t>(1, header->nu) *
-                              std::max<std::int64_t>(1, header->nv) * std::max<std::int64_t>(1, header->nw);
+    // Each factor is bounded before it is multiplied: a header's nu of 3e18 made the 64-bit product
+    // wrap to a small count (and the loader read past its buffer).
+    std::int64_t components = 1;
+    for (std::int64_t n : {std::int64_t(header->nt), std::int64_t(header->nu), std::int64_t(header->nv),
+                           std::int64_t(header->nw)}) {
+        if (n > 64)
+            inputError(what + ": " + std::to_string(n) +
+                       " volumes or components along one axis (at most 64)");
+        components *= std::max<std::int64_t>(1, n);
+        if (components > 64)
+            inputError(what + ": " + std::to_string(components) + "+ components per voxel (at most 64)");
+    }
     bool vector = header->nu > 1 || (header->nt > 1 && header->intent_code == NIFTI_INTENT_VECTOR) ||
                   (header->nt > 1 && header->nt <= 9);
     if (components > 1 && !vector)
@@ -200,7 +210,8 @@ Volume loadNifti(const fs::path& path) {
     default:
         inputError(what + ": unsupported NIfTI datatype " + std::to_string(header->datatype));
     }
-    checkGeometry(what, dims, spacing, scalarBytes(type));
+    // All components count against the size limit: they are all read before the magnitude is taken.
+    checkGeometry(what, dims, spacing, scalarBytes(type) * std::size_t(components));
     std::unique_ptr<nifti_image, Free> image(nifti_image_read(path.c_str(), 1));
     if (!image || !image->data) inputError(what + ": truncated or corrupt NIfTI data");
     double slope = image->scl_slope, inter = image->scl_inter;

@@ -8,7 +8,21 @@ Volume loadVolume(const VolumeSource& s) {
     if (isBuiltinVolume(s.spec)) return makeBuiltinVolume(s.spec, s.builtinSize);
     std::filesystem::path path(s.spec);
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
+    auto status = std::filesystem::status(path, ec);
+    // A symlink loop or an unreadable folder is not "no such file": say what the system says.
+    if (ec && ec != std::errc::no_such_file_or_directory)
+        inputError(s.spec + ": cannot be opened (" + ec.message() + ")");
+    // FIFOs, sockets and devices are refused by type: opening a FIFO blocks until a writer comes,
+    // and a device (/dev/zero) has no size to check a header against.
+    using T = std::filesystem::file_type;
+    if (status.type() == T::fifo || status.type() == T::socket || status.type() == T::character ||
+        status.type() == T::block)
+        inputError(s.spec + ": not a regular file or folder (" +
+                   (status.type() == T::fifo     ? "a FIFO"
+                    : status.type() == T::socket ? "a socket"
+                                                 : "a device") +
+                   "); pass a volume file or a DICOM folder");
+    if (!std::filesystem::exists(status)) {
         std::string names;
         for (const auto& n : builtinVolumeNames())
             names += (names.empty() ? "" : ", ") + n;
