@@ -21,6 +21,7 @@ add_library(stereocast::vk ALIAS sc_vk)
 add_library(sc_io STATIC
   io/image_io.cpp
   io/svg_plot.cpp
+  io/output_batch.cpp
 )
 target_include_directories(sc_io PRIVATE ${STB_INCLUDE_DIR})
 target_link_libraries(sc_io PUBLIC sc_core sc_config PRIVATE OpenEXR::OpenEXR)

@@ -148,3 +148,55 @@ TEST(Cli, OverlapCounterPastTheBufferRangeIsRefused) {
 }
 
 } // namespace
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// Issue 15: a write that fails (here the process's file-size limit, as a full disk would) ends with
+// exit 2 naming the file, and the previous run's files stay whole: every output is staged and
+// renamed into place only when all are written. No temporaries are left behind.
+TEST(Cli, FailedWritesKeepThePreviousRun) {
+    fs::path out = temp("atomic");
+    fs::remove_all(out);
+    CommandResult first = run("--width 48 --height 48 --reference --quiet --out " + out.string());
+    ASSERT_EQ(first.code, 0) << first.output;
+    std::string summary = slurp(out / "summary.json"), left = slurp(out / "left.exr");
+    // ulimit -f counts 1 KiB blocks; an ignored SIGXFSZ turns the limit into EFBIG on write.
+    CommandResult limited =
+        sc::test::runCommand("bash -c \"trap '' XFSZ; ulimit -f 1; exec " + std::string(STEREOCAST_BIN_DIR) +
+                             "/stereocast-render --width 48 --height 48 --angle 40 --reference "
+                             "--quiet --out " +
+                             out.string() + "\"");
+    EXPECT_EQ(limited.code, 2) << limited.output;
+    EXPECT_NE(limited.output.find("cannot write"), std::string::npos) << limited.output;
+    EXPECT_NE(limited.output.find(out.string()), std::string::npos) << limited.output;
+    EXPECT_TRUE(slurp(out / "summary.json") == summary) << "summary.json was replaced";
+    EXPECT_TRUE(slurp(out / "left.exr") == left) << "left.exr was replaced";
+    for (const auto& e : fs::directory_iterator(out))
+        EXPECT_EQ(e.path().filename().string().find(".stereocast-"), std::string::npos) << e.path();
+}
+
+// Issue 15: a volume whose name is not UTF-8 used to end in "json type_error.316" (exit 1) with an
+// invalid summary.json. The bytes are replaced in the JSON; the run succeeds.
+TEST(Cli, NonUtf8NamesGiveValidJson) {
+    fs::path dir = temp("utf8");
+    fs::create_directories(dir);
+    std::string name = "vol";
+    name.push_back('\xff');
+    name.append("_8x8x8_uint8.raw");
+    fs::path vol = dir / name;
+    std::ofstream(vol, std::ios::binary) << std::string(512, '\x80');
+    fs::path out = dir / "out";
+    std::string args = "'";
+    args.append(vol.string()).append("' --width 32 --height 32 --quiet --out ").append(out.string());
+    CommandResult r = run(args);
+    ASSERT_EQ(r.code, 0) << r.output;
+    auto s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    EXPECT_NE(s["volume"]["name"].get<std::string>().find("\xEF\xBF\xBD"), std::string::npos);
+}
+
+} // namespace

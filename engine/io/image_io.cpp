@@ -33,30 +33,60 @@ std::vector<Imf::Rgba> toRgba(const ImageRGBA& image) {
 
 } // namespace
 
-void writePng(const std::filesystem::path& path, const ImageRGBA& image) {
+void writeMultiPart(const std::filesystem::path& target, const std::filesystem::path& path,
+                    const std::vector<ImageRGBA>& images);
+
+std::string encodePng(const ImageRGBA& image) {
     std::vector<unsigned char> rgb(image.pixels.size() * 3);
     for (std::size_t i = 0; i < image.pixels.size(); ++i)
         for (int c = 0; c < 3; ++c)
             rgb[3 * i + c] =
                 static_cast<unsigned char>(std::lround(std::clamp(image.pixels[i][c], 0.0f, 1.0f) * 255.0f));
-    if (!stbi_write_png(path.c_str(), int(image.width), int(image.height), 3, rgb.data(),
-                        int(image.width) * 3))
-        writeFailed(path, "stb_image_write failed");
+    std::string out;
+    auto append = [](void* context, void* data, int size) {
+        static_cast<std::string*>(context)->append(static_cast<const char*>(data), std::size_t(size));
+    };
+    if (!stbi_write_png_to_func(append, &out, int(image.width), int(image.height), 3, rgb.data(),
+                                int(image.width) * 3))
+        throw Error(ErrorKind::Internal, "stb_image_write could not encode a PNG");
+    return out;
+}
+
+void addPng(OutputBatch& batch, const std::filesystem::path& path, const ImageRGBA& image) {
+    batch.add(path, encodePng(image));
+}
+
+void addExr(OutputBatch& batch, const std::filesystem::path& path, const ImageRGBA& image) {
+    batch.addVia(path, [&](const std::filesystem::path& file) {
+        try {
+            auto px = toRgba(image);
+            Imf::RgbaOutputFile out(file.c_str(), int(image.width), int(image.height), Imf::WRITE_RGBA);
+            out.setFrameBuffer(px.data(), 1, image.width);
+            out.writePixels(int(image.height));
+        } catch (const std::exception& e) {
+            writeFailed(path, e.what());
+        }
+    });
+}
+
+void writePng(const std::filesystem::path& path, const ImageRGBA& image) {
+    writeFileAtomically(path, encodePng(image));
 }
 
 void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
-    try {
-        auto px = toRgba(image);
-        Imf::RgbaOutputFile file(path.c_str(), int(image.width), int(image.height), Imf::WRITE_RGBA);
-        file.setFrameBuffer(px.data(), 1, image.width);
-        file.writePixels(int(image.height));
-    } catch (const std::exception& e) {
-        writeFailed(path, e.what());
-    }
+    OutputBatch batch;
+    addExr(batch, path, image);
+    batch.commit();
 }
 
-void writeMultiPartExr(const std::filesystem::path& path, const std::vector<ImageRGBA>& images) {
+void addMultiPartExr(OutputBatch& batch, const std::filesystem::path& path,
+                     const std::vector<ImageRGBA>& images) {
     if (images.empty()) return;
+    batch.addVia(path, [&](const std::filesystem::path& target) { writeMultiPart(target, path, images); });
+}
+
+void writeMultiPart(const std::filesystem::path& target, const std::filesystem::path& path,
+                    const std::vector<ImageRGBA>& images) {
     try {
         std::vector<Imf::Header> headers;
         for (std::size_t i = 0; i < images.size(); ++i) {
@@ -69,7 +99,7 @@ void writeMultiPartExr(const std::filesystem::path& path, const std::vector<Imag
                 h.channels().insert(c, Imf::Channel(Imf::HALF));
             headers.push_back(h);
         }
-        Imf::MultiPartOutputFile file(path.c_str(), headers.data(), int(headers.size()));
+        Imf::MultiPartOutputFile file(target.c_str(), headers.data(), int(headers.size()));
         for (std::size_t i = 0; i < images.size(); ++i) {
             auto px = toRgba(images[i]);
             Imf::OutputPart part(file, int(i));

@@ -1,5 +1,6 @@
 #include "io/svg_plot.hpp"
 #include "core/error.hpp"
+#include "io/output_batch.hpp"
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -79,9 +80,7 @@ void writeSvgPlot(const std::filesystem::path& path, const Plot& plot) {
           << esc(s.label) << "</text>\n";
     }
     o << "</svg>\n";
-    std::ofstream f(path);
-    f << o.str();
-    if (!f) inputError(path.string() + ": cannot write");
+    writeFileAtomically(path, o.str());
 }
 
 } // namespace sc::io

@@ -57,7 +57,8 @@ struct FirstFrame {
     metrics::DssimResult dssim;
 };
 
-FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, FirstFrame& first) {
+FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, FirstFrame& first,
+                        io::OutputBatch& outputs) {
     const JobOptions& o = job.o;
     FrameOptions fo = job.frame;
     fo.angleDeg = o.frame.angleDeg + 360.0 * double(f) / double(o.frames);
@@ -90,11 +91,11 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
     if (o.writeImages && o.sequence) {
         char name[64];
         std::snprintf(name, sizeof name, "sbs_%04u.png", f);
-        io::writePng(o.out / name, io::sideBySide(left, right));
+        io::addPng(outputs, o.out / name, io::sideBySide(left, right));
     }
     if (f == 0) {
         if (o.mode == Mode::Layers && o.dumpLayers && o.writeImages)
-            io::writeMultiPartExr(o.out / "layers.exr", renderer.readLayers());
+            io::addMultiPartExr(outputs, o.out / "layers.exr", renderer.readLayers());
         first.left = std::move(left);
         first.right = std::move(right);
         first.reference = std::move(reference);
@@ -107,17 +108,17 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
     return rec;
 }
 
-void writeImages(const JobOptions& o, const FirstFrame& first, bool stereo) {
-    io::writePng(o.out / "left.png", first.left);
-    io::writePng(o.out / "right.png", first.right);
-    io::writeExr(o.out / "left.exr", first.left);
-    io::writeExr(o.out / "right.exr", first.right);
-    io::writePng(o.out / "sbs.png", io::sideBySide(first.left, first.right));
+void writeImages(io::OutputBatch& outputs, const JobOptions& o, const FirstFrame& first, bool stereo) {
+    io::addPng(outputs, o.out / "left.png", first.left);
+    io::addPng(outputs, o.out / "right.png", first.right);
+    io::addExr(outputs, o.out / "left.exr", first.left);
+    io::addExr(outputs, o.out / "right.exr", first.right);
+    io::addPng(outputs, o.out / "sbs.png", io::sideBySide(first.left, first.right));
     if (o.reference) {
-        io::writePng(o.out / "right_reference.png", first.reference);
-        io::writeExr(o.out / "right_reference.exr", first.reference);
+        io::addPng(outputs, o.out / "right_reference.png", first.reference);
+        io::addExr(outputs, o.out / "right_reference.exr", first.reference);
     }
-    if (stereo) io::writePng(o.out / "dssim.png", metrics::dssimHeatmap(first.dssim));
+    if (stereo) io::addPng(outputs, o.out / "dssim.png", metrics::dssimHeatmap(first.dssim));
 }
 
 // Means over frames of the per-frame medians, and the per-frame records.
@@ -318,14 +319,20 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     }
     JobResult result;
     FirstFrame first;
+    // Every file of the run is staged and replaces the previous run's files only when all are written.
+    io::OutputBatch outputs;
     for (std::uint32_t f = 0; f < o.frames; ++f)
-        result.frames.push_back(renderFrame(job, renderer, f, first));
-    if (o.writeImages) writeImages(o, first, job.stereo);
+        result.frames.push_back(renderFrame(job, renderer, f, first, outputs));
+    if (o.writeImages) writeImages(outputs, o, first, job.stereo);
     Totals t = totals(result.frames, job.stereo);
     result.summary = summaryJson(job, ctx, renderer, t);
     if (o.writeImages) {
         result.summaryPath = o.out / "summary.json";
-        std::ofstream(result.summaryPath) << std::setw(2) << result.summary << "\n";
+        // File names need not be UTF-8 (a volume's path, say): invalid bytes become U+FFFD rather
+        // than an exception that loses the summary.
+        outputs.add(result.summaryPath,
+                    result.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+        outputs.commit();
     }
     if (!o.quiet) printReport(job, renderer, t, log);
     return result;

@@ -1,4 +1,5 @@
 #include "render/profile_report.hpp"
+#include "io/output_batch.hpp"
 #include "io/svg_plot.hpp"
 #include <cmath>
 #include <cstdio>
@@ -117,7 +118,7 @@ std::string num(double x) {
 
 // Frame-major within each setting, as measured: frame 0 of every variant, then frame 1, ...
 void writeFramesCsv(const ProfileReport& p, const std::filesystem::path& out) {
-    std::ofstream frames(out / "frames.csv");
+    std::ostringstream frames;
     frames << "dataset,width,layers,shading,samples,skip_empty,variant,mode,frame,angle_deg,t_left_ms,"
               "t_right_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,t_stereo_ms,dssim,holes_25,holes_10,"
               "height\n";
@@ -135,11 +136,12 @@ void writeFramesCsv(const ProfileReport& p, const std::filesystem::path& out) {
             }
         first = last;
     }
+    io::writeFileAtomically(out / "frames.csv", frames.str());
 }
 
 void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
     writeFramesCsv(p, out);
-    std::ofstream s(out / "summary.csv");
+    std::ostringstream s;
     s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,"
          "t_stereo_min_ms,t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,"
          "speedup_v_frames_median,dssim_mean,dssim_max,extra_memory_bytes,shared_memory_bytes,holes_25,"
@@ -152,11 +154,13 @@ void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
           << num(r.dssimMax) << "," << r.extraBytes << "," << r.sharedBytes << "," << num(r.holes25Mean)
           << "," << num(r.holes25Max) << "," << num(r.holes10Mean) << "," << num(r.holes10Max) << ","
           << r.height << "\n";
-    std::ofstream o(out / "overhead.csv");
+    io::writeFileAtomically(out / "summary.csv", s.str());
+    std::ostringstream o;
     o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";
     for (const auto& r : p.overhead)
         o << r.width << "," << r.layers << "," << num(r.clearMs) << "," << num(r.compositeMs) << ","
           << r.layerBytes << "\n";
+    io::writeFileAtomically(out / "overhead.csv", o.str());
 }
 
 void writeFigures(const ProfileReport& p, const std::filesystem::path& out) {
@@ -268,9 +272,10 @@ nlohmann::json profileSummaryJson(const ProfileReport& p) {
 }
 
 void writeProfileFiles(const ProfileReport& p, const std::filesystem::path& out) {
-    std::ofstream(out / "summary.json") << std::setw(2) << profileSummaryJson(p) << "\n";
-    std::ofstream(out / "trace.json")
-        << nlohmann::json{{"traceEvents", p.trace}, {"displayTimeUnit", "ms"}} << "\n";
+    auto replace = nlohmann::json::error_handler_t::replace; // names need not be UTF-8
+    io::writeFileAtomically(out / "summary.json", profileSummaryJson(p).dump(2, ' ', false, replace) + "\n");
+    nlohmann::json trace{{"traceEvents", p.trace}, {"displayTimeUnit", "ms"}};
+    io::writeFileAtomically(out / "trace.json", trace.dump(-1, ' ', false, replace) + "\n");
     writeCsvs(p, out);
     writeFigures(p, out);
     writePaperFigures(out);

@@ -1,0 +1,88 @@
+#include "io/output_batch.hpp"
+#include "core/error.hpp"
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace sc::io {
+namespace fs = std::filesystem;
+namespace {
+
+[[noreturn]] void writeFailed(const fs::path& path, const std::string& why) {
+    throw Error(ErrorKind::Input, path.string() + ": cannot write (" + why + ")");
+}
+
+// Flushes a written temporary to the disk: a rename of a file whose blocks are not yet there could
+// leave an empty file after a crash.
+void syncFile(const fs::path& temporary, const fs::path& target) {
+    int fd = ::open(temporary.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) writeFailed(target, std::strerror(errno));
+    int rc = ::fsync(fd);
+    int err = errno;
+    ::close(fd);
+    if (rc != 0) writeFailed(target, std::strerror(err));
+}
+
+} // namespace
+
+OutputBatch::~OutputBatch() {
+    for (const auto& s : staged_) {
+        std::error_code ec;
+        fs::remove(s.temporary, ec);
+    }
+}
+
+fs::path OutputBatch::temporaryFor(const fs::path& path) {
+    static std::atomic<unsigned> counter{0};
+    fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+    return dir / (".stereocast-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" +
+                  path.filename().string() + ".tmp");
+}
+
+void OutputBatch::add(const fs::path& path, std::string_view bytes) {
+    fs::path temporary = temporaryFor(path);
+    int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) writeFailed(path, std::strerror(errno));
+    staged_.push_back({temporary, path});
+    const char* p = bytes.data();
+    std::size_t left = bytes.size();
+    while (left > 0) {
+        ssize_t n = ::write(fd, p, left);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            int err = n < 0 ? errno : ENOSPC;
+            ::close(fd);
+            writeFailed(path, std::strerror(err));
+        }
+        p += n, left -= std::size_t(n);
+    }
+    int rc = ::fsync(fd), err = errno;
+    if (::close(fd) != 0 && rc == 0) rc = -1, err = errno;
+    if (rc != 0) writeFailed(path, std::strerror(err));
+}
+
+void OutputBatch::addVia(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+    fs::path temporary = temporaryFor(path);
+    staged_.push_back({temporary, path});
+    write(temporary); // throws its own error naming `temporary`; rethrown below with the target's name
+    syncFile(temporary, path);
+}
+
+void OutputBatch::commit() {
+    for (const auto& s : staged_) {
+        std::error_code ec;
+        fs::rename(s.temporary, s.target, ec);
+        if (ec) writeFailed(s.target, ec.message());
+    }
+    staged_.clear();
+}
+
+void writeFileAtomically(const fs::path& path, std::string_view bytes) {
+    OutputBatch batch;
+    batch.add(path, bytes);
+    batch.commit();
+}
+
+} // namespace sc::io
