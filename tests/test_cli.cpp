@@ -200,3 +200,21 @@ TEST(Cli, NonUtf8NamesGiveValidJson) {
 }
 
 } // namespace
+
+namespace {
+
+// Issue 15: a Vulkan failure anywhere (here an injected lost device at the N-th submission: the
+// volume upload, the warm-up, a timed frame) ends with a message and exit 1, never std::terminate
+// from a destructor.
+TEST(Cli, LostDeviceEndsWithAMessage) {
+    for (int n : {1, 4, 7}) {
+        CommandResult r = sc::test::runCommand(
+            "STEREOCAST_FAIL_SUBMIT=" + std::to_string(n) + " " + std::string(STEREOCAST_BIN_DIR) +
+            "/stereocast-render --width 32 --height 32 --frames 2 --quiet --out " + temp("lost").string());
+        EXPECT_EQ(r.code, 1) << n << "\n" << r.output;
+        EXPECT_NE(r.output.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << r.output;
+        EXPECT_EQ(r.output.find("terminate"), std::string::npos) << r.output;
+    }
+}
+
+} // namespace

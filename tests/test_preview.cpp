@@ -92,6 +92,17 @@ TEST(Preview, ReportsTheHolesFigure) {
     EXPECT_NE(s.output.find("% of lit pixels"), std::string::npos) << s.output;
 }
 
+// A lost device mid-run (injected at the 12th submission) ends the preview with a message, exit 1.
+TEST(Preview, LostDeviceEndsWithAMessage) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    Shot s =
+        sc::test::runCommand("STEREOCAST_FAIL_SUBMIT=12 xvfb-run -a -s '-screen 0 2400x1400x24' " +
+                             std::string(STEREOCAST_BIN_DIR) + "/stereocast-preview --frames 20 --scale 0.1");
+    EXPECT_EQ(s.code, 1) << s.output;
+    EXPECT_NE(s.output.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << s.output;
+    EXPECT_EQ(s.output.find("terminate"), std::string::npos) << s.output;
+}
+
 TEST(Preview, TwoPassModeAndBadOptions) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
     Shot s = runPreview("--frames 2 --scale 0.1 --mode two-pass --shading phong --validation");

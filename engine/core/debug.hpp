@@ -28,6 +28,13 @@ inline bool countOverlapFromEnv() {
     return envFlag("STEREOCAST_COUNT_OVERLAP");
 }
 
+// STEREOCAST_FAIL_SUBMIT=N: the N-th queue submission of the process fails as if the device were
+// lost (VK_ERROR_DEVICE_LOST), to test that every path ends with a message instead of a terminate.
+inline unsigned failSubmitFromEnv() {
+    const char* v = std::getenv("STEREOCAST_FAIL_SUBMIT");
+    return v ? unsigned(std::strtoul(v, nullptr, 10)) : 0u;
+}
+
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
 inline bool verboseFromEnv() {
     return envFlag("STEREOCAST_VERBOSE");

@@ -108,7 +108,7 @@ class Preview {
     explicit Preview(const PreviewOptions& o);
     // Nothing may still be in flight when the semaphores, fence and images go (vkDeviceWaitIdle: a
     // destructor must not throw).
-    ~Preview() { vkDeviceWaitIdle(*ctx_.device()); }
+    ~Preview() { ctx_.waitIdleNoThrow(); }
     Preview(const Preview&) = delete;
     Preview& operator=(const Preview&) = delete;
     std::uint32_t run();
@@ -258,7 +258,7 @@ bool Preview::handleKeys() {
             break;
         case GLFW_KEY_T:
             view_.tfIndex = (view_.tfIndex + 1) % tfs_.size();
-            ctx_.device().waitIdle();
+            SC_VK(ctx_.device().waitIdle());
             loaded_.tf = TransferFunction::load(tfs_[view_.tfIndex]);
             scene_.setTransferFunction(loaded_.tf);
             break;
@@ -343,7 +343,7 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
 }
 
 void Preview::saveScreenshot() {
-    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    ctx_.waitFence(*fence_);
     vk::Extent2D ext = swapchain_->extent();
     ImageRGBA img(ext.width, ext.height);
     const auto* p = static_cast<const std::uint8_t*>(shot_->mapped());
@@ -371,7 +371,7 @@ bool Preview::frame(std::uint32_t n) {
     input_.dx = input_.dy = input_.wheel = 0;
 
     // The previous frame must be done before its resources are reused.
-    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    ctx_.waitFence(*fence_);
     collectTimes();
     if (rebuild) rebuildTargets();
     renderer_->setImprovements(improvements_);
@@ -402,13 +402,13 @@ bool Preview::frame(std::uint32_t n) {
     vk::SemaphoreSubmitInfo signal{.semaphore = *rendered_[*index],
                                    .stageMask = vk::PipelineStageFlagBits2::eAllCommands};
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1,
-                                               .pWaitSemaphoreInfos = &wait,
-                                               .commandBufferInfoCount = 1,
-                                               .pCommandBufferInfos = &cmdInfo,
-                                               .signalSemaphoreInfoCount = 1,
-                                               .pSignalSemaphoreInfos = &signal},
-                               *fence_));
+    ctx_.submit(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1,
+                                .pWaitSemaphoreInfos = &wait,
+                                .commandBufferInfoCount = 1,
+                                .pCommandBufferInfos = &cmdInfo,
+                                .signalSemaphoreInfoCount = 1,
+                                .pSignalSemaphoreInfos = &signal},
+                *fence_);
     pending_ = true;
     pendingMode_ = mode;
     bool presented = swapchain_->present(*index, *rendered_[*index]);
@@ -478,7 +478,7 @@ std::uint32_t Preview::run() {
             input_.resized = true;
         }
         if (input_.resized) {
-            SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+            ctx_.waitFence(*fence_);
             input_.resized = false;
             swapchain_->recreate({std::uint32_t(fbw), std::uint32_t(fbh)});
             rendered_.clear();
@@ -490,7 +490,7 @@ std::uint32_t Preview::run() {
         if (o_.frames != 0 && (n + 1) % 10 == 0)
             std::fprintf(stderr, "\rstereocast-preview: frame %u/%u  %.1f fps", n + 1, o_.frames, times_.fps);
     }
-    ctx_.device().waitIdle();
+    SC_VK(ctx_.device().waitIdle());
     if (o_.frames >= 10) std::fprintf(stderr, "\n");
     std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", times_.fps,
                  eyeW_, eyeH_, render::modeName(view_.mode));

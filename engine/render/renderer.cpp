@@ -89,9 +89,9 @@ Renderer::Renderer(const gpu::Context& ctx, PipelineCache& pipelines, VolumeScen
     fence_ = SC_VK(ctx.device().createFence({}));
 }
 
-// vkDeviceWaitIdle rather than vk::raii's waitIdle(): a destructor must not throw (a lost device).
+// Not vk::raii's waitIdle(): a destructor must not throw (a lost device).
 Renderer::~Renderer() {
-    vkDeviceWaitIdle(*ctx_.device());
+    ctx_.waitIdleNoThrow();
 }
 
 void Renderer::checkDevice() const {
@@ -112,7 +112,7 @@ void Renderer::checkDevice() const {
 // The new targets are built before the old ones go, so a resize that fails (a device limit) leaves
 // the renderer as it was.
 void Renderer::resize(const RendererOptions& options) {
-    ctx_.device().waitIdle();
+    SC_VK(ctx_.device().waitIdle());
     auto targets = std::make_unique<StereoTargets>(ctx_, pipelines_, scene_, options);
     targets_ = std::move(targets);
 }
@@ -211,9 +211,8 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     record(cmd, mode, setup);
     cmd.end();
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-    SC_VK(ctx_.queue().submit2(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo},
-                               *fence_));
-    SC_VK_CHECK(ctx_.device().waitForFences(*fence_, VK_TRUE, UINT64_MAX));
+    ctx_.submit(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_);
+    ctx_.waitFence(*fence_);
     ctx_.device().resetFences(*fence_);
     return times(mode);
 }

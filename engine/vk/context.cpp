@@ -156,7 +156,25 @@ void Context::createDevice(const ContextOptions& options) {
 }
 
 Context::~Context() {
-    if (*device_) device_.waitIdle();
+    waitIdleNoThrow();
+}
+
+void Context::waitIdleNoThrow() const noexcept {
+    if (*device_) vkDeviceWaitIdle(*device_);
+}
+
+void Context::submit(const vk::SubmitInfo2& info, vk::Fence fence) const {
+    unsigned n = ++submissions_;
+    if (n == debug::failSubmitFromEnv())
+        throwResult(VK_ERROR_DEVICE_LOST, "queue submission (injected by STEREOCAST_FAIL_SUBMIT)", __FILE__,
+                    __LINE__);
+    SC_VK(queue_.submit2(info, fence));
+}
+
+void Context::waitFence(vk::Fence fence) const {
+    // vk::raii's waitForFences throws vk::SystemError on a lost device: SC_VK turns it into sc::Error.
+    vk::Result r = SC_VK(device_.waitForFences(fence, VK_TRUE, UINT64_MAX));
+    if (r != vk::Result::eSuccess) throwResult(VkResult(r), "vkWaitForFences", __FILE__, __LINE__);
 }
 
 std::uint32_t Context::memoryType(std::uint32_t typeBits, vk::MemoryPropertyFlags flags) const {
@@ -175,8 +193,8 @@ void Context::submitAndWait(const std::function<void(vk::CommandBuffer)>& record
     vk::raii::Fence fence = SC_VK(device_.createFence({}));
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = *cmd};
     vk::SubmitInfo2 submit{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo};
-    SC_VK(queue_.submit2(submit, *fence));
-    SC_VK_CHECK(device_.waitForFences(*fence, VK_TRUE, UINT64_MAX));
+    this->submit(submit, *fence);
+    waitFence(*fence);
 }
 
 void Context::setName(vk::ObjectType type, std::uint64_t handle, const std::string& text) const {

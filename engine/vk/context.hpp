@@ -44,6 +44,13 @@ class Context {
 
     // Records commands with `record`, submits them and waits for completion.
     void submitAndWait(const std::function<void(vk::CommandBuffer)>& record) const;
+    // Every submission of the engine: errors (a lost device) become sc::Error (debug::failSubmitFromEnv
+    // injects one).
+    void submit(const vk::SubmitInfo2& info, vk::Fence fence) const;
+    // Waits for a fence without a time limit; a lost device is an sc::Error.
+    void waitFence(vk::Fence fence) const;
+    // For destructors: waits for the device and never throws.
+    void waitIdleNoThrow() const noexcept;
 
     // Debug name for any Vulkan handle (no-op without VK_EXT_debug_utils).
     template <class Handle> void name(const Handle& handle, const std::string& text) const {
@@ -64,6 +71,7 @@ class Context {
     bool validation_ = false;
     bool debugUtils_ = false;
     std::atomic<std::uint32_t> validationMessages_{0};
+    mutable std::atomic<unsigned> submissions_{0};
     vk::raii::Context context_;
     vk::raii::Instance instance_{nullptr};
     vk::raii::DebugUtilsMessengerEXT messenger_{nullptr};

@@ -23,7 +23,7 @@ Swapchain::Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::Prese
 }
 
 void Swapchain::recreate(vk::Extent2D size) {
-    ctx_.device().waitIdle();
+    SC_VK(ctx_.device().waitIdle());
     const auto& pd = ctx_.physicalDevice();
     auto caps = pd.getSurfaceCapabilitiesKHR(*surface_);
     auto formats = pd.getSurfaceFormatsKHR(*surface_);
