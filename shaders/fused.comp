@@ -47,6 +47,7 @@ layout(push_constant) uniform PushBlock { FusedPush pc; };
 
 layout(constant_id = FUSED_SPEC_RING) const int kRing = 64;
 layout(constant_id = FUSED_SPEC_HALF_SLOTS) const int kHalfSlots = 0;
+layout(constant_id = FUSED_SPEC_WORKGROUP_SYNC) const bool kWorkgroupSync = false;
 // Accumulator of right column c at words [(c mod kRing) * stride, +stride): 4 floats, or 2 words of
 // packed halves where the floats would not fit the device's shared memory.
 const int kStride = 4 >> kHalfSlots;
@@ -92,12 +93,58 @@ int segmentEnd(int r, float dt) {
     return int(min(ceil(frame.reproject.x / d / dt), float(kInf)));
 }
 
-// The workgroup is one subgroup (fused.h), so a subgroup barrier orders the accumulators for all of
-// it. llvmpipe turns a workgroup barrier into a coroutine suspension that spills the march's state.
+// The workgroup's collective operations. With subgroups at least as wide as the workgroup they are
+// subgroup operations: a subgroup barrier orders the accumulators for all of it, and llvmpipe turns a
+// workgroup barrier into a coroutine suspension that spills the march's state (40% slower). Where a
+// workgroup spans several subgroups (kWorkgroupSync, a specialization constant: the branch folds away)
+// they go through shared memory between workgroup barriers; every call is in workgroup-uniform
+// control flow, as the subgroup version already requires of the subgroup. The loops over lanes have
+// a fixed trip count and are unrolled (llvmpipe's loop limit).
+shared int gReduce[FUSED_WG_X];
+shared vec4 gExchange[FUSED_WG_X];
+
 void syncRing() {
-    subgroupMemoryBarrierShared();
-    subgroupBarrier();
+    if (kWorkgroupSync) {
+        memoryBarrierShared();
+        barrier();
+    } else {
+        subgroupMemoryBarrierShared();
+        subgroupBarrier();
+    }
 }
+
+int groupMin(int x) {
+    if (!kWorkgroupSync) return subgroupMin(x);
+    barrier(); // the previous reduction's reads are done
+    gReduce[gl_LocalInvocationID.x] = x;
+    barrier();
+    int m = gReduce[0];
+    [[unroll]] for (int l = 1; l < FUSED_WG_X; ++l) m = min(m, gReduce[l]);
+    return m;
+}
+
+int groupMax(int x) {
+    if (!kWorkgroupSync) return subgroupMax(x);
+    barrier();
+    gReduce[gl_LocalInvocationID.x] = x;
+    barrier();
+    int m = gReduce[0];
+    [[unroll]] for (int l = 1; l < FUSED_WG_X; ++l) m = max(m, gReduce[l]);
+    return m;
+}
+
+bool groupAny(bool b) { return kWorkgroupSync ? groupMax(b ? 1 : 0) != 0 : subgroupAny(b); }
+
+#if SC_SUBPIXEL
+// The next lane's value (the last lane's own: it is a helper whose neighbour is never used).
+vec4 groupShuffleDown1(vec4 v) {
+    if (!kWorkgroupSync) return subgroupShuffleDown(v, 1);
+    barrier();
+    gExchange[gl_LocalInvocationID.x] = v;
+    barrier();
+    return gExchange[min(int(gl_LocalInvocationID.x) + 1, FUSED_WG_X - 1)];
+}
+#endif
 
 void main() {
     int lane = int(gl_LocalInvocationID.x);
@@ -138,7 +185,7 @@ void main() {
         int k = ray.kBegin, kStop = 0, r = lo - 1, column = i + r;
         float segLimit = 2.0; // stereo ERT: the segment's opacity at which its right pixel is opaque
         vec4 acc = vec4(0.0), seg = vec4(0.0);
-        while (subgroupAny(live)) {
+        while (groupAny(live)) {
             if (live && startSegment) {
                 k = skipEmpty(ray, k);
                 // The next right column this ray has to sample for (without stereo ERT: the next one).
@@ -166,14 +213,14 @@ void main() {
                 seg = vec4(0.0);
                 startSegment = false;
             }
-            int kFrom = subgroupMin(live ? k : 0x7fffffff);
-            int kTo = min(subgroupMin(live ? kStop : 0x7fffffff), subgroupMax(live ? ray.kEnd + 1 : 0));
+            int kFrom = groupMin(live ? k : 0x7fffffff);
+            int kTo = min(groupMin(live ? kStop : 0x7fffffff), groupMax(live ? ray.kEnd + 1 : 0));
             for (int kk = kFrom; kk < kTo;) {
 #if SC_SUBPIXEL
                 // Every lane samples its ray where it is in the volume: its left neighbour may need it.
                 vec4 s = vec4(0.0);
                 if (kk >= ray.kBegin && kk <= ray.kEnd) s = classify(ray, float(kk) * ray.dt);
-                vec4 next = subgroupShuffleDown(s, 1);
+                vec4 next = groupShuffleDown1(s);
                 if (sampling && kk >= k) {
                     // Weight of ray i + 1: the distance from x_i to the centre of column i + r.
                     float w = clamp(float(r) + frame.reproject.x / (float(kk) * ray.dt) + frame.reproject.y,
@@ -199,7 +246,7 @@ void main() {
                     }
                 }
 #if SC_SKIP
-                kk = max(kk + 1, subgroupMin(sampling && k < kTo ? k : kTo));
+                kk = max(kk + 1, groupMin(sampling && k < kTo ? k : kTo));
 #else
                 ++kk;
 #endif

@@ -64,25 +64,21 @@ double dssim(const ImageRGBA& a, const ImageRGBA& b) {
     return metrics::dssim(a, b).dssim;
 }
 
-// fused.comp's 8-invocation workgroups must be one subgroup: on devices with narrower subgroups
-// (lavapipe at LP_NATIVE_VECTOR_WIDTH=128: 4 lanes) fused mode is refused, and its tests skip
-// (FusedRefusedOnNarrowSubgroups checks the refusal there).
-class FusedTest : public GpuTest {
-  protected:
-    void SetUp() override {
-        GpuTest::SetUp();
-        if (subgroupSize() < FUSED_WG_X) GTEST_SKIP() << "subgroups of " << subgroupSize() << " lanes";
-    }
-};
+// Every fused test runs at lavapipe's three subgroup sizes (tests/CMakeLists.txt): at 8 and 16 lanes
+// the workgroup is one subgroup, at 4 it takes the shared-memory collectives (fused.h).
+using FusedTest = GpuTest;
 
-TEST_F(GpuTest, FusedRefusedOnNarrowSubgroups) {
-    if (subgroupSize() >= FUSED_WG_X)
-        GTEST_SKIP() << "subgroups of " << subgroupSize() << " lanes run fused mode";
+TEST_F(GpuTest, NarrowSubgroupsTakeTheWorkgroupCollectives) {
     Scene s;
     s.size = 64;
     SceneSetup setup = setUp(s);
-    expectError(ErrorKind::DeviceLimit, [&] { makeRenderer(s, setup, true); },
-                {"subgroups of", "fused mode"});
+    auto tr = makeRenderer(s, setup, true);
+    EXPECT_EQ(render::fusedRingFor(context(), 40).workgroupSync, subgroupSize() < FUSED_WG_X);
+    tr->renderer.render(render::Mode::Fused, setup.frame);
+    tr->renderer.render(render::Mode::Layers, setup.frame);
+    EXPECT_LT(
+        dssim(tr->renderer.readRight(render::Mode::Fused), tr->renderer.readRight(render::Mode::Layers)),
+        0.002);
 }
 
 render::Improvements with(bool stereoErt, bool subpixel) {
@@ -271,10 +267,10 @@ TEST_F(FusedTest, SharedMemoryLimitPicksTheSlotFormat) {
     s.size = 64;
     s.angle = 20.0;
     Frames floats = renderFused(s);
-    EXPECT_EQ(floats.sharedBytes, floats.ring * 16u);
-    s.maxWindow = limit / 16; // ring = 2 * limit / 16 slots: only halves fit
+    EXPECT_EQ(floats.sharedBytes, floats.ring * 16u + FUSED_COLLECTIVE_BYTES);
+    s.maxWindow = limit / 16 - 32; // ring = limit / 16 slots: floats do not fit beside the collectives
     Frames halves = renderFused(s);
-    EXPECT_EQ(halves.sharedBytes, halves.ring * 8u);
+    EXPECT_EQ(halves.sharedBytes, halves.ring * 8u + FUSED_COLLECTIVE_BYTES);
     EXPECT_LE(halves.sharedBytes, limit);
     EXPECT_LT(dssim(halves.right, floats.right), 0.001);
     s.maxWindow = limit; // ring = 2 * limit slots of 8 bytes: too big

@@ -101,12 +101,13 @@ std::span<const SlotBinding> programBindings(Program p) {
     return {};
 }
 
-PipelineKey castKey(Program program, const CastVariant& v, int ring, bool halfSlots) {
+PipelineKey castKey(Program program, const CastVariant& v, int ring, bool halfSlots, bool workgroupSync) {
     return {.variant = {program, v.shading, v.skip},
             .directions = v.directions,
             .steps = v.steps,
             .ring = ring,
-            .halfSlots = halfSlots ? 1 : 0};
+            .halfSlots = halfSlots ? 1 : 0,
+            .workgroupSync = workgroupSync ? 1 : 0};
 }
 
 PipelineCache::PipelineCache(const gpu::Context& ctx) : ctx_(ctx) {}
@@ -140,7 +141,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         break;
     case Program::Fused:
     case Program::FusedSubpixel:
-        spec = {key.directions, key.steps, key.ring, key.halfSlots};
+        spec = {key.directions, key.steps, key.ring, key.halfSlots, key.workgroupSync};
         break;
     case Program::Composite:
         break;

@@ -46,11 +46,13 @@ struct PipelineKey {
     shader::Variant variant;
     int directions = 1, steps = 0; // random shading: shading.glsl constant_id 0 and 1
     int ring = 0, halfSlots = 0;   // fused: FUSED_SPEC_RING, FUSED_SPEC_HALF_SLOTS
+    int workgroupSync = 0;         // fused: FUSED_SPEC_WORKGROUP_SYNC
     auto operator<=>(const PipelineKey&) const = default;
 };
 
 // The key of a ray-cast program for a frame's variant; fused programs add their ring format.
-PipelineKey castKey(Program program, const CastVariant& variant, int ring = 0, bool halfSlots = false);
+PipelineKey castKey(Program program, const CastVariant& variant, int ring = 0, bool halfSlots = false,
+                    bool workgroupSync = false);
 
 class PipelineCache {
   public:

@@ -111,6 +111,14 @@ void Renderer::checkDevice() const {
 
 // The new targets are built before the old ones go, so a resize that fails (a device limit) leaves
 // the renderer as it was.
+bool Renderer::subgroupShuffleRelative() const {
+    auto subgroups =
+        ctx_.physicalDevice()
+            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
+            .get<vk::PhysicalDeviceSubgroupProperties>();
+    return bool(subgroups.supportedOperations & vk::SubgroupFeatureFlagBits::eShuffleRelative);
+}
+
 void Renderer::resize(const RendererOptions& options) {
     SC_VK(ctx_.device().waitIdle());
     auto targets = std::make_unique<StereoTargets>(ctx_, pipelines_, scene_, options);
@@ -146,8 +154,13 @@ void Renderer::preparePipelines(Mode mode, const CastVariant& variant) {
         pipelines_.pipeline({.variant = {Program::Composite}});
         break;
     case Mode::Fused:
+        if (improvements_.subpixel && !subgroupShuffleRelative())
+            deviceLimitError(ctx_.deviceName() +
+                             " lacks subgroup shuffle-relative operations, which sub-pixel "
+                             "re-projection (--subpixel) needs");
         pipelines_.pipeline(castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
-                                    int(targets_->ring.slots), targets_->ring.halfSlots));
+                                    int(targets_->ring.slots), targets_->ring.halfSlots,
+                                    targets_->ring.workgroupSync));
         break;
     }
 }
@@ -366,7 +379,8 @@ void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
     // The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) is created only when
     // a frame asks for it (the cache creates every pipeline on first use).
     Program program = improvements_.subpixel ? Program::FusedSubpixel : Program::Fused;
-    const auto& fused = pipelines_.pipeline(castKey(program, variant, int(t.ring.slots), t.ring.halfSlots));
+    const auto& fused = pipelines_.pipeline(
+        castKey(program, variant, int(t.ring.slots), t.ring.halfSlots, t.ring.workgroupSync));
     bindAndPush(cmd, fused, t.setFused, &push, sizeof(push));
     cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)), t.options().height, 1);
 }

@@ -96,6 +96,7 @@ class Renderer {
 
   private:
     void checkDevice() const;
+    bool subgroupShuffleRelative() const;
     void checkFrame(Mode mode, const FrameSetup& setup) const;
     void preparePipelines(Mode mode, const CastVariant& variant);
     void resetStatus(vk::CommandBuffer cmd);

@@ -63,20 +63,18 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
 } // namespace
 
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow) {
-    // fused.comp relies on its 8 invocations forming one subgroup (workgroup-uniform rounds).
+    // fused.comp's rounds are workgroup-uniform when its 8 invocations form one subgroup; narrower
+    // subgroups (lavapipe at 4 lanes) take the shared-memory collectives instead.
     auto subgroups =
         ctx.physicalDevice()
             .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
             .get<vk::PhysicalDeviceSubgroupProperties>();
-    if (subgroups.subgroupSize < FUSED_WG_X)
-        deviceLimitError(ctx.deviceName() + " has subgroups of " + std::to_string(subgroups.subgroupSize) +
-                         " invocations; fused mode needs at least " + std::to_string(FUSED_WG_X));
-    // Accumulators for the columns a chunk of 8 rays reaches plus those still pending.
-    FusedRing ring{.slots = 16};
+    bool workgroupSync = subgroups.subgroupSize < FUSED_WG_X;
+    FusedRing ring{.slots = 16, .workgroupSync = workgroupSync};
     while (ring.slots < maxWindow + 2 * FUSED_WG_X)
         ring.slots *= 2;
     std::uint32_t limit = ctx.limits().maxComputeSharedMemorySize;
-    ring.halfSlots = ring.slots * 16u > limit;
+    ring.halfSlots = ring.slots * 16u + FUSED_COLLECTIVE_BYTES > limit;
     if (ring.bytes() > limit)
         deviceLimitError("fused mode needs " + std::to_string(ring.bytes()) +
                          " bytes of shared memory for a " + std::to_string(maxWindow) +

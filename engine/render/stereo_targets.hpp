@@ -4,6 +4,7 @@
 #pragma once
 #include "render/pipeline_cache.hpp"
 #include "render/volume_scene.hpp"
+#include "shaders/fused.h"
 #include "vk/pipeline.hpp"
 #include <memory>
 #include <optional>
@@ -29,11 +30,14 @@ struct RendererOptions {
 };
 
 // Shared-memory accumulators of a fused workgroup for a window of `maxWindow` columns: ring slots
-// (a power of two) and their format, checked against the device's limit.
+// (a power of two) and their format, checked against the device's limit, and how the workgroup's
+// invocations synchronise on this device.
 struct FusedRing {
     std::uint32_t slots = 0;
-    bool halfSlots = false; // packed halves (8 bytes) instead of floats (16 bytes)
-    std::uint32_t bytes() const { return slots * (halfSlots ? 8u : 16u); }
+    bool halfSlots = false;     // packed halves (8 bytes) instead of floats (16 bytes)
+    bool workgroupSync = false; // subgroups narrower than the workgroup: shared-memory collectives
+    // Shared memory per workgroup: the ring and the collectives' scratch (fused.h).
+    std::uint32_t bytes() const { return slots * (halfSlots ? 8u : 16u) + FUSED_COLLECTIVE_BYTES; }
 };
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow);
 
