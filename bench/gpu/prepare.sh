@@ -16,5 +16,13 @@ o='-oAPT::Architecture=amd64 -oAPT::Architectures=amd64 -oDir::State::Lists=/tmp
 mkdir -p /tmp/amd64/partial
 apt-get $o update -qq
 (cd .gpu/deb && apt-get $o download libvulkan1 libegl1 libglvnd0 libopengl0 libgl1 libglx0 libgles2 >/dev/null)
+# The fidelity sweep's datasets that fit the 64 MiB a device call carries (the chest CT series does
+# not), where ../shared/data exists; run.sh runs the sweep from .gpu/run so ../shared/data resolves.
+if [ -d ../shared/data ]; then
+  mkdir -p .gpu/run .gpu/shared/data
+  for d in ct_head_invesalius_0051 ct_head_vtk_headsq mri_brain mri_head_vtk_small microct_walnut engine; do
+    cp -r "../shared/data/$d" .gpu/shared/data/
+  done
+fi
 grep -qx '/.gpu/' .git/info/exclude 2>/dev/null || echo '/.gpu/' >> .git/info/exclude
 du -sh .gpu

@@ -2,7 +2,8 @@
 # Run ON THE DEVICE MACHINE (NVIDIA GPU) with .gpu/ carried (see prepare.sh). Runs the paper sweep
 # (config/bench/paper.json: 768^2, 32 layers, 50 steps, shading 0/4/16/64, shadow, AO; overhead up to
 # 1512^2 x 96 layers) through Vulkan on the NVIDIA driver, within a time limit, and leaves the
-# results in $OUT (or out/gpu). Budget: under 8 minutes.
+# results in $OUT (or out/gpu), then a shortened fidelity sweep (config/bench/fidelity.json) when
+# the shared data was carried. Budget: under 8 minutes.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 out="${OUT:-out/gpu}"
@@ -19,8 +20,16 @@ nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv > "$out/gp
 timeout 60 .gpu/bin/stereocast-render --hmd paper --width 768 --height 768 --out "$out/render" 2>&1 | tee "$out/render.log"
 timeout 30 .gpu/bin/stereocast-render --mode fused --subpixel --hmd paper --width 768 --height 768 \
   --out "$out/fused" 2>&1 | tee "$out/fused.log"
-timeout 390 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
+timeout 300 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
 rc=${PIPESTATUS[0]}
+# The fidelity sweep (issue 11): Vive profile at 540x600 and 1080x1200, every shared CT and MRI with
+# the shared data carried as .gpu/shared/data (prepare.sh), 8 of the 50 steps so it fits the budget.
+if [ -d .gpu/shared/data ]; then
+  case "$out" in /*) abs="$out" ;; *) abs="$PWD/$out" ;; esac
+  (cd .gpu/run && timeout 120 ../bin/stereocast-profile fidelity --frames 8 --out "$abs/fidelity" 2>&1 | tail -60) \
+    | tee "$out/fidelity.log"
+  cp "$out/fidelity/summary.json" "$out/fidelity_summary.json" 2>/dev/null
+fi
 # Only files two levels down come back: flatten the sweep's outputs.
 for f in summary.json summary.csv overhead.csv; do cp "$out/paper/$f" "$out/paper_$f" 2>/dev/null; done
 exit "$rc"
