@@ -145,6 +145,29 @@ Volume loadNrrd(const fs::path& path) {
     return v;
 }
 
+ScalarType niftiScalarType(int datatype, const std::string& what) {
+    switch (datatype) {
+    case NIFTI_TYPE_INT8:
+        return ScalarType::I8;
+    case NIFTI_TYPE_UINT8:
+        return ScalarType::U8;
+    case NIFTI_TYPE_INT16:
+        return ScalarType::I16;
+    case NIFTI_TYPE_UINT16:
+        return ScalarType::U16;
+    case NIFTI_TYPE_INT32:
+        return ScalarType::I32;
+    case NIFTI_TYPE_UINT32:
+        return ScalarType::U32;
+    case NIFTI_TYPE_FLOAT32:
+        return ScalarType::F32;
+    case NIFTI_TYPE_FLOAT64:
+        return ScalarType::F64;
+    default:
+        inputError(what + ": unsupported NIfTI datatype " + std::to_string(datatype));
+    }
+}
+
 Volume loadNifti(const fs::path& path) {
     const std::string what = path.string();
     nifti_set_debug_level(0);
@@ -181,36 +204,7 @@ Volume loadNifti(const fs::path& path) {
                        std::to_string(kMaxImageSide));
     glm::uvec3 dims(std::uint32_t(header->nx), std::uint32_t(header->ny), std::uint32_t(header->nz));
     glm::vec3 spacing(float(std::abs(header->dx)), float(std::abs(header->dy)), float(std::abs(header->dz)));
-    ScalarType type;
-    switch (header->datatype) {
-    case NIFTI_TYPE_INT8:
-        type = ScalarType::I8;
-        break;
-    case NIFTI_TYPE_UINT8:
-        type = ScalarType::U8;
-        break;
-    case NIFTI_TYPE_INT16:
-        type = ScalarType::I16;
-        break;
-    case NIFTI_TYPE_UINT16:
-        type = ScalarType::U16;
-        break;
-    case NIFTI_TYPE_INT32:
-        type = ScalarType::I32;
-        break;
-    case NIFTI_TYPE_UINT32:
-        type = ScalarType::U32;
-        break;
-    case NIFTI_TYPE_FLOAT32:
-        type = ScalarType::F32;
-        break;
-    case NIFTI_TYPE_FLOAT64:
-        type = ScalarType::F64;
-        break;
-    default:
-        inputError(what + ": unsupported NIfTI datatype " + std::to_string(header->datatype));
-    }
-    // All components count against the size limit: they are all read before the magnitude is taken.
+    ScalarType type = niftiScalarType(header->datatype, what);
     checkGeometry(what, dims, spacing, scalarBytes(type) * std::size_t(components));
     std::unique_ptr<nifti_image, Free> image(nifti_image_read(path.c_str(), 1));
     if (!image || !image->data) inputError(what + ": truncated or corrupt NIfTI data");
