@@ -7,7 +7,7 @@ want=(cmake ninja-build g++ pkg-config
       libglm-dev libglfw3-dev libopenexr-dev nlohmann-json3-dev libstb-dev
       libcli11-dev zlib1g-dev libteem-dev libnifti2-dev libznz-dev libgdcm-dev)
 if [[ "${1:-build}" == test ]]; then
-  want+=(libgtest-dev xvfb xauth clang-format)
+  want+=(libgtest-dev xvfb xauth clang-format python3)
 fi
 missing=()
 for p in "${want[@]}"; do
