@@ -72,9 +72,8 @@ vec4 classify(Ray r, float t) {
     bool shaded = a > 0.0;
 #endif
     vec3 rgb = shaded ? shade(p, c.rgb) : c.rgb;
-#if defined(SC_COUNT_PROBE_LOOPS) && !defined(SC_UNROLL_PROBES)
-    // The probe loop runs for the subgroup when any active lane shades (raycast.comp counts).
-    if (kProbeLoopIterations > 0 && subgroupAny(shaded)) gLoops += kProbeLoopIterations;
+#ifdef SC_COUNT_PROBE_LOOPS
+    gShadedStep = gShadedStep || shaded; // raycast.comp's countProbes() adds the probe loop's passes
 #endif
     return vec4(rgb * a, a);
 #endif
@@ -98,7 +97,13 @@ vec4 pathCorrected(vec4 segment, int i, int c, int j) {
 int skipEmpty(Ray ray, int k) {
     ivec3 cellCount = textureSize(cellsTex, 0);
     vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);
+#ifdef SC_COUNT_PROBE_LOOPS
+    ++gLoops; // every call runs at least one pass of this loop, the one that leaves it
+#endif
     for (int guard = 0; guard < 4096 && k <= ray.kEnd; ++guard) {
+#ifdef SC_COUNT_PROBE_LOOPS
+        ++gLoops;
+#endif
         vec3 p = ray.origin + float(k) * ray.dt * ray.direction;
         ivec3 cell = clamp(ivec3(floor(p * cellsPerUnit)), ivec3(0), cellCount - 1);
         if (texelFetch(cellsTex, cell, 0).r != 0u) return k;

@@ -31,8 +31,17 @@ layout(push_constant) uniform PushBlock { RaycastPush pc; };
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
 // a loop runs while any active lane needs it): march iterations plus the shading probes' (ray.glsl).
 int gLoops = 0;
+bool gShadedStep = false; // classify() shaded a sample since the last countProbes()
 #define SC_COUNT_PROBE_LOOPS
 #include "ray.glsl"
+
+// The probe loops of the step just taken: llvmpipe runs them for the whole subgroup when any of its
+// lanes shaded. Called where the subgroup's lanes are in step (after the divergent sampling branch),
+// so lanes that did not sample count the passes they sat through too.
+void countProbes() {
+    if (kProbeLoopIterations > 0 && subgroupAny(gShadedStep)) gLoops += kProbeLoopIterations;
+    gShadedStep = false;
+}
 
 void reportLoops() {
     if ((pc.flags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
@@ -139,6 +148,7 @@ void main() {
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
+            countProbes();
 #if SC_SKIP
             // The round leaps together to the next index any lane still needs.
             kk = max(kk + 1, subgroupMin(live && !terminated && k < kTo ? k : kTo));
@@ -158,6 +168,7 @@ void main() {
     for (int k = skipEmpty(ray, ray.kBegin); k <= ray.kEnd; k = skipEmpty(ray, k + 1)) {
         ++gLoops;
         blendUnder(acc, classify(ray, float(k) * ray.dt));
+        countProbes();
         if (acc.a >= frame.march.z) break; // early ray termination
     }
 #endif

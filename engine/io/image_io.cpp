@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include <ImfChannelList.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfMultiPartOutputFile.h>
 #include <ImfOutputPart.h>
 #include <ImfPartType.h>
@@ -27,13 +28,33 @@ std::vector<Imf::Rgba> toRgba(const ImageRGBA& image) {
     return px;
 }
 
+// EXR files are encoded in memory and staged like any other output: OpenEXR's file destructors write
+// the offset table and close the stream inside catch (...), so a write error at the end of a file
+// (full disk) would pass silently.
+class MemoryStream : public Imf::OStream {
+  public:
+    MemoryStream() : Imf::OStream("memory") {}
+    void write(const char c[], int n) override {
+        if (pos_ + std::size_t(n) > bytes_.size()) bytes_.resize(pos_ + std::size_t(n));
+        std::copy(c, c + n, bytes_.begin() + std::ptrdiff_t(pos_));
+        pos_ += std::size_t(n);
+    }
+    std::uint64_t tellp() override { return pos_; }
+    void seekp(std::uint64_t pos) override { pos_ = std::size_t(pos); }
+    const std::string& bytes() const { return bytes_; }
+
+  private:
+    std::string bytes_;
+    std::size_t pos_ = 0;
+};
+
 [[noreturn]] void writeFailed(const std::filesystem::path& path, const std::string& why) {
     throw Error(ErrorKind::Input, path.string() + ": cannot write (" + why + ")");
 }
 
 } // namespace
 
-void writeMultiPart(const std::filesystem::path& target, const std::filesystem::path& path,
+void writeMultiPart(Imf::OStream& stream, const std::filesystem::path& path,
                     const std::vector<ImageRGBA>& images);
 
 std::string encodePng(const ImageRGBA& image) {
@@ -57,16 +78,16 @@ void addPng(OutputBatch& batch, const std::filesystem::path& path, const ImageRG
 }
 
 void addExr(OutputBatch& batch, const std::filesystem::path& path, const ImageRGBA& image) {
-    batch.addVia(path, [&](const std::filesystem::path& file) {
-        try {
-            auto px = toRgba(image);
-            Imf::RgbaOutputFile out(file.c_str(), int(image.width), int(image.height), Imf::WRITE_RGBA);
-            out.setFrameBuffer(px.data(), 1, image.width);
-            out.writePixels(int(image.height));
-        } catch (const std::exception& e) {
-            writeFailed(path, e.what());
-        }
-    });
+    MemoryStream stream;
+    try {
+        auto px = toRgba(image);
+        Imf::RgbaOutputFile out(stream, Imf::Header(int(image.width), int(image.height)), Imf::WRITE_RGBA);
+        out.setFrameBuffer(px.data(), 1, image.width);
+        out.writePixels(int(image.height));
+    } catch (const std::exception& e) {
+        writeFailed(path, e.what());
+    }
+    batch.add(path, stream.bytes()); // the file object is gone: its offset table is in the stream
 }
 
 void writePng(const std::filesystem::path& path, const ImageRGBA& image) {
@@ -82,10 +103,12 @@ void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
 void addMultiPartExr(OutputBatch& batch, const std::filesystem::path& path,
                      const std::vector<ImageRGBA>& images) {
     if (images.empty()) return;
-    batch.addVia(path, [&](const std::filesystem::path& target) { writeMultiPart(target, path, images); });
+    MemoryStream stream;
+    writeMultiPart(stream, path, images);
+    batch.add(path, stream.bytes());
 }
 
-void writeMultiPart(const std::filesystem::path& target, const std::filesystem::path& path,
+void writeMultiPart(Imf::OStream& stream, const std::filesystem::path& path,
                     const std::vector<ImageRGBA>& images) {
     try {
         std::vector<Imf::Header> headers;
@@ -99,7 +122,7 @@ void writeMultiPart(const std::filesystem::path& target, const std::filesystem::
                 h.channels().insert(c, Imf::Channel(Imf::HALF));
             headers.push_back(h);
         }
-        Imf::MultiPartOutputFile file(target.c_str(), headers.data(), int(headers.size()));
+        Imf::MultiPartOutputFile file(stream, headers.data(), int(headers.size()));
         for (std::size_t i = 0; i < images.size(); ++i) {
             auto px = toRgba(images[i]);
             Imf::OutputPart part(file, int(i));

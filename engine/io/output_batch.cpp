@@ -66,7 +66,7 @@ void OutputBatch::add(const fs::path& path, std::string_view bytes) {
 void OutputBatch::addVia(const fs::path& path, const std::function<void(const fs::path&)>& write) {
     fs::path temporary = temporaryFor(path);
     staged_.push_back({temporary, path});
-    write(temporary); // throws its own error naming `temporary`; rethrown below with the target's name
+    write(temporary); // the writer names `path` in its own errors (the temporary stays staged: removed)
     syncFile(temporary, path);
 }
 

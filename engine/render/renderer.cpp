@@ -353,7 +353,9 @@ std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
     // A fused invocation marches one chunk after another: per chunk the samples of its longest ray
     // (probe loops are unrolled there) plus a few iterations per round.
     std::int64_t window = setup.uniforms.window.y - setup.uniforms.window.x + 2;
-    std::int64_t perChunk = std::int64_t(setup.maxSamplesPerRay) + 2 * window + 8;
+    // With empty-space skipping every sample may also cost a pass of skipEmpty's loop.
+    std::int64_t perSample = setup.variant.skip ? 2 : 1;
+    std::int64_t perChunk = perSample * std::int64_t(setup.maxSamplesPerRay) + 2 * window + 8;
     std::int64_t stride = improvements_.subpixel ? FUSED_WG_X - 1 : FUSED_WG_X;
     std::int64_t chunks = std::int64_t(kLoopBudget) / perChunk;
     std::int64_t span = (chunks - 2) * stride - window;
