@@ -34,6 +34,7 @@ add_library(sc_volume STATIC
   volume/load.cpp
   volume/formats.cpp
   volume/formats_libs.cpp
+  volume/isolated.cpp
   volume/transfer_function.cpp
 )
 target_link_libraries(sc_volume PUBLIC sc_core sc_config

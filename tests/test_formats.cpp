@@ -289,13 +289,13 @@ TEST(Formats, FifosDevicesAndLinkLoopsAreRefusedByType) {
     }
 }
 
-// The reproducers of ../shared/repro (issue 15) that loaders handle themselves: each is an input
-// error naming the file, exit 2. (The GDCM assertion files need an isolated reader: issue 15.)
+// The reproducers of ../shared/repro (issue 15): each is an input error naming the file, exit 2 —
+// the GDCM assertions too, which now abort only the DICOM reader's child process.
 TEST(Formats, ReproducersAreInputErrors) {
     fs::path repro = fs::path(STEREOCAST_SOURCE_DIR) / "../shared/repro";
     if (!fs::is_directory(repro)) GTEST_SKIP() << "no ../shared/repro";
     int checked = 0;
-    for (const char* sub : {"nifti", "metaimage"})
+    for (const char* sub : {"nifti", "metaimage", "dicom"})
         for (const auto& e : fs::directory_iterator(repro / sub)) {
             auto r =
                 test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + e.path().string() +
@@ -306,7 +306,7 @@ TEST(Formats, ReproducersAreInputErrors) {
             EXPECT_LT(r.output.size(), 600u) << "a message, not a dump: " << r.output;
             ++checked;
         }
-    EXPECT_GE(checked, 7);
+    EXPECT_GE(checked, 10);
 }
 
 } // namespace

@@ -22,6 +22,9 @@ using LoadProgress = std::function<void(std::size_t, std::size_t)>;
 Volume loadNrrd(const std::filesystem::path& path);
 Volume loadNifti(const std::filesystem::path& path);
 Volume loadDicom(const std::filesystem::path& pathOrFolder, const LoadProgress& progress = {});
+// loadDicom in a child process (volume/isolated.cpp): a reader that aborts on bad bytes (GDCM's
+// assertions) becomes an input error naming the file. loadVolume reads DICOM this way.
+Volume loadDicomIsolated(const std::filesystem::path& pathOrFolder, const LoadProgress& progress = {});
 Volume loadMetaImage(const std::filesystem::path& path);
 Volume loadVtk(const std::filesystem::path& path);
 Volume loadSlc(const std::filesystem::path& path);

@@ -34,7 +34,7 @@ Volume loadVolume(const VolumeSource& s) {
     case VolumeFormat::Nifti:
         return loadNifti(path);
     case VolumeFormat::Dicom:
-        return loadDicom(path, s.progress);
+        return loadDicomIsolated(path, s.progress);
     case VolumeFormat::MetaImage:
         return loadMetaImage(path);
     case VolumeFormat::Vtk:

@@ -1,0 +1,139 @@
+// DICOM through GDCM in a child process. Debian's GDCM asserts (abort) on some malformed files
+// (../shared/repro/dicom/gdcm_assert_*.dcm), and no validation of ours can know every such path
+// through its parser; a child that dies takes only itself down, and the parent reports the file. The
+// child sends the finished Volume back through a pipe.
+#include "core/error.hpp"
+#include "volume/formats.hpp"
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace sc {
+namespace {
+
+// The Volume's fields, flat: what the child writes and the parent reads, in this order.
+struct VolumeHeader {
+    std::uint32_t dims[3];
+    float spacing[3];
+    std::int32_t sourceType, format;
+    double valueMin, valueMax;
+    std::int32_t oriented, hasWindow;
+    float axes[9];
+    double window[2];
+    std::uint64_t nameBytes, texelBytes;
+};
+
+bool writeAll(int fd, const void* data, std::size_t n) {
+    const char* p = static_cast<const char*>(data);
+    while (n > 0) {
+        ssize_t w = ::write(fd, p, n);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return false;
+        p += w, n -= std::size_t(w);
+    }
+    return true;
+}
+
+void sendVolume(int fd, const Volume& v) {
+    VolumeHeader h{};
+    for (int i = 0; i < 3; ++i)
+        h.dims[i] = v.dims[i], h.spacing[i] = v.spacing[i];
+    h.sourceType = std::int32_t(v.sourceType);
+    h.format = std::int32_t(v.format);
+    h.valueMin = v.valueMin, h.valueMax = v.valueMax;
+    h.oriented = v.oriented;
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r)
+            h.axes[3 * c + r] = v.axes[c][r];
+    h.hasWindow = v.window.has_value();
+    if (v.window) h.window[0] = (*v.window)[0], h.window[1] = (*v.window)[1];
+    h.nameBytes = v.name.size();
+    h.texelBytes = v.textureBytes();
+    if (!writeAll(fd, &h, sizeof h) || !writeAll(fd, v.name.data(), v.name.size()) ||
+        !writeAll(fd, v.textureData(), v.textureBytes()))
+        _exit(3);
+}
+
+Volume receiveVolume(const std::string& bytes, const std::string& what) {
+    auto broken = [&] {
+        throw Error(ErrorKind::Internal, what + ": the DICOM reader's answer is malformed");
+    };
+    if (bytes.size() < sizeof(VolumeHeader)) broken();
+    VolumeHeader h;
+    std::memcpy(&h, bytes.data(), sizeof h);
+    if (bytes.size() != sizeof h + h.nameBytes + h.texelBytes) broken();
+    Volume v;
+    v.name.assign(bytes.data() + sizeof h, h.nameBytes);
+    v.dims = glm::uvec3(h.dims[0], h.dims[1], h.dims[2]);
+    v.spacing = glm::vec3(h.spacing[0], h.spacing[1], h.spacing[2]);
+    v.sourceType = ScalarType(h.sourceType);
+    v.format = TexelFormat(h.format);
+    v.valueMin = h.valueMin, v.valueMax = h.valueMax;
+    v.oriented = h.oriented != 0;
+    for (int c = 0; c < 3; ++c)
+        for (int r = 0; r < 3; ++r)
+            v.axes[c][r] = h.axes[3 * c + r];
+    if (h.hasWindow) v.window = glm::dvec2(h.window[0], h.window[1]);
+    const char* texels = bytes.data() + sizeof h + h.nameBytes;
+    if (h.texelBytes != v.voxelCount() * (v.format == TexelFormat::R8 ? 1 : 2)) broken();
+    if (v.format == TexelFormat::R8)
+        v.texels8.assign(texels, texels + h.texelBytes);
+    else {
+        v.texels16.resize(v.voxelCount());
+        std::memcpy(v.texels16.data(), texels, h.texelBytes);
+    }
+    return v;
+}
+
+} // namespace
+
+Volume loadDicomIsolated(const std::filesystem::path& input, const LoadProgress& progress) {
+    const std::string what = input.string();
+    int data[2], message[2];
+    if (::pipe(data) != 0 || ::pipe(message) != 0)
+        throw Error(ErrorKind::Internal, what + ": cannot create a pipe (" + std::strerror(errno) + ")");
+    pid_t pid = ::fork();
+    if (pid < 0) throw Error(ErrorKind::Internal, what + ": cannot fork (" + std::strerror(errno) + ")");
+    if (pid == 0) { // the child: parse, send, exit without running the parent's destructors
+        ::close(data[0]), ::close(message[0]);
+        try {
+            sendVolume(data[1], loadDicom(input, progress));
+            _exit(0);
+        } catch (const Error& e) {
+            std::string m = e.what();
+            writeAll(message[1], m.data(), m.size());
+            _exit(e.exitCode() == 2 ? 2 : 4);
+        } catch (...) {
+            _exit(5);
+        }
+    }
+    ::close(data[1]), ::close(message[1]);
+    // Read both pipes to their ends (the message is short: written only after the data closes).
+    std::string bytes, text;
+    char buf[1 << 16];
+    for (ssize_t n; (n = ::read(data[0], buf, sizeof buf)) != 0;) {
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) break;
+        bytes.append(buf, std::size_t(n));
+    }
+    for (ssize_t n; (n = ::read(message[0], buf, sizeof buf)) != 0;) {
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) break;
+        text.append(buf, std::size_t(n));
+    }
+    ::close(data[0]), ::close(message[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (WIFSIGNALED(status))
+        inputError(what + ": the DICOM reader (GDCM) failed on this file (" + strsignal(WTERMSIG(status)) +
+                   "): malformed DICOM");
+    int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    if (code == 2) inputError(text);
+    if (code != 0) throw Error(ErrorKind::Internal, text.empty() ? what + ": the DICOM reader failed" : text);
+    return receiveVolume(bytes, what);
+}
+
+} // namespace sc
