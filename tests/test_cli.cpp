@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <map>
 #include <nlohmann/json.hpp>
 
 namespace {
@@ -214,6 +215,44 @@ TEST(Cli, LostDeviceEndsWithAMessage) {
         EXPECT_EQ(r.code, 1) << n << "\n" << r.output;
         EXPECT_NE(r.output.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << r.output;
         EXPECT_EQ(r.output.find("terminate"), std::string::npos) << r.output;
+    }
+}
+
+} // namespace
+
+namespace {
+
+// Issue 15: a shorter --sequence run after a longer one leaves no frames of the earlier run, and two
+// runs into one folder leave one run's files whole (their commits take a lock), never a mix.
+TEST(Cli, SequencesAndConcurrentRunsNeverMix) {
+    fs::path out = temp("mix");
+    fs::remove_all(out);
+    ASSERT_EQ(run("--width 24 --height 24 --frames 4 --sequence --quiet --out " + out.string()).code, 0);
+    ASSERT_TRUE(fs::exists(out / "sbs_0003.png"));
+    ASSERT_EQ(run("--width 24 --height 24 --frames 2 --sequence --quiet --out " + out.string()).code, 0);
+    EXPECT_TRUE(fs::exists(out / "sbs_0001.png"));
+    EXPECT_FALSE(fs::exists(out / "sbs_0002.png"));
+    EXPECT_FALSE(fs::exists(out / "sbs_0003.png"));
+
+    std::string bin = std::string(STEREOCAST_BIN_DIR) + "/stereocast-render --width 40 --height 40 --quiet ";
+    std::map<double, std::string> leftOf; // angle -> its left.exr, rendered alone
+    for (double angle : {0.0, 40.0}) {
+        fs::path alone = temp("alone" + std::to_string(int(angle)));
+        ASSERT_EQ(run("--width 40 --height 40 --quiet --angle " + std::to_string(angle) + " --out " +
+                      alone.string())
+                      .code,
+                  0);
+        leftOf[angle] = slurp(alone / "left.exr");
+    }
+    fs::path shared = temp("shared");
+    for (int round = 0; round < 3; ++round) {
+        CommandResult both = sc::test::runCommand("(" + bin + "--angle 0 --out " + shared.string() + " & " +
+                                                  bin + "--angle 40 --out " + shared.string() + " & wait)");
+        ASSERT_EQ(both.code, 0) << both.output;
+        auto s = nlohmann::json::parse(std::ifstream(shared / "summary.json"));
+        double angle = s["per_frame"][0]["angle_deg"].get<double>();
+        ASSERT_TRUE(leftOf.count(angle)) << angle;
+        EXPECT_TRUE(slurp(shared / "left.exr") == leftOf[angle]) << "left.exr is not the run of summary.json";
     }
 }
 

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 namespace sc::io {
@@ -70,13 +71,36 @@ void OutputBatch::addVia(const fs::path& path, const std::function<void(const fs
     syncFile(temporary, path);
 }
 
-void OutputBatch::commit() {
+// Held while a batch renames its files: two runs into one folder commit one after the other, so the
+// folder ends with one run's files whole, never a mix (flock: released when the descriptor closes,
+// also when the process dies).
+class FolderLock {
+  public:
+    explicit FolderLock(const fs::path& folder) {
+        fs::path lock = (folder.empty() ? fs::path(".") : folder) / ".stereocast.lock";
+        fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd_ < 0) writeFailed(lock, std::strerror(errno));
+        while (::flock(fd_, LOCK_EX) != 0)
+            if (errno != EINTR) writeFailed(lock, std::strerror(errno));
+    }
+    ~FolderLock() { ::close(fd_); }
+    FolderLock(const FolderLock&) = delete;
+    FolderLock& operator=(const FolderLock&) = delete;
+
+  private:
+    int fd_ = -1;
+};
+
+void OutputBatch::commit(const std::function<void()>& whileLocked) {
+    if (staged_.empty() && !whileLocked) return;
+    FolderLock lock(staged_.empty() ? fs::path(".") : staged_.front().target.parent_path());
     for (const auto& s : staged_) {
         std::error_code ec;
         fs::rename(s.temporary, s.target, ec);
         if (ec) writeFailed(s.target, ec.message());
     }
     staged_.clear();
+    if (whileLocked) whileLocked();
 }
 
 void writeFileAtomically(const fs::path& path, std::string_view bytes) {

@@ -24,8 +24,10 @@ class OutputBatch {
     // Stages what `write` writes to the file name it is given (for libraries that open files).
     void addVia(const std::filesystem::path& path,
                 const std::function<void(const std::filesystem::path&)>& write);
-    // Renames every staged file into place, in order.
-    void commit();
+    // Renames every staged file into place, in order, holding a lock on the first file's folder
+    // (.stereocast.lock) so that concurrent runs into one folder commit one after the other; then
+    // runs `whileLocked` (removing the files of an earlier, longer run, say).
+    void commit(const std::function<void()>& whileLocked = {});
     std::size_t size() const { return staged_.size(); }
 
   private:

@@ -108,6 +108,16 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
     return rec;
 }
 
+// sbs_NNNN.png files from N = first on, left by an earlier run with more frames (or with --sequence).
+void removeStaleFrames(const std::filesystem::path& out, std::uint32_t first) {
+    for (std::uint32_t f = first; f < 100000; ++f) {
+        char name[64];
+        std::snprintf(name, sizeof name, "sbs_%04u.png", f);
+        std::error_code ec;
+        if (!std::filesystem::remove(out / name, ec)) break;
+    }
+}
+
 void writeImages(io::OutputBatch& outputs, const JobOptions& o, const FirstFrame& first, bool stereo) {
     io::addPng(outputs, o.out / "left.png", first.left);
     io::addPng(outputs, o.out / "right.png", first.right);
@@ -332,7 +342,8 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
         // than an exception that loses the summary.
         outputs.add(result.summaryPath,
                     result.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-        outputs.commit();
+        // A sequence replaces an earlier one whole: frames past this run's last are the earlier run's.
+        outputs.commit([&] { removeStaleFrames(o.out, o.sequence ? o.frames : 0); });
     }
     if (!o.quiet) printReport(job, renderer, t, log);
     return result;
