@@ -14,11 +14,7 @@ gpu::Context& context() {
 }
 
 std::uint32_t subgroupSize() {
-    return context()
-        .physicalDevice()
-        .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
-        .get<vk::PhysicalDeviceSubgroupProperties>()
-        .subgroupSize;
+    return context().subgroups().subgroupSize;
 }
 
 ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold) {

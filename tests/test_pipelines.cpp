@@ -124,7 +124,9 @@ TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
     ImageRGBA right = r.readRight(render::Mode::Layers), left = r.readLeft();
     EXPECT_EQ(tr->scene.volumeUploads(), 1u);
     EXPECT_EQ(r.options().layers, t.layers.value());
-    if (fused) EXPECT_EQ(r.fusedRing(), render::fusedRingFor(context(), r.options().maxWindow).slots);
+    if (fused) {
+        EXPECT_EQ(r.fusedRing(), render::fusedRingFor(context(), r.options().maxWindow).slots);
+    }
     EXPECT_LE(pipelines().pipelinesCreated(), created + 1) << "a resize recompiled the ray casters";
     auto fresh = makeRenderer(t, large, fused);
     fresh->renderer.render(render::Mode::Layers, large.frame);

@@ -48,10 +48,6 @@ class MemoryStream : public Imf::OStream {
     std::size_t pos_ = 0;
 };
 
-[[noreturn]] void writeFailed(const std::filesystem::path& path, const std::string& why) {
-    throw Error(ErrorKind::Input, path.string() + ": cannot write (" + why + ")");
-}
-
 } // namespace
 
 void writeMultiPart(Imf::OStream& stream, const std::filesystem::path& path,
@@ -92,12 +88,6 @@ void addExr(OutputBatch& batch, const std::filesystem::path& path, const ImageRG
 
 void writePng(const std::filesystem::path& path, const ImageRGBA& image) {
     writeFileAtomically(path, encodePng(image));
-}
-
-void writeExr(const std::filesystem::path& path, const ImageRGBA& image) {
-    OutputBatch batch;
-    addExr(batch, path, image);
-    batch.commit();
 }
 
 void addMultiPartExr(OutputBatch& batch, const std::filesystem::path& path,

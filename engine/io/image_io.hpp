@@ -13,7 +13,6 @@ namespace sc::io {
 std::string encodePng(const ImageRGBA& image);
 // Written atomically (io/output_batch.hpp): the old file stays until the new one is complete.
 void writePng(const std::filesystem::path& path, const ImageRGBA& image);
-void writeExr(const std::filesystem::path& path, const ImageRGBA& image);
 // Staged into a batch, which replaces all its files at commit().
 void addPng(OutputBatch& batch, const std::filesystem::path& path, const ImageRGBA& image);
 void addExr(OutputBatch& batch, const std::filesystem::path& path, const ImageRGBA& image);

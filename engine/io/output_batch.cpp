@@ -9,24 +9,10 @@
 
 namespace sc::io {
 namespace fs = std::filesystem;
-namespace {
 
-[[noreturn]] void writeFailed(const fs::path& path, const std::string& why) {
+void writeFailed(const fs::path& path, const std::string& why) {
     throw Error(ErrorKind::Input, path.string() + ": cannot write (" + why + ")");
 }
-
-// Flushes a written temporary to the disk: a rename of a file whose blocks are not yet there could
-// leave an empty file after a crash.
-void syncFile(const fs::path& temporary, const fs::path& target) {
-    int fd = ::open(temporary.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) writeFailed(target, std::strerror(errno));
-    int rc = ::fsync(fd);
-    int err = errno;
-    ::close(fd);
-    if (rc != 0) writeFailed(target, std::strerror(err));
-}
-
-} // namespace
 
 OutputBatch::~OutputBatch() {
     for (const auto& s : staged_) {
@@ -62,13 +48,6 @@ void OutputBatch::add(const fs::path& path, std::string_view bytes) {
     int rc = ::fsync(fd), err = errno;
     if (::close(fd) != 0 && rc == 0) rc = -1, err = errno;
     if (rc != 0) writeFailed(path, std::strerror(err));
-}
-
-void OutputBatch::addVia(const fs::path& path, const std::function<void(const fs::path&)>& write) {
-    fs::path temporary = temporaryFor(path);
-    staged_.push_back({temporary, path});
-    write(temporary); // the writer names `path` in its own errors (the temporary stays staged: removed)
-    syncFile(temporary, path);
 }
 
 // Held while a batch renames its files: two runs into one folder commit one after the other, so the

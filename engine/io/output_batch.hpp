@@ -21,14 +21,10 @@ class OutputBatch {
 
     // Stages `bytes` as `path`.
     void add(const std::filesystem::path& path, std::string_view bytes);
-    // Stages what `write` writes to the file name it is given (for libraries that open files).
-    void addVia(const std::filesystem::path& path,
-                const std::function<void(const std::filesystem::path&)>& write);
     // Renames every staged file into place, in order, holding a lock on the first file's folder
     // (.stereocast.lock) so that concurrent runs into one folder commit one after the other; then
     // runs `whileLocked` (removing the files of an earlier, longer run, say).
     void commit(const std::function<void()>& whileLocked = {});
-    std::size_t size() const { return staged_.size(); }
 
   private:
     std::filesystem::path temporaryFor(const std::filesystem::path& path);
@@ -37,6 +33,9 @@ class OutputBatch {
     };
     std::vector<Staged> staged_;
 };
+
+// The error of a failed output: an input error (exit 2) naming the file and the reason.
+[[noreturn]] void writeFailed(const std::filesystem::path& path, const std::string& why);
 
 // One file written the same way (a batch of one).
 void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes);

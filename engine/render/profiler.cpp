@@ -148,6 +148,16 @@ std::vector<glm::uvec2> sweepSizes(const BenchConfig& c, const stereo::HmdProfil
     return sizes;
 }
 
+// A dataset's one renderer, at the options of the next setting: created once, resized after, so
+// the scene and the pipelines outlive the size and L loop.
+void sized(std::unique_ptr<Renderer>& renderer, Sweep& s, VolumeScene& scene,
+           const RendererOptions& options) {
+    if (renderer)
+        renderer->resize(options);
+    else
+        renderer = std::make_unique<Renderer>(s.ctx, s.pipelines, scene, options);
+}
+
 void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& runs) {
     const BenchConfig& c = s.po.config;
     bool anyFused = std::any_of(c.variants.begin(), c.variants.end(),
@@ -160,10 +170,7 @@ void measureDataset(Sweep& s, const BenchDataset& d, std::vector<ProfileRun>& ru
         for (std::uint32_t L : c.layers) {
             stereo::StereoRig rig = benchRig(s.profile, size, L);
             RendererOptions ro = rendererOptionsFor(rig, true, anyFused, c.layerInit);
-            if (renderer)
-                renderer->resize(ro);
-            else
-                renderer = std::make_unique<Renderer>(s.ctx, s.pipelines, scene, ro);
+            sized(renderer, s, scene, ro);
             Setting setting{d, loaded, rig, *renderer};
             for (const auto& sh : c.shading)
                 for (bool skip : c.skipEmpty)
@@ -184,10 +191,7 @@ std::vector<OverheadRow> measureOverhead(Sweep& s, const BenchDataset& d) {
         for (std::uint32_t L : c.overheadLayers) {
             stereo::StereoRig rig = benchRig(s.profile, glm::uvec2(res), L);
             RendererOptions ro = rendererOptionsFor(rig, true, false, LayerInit::Clear);
-            if (renderer)
-                renderer->resize(ro);
-            else
-                renderer = std::make_unique<Renderer>(s.ctx, s.pipelines, scene, ro);
+            sized(renderer, s, scene, ro);
             std::vector<double> clear, composite;
             for (std::uint32_t f = 0; f < c.overheadFrames; ++f) {
                 FrameSetup setup = makeFrame(rig, volume, {.angleDeg = 360.0 * f / c.overheadFrames});

@@ -98,10 +98,7 @@ void Renderer::checkDevice() const {
     using F = vk::FormatFeatureFlagBits;
     requireFormat(ctx_, vk::Format::eR16G16B16A16Sfloat, F::eStorageImage | F::eSampledImageFilterLinear,
                   "storage images and the transfer function");
-    auto subgroups =
-        ctx_.physicalDevice()
-            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
-            .get<vk::PhysicalDeviceSubgroupProperties>();
+    const auto& subgroups = ctx_.subgroups();
     auto needOps = vk::SubgroupFeatureFlagBits::eArithmetic | vk::SubgroupFeatureFlagBits::eVote;
     if ((subgroups.supportedOperations & needOps) != needOps ||
         !(subgroups.supportedStages & vk::ShaderStageFlagBits::eCompute))
@@ -109,16 +106,12 @@ void Renderer::checkDevice() const {
                          " lacks subgroup arithmetic and vote operations in compute shaders");
 }
 
-// The new targets are built before the old ones go, so a resize that fails (a device limit) leaves
-// the renderer as it was.
 bool Renderer::subgroupShuffleRelative() const {
-    auto subgroups =
-        ctx_.physicalDevice()
-            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
-            .get<vk::PhysicalDeviceSubgroupProperties>();
-    return bool(subgroups.supportedOperations & vk::SubgroupFeatureFlagBits::eShuffleRelative);
+    return bool(ctx_.subgroups().supportedOperations & vk::SubgroupFeatureFlagBits::eShuffleRelative);
 }
 
+// The new targets are built before the old ones go, so a resize that fails (a device limit) leaves
+// the renderer as it was.
 void Renderer::resize(const RendererOptions& options) {
     SC_VK(ctx_.device().waitIdle());
     auto targets = std::make_unique<StereoTargets>(ctx_, pipelines_, scene_, options);

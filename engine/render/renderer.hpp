@@ -92,7 +92,6 @@ class Renderer {
     // Right columns per fused workgroup in the last fused frame (llvmpipe may lower the request).
     std::uint32_t fusedSpanUsed() const { return fusedSpanUsed_; }
     const RendererOptions& options() const { return targets_->options(); }
-    VolumeScene& scene() { return scene_; }
 
   private:
     void checkDevice() const;

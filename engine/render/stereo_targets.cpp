@@ -65,11 +65,7 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow) {
     // fused.comp's rounds are workgroup-uniform when its 8 invocations form one subgroup; narrower
     // subgroups (lavapipe at 4 lanes) take the shared-memory collectives instead.
-    auto subgroups =
-        ctx.physicalDevice()
-            .getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceSubgroupProperties>()
-            .get<vk::PhysicalDeviceSubgroupProperties>();
-    bool workgroupSync = subgroups.subgroupSize < FUSED_WG_X;
+    bool workgroupSync = ctx.subgroups().subgroupSize < FUSED_WG_X;
     FusedRing ring{.slots = 16, .workgroupSync = workgroupSync};
     while (ring.slots < maxWindow + 2 * FUSED_WG_X)
         ring.slots *= 2;

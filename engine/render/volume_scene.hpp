@@ -20,7 +20,6 @@ class VolumeScene {
 
     // The caller makes sure no frame that samples the table is in flight.
     void setTransferFunction(const TransferFunction& tf);
-    const TransferFunction& transferFunction() const { return tf_; }
     // Re-classifies the macro cells for the TF seen through `classifyMap` unless already done.
     void prepareCells(glm::vec2 classifyMap);
 

@@ -111,9 +111,11 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
     physical_ = std::move(devices[*pick]);
     properties_ = physical_.getProperties();
     memory_ = physical_.getMemoryProperties();
-    auto props2 =
-        physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties>();
+    auto props2 = physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties,
+                                           vk::PhysicalDeviceSubgroupProperties>();
     const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
+    subgroups_ = props2.get<vk::PhysicalDeviceSubgroupProperties>();
+    subgroups_.pNext = nullptr; // it pointed into props2
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
     driverId_ = drv.driverID;
 }

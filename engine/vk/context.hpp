@@ -32,6 +32,7 @@ class Context {
     std::uint32_t queueFamily() const { return queueFamily_; }
     const vk::PhysicalDeviceProperties& properties() const { return properties_; }
     const vk::PhysicalDeviceLimits& limits() const { return properties_.limits; }
+    const vk::PhysicalDeviceSubgroupProperties& subgroups() const { return subgroups_; }
     std::string deviceName() const { return properties_.deviceName.data(); }
     std::string driverInfo() const { return driverInfo_; }
     vk::DriverId driverId() const { return driverId_; }
@@ -77,6 +78,7 @@ class Context {
     vk::raii::DebugUtilsMessengerEXT messenger_{nullptr};
     vk::raii::PhysicalDevice physical_{nullptr};
     vk::PhysicalDeviceProperties properties_{};
+    vk::PhysicalDeviceSubgroupProperties subgroups_{};
     vk::PhysicalDeviceMemoryProperties memory_{};
     std::string driverInfo_;
     vk::DriverId driverId_{};
