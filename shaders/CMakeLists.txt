@@ -5,7 +5,7 @@ set(STEREOCAST_SPIRV_TABLE "")
 # One variant per shading model (SHADING_* in shading.h) and per empty-space skipping on/off. Each
 # is entered in the table of spirv.hpp under its typed key (program, shading, skip); the names below
 # only name the files.
-set(cast_deps raycast.h frame.h shading.h common.h ray.glsl shading.glsl)
+set(cast_deps raycast.h recast.h frame.h shading.h common.h ray.glsl shading.glsl)
 set(fused_deps fused.h frame.h shading.h common.h ray.glsl shading.glsl)
 foreach(model RANGE 0 5)
   foreach(skip 0 1)
@@ -19,6 +19,10 @@ foreach(model RANGE 0 5)
     stereocast_add_shader(NAME raycast_layers_s${model}${suffix} SOURCE raycast.comp
                           PROGRAM RaycastLayers SHADING ${model} SKIP ${skip}
                           DEFINES SC_REPROJECT=1 SC_SHADING=${model} SC_SKIP=${skip} DEPENDS ${cast_deps})
+    stereocast_add_shader(NAME raycast_recast_s${model}${suffix} SOURCE raycast.comp
+                          PROGRAM RaycastRecast SHADING ${model} SKIP ${skip}
+                          DEFINES SC_REPROJECT=0 SC_RECAST=1 SC_SHADING=${model} SC_SKIP=${skip}
+                          DEPENDS ${cast_deps})
     stereocast_add_shader(NAME fused_s${model}${suffix} SOURCE fused.comp
                           PROGRAM Fused SHADING ${model} SKIP ${skip}
                           DEFINES SC_SHADING=${model} SC_SKIP=${skip} SC_SUBPIXEL=0 DEPENDS ${fused_deps})
@@ -29,8 +33,11 @@ foreach(model RANGE 0 5)
     endif()
   endforeach()
 endforeach()
+set(composite_deps composite.h recast.h raycast.h frame.h shading.h common.h)
 stereocast_add_shader(NAME composite SOURCE composite.comp PROGRAM Composite SHADING 0 SKIP 0
-                      DEPENDS composite.h raycast.h frame.h shading.h common.h)
+                      DEFINES SC_HYBRID=0 DEPENDS ${composite_deps})
+stereocast_add_shader(NAME composite_hybrid SOURCE composite.comp PROGRAM CompositeHybrid SHADING 0
+                      SKIP 0 DEFINES SC_HYBRID=1 DEPENDS ${composite_deps})
 
 # One translation unit that includes every generated header and holds the table key -> SPIR-V.
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)

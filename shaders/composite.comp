@@ -1,10 +1,23 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_basic : require
 // Right-eye composite (paper §3.2-3.3): right column c can only be reached by the left rays
 // i in [c - window.y, c - window.x]; the right-most of them holds its front-most segment, so the
 // entry layer is (c - window.x) mod L and the blend walks i downwards, layer index modulo L.
+//
+// SC_HYBRID: the blend also bounds its own error, and lists the pixels whose bound passes the
+// tolerance for the right-eye ray caster (recast.h). Per segment two things can make the blend
+// differ from the right ray's own composite, both weighted by the transmittance in front:
+// - ray i stopped early (ERT) before this column: everything behind is missing (weight 1);
+// - the segment differs from the neighbouring left rays' segments over the same depth interval
+//   (ray i +- 1 at column c +- 1, see ray.glsl's column rule): the right ray passes up to half a
+//   pixel beside ray i, so at an edge its own samples are not ray i's (weight: the difference).
 #include "composite.h"
 #include "raycast.h"
+#ifndef SC_HYBRID
+#define SC_HYBRID 0
+#endif
 
 layout(local_size_x = COMPOSITE_WG_X, local_size_y = COMPOSITE_WG_Y) in;
 
@@ -13,34 +26,110 @@ layout(binding = COMPOSITE_BINDING_LAYERS, rgba16f) uniform readonly image2DArra
 layout(binding = COMPOSITE_BINDING_IMAGE, rgba16f) uniform writeonly image2D rightImage;
 layout(std430, binding = COMPOSITE_BINDING_SPANS) readonly buffer SpanBlock { uint spans[]; };
 layout(std430, binding = COMPOSITE_BINDING_ROWS) readonly buffer RowBlock { uint rows[]; };
+#if SC_HYBRID
+layout(std430, binding = COMPOSITE_BINDING_RECAST) buffer RecastBlock {
+    RecastHeader recast;
+    RecastEntry recastEntries[];
+};
+#endif
 layout(push_constant) uniform PushBlock { CompositePush pc; };
 
-void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (p.x >= frame.size.x || p.y >= frame.size.y) return;
+// Spans: texels outside the span of a ray hold stale data from earlier frames and read as empty.
+uint spanOf(int i, uint rowBase) {
+    return pc.useSpans != 0 ? spans[rowBase + uint(i)] : (SC_SPAN_LAST_MASK << 16);
+}
+int spanLast(uint span) { return int((span >> 16) & SC_SPAN_LAST_MASK); }
+
+vec4 segmentOf(int i, int column, int row, uint span) {
+    if (column < int(span & 0xFFFFu) || column > spanLast(span)) return vec4(0.0);
+    return imageLoad(layers, ivec3(column, row, layerOf(i, frame.size.z, frame.window.z)));
+}
+
+#if SC_HYBRID
+// Largest channel difference between segment s (ray i) and ray n's segment at `column`, the same
+// depth interval one pixel aside; 0 where the neighbour lies outside the cast rays or the image.
+float lateral(int n, int column, int row, uint rowBase, vec4 s) {
+    if (n < frame.window.z || n >= frame.window.w || column < 0 || column >= frame.size.x) return 0.0;
+    vec4 d = abs(segmentOf(n, column, row, spanOf(n, rowBase)) - s);
+    return max(max(d.r, d.g), max(d.b, d.a));
+}
+#endif
+
+// The blend of pixel p's layers; `doubtful` when (hybrid) its error bound passed the tolerance,
+// and then the blend in front of `depth`, where the doubtful segment (ray i at column p) begins.
+vec4 blend(ivec2 p, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
     int rowBegin = frame.size.x - int(rows[2 * p.y]);
     int rowEnd = int(rows[2 * p.y + 1]);
-    if (p.x < rowBegin || p.x >= rowEnd) {
-        imageStore(rightImage, p, vec4(frame.background.rgb, 0.0));
-        return;
-    }
-    int L = frame.size.z;
+    if (p.x < rowBegin || p.x >= rowEnd) return vec4(0.0);
     int first = min(p.x - frame.window.x, frame.window.w - 1); // front-most ray that was cast
     int last = max(p.x - frame.window.y, frame.window.z);
     uint rowBase = uint(p.y) * uint(frame.window.w - frame.window.z) - uint(frame.window.z);
     vec4 acc = vec4(0.0);
+#if SC_HYBRID
+    float bound = 0.0;    // on |blend - the right ray's own composite|, per channel
+    bool settled = false; // the bound can no longer pass the tolerance
+#endif
     for (int i = first; i >= last; --i) {
-        if (pc.useSpans != 0) {
-            // Texels outside the span of ray i hold stale data from earlier frames: skip them.
-            uint span = spans[rowBase + uint(i)];
-            if (p.x < int(span & 0xFFFFu) || p.x > int(span >> 16)) continue;
+        uint span = spanOf(i, rowBase);
+        vec4 s = segmentOf(i, p.x, p.y, span);
+#if SC_HYBRID
+        // Whatever lies behind changes the blend by at most the transmittance `open`: once the bound
+        // plus that stays within the tolerance, nothing behind can make the pixel doubtful.
+        float open = 1.0 - acc.a;
+        if (!settled && bound + open <= pc.tolerance) settled = true;
+        bool stopped = (span & SC_SPAN_TERMINATED) != 0u &&
+                       (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
+        if (!settled)
+            bound += stopped ? open
+                             : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
+                                          lateral(i - 1, p.x - 1, p.y, rowBase, s));
+        if (bound > pc.tolerance) {
+            // Ray i reaches column p where floor(i + 0.5 - shift(t)) = p, i.e. from
+            // t = reproject.x / (i + 0.5 - p - reproject.y) on (ray.glsl, columnEnd).
+            float d = float(i) + 0.5 - float(p.x) - frame.reproject.y;
+            depth = d > 0.0 ? frame.reproject.x / d : 0.0;
+            doubtful = true;
+            break;
         }
-        int layer = layerOf(i, L, frame.window.z);
-        vec4 s = imageLoad(layers, ivec3(p, layer));
+#endif
         acc += (1.0 - acc.a) * s;
         if (acc.a >= frame.march.z) break;
     }
-    vec3 rgb = acc.rgb + (1.0 - acc.a) * frame.background.rgb;
-    imageStore(rightImage, p, vec4(rgb, acc.a));
+    return acc;
+}
+
+#if SC_HYBRID
+// Appends the subgroup's doubtful pixels with one atomic, and grows the indirect dispatch to cover
+// the list. Called in uniform control flow (every invocation of the dispatch reaches it).
+void appendRecast(bool doubtful, ivec2 p, float depth) {
+    uint want = doubtful ? 1u : 0u;
+    uint total = subgroupAdd(want);
+    if (total == 0u) return;
+    uint offset = subgroupExclusiveAdd(want);
+    uint base = 0u;
+    if (subgroupElect()) {
+        base = atomicAdd(recast.count, total);
+        uint groups = (base + total + RECAST_WG - 1u) / RECAST_WG;
+        atomicMax(recast.groupsX, min(groups, RECAST_MAX_GROUPS_X));
+        atomicMax(recast.groupsY, (groups + RECAST_MAX_GROUPS_X - 1u) / RECAST_MAX_GROUPS_X);
+    }
+    base = subgroupMax(base); // the elected lane's; the others hold 0
+    if (doubtful) recastEntries[base + offset] = RecastEntry(uint(p.x) | (uint(p.y) << 16), depth);
+}
+#endif
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    bool doubtful = false;
+    float depth = 0.0;
+    if (p.x < frame.size.x && p.y < frame.size.y) {
+        vec4 acc = blend(p, doubtful, depth);
+        // A doubtful pixel keeps the bare blend for the ray caster to continue (recast.h).
+        vec3 rgb = doubtful ? acc.rgb : acc.rgb + (1.0 - acc.a) * frame.background.rgb;
+        imageStore(rightImage, p, vec4(rgb, acc.a));
+    }
+#if SC_HYBRID
+    appendRecast(doubtful, p, depth);
+#endif
 }

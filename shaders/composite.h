@@ -1,8 +1,10 @@
 // Composite pipeline (composite.comp): blends, per right pixel, the layers that can reach it front
-// to back, starting at its entry layer.
+// to back, starting at its entry layer. The hybrid variant (SC_HYBRID) also lists the pixels whose
+// blend it cannot vouch for (recast.h), which the right-eye ray caster then casts.
 #ifndef SC_SHADERS_COMPOSITE_H
 #define SC_SHADERS_COMPOSITE_H
 #include "frame.h"
+#include "recast.h"
 
 #define COMPOSITE_WG_X 8
 #define COMPOSITE_WG_Y 8
@@ -12,11 +14,14 @@
 #define COMPOSITE_BINDING_IMAGE 2  // image2D rgba16f: the right eye image
 #define COMPOSITE_BINDING_SPANS 3  // buffer: per left ray span records (raycast.h, RAYCAST_FLAG_SPANS)
 #define COMPOSITE_BINDING_ROWS 4   // buffer: per row data range (raycast.h, RAYCAST_BINDING_ROWS)
+#define COMPOSITE_BINDING_RECAST 5 // buffer: RecastHeader + pixels (hybrid variant)
 
 SC_SHADER_NAMESPACE_BEGIN
 struct CompositePush {
     int useSpans; // 1: skip layers whose ray did not write this column (span records)
-    int pad0, pad1, pad2;
+    // Hybrid: a pixel is re-cast once the bound on its error (composite.comp) passes this.
+    float tolerance;
+    int pad1, pad2;
 };
 SC_SHADER_NAMESPACE_END
 

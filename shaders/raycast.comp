@@ -5,8 +5,12 @@
 #extension GL_KHR_shader_subgroup_vote : require
 // Front-to-back emission-absorption ray caster (paper §4). With SC_REPROJECT the left rays also
 // composite consecutive samples that fall into one right-eye pixel into a segment and store each
-// segment in layer (i mod L) at that right pixel (paper §3.1-3.2).
+// segment in layer (i mod L) at that right pixel (paper §3.1-3.2). With SC_RECAST it casts the
+// right-eye pixels of the hybrid mode's re-cast list, one per invocation, with the two-pass code.
 #include "raycast.h"
+#ifndef SC_RECAST
+#define SC_RECAST 0
+#endif
 
 layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 
@@ -15,7 +19,11 @@ layout(binding = RAYCAST_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
 layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
 layout(binding = RAYCAST_BINDING_CELLS) uniform usampler3D cellsTex;
+#if SC_RECAST
+layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform image2D eyeImage; // holds the composite's blend
+#else
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform writeonly image2D eyeImage;
+#endif
 layout(std430, binding = RAYCAST_BINDING_STATUS) buffer StatusBlock { uint status; };
 #if SC_REPROJECT
 layout(binding = RAYCAST_BINDING_LAYERS, rgba16f) uniform writeonly image2DArray layers;
@@ -25,6 +33,12 @@ layout(std430, binding = RAYCAST_BINDING_OVERLAP) buffer OverlapBlock {
 };
 layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock { uint spans[]; };
 layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock { uint rows[]; };
+#endif
+#if SC_RECAST
+layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
+    RecastHeader recast;
+    RecastEntry recastEntries[];
+};
 #endif
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
@@ -92,7 +106,7 @@ void storeSegment(int column, vec4 segment, int windowBegin) {
 #endif
 
 void main() {
-    int i = int(gl_GlobalInvocationID.x) + pc.firstColumn;
+    int i = int(gl_GlobalInvocationID.x) + pc.firstColumn; // SC_RECAST: the listed pixel's
     int j = int(gl_GlobalInvocationID.y);
 #if SC_REPROJECT
     if (i < frame.window.z || i >= frame.window.w || j >= frame.size.y) return;
@@ -100,12 +114,27 @@ void main() {
     gRow = j;
     int windowBegin = i + frame.window.x;
     int windowLast = i + frame.window.y;
+#elif SC_RECAST
+    // The list's pixels in the order the composite appended them; the image does not depend on it.
+    uint index = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * RECAST_WG +
+                 gl_LocalInvocationIndex;
+    if (index >= recast.count) return;
+    RecastEntry entry = recastEntries[index];
+    i = int(entry.pixel & 0xFFFFu);
+    j = int(entry.pixel >> 16);
 #else
     if (i >= frame.size.x || j >= frame.size.y) return;
 #endif
 
     Ray ray = setupRay(pc.eye, i, j);
     vec4 acc = vec4(0.0);
+    int kFirst = ray.kBegin;
+#if SC_RECAST
+    // Continue the composite's blend from the depth where its doubt began: the samples in front are
+    // the ones it could vouch for.
+    acc = imageLoad(eyeImage, ivec2(i, j));
+    kFirst = max(kFirst, int(ceil(entry.depth / ray.dt)));
+#endif
 #if SC_REPROJECT
     // Segments, one per right column, marched in rounds that keep the subgroup's lanes in step: each
     // round runs the sample indices [kFrom, kTo) with kFrom the earliest pending sample and kTo the
@@ -165,7 +194,7 @@ void main() {
         }
     }
 #else
-    for (int k = skipEmpty(ray, ray.kBegin); k <= ray.kEnd; k = skipEmpty(ray, k + 1)) {
+    for (int k = skipEmpty(ray, kFirst); k <= ray.kEnd; k = skipEmpty(ray, k + 1)) {
         ++gLoops;
         blendUnder(acc, classify(ray, float(k) * ray.dt));
         countProbes();
@@ -181,7 +210,18 @@ void main() {
     if ((pc.flags & RAYCAST_FLAG_SPANS) != 0) {
         // The span covers every texel written in [first, last]; zeros in it are real writes.
         uint record = hasData ? uint(dataFirst) | (uint(dataLast) << 16) : SC_EMPTY_SPAN;
+        // Stopped early: the terminating segment is the last one stored (it is never empty), so the
+        // columns past gDataLast up to the window's end lack this ray's samples; none when they all
+        // lie past the image.
+        int missingFirst = max(gDataLast + 1, 0), missingLast = min(windowLast, frame.size.x - 1);
+        bool marks = (pc.flags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated &&
+                     missingFirst <= missingLast;
+        if (marks) record |= SC_SPAN_TERMINATED;
         spans[uint(j) * uint(frame.window.w - frame.window.z) + uint(i - frame.window.z)] = record;
+        if (marks) {
+            atomicMax(rows[2 * j], uint(frame.size.x - missingFirst));
+            atomicMax(rows[2 * j + 1], uint(missingLast + 1));
+        }
     }
     if (hasData) {
         atomicMax(rows[2 * j], uint(frame.size.x - dataFirst));

@@ -1,9 +1,11 @@
 // Ray-cast pipeline (raycast.comp): bindings, push constants, workgroup size. Two variants are built
 // from the same source: `raycast` (one eye, the two-pass baseline) and `raycast_layers` (left eye plus
-// re-projection of segments into the layer array, SC_REPROJECT=1).
+// re-projection of segments into the layer array, SC_REPROJECT=1), and a third, `raycast_recast`
+// (SC_RECAST=1), casts the right-eye pixels of the hybrid mode's re-cast list (recast.h).
 #ifndef SC_SHADERS_RAYCAST_H
 #define SC_SHADERS_RAYCAST_H
 #include "frame.h"
+#include "recast.h"
 #include "shading.h"
 
 #define RAYCAST_WG_X 8
@@ -20,6 +22,7 @@
 #define RAYCAST_BINDING_SHADING 8 // uniform ShadingUniforms
 #define RAYCAST_BINDING_CELLS 9   // usampler3D: 1 where a macro cell can hold a visible sample
 #define RAYCAST_BINDING_STATUS 10 // buffer: uint status, SC_STATUS_* bits set by any invocation
+#define RAYCAST_BINDING_RECAST 11 // buffer: RecastHeader + pixels (recast variant, recast.h)
 
 // RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE
 // nor SPANS the array was cleared: rays write non-empty segments only.
@@ -29,6 +32,9 @@
 // RAYCAST_FLAG_PATH_CORRECTION: segment opacity corrected for the right ray's path length (ray.glsl).
 #define RAYCAST_FLAG_PATH_CORRECTION 16
 #define RAYCAST_FLAG_LOOP_LIMIT 32 // llvmpipe: report rays whose loop iterations near its limit
+// Hybrid mode: a ray that stops early (ERT) marks its span SC_SPAN_TERMINATED and widens its row's
+// range to the columns it would still have reached, so the composite sees what is missing there.
+#define RAYCAST_FLAG_MARK_TERMINATION 64
 
 // Status bits (RAYCAST_BINDING_STATUS), zeroed before each pass.
 #define SC_STATUS_LOOP_LIMIT 1u // a ray's loops (march and shading probes) passed SC_LOOP_BUDGET
@@ -40,7 +46,11 @@
 #define SC_LOOP_BUDGET 60000
 
 // A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.
+// With RAYCAST_FLAG_MARK_TERMINATION bit 31 says the ray stopped early (ERT) at column `last`: the
+// columns past it lack its samples. An empty span with the bit: it stopped before column 0.
 #define SC_EMPTY_SPAN 0x0000FFFFu
+#define SC_SPAN_LAST_MASK 0x7FFFu
+#define SC_SPAN_TERMINATED 0x80000000u
 // Row records, two uints per row, zeroed each frame: [0] = max over rays of (width - first data
 // column), [1] = max over rays of (last data column + 1). Both are maxima so that zero is the
 // identity; a row with no data keeps [0] = 0, i.e. an empty range [width, 0).

@@ -11,13 +11,15 @@ namespace sc::shader {
 
 // One GLSL source with one set of defines per value.
 enum class Program : std::uint8_t {
-    Raycast,       // raycast.comp, SC_REPROJECT=0: one eye (the two-pass baseline)
-    RaycastLayers, // raycast.comp, SC_REPROJECT=1: left eye + segments into the layer array
-    Fused,         // fused.comp, SC_SUBPIXEL=0
-    FusedSubpixel, // fused.comp, SC_SUBPIXEL=1 (never with skipping)
-    Composite,     // composite.comp
+    Raycast,         // raycast.comp, SC_REPROJECT=0: one eye (the two-pass baseline)
+    RaycastLayers,   // raycast.comp, SC_REPROJECT=1: left eye + segments into the layer array
+    Fused,           // fused.comp, SC_SUBPIXEL=0
+    FusedSubpixel,   // fused.comp, SC_SUBPIXEL=1 (never with skipping)
+    Composite,       // composite.comp, SC_HYBRID=0
+    RaycastRecast,   // raycast.comp, SC_RECAST=1: the right-eye pixels of the hybrid re-cast list
+    CompositeHybrid, // composite.comp, SC_HYBRID=1: also lists the pixels to re-cast
 };
-inline constexpr int kProgramCount = 5;
+inline constexpr int kProgramCount = 7;
 
 // What the compiled code depends on: SC_SHADING (SHADING_* of shading.h) and SC_SKIP.
 struct Variant {

@@ -18,6 +18,7 @@ stereocast_test(test_volume test_volume.cpp)
 stereocast_test(test_dssim test_dssim.cpp)
 stereocast_test(test_layers test_layers.cpp)
 stereocast_test(test_fused test_fused.cpp)
+stereocast_test(test_hybrid test_hybrid.cpp)
 stereocast_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli stereocast-render)
@@ -36,7 +37,7 @@ stereocast_test(test_pipelines test_pipelines.cpp)
 # Subgroups of 4 and 16 lanes (lavapipe's LP_NATIVE_VECTOR_WIDTH=128 and 512; 256 gives the 8 of the
 # runs above): the GPU tests again, whole binaries, one test each.
 foreach(width 128 512)
-  foreach(binary test_layers test_fused test_oracle test_pipelines)
+  foreach(binary test_layers test_fused test_hybrid test_oracle test_pipelines)
     add_test(NAME subgroups${width}.${binary} COMMAND ${binary})
     set_tests_properties(subgroups${width}.${binary} PROPERTIES
                          ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=${width};LP_NUM_THREADS=2")

@@ -8,6 +8,21 @@ double paperNearPlane() {
     return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32);
 }
 
+Volume occluderScene() {
+    Volume v;
+    v.name = "occluder";
+    v.dims = glm::uvec3(64);
+    v.texels8.assign(v.voxelCount(), 0);
+    for (std::uint32_t z = 0; z < 64; ++z)
+        for (std::uint32_t y = 8; y < 56; ++y)
+            for (std::uint32_t x = 8; x < 56; ++x) {
+                bool block = z >= 6 && z < 16 && x >= 26 && x < 38 && y >= 20 && y < 44;
+                bool slab = z >= 46 && z < 58;
+                if (block || slab) v.texels8[v.index(x, y, z)] = 255;
+            }
+    return v;
+}
+
 render::PipelineCache& pipelines() {
     static render::PipelineCache cache(context());
     return cache;

@@ -40,6 +40,10 @@ struct SceneSetup {
 };
 SceneSetup setUp(const Scene& s);
 
+// An opaque block in front of an opaque slab: the right eye sees a strip of the slab that the
+// block hides from the left eye (a disocclusion), reachable only by left rays that pass the block.
+Volume occluderScene();
+
 // The pipelines every test of a binary shares (they live as long as context()).
 render::PipelineCache& pipelines();
 

@@ -60,9 +60,13 @@ TEST(Cli, SmallJobWritesImagesAndSummary) {
                             "holes_25",
                             "holes_25_max",
                             "holes_10",
-                            "holes_10_max"})
+                            "holes_10_max",
+                            "recast_share",
+                            "t_recast_ms"})
         EXPECT_TRUE(s.contains(key)) << key;
-    EXPECT_EQ(s["mode"], "layers");
+    EXPECT_EQ(s["mode"], "hybrid"); // the default
+    EXPECT_GT(s["recast_share"].get<double>(), 0.0);
+    EXPECT_LT(s["recast_share"].get<double>(), 0.25);
     EXPECT_EQ(s["width"], 64);
     EXPECT_EQ(s["hmd"], "vive");
     EXPECT_LT(s["dssim"].get<double>(), 0.01);

@@ -12,23 +12,6 @@
 namespace sc::test {
 namespace {
 
-// An opaque block in front of an opaque slab: the right eye sees a strip of the slab that the
-// block hides from the left eye (a disocclusion), reachable only by left rays that pass the block.
-Volume occluderScene() {
-    Volume v;
-    v.name = "occluder";
-    v.dims = glm::uvec3(64);
-    v.texels8.assign(v.voxelCount(), 0);
-    for (std::uint32_t z = 0; z < 64; ++z)
-        for (std::uint32_t y = 8; y < 56; ++y)
-            for (std::uint32_t x = 8; x < 56; ++x) {
-                bool block = z >= 6 && z < 16 && x >= 26 && x < 38 && y >= 20 && y < 44;
-                bool slab = z >= 46 && z < 58;
-                if (block || slab) v.texels8[v.index(x, y, z)] = 255;
-            }
-    return v;
-}
-
 struct Frames {
     ImageRGBA left, right, reference, layersLeft, layersRight;
     ImageRGBA oracleLeft, oracleRight; // filled by withOracle

@@ -38,6 +38,13 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
                 {2, D::eStorageImage},
                 {3, D::eStorageBuffer},
                 {4, D::eStorageBuffer}};
+    case Program::RaycastRecast:
+        return {{0, D::eUniformBuffer},  {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},   {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
+                {10, D::eStorageBuffer}, {11, D::eStorageBuffer}};
+    case Program::CompositeHybrid:
+        return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage},
+                {3, D::eStorageBuffer}, {4, D::eStorageBuffer}, {5, D::eStorageBuffer}};
     }
     return {};
 }
@@ -58,8 +65,9 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
         EXPECT_EQ(listed, got) << s.name << ": the program's binding list and its SPIR-V disagree";
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
-    // 6 shading variants x (raycast, layers, fused) x skip on/off, sub-pixel without skip, composite.
-    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 3u * 2u + 6u + 1u);
+    // 6 shading variants x (raycast, layers, recast, fused) x skip on/off, sub-pixel without skip,
+    // composite and its hybrid variant.
+    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 4u * 2u + 6u + 2u);
     EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true}), nullptr);
     EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true}), nullptr);
 }

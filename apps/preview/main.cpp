@@ -8,12 +8,13 @@ int main(int argc, char** argv) {
     present::PreviewOptions o;
     CLI::App cli{
         "stereocast-preview: live side-by-side stereo (window = 2 x per-eye width, 2160x1200 for the Vive).\n"
-        "Mouse: drag to orbit, wheel to zoom. Keys: Space auto-rotate, M mode (layers/fused/two-pass), S "
+        "Mouse: drag to orbit, wheel to zoom. Keys: Space auto-rotate, M mode "
+        "(hybrid/layers/fused/two-pass), S "
         "shading,\n"
         "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, R stereo-aware ERT,\n"
         "X sub-pixel re-projection, P path-length correction (fused), Esc/Q quit.\n"
         "The title shows per-pass GPU times, V, L, h and the device."};
-    std::string volume = "phantom", mode = "layers", shading = "none", layers = "auto";
+    std::string volume = "phantom", mode = "hybrid", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
     cli.add_option("--volume", volume,
                    "Built-in volume or a file: NRRD, NIfTI, DICOM folder or file, MetaImage, VTK, SLC, raw "
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
     cli.add_option("--window", windowText, "Display window LEVEL,WIDTH in data units (CT: HU)");
     cli.add_option("--max-dim", o.maxDim, "Downsample volumes larger than this per axis");
     cli.add_option("--hmd", o.hmd, "HMD profile: vive, paper, or a JSON file")->capture_default_str();
-    cli.add_option("--mode", mode, "layers, fused or two-pass")->capture_default_str();
+    cli.add_option("--mode", mode, "hybrid, layers, fused or two-pass")->capture_default_str();
     app::addImprovementOptions(cli, o.improvements);
     cli.add_option("--layers", layers, "Layer count L, or auto (the estimate)")->capture_default_str();
     cli.add_option("--shading", shading, "none, phong, shadow, ao, random")->capture_default_str();

@@ -15,7 +15,7 @@ glm::vec3 parseTriple(const std::string& text, const char* what) {
 
 // Options given as text, turned into JobOptions after parsing.
 struct TextOptions {
-    std::string volume = "phantom", mode = "layers", layers, spacing, background = "0,0,0",
+    std::string volume = "phantom", mode = "hybrid", layers, spacing, background = "0,0,0",
                 layerInit = "spans";
     std::string window, shading = "none", out = "out";
     std::optional<std::string> dims, type;
@@ -50,8 +50,9 @@ void addRigOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
     cli.add_option("--height", t.height, "Per-eye height in pixels (default: the profile's)");
     cli.add_option(
            "--mode", t.mode,
-           "two-pass (both eyes ray cast), layers (left cast + re-projection layers + composite) or fused "
-           "(one dispatch, right-eye accumulators in shared memory)")
+           "hybrid (layers, and the right pixels the layers cannot vouch for ray cast: the default), "
+           "two-pass (both eyes ray cast), layers (the paper: left cast + re-projection layers + composite) "
+           "or fused (one dispatch, right-eye accumulators in shared memory)")
         ->capture_default_str();
     sc::app::addImprovementOptions(cli, o.improvements);
     cli.add_option("--layers", t.layers,
@@ -139,7 +140,7 @@ int main(int argc, char** argv) {
     CLI::App cli{
         "stereocast-render: single-pass stereoscopic volume ray casting with re-projection layers "
         "(Buchacher & Erdt 2017).\nWith no arguments: a Vive-profile stereo pair of the built-in phantom "
-        "in layers mode, written to out/."};
+        "in hybrid mode, written to out/."};
     addVolumeOptions(cli, o, t);
     addRigOptions(cli, o, t);
     addFrameOptions(cli, o, t);

@@ -50,7 +50,8 @@ struct View {
 
 // GPU times shown in the title, from the last completed frame of each kind.
 struct Times {
-    double left = 0, right = 0, stereo = 0, cast = 0, composite = 0, fps = 0;
+    double left = 0, right = 0, stereo = 0, cast = 0, composite = 0, recast = 0, fps = 0;
+    std::uint32_t recastPixels = 0;
     // Fidelity of the stereo right eye against the two-pass one, measured with the timing frame.
     std::optional<double> dssim, holes25;
 };
@@ -238,10 +239,11 @@ bool Preview::handleKeys() {
         case GLFW_KEY_SPACE:
             view_.autoRotate = !view_.autoRotate;
             break;
-        case GLFW_KEY_M: // layers -> fused -> two-pass -> layers
-            view_.mode = view_.mode == render::Mode::Layers  ? render::Mode::Fused
-                         : view_.mode == render::Mode::Fused ? render::Mode::TwoPass
-                                                             : render::Mode::Layers;
+        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid
+            view_.mode = view_.mode == render::Mode::Hybrid   ? render::Mode::Layers
+                         : view_.mode == render::Mode::Layers ? render::Mode::Fused
+                         : view_.mode == render::Mode::Fused  ? render::Mode::TwoPass
+                                                              : render::Mode::Hybrid;
             break;
         case GLFW_KEY_R:
             improvements_.stereoErt = !improvements_.stereoErt;
@@ -289,8 +291,10 @@ void Preview::collectTimes() {
     auto t = renderer_->times(pendingMode_);
     if (pendingMode_ == render::Mode::TwoPass)
         times_.left = t.leftMs, times_.right = t.rightMs;
-    else
+    else {
         times_.stereo = t.stereoMs, times_.cast = t.castMs, times_.composite = t.compositeMs;
+        times_.recast = t.recastMs, times_.recastPixels = t.recastPixels;
+    }
     pending_ = false;
 }
 
@@ -442,7 +446,15 @@ void Preview::updateTitle() {
         std::snprintf(fidelity, sizeof fidelity, " | DSSIM %.2f%% holes %.2f%%",
                       100.0 * t.dssim.value_or(0.0), 100.0 * *t.holes25);
     char title[640];
-    if (view_.mode == render::Mode::Layers)
+    if (view_.mode == render::Mode::Hybrid)
+        std::snprintf(
+            title, sizeof title,
+            "stereocast-preview | hybrid | cast %.1f ms, composite %.1f ms, recast %.1f ms (%.1f%%), stereo "
+            "%.1f ms | left %.1f ms, right %.1f ms | V %.2f%s | L %u%s h %.3f m | %s | %s | %.1f fps",
+            t.cast, t.composite, t.recast, 100.0 * t.recastPixels / (double(eyeW_) * double(eyeH_)), t.stereo,
+            t.left, t.right, v, fidelity, rig_->layers(), view_.manualLayers ? " (manual)" : "",
+            rig_->nearPlane(), shading, device.c_str(), t.fps);
+    else if (view_.mode == render::Mode::Layers)
         std::snprintf(
             title, sizeof title,
             "stereocast-preview | layers | cast %.1f ms, composite %.1f ms, stereo %.1f ms | left %.1f ms, "

@@ -13,7 +13,7 @@ struct PreviewOptions {
     std::optional<glm::dvec2> window; // display window (level, width); else the TF's or the file's
     std::uint32_t maxDim = 0;         // downsample larger volumes (0: never)
     std::string hmd = "vive";
-    render::Mode mode = render::Mode::Layers;
+    render::Mode mode = render::kDefaultMode;
     render::Improvements improvements;   // fused mode's switches (keys R, P, X toggle them)
     std::optional<std::uint32_t> layers; // nullopt: the estimate
     render::ShadingOptions shading;

@@ -33,6 +33,8 @@ FrameTimes medianTimes(const std::vector<FrameTimes>& runs) {
     t.castMs = pick(&FrameTimes::castMs);
     t.compositeMs = pick(&FrameTimes::compositeMs);
     t.stereoMs = pick(&FrameTimes::stereoMs);
+    t.recastMs = pick(&FrameTimes::recastMs);
+    t.recastPixels = runs.empty() ? 0 : runs.back().recastPixels; // the same every run
     t.overlappingWrites = runs.empty() ? 0 : runs.back().overlappingWrites;
     return t;
 }
@@ -94,7 +96,7 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
         io::addPng(outputs, o.out / name, io::sideBySide(left, right));
     }
     if (f == 0) {
-        if (o.mode == Mode::Layers && o.dumpLayers && o.writeImages)
+        if (usesLayers(o.mode) && o.dumpLayers && o.writeImages)
             io::addMultiPartExr(outputs, o.out / "layers.exr", renderer.readLayers());
         first.left = std::move(left);
         first.right = std::move(right);
@@ -133,14 +135,15 @@ void writeImages(io::OutputBatch& outputs, const JobOptions& o, const FirstFrame
 
 // Means over frames of the per-frame medians, and the per-frame records.
 struct Totals {
-    double tLeft = 0, tRight = 0, tStereo = 0, tClear = 0, tCast = 0, tComposite = 0;
+    double tLeft = 0, tRight = 0, tStereo = 0, tClear = 0, tCast = 0, tComposite = 0, tRecast = 0;
+    double recastShare = 0, recastShareMax = 0; // hybrid: re-cast pixels / pixels of the eye
     double dssimMean = 0, dssimMax = 0, vFrameMean = 0, vFrameMedian = 0;
     double holes25Mean = 0, holes25Max = 0, holes10Mean = 0, holes10Max = 0;
     std::uint32_t overlaps = 0;
     nlohmann::json perFrame = nlohmann::json::array();
 };
 
-Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
+Totals totals(const std::vector<FrameRecord>& frames, bool stereo, double pixels) {
     Totals t;
     std::vector<double> vs;
     double n = double(frames.size());
@@ -149,6 +152,10 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
         double v = speedup(st, r.twoPass.leftMs, r.twoPass.rightMs);
         t.tLeft += r.twoPass.leftMs, t.tRight += r.twoPass.rightMs, t.tStereo += st;
         t.tClear += r.stereo.clearMs, t.tCast += r.stereo.castMs, t.tComposite += r.stereo.compositeMs;
+        t.tRecast += r.stereo.recastMs;
+        double share = double(r.stereo.recastPixels) / pixels;
+        t.recastShare += share;
+        t.recastShareMax = std::max(t.recastShareMax, share);
         t.dssimMean += r.dssim;
         t.dssimMax = std::max(t.dssimMax, r.dssim);
         t.holes25Mean += r.holes25, t.holes10Mean += r.holes10;
@@ -162,14 +169,16 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
                               {"t_clear_ms", r.stereo.clearMs},
                               {"t_cast_layers_ms", r.stereo.castMs},
                               {"t_composite_ms", r.stereo.compositeMs},
+                              {"t_recast_ms", r.stereo.recastMs},
+                              {"recast_pixels", r.stereo.recastPixels},
                               {"speedup_v", v},
                               {"dssim", r.dssim},
                               {"holes_25", r.holes25},
                               {"holes_10", r.holes10},
                               {"overlapping_writes", r.overlappingWrites}});
     }
-    for (double* x : {&t.tLeft, &t.tRight, &t.tStereo, &t.tClear, &t.tCast, &t.tComposite, &t.dssimMean,
-                      &t.holes25Mean, &t.holes10Mean})
+    for (double* x : {&t.tLeft, &t.tRight, &t.tStereo, &t.tClear, &t.tCast, &t.tComposite, &t.tRecast,
+                      &t.recastShare, &t.dssimMean, &t.holes25Mean, &t.holes10Mean})
         *x /= n;
     if (!stereo) t.tStereo = t.tLeft + t.tRight;
     t.vFrameMean = std::accumulate(vs.begin(), vs.end(), 0.0) / n;
@@ -180,7 +189,7 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo) {
 nlohmann::json rigJson(const Job& job, const Renderer& renderer) {
     const auto& rig = job.rig;
     auto bound = rig.boundingWindow();
-    bool layers = job.o.mode == Mode::Layers;
+    bool layers = usesLayers(job.o.mode);
     glm::dvec3 centre(0.0, 0.0, rig.distance());
     return {
         {"hmd", rig.profile().name},
@@ -202,7 +211,7 @@ nlohmann::json rigJson(const Job& job, const Renderer& renderer) {
         {"volume_radius_m", rig.radius()},
         {"layer_memory_bytes", renderer.layerMemoryBytes()},
         {"span_memory_bytes", renderer.spanMemoryBytes()},
-        {"extra_memory_bytes", renderer.extraMemoryBytes()},
+        {"extra_memory_bytes", renderer.extraMemoryBytes(job.o.mode)},
         {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0}};
 }
 
@@ -246,6 +255,10 @@ nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Render
         {"t_clear_ms", t.tClear},
         {"t_cast_layers_ms", t.tCast},
         {"t_composite_ms", t.tComposite},
+        {"t_recast_ms", t.tRecast},
+        {"recast_tolerance", o.mode == Mode::Hybrid ? o.improvements.recastTolerance : 0.0f},
+        {"recast_share", t.recastShare},
+        {"recast_share_max", t.recastShareMax},
         {"speedup_v", speedup(t.tStereo, t.tLeft, t.tRight)},
         {"speedup_v_frame_mean", t.vFrameMean},
         {"speedup_v_frame_median", t.vFrameMedian},
@@ -277,9 +290,13 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
         log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max "
             << t.dssimMax << "\n";
     }
-    if (o.mode == Mode::Layers) {
+    if (usesLayers(o.mode)) {
         log << "  layers     clear " << t.tClear << " ms   cast+reproject " << t.tCast << " ms   composite "
-            << t.tComposite << " ms   stereo " << t.tStereo << " ms\n";
+            << t.tComposite << " ms";
+        if (o.mode == Mode::Hybrid)
+            log << "   recast " << t.tRecast << " ms (" << std::setprecision(1) << 100.0 * t.recastShare
+                << "% of the pixels)" << std::setprecision(2);
+        log << "   stereo " << t.tStereo << " ms\n";
         log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max "
             << t.dssimMax << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
             << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
@@ -319,7 +336,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     PipelineCache pipelines(ctx);
     VolumeScene scene(ctx, job.scene.volume, job.scene.tf);
     Renderer renderer(ctx, pipelines, scene,
-                      rendererOptionsFor(job.rig, o.mode == Mode::Layers, o.mode == Mode::Fused, o.layerInit,
+                      rendererOptionsFor(job.rig, usesLayers(o.mode), o.mode == Mode::Fused, o.layerInit,
                                          o.countOverlap || debug::countOverlapFromEnv()));
     renderer.setImprovements(o.improvements);
     if (o.writeImages) {
@@ -334,7 +351,7 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     for (std::uint32_t f = 0; f < o.frames; ++f)
         result.frames.push_back(renderFrame(job, renderer, f, first, outputs));
     if (o.writeImages) writeImages(outputs, o, first, job.stereo);
-    Totals t = totals(result.frames, job.stereo);
+    Totals t = totals(result.frames, job.stereo, double(job.rig.width()) * double(job.rig.height()));
     result.summary = summaryJson(job, ctx, renderer, t);
     if (o.writeImages) {
         result.summaryPath = o.out / "summary.json";

@@ -19,7 +19,7 @@ struct JobOptions {
     std::uint32_t maxDim = 0; // downsample so no side exceeds this (0: never)
     std::string hmd = "vive";
     stereo::RigOptions rig;
-    Mode mode = Mode::Layers;
+    Mode mode = kDefaultMode;
     LayerInit layerInit = LayerInit::Spans;
     Improvements improvements;
     FrameOptions frame;
@@ -40,7 +40,7 @@ struct JobOptions {
 // Per-frame record (medians over `repeat`).
 struct FrameRecord {
     double angleDeg = 0;
-    FrameTimes twoPass, stereo; // stereo: the job's mode (layers or fused)
+    FrameTimes twoPass, stereo; // stereo: the job's mode
     double dssim = 0;
     double holes25 = 0, holes10 = 0; // shares of the reference's lit pixels off by > 0.25, > 0.1
     std::uint32_t overlappingWrites = 0;

@@ -31,16 +31,29 @@ constexpr SlotBinding kComposite[] = {
     {COMPOSITE_BINDING_IMAGE, Slot::Right}, {COMPOSITE_BINDING_SPANS, Slot::Spans},
     {COMPOSITE_BINDING_ROWS, Slot::Rows},
 };
+constexpr SlotBinding kRaycastRecast[] = {
+    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
+    {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
+    {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_RECAST, Slot::Recast},
+};
+constexpr SlotBinding kCompositeHybrid[] = {
+    {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
+    {COMPOSITE_BINDING_IMAGE, Slot::Right}, {COMPOSITE_BINDING_SPANS, Slot::Spans},
+    {COMPOSITE_BINDING_ROWS, Slot::Rows},   {COMPOSITE_BINDING_RECAST, Slot::Recast},
+};
 
 std::uint32_t pushBytes(Program p) {
     switch (p) {
     case Program::Raycast:
     case Program::RaycastLayers:
+    case Program::RaycastRecast:
         return sizeof(shader::RaycastPush);
     case Program::Fused:
     case Program::FusedSubpixel:
         return sizeof(shader::FusedPush);
     case Program::Composite:
+    case Program::CompositeHybrid:
         return sizeof(shader::CompositePush);
     }
     return 0;
@@ -58,6 +71,10 @@ const char* programName(Program p) {
         return "fused-subpixel";
     case Program::Composite:
         return "composite";
+    case Program::RaycastRecast:
+        return "raycast-recast";
+    case Program::CompositeHybrid:
+        return "composite-hybrid";
     }
     return "?";
 }
@@ -81,6 +98,7 @@ vk::DescriptorType descriptorType(Slot slot) {
     case Slot::Spans:
     case Slot::Rows:
     case Slot::Status:
+    case Slot::Recast:
         return vk::DescriptorType::eStorageBuffer;
     }
     return vk::DescriptorType::eSampler;
@@ -97,6 +115,10 @@ std::span<const SlotBinding> programBindings(Program p) {
         return kFused;
     case Program::Composite:
         return kComposite;
+    case Program::RaycastRecast:
+        return kRaycastRecast;
+    case Program::CompositeHybrid:
+        return kCompositeHybrid;
     }
     return {};
 }
@@ -137,6 +159,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
     switch (key.variant.program) {
     case Program::Raycast:
     case Program::RaycastLayers:
+    case Program::RaycastRecast:
         spec = {key.directions, key.steps};
         break;
     case Program::Fused:
@@ -144,6 +167,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         spec = {key.directions, key.steps, key.ring, key.halfSlots, key.workgroupSync};
         break;
     case Program::Composite:
+    case Program::CompositeHybrid:
         break;
     }
     auto pipeline = std::make_unique<gpu::ComputePipeline>(ctx_, std::string(shader->name), shader->code,

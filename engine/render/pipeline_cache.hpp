@@ -24,13 +24,14 @@ enum class Slot {
     Volume,  // sampler3D, linear
     Tf,      // sampler1D, linear
     Cells,   // usampler3D, nearest
-    Eye,     // storage image: the eye the program casts (left, or the two-pass right eye)
-    Right,   // storage image: the right eye a stereo program writes
+    Eye,     // storage image: the eye the program casts (left, the two-pass or the re-cast right eye)
+    Right,   // storage image: the right eye a stereo program writes (its mode's own image)
     Layers,  // storage image array: re-projection layers
     Overlap, // storage buffer: overlapping-write counter
     Spans,   // storage buffer: span records
     Rows,    // storage buffer: row records
     Status,  // storage buffer: SC_STATUS_* bits of a pass (raycast.h)
+    Recast,  // storage buffer: the hybrid mode's re-cast list (recast.h), also its indirect dispatch
 };
 vk::DescriptorType descriptorType(Slot slot);
 

@@ -24,6 +24,8 @@ nlohmann::json frameJson(const FrameSample& f) {
             {"t_cast_layers_ms", f.stereo.castMs},
             {"t_composite_ms", f.stereo.compositeMs},
             {"t_stereo_ms", f.stereo.stereoMs},
+            {"t_recast_ms", f.stereo.recastMs},
+            {"recast_pixels", f.stereo.recastPixels},
             {"speedup_v", f.speedup()},
             {"dssim", f.dssim},
             {"holes_25", f.holes25},
@@ -45,6 +47,7 @@ nlohmann::json runJson(const ProfileRun& r, std::uint32_t frames) {
             {"path_correction", im.pathCorrection},
             {"subpixel", im.subpixel},
             {"fused_span", im.fusedSpan},
+            {"recast_tolerance", r.variant.mode == Mode::Hybrid ? im.recastTolerance : 0.0f},
             {"skip_empty", r.skipEmpty},
             {"focal_length_m", r.nearPlane},
             {"shading", shadingModelName(r.shading.model)},
@@ -56,6 +59,8 @@ nlohmann::json runJson(const ProfileRun& r, std::uint32_t frames) {
             {"t_clear_ms", statJson(r.clear)},
             {"t_cast_layers_ms", statJson(r.cast)},
             {"t_composite_ms", statJson(r.composite)},
+            {"t_recast_ms", statJson(r.recast)},
+            {"recast_share", r.recastShare},
             {"speedup_v", r.speedupV},
             {"speedup_v_frames", statJson(r.vFrames)},
             {"dssim_mean", r.dssimMean},
@@ -93,7 +98,8 @@ nlohmann::json configJson(const ProfileReport& p) {
                                       {"stereo_ert", v.improvements.stereoErt},
                                       {"path_correction", v.improvements.pathCorrection},
                                       {"subpixel", v.improvements.subpixel},
-                                      {"fused_span", v.improvements.fusedSpan}});
+                                      {"fused_span", v.improvements.fusedSpan},
+                                      {"recast_tolerance", v.improvements.recastTolerance}});
     return config;
 }
 
@@ -145,7 +151,7 @@ void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
     s << "dataset,width,layers,shading,samples,skip_empty,variant,mode,t_left_ms,t_right_ms,t_stereo_ms,"
          "t_stereo_min_ms,t_stereo_max_ms,t_clear_ms,t_cast_layers_ms,t_composite_ms,speedup_v,"
          "speedup_v_frames_median,dssim_mean,dssim_max,extra_memory_bytes,shared_memory_bytes,holes_25,"
-         "holes_25_max,holes_10,holes_10_max,height\n";
+         "holes_25_max,holes_10,holes_10_max,height,t_recast_ms,recast_share\n";
     for (const auto& r : p.runs)
         s << runKey(r) << "," << num(r.left.median) << "," << num(r.right.median) << ","
           << num(r.stereo.median) << "," << num(r.stereo.min) << "," << num(r.stereo.max) << ","
@@ -153,7 +159,7 @@ void writeCsvs(const ProfileReport& p, const std::filesystem::path& out) {
           << num(r.speedupV) << "," << num(r.vFrames.median) << "," << num(r.dssimMean) << ","
           << num(r.dssimMax) << "," << r.extraBytes << "," << r.sharedBytes << "," << num(r.holes25Mean)
           << "," << num(r.holes25Max) << "," << num(r.holes10Mean) << "," << num(r.holes10Max) << ","
-          << r.height << "\n";
+          << r.height << "," << num(r.recast.median) << "," << num(r.recastShare) << "\n";
     io::writeFileAtomically(out / "summary.csv", s.str());
     std::ostringstream o;
     o << "width,layers,t_clear_ms,t_composite_ms,layer_memory_bytes\n";

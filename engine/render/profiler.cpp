@@ -119,10 +119,11 @@ void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool 
     }
     for (std::size_t i = first; i < runs.size(); ++i) {
         ProfileRun& r = runs[i];
-        bool layersMode = r.variant.mode == Mode::Layers;
+        bool layersMode = usesLayers(r.variant.mode);
         r.layerBytes = layersMode ? st.renderer.layerMemoryBytes() : 0;
         r.spanBytes = layersMode ? st.renderer.spanMemoryBytes() : 0;
-        r.extraBytes = layersMode ? st.renderer.extraMemoryBytes() : 0;
+        r.extraBytes = st.renderer.extraMemoryBytes(r.variant.mode);
+        r.recastShare /= double(st.rig.width()) * double(st.rig.height());
         r.sharedBytes = layersMode ? 0u : st.renderer.fusedSharedBytes();
         r.finish();
     }
@@ -221,11 +222,13 @@ Stat stat(std::vector<double> v) {
 }
 
 void ProfileRun::finish() {
-    std::vector<double> l, r, st, cl, ca, co, v;
-    dssimMean = dssimMax = holes25Mean = holes25Max = holes10Mean = holes10Max = 0;
+    std::vector<double> l, r, st, cl, ca, co, rc, v;
+    dssimMean = dssimMax = holes25Mean = holes25Max = holes10Mean = holes10Max = recastShare = 0;
     for (const auto& f : frames) {
         l.push_back(f.twoPass.leftMs), r.push_back(f.twoPass.rightMs), st.push_back(f.stereo.stereoMs);
         cl.push_back(f.stereo.clearMs), ca.push_back(f.stereo.castMs), co.push_back(f.stereo.compositeMs);
+        rc.push_back(f.stereo.recastMs);
+        recastShare += double(f.stereo.recastPixels) / double(frames.size()); // pixels until scaled
         v.push_back(f.speedup());
         dssimMean += f.dssim / double(frames.size());
         dssimMax = std::max(dssimMax, f.dssim);
@@ -233,7 +236,7 @@ void ProfileRun::finish() {
         holes25Max = std::max(holes25Max, f.holes25), holes10Max = std::max(holes10Max, f.holes10);
     }
     left = stat(l), right = stat(r), stereo = stat(st), clear = stat(cl), cast = stat(ca),
-    composite = stat(co);
+    composite = stat(co), recast = stat(rc);
     vFrames = stat(v);
     speedupV = speedup(stereo.median, left.median, right.median);
 }

@@ -19,7 +19,7 @@ struct BenchDataset {
 // One stereo renderer configuration of the sweep, measured against the two-pass baseline.
 struct BenchVariant {
     std::string name;
-    Mode mode = Mode::Layers;
+    Mode mode = kDefaultMode;
     Improvements improvements;
 };
 
@@ -36,7 +36,7 @@ struct BenchConfig {
     std::vector<double> scales;
     std::vector<std::uint32_t> layers{32}; // h from eq. 9 for each L
     std::vector<ShadingOptions> shading{{}};
-    std::vector<BenchVariant> variants{{"layers", Mode::Layers, {}}};
+    std::vector<BenchVariant> variants{{"hybrid", Mode::Hybrid, {}}};
     std::vector<bool> skipEmpty{false}; // empty-space skipping off/on (baseline and variants alike)
     std::vector<BenchDataset> datasets;
     // Fig. 11: clear and composite overhead against L per resolution (first dataset, clear init).
@@ -84,7 +84,8 @@ struct ProfileRun {
     std::uint32_t sharedBytes = 0;
     std::vector<FrameSample> frames;
     // From the frames (ProfileRun::finish).
-    Stat left, right, stereo, clear, cast, composite, vFrames;
+    Stat left, right, stereo, clear, cast, composite, recast, vFrames;
+    double recastShare = 0; // hybrid: mean share of the eye's pixels re-cast
     double speedupV = 0, dssimMean = 0, dssimMax = 0;
     double holes25Mean = 0, holes25Max = 0, holes10Mean = 0, holes10Max = 0;
     void finish();

@@ -1,6 +1,7 @@
 #include "core/limits.hpp"
 #include "io/config.hpp"
 #include "render/profiler.hpp"
+#include <cmath>
 
 namespace sc::render {
 namespace {
@@ -87,7 +88,7 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
         c.variants.clear();
         for (const auto& v : j["variants"]) {
             if (!v.is_object() || !v.contains("mode") || !v["mode"].is_string())
-                inputError(src + ": each variant needs a \"mode\" (layers or fused)");
+                inputError(src + ": each variant needs a \"mode\" (hybrid, layers or fused)");
             BenchVariant b;
             b.mode = parseMode(v["mode"].get<std::string>());
             if (b.mode == Mode::TwoPass)
@@ -97,6 +98,12 @@ BenchConfig benchConfigFromParsed(const nlohmann::json& j, const std::string& sr
             b.improvements.pathCorrection = v.value("path_correction", false);
             b.improvements.subpixel = v.value("subpixel", false);
             b.improvements.fusedSpan = uintField(v, "fused_span", 0, 0, kMaxImageSide, src);
+            if (v.contains("recast_tolerance")) {
+                const auto& t = v["recast_tolerance"];
+                if (!t.is_number() || !std::isfinite(t.get<double>()) || t.get<double>() < 0.0)
+                    inputError(src + ": \"recast_tolerance\" must be a number >= 0");
+                b.improvements.recastTolerance = t.get<float>();
+            }
             c.variants.push_back(b);
         }
     }

@@ -3,6 +3,7 @@
 #include "shaders/composite.h"
 #include "shaders/fused.h"
 #include "shaders/raycast.h"
+#include "shaders/recast.h"
 #include "vk/sync.hpp"
 #include <cstring>
 
@@ -18,11 +19,11 @@ std::uint32_t groups(int n, int size) {
 }
 
 constexpr std::string_view kPassNames[] = {"left",        "right",     "stereo", "clear",
-                                           "cast-layers", "composite", "fused"};
+                                           "cast-layers", "composite", "fused",  "recast"};
 static_assert(std::size(kPassNames) == std::size_t(Pass::Count));
 
 constexpr Named<Mode> kModes[] = {
-    {Mode::TwoPass, "two-pass"}, {Mode::Layers, "layers"}, {Mode::Fused, "fused"}};
+    {Mode::TwoPass, "two-pass"}, {Mode::Layers, "layers"}, {Mode::Fused, "fused"}, {Mode::Hybrid, "hybrid"}};
 constexpr Named<LayerInit> kLayerInits[] = {
     {LayerInit::Clear, "clear"}, {LayerInit::FullWrite, "full-write"}, {LayerInit::Spans, "spans"}};
 
@@ -106,6 +107,12 @@ void Renderer::checkDevice() const {
                          " lacks subgroup arithmetic and vote operations in compute shaders");
 }
 
+std::uint64_t Renderer::extraMemoryBytes(Mode mode) const {
+    if (!usesLayers(mode)) return 0;
+    return layerMemoryBytes() + targets_->recordMemoryBytes() +
+           (mode == Mode::Hybrid ? targets_->recastMemoryBytes() : 0);
+}
+
 bool Renderer::subgroupShuffleRelative() const {
     return bool(ctx_.subgroups().supportedOperations & vk::SubgroupFeatureFlagBits::eShuffleRelative);
 }
@@ -121,7 +128,7 @@ void Renderer::resize(const RendererOptions& options) {
 void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
     const shader::FrameUniforms& frame = setup.uniforms;
     const RendererOptions& o = targets_->options();
-    if (mode == Mode::Layers && !targets_->layers)
+    if (usesLayers(mode) && !targets_->layers)
         throw Error(ErrorKind::Internal, "layers mode on a renderer without layers");
     if (mode == Mode::Fused &&
         (!targets_->ring.slots || frame.window.y - frame.window.x + 1 > int(o.maxWindow)))
@@ -132,7 +139,7 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
             "sub-pixel re-projection and empty-space skipping cannot be combined: a ray's empty stretch "
             "may be its neighbour's visible one");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
-        (mode == Mode::Layers && std::uint32_t(frame.size.z) != o.layers))
+        (usesLayers(mode) && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
 }
 
@@ -145,6 +152,11 @@ void Renderer::preparePipelines(Mode mode, const CastVariant& variant) {
     case Mode::Layers:
         pipelines_.pipeline(castKey(Program::RaycastLayers, variant));
         pipelines_.pipeline({.variant = {Program::Composite}});
+        break;
+    case Mode::Hybrid:
+        pipelines_.pipeline(castKey(Program::RaycastLayers, variant));
+        pipelines_.pipeline({.variant = {Program::CompositeHybrid}});
+        pipelines_.pipeline(castKey(Program::RaycastRecast, variant));
         break;
     case Mode::Fused:
         if (improvements_.subpixel && !subgroupShuffleRelative())
@@ -175,7 +187,8 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
         recordTwoPass(cmd, setup.variant);
         break;
     case Mode::Layers:
-        recordLayers(cmd, setup);
+    case Mode::Hybrid:
+        recordLayers(cmd, setup, mode == Mode::Hybrid);
         break;
     case Mode::Fused:
         recordFused(cmd, setup.variant);
@@ -195,11 +208,13 @@ FrameTimes Renderer::times(Mode mode) {
     out.castMs = t[std::size_t(Pass::CastLayers)];
     out.compositeMs = t[std::size_t(Pass::Composite)];
     out.stereoMs = t[std::size_t(Pass::Stereo)];
-    if (mode == Mode::Layers && targets_->options().countOverlap)
+    out.recastMs = t[std::size_t(Pass::Recast)];
+    if (usesLayers(mode) && targets_->options().countOverlap)
         std::memcpy(&out.overlappingWrites, targets_->overlap.mapped(), sizeof(std::uint32_t));
-    std::uint32_t status = 0;
-    if (mode != Mode::Fused) std::memcpy(&status, targets_->status.mapped(), sizeof(status));
-    if (status & SC_STATUS_LOOP_LIMIT)
+    std::uint32_t status[2] = {};
+    if (mode != Mode::Fused) std::memcpy(status, targets_->status.mapped(), sizeof(status));
+    if (mode == Mode::Hybrid) out.recastPixels = status[1]; // copied from the list's count
+    if (status[0] & SC_STATUS_LOOP_LIMIT)
         deviceLimitError(
             "a ray of this frame needed more than " + std::to_string(SC_LOOP_BUDGET) +
             " loop iterations (its samples and shading probes): llvmpipe ends an invocation's loops "
@@ -252,15 +267,17 @@ void Renderer::recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant) 
     gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
 }
 
-void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
+void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool hybrid) {
     StereoTargets& t = *targets_;
     const RendererOptions& o = t.options();
     bool clear = o.layerInit == LayerInit::Clear;
     auto layerFirst = clear ? gpu::access::clearWrite : computeWrite;
     resetStatus(cmd);
+    if (hybrid) resetRecast(cmd);
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
-              gpu::imageBarrier(t.right, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
+              gpu::imageBarrier(hybrid ? t.hybridRight : t.right, vk::ImageLayout::eGeneral, computeReadWrite,
+                                computeWrite),
               gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeReadWrite, layerFirst)});
     gpu::pipelineBarrier(cmd, {},
                          {gpu::bufferBarrier(t.spans, computeRead, computeWrite),
@@ -298,6 +315,8 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
                 break;
             }
             if (improvements_.pathCorrection) flags |= RAYCAST_FLAG_PATH_CORRECTION;
+            // The hybrid composite reads spans whatever the initialisation, and where rays stopped.
+            if (hybrid) flags |= RAYCAST_FLAG_SPANS | RAYCAST_FLAG_MARK_TERMINATION;
             // Workgroups start on a multiple of 8 so that they coincide with the 8x8 tiles whose rays
             // share a depth grid (ray.glsl); columns before window.z return at once.
             const auto& window = setup.uniforms.window;
@@ -311,18 +330,67 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup) {
             cmd, {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
             {gpu::bufferBarrier(t.spans, computeWrite, computeRead),
              gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
-        {
-            auto scope = timer_.scope(cmd, Pass::Composite);
-            shader::CompositePush push{.useSpans = o.layerInit == LayerInit::Spans ? 1 : 0};
-            bindAndPush(cmd, pipelines_.pipeline({.variant = {Program::Composite}}), t.setComposite, &push,
-                        sizeof(push));
-            cmd.dispatch(groups(int(o.width), COMPOSITE_WG_X), groups(int(o.height), COMPOSITE_WG_Y), 1);
-        }
+        recordComposite(cmd, hybrid);
+        if (hybrid) recordRecast(cmd, setup.variant);
     }
     if (o.countOverlap)
         gpu::pipelineBarrier(cmd, {},
                              {gpu::bufferBarrier(t.overlap, computeReadWrite, gpu::access::hostRead)});
     gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
+}
+
+void Renderer::recordComposite(vk::CommandBuffer cmd, bool hybrid) {
+    StereoTargets& t = *targets_;
+    const RendererOptions& o = t.options();
+    auto scope = timer_.scope(cmd, Pass::Composite);
+    shader::CompositePush push{.useSpans = hybrid || o.layerInit == LayerInit::Spans ? 1 : 0,
+                               .tolerance = improvements_.recastTolerance};
+    Program program = hybrid ? Program::CompositeHybrid : Program::Composite;
+    bindAndPush(cmd, pipelines_.pipeline({.variant = {program}}),
+                hybrid ? t.setCompositeHybrid : t.setComposite, &push, sizeof(push));
+    cmd.dispatch(groups(int(o.width), COMPOSITE_WG_X), groups(int(o.height), COMPOSITE_WG_Y), 1);
+}
+
+// The list is empty and its dispatch zero-sized until the composite appends (recast.h).
+void Renderer::resetRecast(vk::CommandBuffer cmd) {
+    StereoTargets& t = *targets_;
+    gpu::pipelineBarrier(
+        cmd, {},
+        {gpu::bufferBarrier(
+            t.recast,
+            {computeRead.stage | gpu::access::indirectRead.stage | gpu::access::transferRead.stage,
+             computeRead.access | gpu::access::indirectRead.access | gpu::access::transferRead.access},
+            gpu::access::transferWrite)});
+    const shader::RecastHeader empty{.groupsX = 0, .groupsY = 1, .groupsZ = 1, .count = 0};
+    cmd.updateBuffer(t.recast.handle(), 0, sizeof(empty), &empty);
+    gpu::pipelineBarrier(cmd, {},
+                         {gpu::bufferBarrier(t.recast, gpu::access::transferWrite, computeReadWrite)});
+}
+
+// The doubtful pixels, ray cast for the right eye by the two-pass code over the composite's
+// values; the list's count goes to status[1] for times().
+void Renderer::recordRecast(vk::CommandBuffer cmd, const CastVariant& variant) {
+    StereoTargets& t = *targets_;
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(t.hybridRight, vk::ImageLayout::eGeneral, computeWrite, computeWrite)},
+        {gpu::bufferBarrier(t.recast, computeReadWrite,
+                            {computeRead.stage | gpu::access::indirectRead.stage,
+                             computeRead.access | gpu::access::indirectRead.access})});
+    {
+        auto scope = timer_.scope(cmd, Pass::Recast);
+        shader::RaycastPush push{.eye = 1, .firstColumn = 0, .flags = castFlags(), .pad = 0};
+        bindAndPush(cmd, pipelines_.pipeline(castKey(Program::RaycastRecast, variant)), t.setRecast, &push,
+                    sizeof(push));
+        cmd.dispatchIndirect(t.recast.handle(), 0);
+    }
+    gpu::pipelineBarrier(cmd, {},
+                         {gpu::bufferBarrier(t.recast, computeRead, gpu::access::transferRead),
+                          gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::transferWrite)});
+    cmd.copyBuffer(
+        t.recast.handle(), t.status.handle(),
+        vk::BufferCopy{offsetof(shader::RecastHeader, count), sizeof(std::uint32_t), sizeof(std::uint32_t)});
+    gpu::pipelineBarrier(cmd, {},
+                         {gpu::bufferBarrier(t.status, gpu::access::transferWrite, gpu::access::hostRead)});
 }
 
 void Renderer::checkLoopBudget(const FrameSetup& setup) const {
@@ -384,6 +452,8 @@ gpu::Image& Renderer::rightImage(Mode mode) {
     switch (mode) {
     case Mode::Layers:
         return targets_->right;
+    case Mode::Hybrid:
+        return targets_->hybridRight;
     case Mode::Fused:
         return targets_->fusedRight;
     case Mode::TwoPass:

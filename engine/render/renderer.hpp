@@ -17,7 +17,15 @@
 
 namespace sc::render {
 
-enum class Mode { TwoPass, Layers, Fused };
+// Hybrid (the default): layers, and the right pixels whose blend the composite cannot vouch for
+// (a left ray stopped early before reaching them, or an edge between neighbouring left rays) are
+// ray cast for the right eye, as two-pass would.
+enum class Mode { TwoPass, Layers, Fused, Hybrid };
+inline constexpr Mode kDefaultMode = Mode::Hybrid;
+// Layers and hybrid: the modes that cast into the layer array and composite it.
+inline bool usesLayers(Mode m) {
+    return m == Mode::Layers || m == Mode::Hybrid;
+}
 const char* modeName(Mode m);
 Mode parseMode(const std::string& text);
 LayerInit parseLayerInit(const std::string& text);
@@ -31,16 +39,22 @@ struct Improvements {
     bool pathCorrection = false;
     std::uint32_t fusedSpan = 0; // fused: right columns per workgroup (0: the whole row, no halo rays)
     bool subpixel = false;       // fused: right samples interpolated between neighbouring left rays
+    // hybrid: a right pixel is re-cast once the bound on its blend's error passes this (in colour and
+    // opacity units, 0..1; composite.comp). 0 re-casts every pixel with any doubt, > 1 none.
+    float recastTolerance = 0.1f;
 };
 
 // The timed sections of a frame (GPU timestamps).
-enum class Pass : std::uint32_t { Left, Right, Stereo, Clear, CastLayers, Composite, Fused, Count };
+enum class Pass : std::uint32_t { Left, Right, Stereo, Clear, CastLayers, Composite, Fused, Recast, Count };
 
 // GPU times of one frame in milliseconds (from timestamps), and the debug counter.
 struct FrameTimes {
     double leftMs = 0, rightMs = 0;                  // two-pass
     double clearMs = 0, castMs = 0, compositeMs = 0; // layers
-    double stereoMs = 0; // layers: clear + cast + composite, end to end; fused: its one dispatch
+    double stereoMs =
+        0; // layers: clear + cast + composite (hybrid: + recast), end to end; fused: its one dispatch
+    double recastMs = 0;            // hybrid: the right-eye cast of the doubtful pixels
+    std::uint32_t recastPixels = 0; // hybrid: right pixels ray cast
     std::uint32_t overlappingWrites = 0;
     std::vector<gpu::GpuTimer::Section> sections; // for traces
 };
@@ -84,8 +98,8 @@ class Renderer {
     std::uint64_t layerMemoryBytes() const { return targets_->layerMemoryBytes(); }
     std::uint64_t spanMemoryBytes() const { return targets_->spans.allocationSize(); } // span records
     // Device memory a stereo mode adds to the two-pass renderer's (layers, spans, row and debug
-    // records; zero for fused mode), from the real allocations.
-    std::uint64_t extraMemoryBytes() const { return layerMemoryBytes() + targets_->recordMemoryBytes(); }
+    // records, hybrid: the re-cast list; zero for fused mode), from the real allocations.
+    std::uint64_t extraMemoryBytes(Mode mode) const;
     // Fused mode: shared memory per workgroup (no device memory beyond the eye images).
     std::uint32_t fusedSharedBytes() const { return targets_->ring.bytes(); }
     std::uint32_t fusedRing() const { return targets_->ring.slots; }
@@ -101,7 +115,10 @@ class Renderer {
     void resetStatus(vk::CommandBuffer cmd);
     int castFlags() const;
     void recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant);
-    void recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup);
+    void recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool hybrid);
+    void recordComposite(vk::CommandBuffer cmd, bool hybrid);
+    void resetRecast(vk::CommandBuffer cmd);
+    void recordRecast(vk::CommandBuffer cmd, const CastVariant& variant);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);
     // llvmpipe ends an invocation's loops after 65535 iterations in all: refuse frames whose rays
     // could exceed it (two-pass, layers) and size fused spans to stay below it (throws when none fits).

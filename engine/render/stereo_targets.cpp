@@ -1,6 +1,7 @@
 #include "render/stereo_targets.hpp"
 #include "shaders/frame.h"
 #include "shaders/fused.h"
+#include "shaders/recast.h"
 #include "stereo/rig.hpp"
 
 namespace sc::render {
@@ -38,7 +39,12 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
             w.storageImage(b.binding, *r.eye);
             break;
         case Slot::Right:
-            w.storageImage(b.binding, program == Program::Composite ? t.right : t.fusedRight);
+            w.storageImage(b.binding, program == Program::Composite         ? t.right
+                                      : program == Program::CompositeHybrid ? t.hybridRight
+                                                                            : t.fusedRight);
+            break;
+        case Slot::Recast:
+            w.storageBuffer(b.binding, t.recast);
             break;
         case Slot::Layers:
             w.storageImage(b.binding, *t.layers);
@@ -98,6 +104,7 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
     reference = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
     if (ring.slots) fusedRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-fused");
     if (options_.layers == 0) return;
+    hybridRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-hybrid");
     std::uint64_t bytes = stereo::eq::layerBytes(options_.width, options_.height, options_.layers);
     auto memory = ctx.physicalDevice().getMemoryProperties();
     std::uint64_t largest = 0;
@@ -145,6 +152,12 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
                         "span-records");
     rows = gpu::Buffer(ctx, 8 * vk::DeviceSize(options_.height), B::eStorageBuffer | B::eTransferDst, false,
                        "row-records");
+    // Room for every pixel: the composite may doubt all of them.
+    recast = gpu::Buffer(ctx,
+                         sizeof(shader::RecastHeader) +
+                             sizeof(shader::RecastEntry) * vk::DeviceSize(options_.width) * options_.height,
+                         B::eStorageBuffer | B::eIndirectBuffer | B::eTransferDst | B::eTransferSrc, false,
+                         "recast-list");
 }
 
 void StereoTargets::writeSets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene) {
@@ -152,7 +165,8 @@ void StereoTargets::writeSets(const gpu::Context& ctx, PipelineCache& pipelines,
     std::vector<const gpu::PipelineLayout*> sets{&cast, &cast};
     if (layers)
         sets.insert(sets.end(),
-                    {&pipelines.layout(Program::RaycastLayers), &pipelines.layout(Program::Composite)});
+                    {&pipelines.layout(Program::RaycastLayers), &pipelines.layout(Program::Composite),
+                     &pipelines.layout(Program::CompositeHybrid), &pipelines.layout(Program::RaycastRecast)});
     if (ring.slots) sets.push_back(&pipelines.layout(Program::Fused));
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, sets, "stereo-targets");
     auto make = [&](Program program, const gpu::Image* eye, const char* name) {
@@ -166,6 +180,8 @@ void StereoTargets::writeSets(const gpu::Context& ctx, PipelineCache& pipelines,
     if (layers) {
         setLayers = make(Program::RaycastLayers, &left, "cast-layers");
         setComposite = make(Program::Composite, nullptr, "composite");
+        setCompositeHybrid = make(Program::CompositeHybrid, nullptr, "composite-hybrid");
+        setRecast = make(Program::RaycastRecast, &hybridRight, "cast-recast");
     }
     // Fused and sub-pixel fused share one layout (their binding lists are one).
     if (ring.slots) setFused = make(Program::Fused, &left, "fused");

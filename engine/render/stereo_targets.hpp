@@ -49,13 +49,18 @@ class StereoTargets {
     StereoTargets& operator=(const StereoTargets&) = delete;
 
     const RendererOptions& options() const { return options_; }
-    gpu::Image left, right, reference, fusedRight; // right: the layers mode's, reference: two-pass
+    // right: the layers mode's, hybridRight: the hybrid mode's (both with the layer array),
+    // reference: two-pass
+    gpu::Image left, right, hybridRight, reference, fusedRight;
     std::optional<gpu::Image> layers;
-    gpu::Buffer frame, shading, status, overlap, spans, rows;
+    // recast: the hybrid mode's re-cast list (recast.h), with the layer array
+    gpu::Buffer frame, shading, status, overlap, spans, rows, recast;
     FusedRing ring; // slots == 0 without fused mode
     vk::DescriptorSet setLeft{}, setRight{}, setLayers{}, setComposite{}, setFused{};
+    vk::DescriptorSet setCompositeHybrid{}, setRecast{};
 
     std::uint64_t layerMemoryBytes() const { return layers ? layers->allocationSize() : 0; }
+    std::uint64_t recastMemoryBytes() const { return recast.allocationSize(); }
     // The bookkeeping of the layers mode: span, row and overlap records.
     std::uint64_t recordMemoryBytes() const {
         return spans.allocationSize() + rows.allocationSize() + overlap.allocationSize();

@@ -25,6 +25,8 @@ inline constexpr Access transferWrite{vk::PipelineStageFlagBits2::eTransfer,
 inline constexpr Access transferRead{vk::PipelineStageFlagBits2::eTransfer,
                                      vk::AccessFlagBits2::eTransferRead};
 inline constexpr Access clearWrite{vk::PipelineStageFlagBits2::eClear, vk::AccessFlagBits2::eTransferWrite};
+inline constexpr Access indirectRead{vk::PipelineStageFlagBits2::eDrawIndirect,
+                                     vk::AccessFlagBits2::eIndirectCommandRead};
 inline constexpr Access hostRead{vk::PipelineStageFlagBits2::eHost, vk::AccessFlagBits2::eHostRead};
 } // namespace access
 

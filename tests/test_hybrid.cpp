@@ -1,0 +1,150 @@
+// Hybrid mode (the default): layers, with the right pixels the composite cannot vouch for ray cast
+// for the right eye. Checked against the two-pass right eye and the CPU oracle: the holes the
+// paper's early termination leaves are filled, a tolerance below every bound is two-pass, one above
+// every bound is the layers mode, the image is deterministic, and shading and skipping keep it.
+#include "metrics/dssim.hpp"
+#include "metrics/holes.hpp"
+#include "render/cpu_oracle.hpp"
+#include "render/renderer.hpp"
+#include "scene.hpp"
+#include "support.hpp"
+
+namespace sc::test {
+namespace {
+
+struct HybridFrames {
+    ImageRGBA hybrid, layers, reference, oracle;
+    std::uint32_t recastPixels = 0;
+};
+
+HybridFrames renderHybrid(const Scene& s, bool withOracle = false) {
+    SceneSetup setup = setUp(s);
+    auto tr = makeRenderer(s, setup, false);
+    render::Renderer& r = tr->renderer;
+    r.setImprovements(s.improvements);
+    HybridFrames f;
+    r.render(render::Mode::TwoPass, setup.frame);
+    r.render(render::Mode::Layers, setup.frame);
+    f.recastPixels = r.render(render::Mode::Hybrid, setup.frame).recastPixels;
+    f.hybrid = r.readRight(render::Mode::Hybrid);
+    f.layers = r.readRight(render::Mode::Layers);
+    f.reference = r.readRight(render::Mode::TwoPass);
+    if (withOracle) f.oracle = render::castEyeCpu(setup.frame, 1, setup.volume, setup.tf);
+    return f;
+}
+
+double holes25(const ImageRGBA& image, const ImageRGBA& reference) {
+    return metrics::holes(image, reference).over25;
+}
+
+Scene withTolerance(Scene s, float tolerance) {
+    s.improvements.recastTolerance = tolerance;
+    return s;
+}
+
+// Behind the block the paper's rule leaves the right eye a hole where it sees the slab; the left
+// rays that stopped at the block mark it, and the composite re-casts those pixels.
+TEST_F(GpuTest, HybridFillsTheHolesOfEarlyTermination) {
+    Scene s;
+    s.custom = occluderScene();
+    s.tf = "ct-bone";
+    for (double angle : {0.0, 20.0}) {
+        s.angle = angle;
+        HybridFrames f = renderHybrid(s, true);
+        double layersHoles = holes25(f.layers, f.reference), hybridHoles = holes25(f.hybrid, f.reference);
+        EXPECT_GT(layersHoles, 0.01) << angle << " deg: the scene must make the layers mode leave holes";
+        EXPECT_EQ(hybridHoles, 0.0) << angle << " deg";
+        EXPECT_LT(holes25(f.hybrid, f.oracle), 0.002) << angle << " deg, against the CPU oracle";
+        EXPECT_GT(f.recastPixels, 0u);
+        EXPECT_LT(f.recastPixels, 128u * 128u / 4u) << "only the doubtful pixels are cast";
+    }
+}
+
+// A tolerance below zero doubts every pixel that any left ray put data in, at its front-most layer:
+// each is cast from its start, exactly as the two-pass right eye (same code, same sample grid). The
+// pixels no left ray reached stay background: there the right ray can only meet detail finer than
+// the left rays' spacing (here at most 0.0034 in 6 pixels).
+TEST_F(GpuTest, HybridWithNegativeToleranceIsTwoPass) {
+    Scene s = withTolerance(Scene{}, -1.0f);
+    s.angle = 40.0;
+    HybridFrames f = renderHybrid(s);
+    EXPECT_IMAGE_NEAR(f.hybrid, f.reference, 0.004);
+    std::uint32_t lit = 0, exact = 0;
+    for (std::size_t i = 0; i < f.reference.pixels.size(); ++i) {
+        bool isLit = f.reference.pixels[i].a > 0.01f;
+        lit += isLit;
+        exact += isLit && f.hybrid.pixels[i] == f.reference.pixels[i];
+    }
+    EXPECT_GT(lit, 100u);
+    EXPECT_EQ(exact, lit) << "every lit pixel is cast as two-pass casts it";
+    EXPECT_GE(f.recastPixels, lit);
+}
+
+// A tolerance of 1 bounds every error: nothing is re-cast and the image is the layers mode's.
+TEST_F(GpuTest, HybridWithToleranceOneIsLayers) {
+    Scene s = withTolerance(Scene{}, 1.0f);
+    s.angle = 40.0;
+    HybridFrames f = renderHybrid(s);
+    EXPECT_IMAGE_NEAR(f.hybrid, f.layers, 0.0);
+    EXPECT_EQ(f.recastPixels, 0u);
+}
+
+// The default tolerance on the phantoms: closer to two-pass than layers, no pixel off by > 0.25.
+TEST_F(GpuTest, HybridBeatsLayersOnPhantoms) {
+    for (const char* volume : {"phantom", "marschner-lobb"})
+        for (double angle : {0.0, 63.0, 151.0}) {
+            Scene s;
+            s.volume = volume;
+            s.angle = angle;
+            HybridFrames f = renderHybrid(s);
+            double dHybrid = metrics::dssim(f.hybrid, f.reference).dssim;
+            double dLayers = metrics::dssim(f.layers, f.reference).dssim;
+            EXPECT_LE(dHybrid, dLayers) << volume << " at " << angle << " deg";
+            EXPECT_LT(dHybrid, 0.005) << volume << " at " << angle << " deg";
+            EXPECT_EQ(holes25(f.hybrid, f.reference), 0.0) << volume << " at " << angle << " deg";
+        }
+}
+
+// The list's order depends on the GPU's scheduling; the image must not.
+TEST_F(GpuTest, HybridIsDeterministic) {
+    Scene s;
+    s.custom = occluderScene();
+    s.tf = "ct-bone";
+    s.angle = 20.0;
+    HybridFrames a = renderHybrid(s), b = renderHybrid(s);
+    EXPECT_IMAGE_NEAR(a.hybrid, b.hybrid, 0.0);
+    EXPECT_EQ(a.recastPixels, b.recastPixels);
+}
+
+// Shaded samples and empty-space skipping take the same paths in the re-cast rays.
+TEST_F(GpuTest, HybridWithShadingAndSkipping) {
+    for (auto model : {render::ShadingModel::Phong, render::ShadingModel::Random})
+        for (bool skip : {false, true}) {
+            Scene s;
+            s.custom = occluderScene();
+            s.tf = "ct-bone";
+            s.angle = 20.0;
+            s.shading = {model, 16};
+            s.skipEmpty = skip;
+            HybridFrames f = renderHybrid(s);
+            EXPECT_EQ(holes25(f.hybrid, f.reference), 0.0)
+                << render::shadingModelName(model) << (skip ? " with skipping" : "");
+            Scene all = withTolerance(s, -1.0f);
+            EXPECT_IMAGE_NEAR(renderHybrid(all).hybrid, f.reference, 0.0);
+        }
+}
+
+// The Vive profile's asymmetric frusta and a guard band: the same guarantees.
+TEST_F(GpuTest, HybridInTheViveProfile) {
+    Scene s;
+    s.hmd = "vive";
+    s.custom = occluderScene();
+    s.tf = "ct-bone";
+    s.angle = 30.0;
+    HybridFrames f = renderHybrid(s);
+    EXPECT_EQ(holes25(f.hybrid, f.reference), 0.0);
+    EXPECT_LT(metrics::dssim(f.hybrid, f.reference).dssim, 0.005);
+}
+
+} // namespace
+} // namespace sc::test
