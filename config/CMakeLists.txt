@@ -7,12 +7,16 @@ set(STEREOCAST_CONFIG_FILES
   tf/mri.json
   tf/ct-bone-hu.json
   tf/ct-soft-tissue-hu.json
+  tf/ct-chest-contrast-hu.json
+  tf/ct-angio-hu.json
+  tf/mr-angio.json
   hmd/vive.json
   hmd/paper.json
   bench/quick.json
   bench/paper.json
   bench/beyond.json
   bench/fidelity.json
+  bench/speed.json
 )
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/config_embedded.cpp)
 stereocast_embed_files(OUTPUT ${gen} FUNCTION configFiles FILES ${STEREOCAST_CONFIG_FILES})

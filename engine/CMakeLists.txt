@@ -35,6 +35,7 @@ add_library(sc_volume STATIC
   volume/formats.cpp
   volume/formats_libs.cpp
   volume/isolated.cpp
+  volume/modality.cpp
   volume/transfer_function.cpp
 )
 target_link_libraries(sc_volume PUBLIC sc_core sc_config
@@ -58,6 +59,7 @@ add_library(stereocast::metrics ALIAS sc_metrics)
 
 add_library(sc_render STATIC
   render/frame_setup.cpp
+  render/framing.cpp
   render/shading.cpp
   render/cells.cpp
   render/cpu_oracle.cpp

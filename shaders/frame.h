@@ -33,6 +33,9 @@ struct FrameUniforms {
     // Ray i can only reach right columns [i + window.x, i + window.y] (integers from the frame's depth
     // bounds); rays are cast for columns [window.z, window.w) in layers mode (guard bands included).
     ivec4 window;
+    // The part of texture space rays sample (xyz; w unused): [0,1]^3, or the volume's visible content
+    // when the first look frames it (render/framing.hpp).
+    vec4 boxMin, boxMax;
 };
 
 SC_SHADER_NAMESPACE_END
@@ -49,7 +52,7 @@ int layerOf(int i, int L, int firstRay) {
 
 #ifdef __cplusplus
 static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
-static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 6 * 16, "std140 layout of FrameUniforms");
+static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 8 * 16, "std140 layout of FrameUniforms");
 #endif
 
 #endif

@@ -31,10 +31,11 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
     Ray r;
     r.origin = (eyeToTexture * vec4(0.0, 0.0, 0.0, 1.0)).xyz;
     r.direction = (eyeToTexture * vec4(d, 0.0)).xyz;
-    // Slab test against [0,1]^3; a zero component gives +-inf, which the min/max handle.
+    // Slab test against the sampled box ([0,1]^3 or the visible content); a zero component gives
+    // +-inf, which the min/max handle.
     vec3 inv = 1.0 / r.direction;
-    vec3 t0 = (vec3(0.0) - r.origin) * inv;
-    vec3 t1 = (vec3(1.0) - r.origin) * inv;
+    vec3 t0 = (frame.boxMin.xyz - r.origin) * inv;
+    vec3 t1 = (frame.boxMax.xyz - r.origin) * inv;
     vec3 tmin = min(t0, t1);
     vec3 tmax = max(t0, t1);
     float tEnter = max(max(max(tmin.x, tmin.y), tmin.z), frame.march.x);

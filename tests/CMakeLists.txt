@@ -32,6 +32,9 @@ add_dependencies(test_preview stereocast-preview)
 stereocast_test(test_formats test_formats.cpp)
 add_dependencies(test_formats stereocast-render)
 stereocast_test(test_geometry test_geometry.cpp)
+stereocast_test(test_first_look test_first_look.cpp)
+target_link_libraries(test_first_look PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_first_look stereocast-render)
 stereocast_test(test_pipelines test_pipelines.cpp)
 
 # Subgroups of 4 and 16 lanes (lavapipe's LP_NATIVE_VECTOR_WIDTH=128 and 512; 256 gives the 8 of the

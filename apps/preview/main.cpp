@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
     cli.add_option("--mode", mode, "hybrid, layers, fused or two-pass")->capture_default_str();
     app::addImprovementOptions(cli, o.improvements);
     cli.add_option("--layers", layers, "Layer count L, or auto (the estimate)")->capture_default_str();
-    cli.add_option("--shading", shading, "none, phong, shadow, ao, random")->capture_default_str();
+    cli.add_option("--shading", shading, "none, phong, shadow, ao, random (default: phong for a CT or MR)");
     cli.add_option("--shading-samples", o.shading.samples, "random: extra samples per sample")
         ->capture_default_str();
     cli.add_option("--scale", o.scale,
@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
         o.volume.type = type;
         o.mode = render::parseMode(mode);
         o.shading.model = render::parseShadingModel(shading);
+        o.shadingGiven = cli.count("--shading") > 0;
         o.layers = app::parseLayers(layers);
         o.window = app::parseWindow(windowText);
         if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");

@@ -18,6 +18,8 @@ struct TextOptions {
     std::string volume = "phantom", mode = "hybrid", layers, spacing, background = "0,0,0",
                 layerInit = "spans";
     std::string window, shading = "none", out = "out";
+    bool shadingGiven = false, placed = false;
+    std::string framing = "content";
     std::optional<std::string> dims, type;
     std::optional<std::uint32_t> width, height;
     std::optional<double> nearPlane, distance, eyeDistance;
@@ -39,7 +41,8 @@ void addVolumeOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) 
     cli.add_option("--size", o.volume.builtinSize, "Grid size of a built-in volume (default: its own)");
     cli.add_option(
         "--tf", o.tf,
-        "Transfer function: preset (grayscale, phantom, ct-bone, ct-soft-tissue, mri) or JSON file");
+        "Transfer function: a preset of config/tf (the preview's T key cycles them) or a JSON file (default: "
+        "ct-bone-hu for a CT, mri for an MR, else grayscale)");
     cli.add_option("--window", t.window, "Display window LEVEL,WIDTH in data units (CT: HU), e.g. 400,1800");
     cli.add_option("--max-dim", o.maxDim, "Downsample volumes larger than this per axis (box filter)");
 }
@@ -66,6 +69,11 @@ void addRigOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
     cli.add_option("--radius", t.radius, "Bounding radius r the volume is scaled to, metres")
         ->capture_default_str();
     cli.add_option("--eye-distance", t.eyeDistance, "Eye distance e in metres (default: the profile's)");
+    cli.add_option("--framing", t.framing,
+                   "content (the voxels the transfer function shows fill the view) or box (the whole volume "
+                   "fills the sphere of radius r); --distance and --radius imply box")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"content", "box"}));
 }
 
 void addFrameOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
@@ -75,9 +83,10 @@ void addFrameOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
     cli.add_option("--step-factor", o.frame.stepFactor,
                    "Step as a multiple of half the smallest voxel extent")
         ->capture_default_str();
-    cli.add_option("--shading", t.shading,
-                   "Sample shading: none, phong, shadow (24 samples), ao (14), random")
-        ->capture_default_str();
+    cli.add_option(
+        "--shading", t.shading,
+        "Sample shading: none, phong, shadow (24 samples), ao (14), random (default: phong for a CT "
+        "or MR, else none)");
     cli.add_option(
            "--shading-samples", o.frame.shading.samples,
            "random: extra samples per sample (0, 4, 16, 64 as in the paper's Fig. 10; multiples of 4)")
@@ -119,6 +128,8 @@ void apply(const TextOptions& t, sc::render::JobOptions& o) {
     o.mode = render::parseMode(t.mode);
     o.layerInit = render::parseLayerInit(t.layerInit);
     o.frame.shading.model = render::parseShadingModel(t.shading);
+    o.shadingGiven = t.shadingGiven;
+    o.frameContent = t.framing == "content" && !t.placed;
     o.rig.layers = app::parseLayers(t.layers);
     o.window = app::parseWindow(t.window);
     o.rig.width = t.width;
@@ -146,6 +157,8 @@ int main(int argc, char** argv) {
     addFrameOptions(cli, o, t);
     addOutputOptions(cli, o, t);
     return app::run("stereocast-render", cli, argc, argv, [&] {
+        t.shadingGiven = cli.count("--shading") > 0;
+        t.placed = cli.count("--distance") > 0 || cli.count("--radius") > 0;
         apply(t, o);
         render::runRenderJob(o, std::cerr);
         return 0;

@@ -2,8 +2,9 @@
 # Run ON THE DEVICE MACHINE (NVIDIA GPU) with .gpu/ carried (see prepare.sh). Runs the paper sweep
 # (config/bench/paper.json: 768^2, 32 layers, 50 steps, shading 0/4/16/64, shadow, AO; overhead up to
 # 1512^2 x 96 layers) through Vulkan on the NVIDIA driver, within a time limit, and leaves the
-# results in $OUT (or out/gpu), then a shortened fidelity sweep (config/bench/fidelity.json) when
-# the shared data was carried. Budget: under 8 minutes.
+# results in $OUT (or out/gpu), then, when the shared data was carried, a shortened fidelity sweep
+# (config/bench/fidelity.json) and the default path's speed sweep (config/bench/speed.json: hybrid
+# against layers). Budget: under 8 minutes.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 out="${OUT:-out/gpu}"
@@ -15,12 +16,12 @@ if [ -f /usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json ]; then
   export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
 fi
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv > "$out/gpu.txt" 2>&1 || true
-# The sweep; a short render first proves the device works and names it, a fused one that fused mode
-# works with the device's subgroups.
+# The sweep; a short render in the default mode (hybrid) first proves the device works and names it,
+# a fused one that fused mode works with the device's subgroups.
 timeout 60 .gpu/bin/stereocast-render --hmd paper --width 768 --height 768 --out "$out/render" 2>&1 | tee "$out/render.log"
 timeout 30 .gpu/bin/stereocast-render --mode fused --subpixel --hmd paper --width 768 --height 768 \
   --out "$out/fused" 2>&1 | tee "$out/fused.log"
-timeout 300 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
+timeout 240 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
 rc=${PIPESTATUS[0]}
 # The fidelity sweep (issue 11): Vive profile at 540x600 and 1080x1200, every shared CT and MRI with
 # the shared data carried as .gpu/shared/data (prepare.sh), 8 of the 50 steps so it fits the budget.
@@ -29,6 +30,9 @@ if [ -d .gpu/shared/data ]; then
   (cd .gpu/run && timeout 120 ../bin/stereocast-profile fidelity --frames 8 --out "$abs/fidelity" 2>&1 | tail -60) \
     | tee "$out/fidelity.log"
   cp "$out/fidelity/summary.json" "$out/fidelity_summary.json" 2>/dev/null
+  (cd .gpu/run && timeout 90 ../bin/stereocast-profile speed --out "$abs/speed" 2>&1 | tail -20) \
+    | tee "$out/speed.log"
+  cp "$out/speed/summary.json" "$out/speed_summary.json" 2>/dev/null
 fi
 # Only files two levels down come back: flatten the sweep's outputs.
 for f in summary.json summary.csv overhead.csv; do cp "$out/paper/$f" "$out/paper_$f" 2>/dev/null; done

@@ -124,9 +124,15 @@ class Preview {
     void saveScreenshot();
     void measureAgainstTwoPass(render::Mode mode, const render::FrameSetup& setup);
     void updateTitle();
+    // The content box of the current TF and window, unless --distance-like placement was asked for.
+    void reframe() {
+        content_ = render::visibleBounds(loaded_.volume, loaded_.tf,
+                                         render::chooseWindow(o_.window, loaded_.tf, loaded_.volume));
+    }
 
     const PreviewOptions& o_;
     render::LoadedScene loaded_;
+    std::optional<render::TextureBox> content_; // the TF-visible part of the volume, framed in the view
     stereo::HmdProfile profile_;
     std::vector<std::string> tfs_ = TransferFunction::presetNames();
     Glfw glfw_;
@@ -189,8 +195,13 @@ Preview::Preview(const PreviewOptions& o)
     eyeH_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.height)));
     for (std::size_t i = 0; i < tfs_.size(); ++i)
         if (tfs_[i] == loaded_.tf.name() || tfs_[i] == o.tf) view_.tfIndex = i;
+    reframe();
+    if (!o.shadingGiven)
+        shading_.model = loaded_.look.shade ? render::ShadingModel::Phong : render::ShadingModel::None;
+    std::fprintf(stderr, "stereocast-preview: %s\n",
+                 render::describeFirstLook(loaded_, shading_.model != render::ShadingModel::None).c_str());
     for (std::size_t i = 0; i < std::size(kShadings); ++i)
-        if (kShadings[i].model == o.shading.model) view_.shadingIndex = i;
+        if (kShadings[i].model == shading_.model) view_.shadingIndex = i;
     if (o.layers) view_.manualLayers = true, view_.layers = *o.layers;
     rebuildTargets();
     pool_ =
@@ -263,6 +274,7 @@ bool Preview::handleKeys() {
             SC_VK(ctx_.device().waitIdle());
             loaded_.tf = TransferFunction::load(tfs_[view_.tfIndex]);
             scene_.setTransferFunction(loaded_.tf);
+            reframe();
             break;
         case GLFW_KEY_E:
             view_.swapEyes = !view_.swapEyes;
@@ -385,7 +397,8 @@ bool Preview::frame(std::uint32_t n) {
     render::FrameOptions fo{.angleDeg = view_.angle,
                             .pitchDeg = view_.pitch,
                             .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume),
-                            .shading = shading_};
+                            .shading = shading_,
+                            .content = content_};
     render::FrameSetup setup = render::makeFrame(*rig_, loaded_.volume, fo);
     // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
     render::Mode mode = view_.mode;

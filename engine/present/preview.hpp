@@ -17,7 +17,8 @@ struct PreviewOptions {
     render::Improvements improvements;   // fused mode's switches (keys R, P, X toggle them)
     std::optional<std::uint32_t> layers; // nullopt: the estimate
     render::ShadingOptions shading;
-    double scale = 1.0; // eye images at scale x the profile's size, upscaled by the blit
+    bool shadingGiven = false; // --shading: else the first look's (Phong for CT and MR)
+    double scale = 1.0;        // eye images at scale x the profile's size, upscaled by the blit
     std::string present = "fifo";
     std::uint32_t frames = 0;         // 0: until the window closes
     std::filesystem::path screenshot; // with frames: the last presented image as PNG

@@ -109,7 +109,7 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
     float tEnter = -INFINITY, tExit = INFINITY;
     for (int a = 0; a < 3; ++a) {
         float inv = 1.0f / dir[a];
-        float t0 = (0.0f - origin[a]) * inv, t1 = (1.0f - origin[a]) * inv;
+        float t0 = (f.boxMin[a] - origin[a]) * inv, t1 = (f.boxMax[a] - origin[a]) * inv;
         tEnter = std::max(tEnter, std::min(t0, t1));
         tExit = std::min(tExit, std::max(t0, t1));
     }

@@ -11,6 +11,21 @@ double volumeScale(const Volume& volume, double radius) {
     return radius / (0.5 * glm::length(extent));
 }
 
+// Radius in metres of a framed content's bounding sphere at the rig's default distance D = h + r
+// (the preview's zoom moves the rig, not this): the front face of the cube inscribed in it, half
+// side a = radius / sqrt(3) at depth D - a, reaches kContentViewShare of the narrowest half field of
+// view of either eye, a / (D - a) = share * tan(alpha); and it stays inside the rig's sphere (the
+// re-projection window and L assume every sample lies there).
+double contentRadius(const stereo::StereoRig& rig) {
+    double tangent = 1e9;
+    for (int eye = 0; eye < 2; ++eye) {
+        const auto& t = rig.tangents(eye);
+        tangent = std::min({tangent, -t.left, t.right, -t.top, t.bottom});
+    }
+    double distance = rig.nearPlane() + rig.radius(), k = kContentViewShare * tangent;
+    return std::min(rig.radius(), std::sqrt(3.0) * distance * k / (1.0 + k));
+}
+
 FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& o) {
     if (!(o.stepFactor > 0.0 && o.stepFactor <= 64.0)) inputError("step factor must lie in (0, 64]");
     if (!std::isfinite(o.angleDeg) || !std::isfinite(o.pitchDeg))
@@ -22,7 +37,10 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         inputError("termination opacity must lie in (0, 1]");
     FrameSetup f;
     glm::dvec3 extent = glm::dvec3(volume.extent());
-    double scale = volumeScale(volume, rig.radius());
+    glm::dvec3 boxLo(0.0), boxHi(1.0);
+    if (o.content) boxLo = glm::dvec3(o.content->lo), boxHi = glm::dvec3(o.content->hi);
+    double scale = o.content ? contentRadius(rig) / (0.5 * glm::length((boxHi - boxLo) * extent))
+                             : volumeScale(volume, rig.radius());
     glm::dmat4 m(1.0);
     m = glm::translate(m, glm::dvec3(0.0, 0.0, rig.distance()));
     m = glm::rotate(m, glm::radians(o.pitchDeg), glm::dvec3(1.0, 0.0, 0.0));
@@ -34,7 +52,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         const glm::dmat3 lpsToView(1, 0, 0, 0, 0, 1, 0, -1, 0); // columns: images of L, P, S
         m = m * glm::dmat4(lpsToView * glm::dmat3(volume.axes));
     }
-    m = glm::translate(m, -0.5 * extent);
+    m = glm::translate(m, -0.5 * (boxLo + boxHi) * extent); // the sampled box's centre on the view axis
     m = glm::scale(m, extent);
     f.textureToHead = m;
     glm::dmat4 headToTexture = glm::inverse(m);
@@ -59,10 +77,14 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity),
                         float(o.stepFactor));
 
-    // Depth range of this pose: the rotated box's corners (always inside the bounding sphere).
+    u.boxMin = glm::vec4(glm::vec3(boxLo), 0.0f);
+    u.boxMax = glm::vec4(glm::vec3(boxHi), 0.0f);
+
+    // Depth range of this pose: the rotated sampled box's corners (always inside the bounding sphere).
     double zMin = 1e30, zMax = -1e30;
     for (int c = 0; c < 8; ++c) {
-        glm::dvec4 corner(c & 1, (c >> 1) & 1, (c >> 2) & 1, 1.0);
+        glm::dvec3 bits(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+        glm::dvec4 corner(boxLo + bits * (boxHi - boxLo), 1.0);
         double z = (m * corner).z;
         zMin = std::min(zMin, z);
         zMax = std::max(zMax, z);

@@ -1,5 +1,6 @@
 // Builds the per-frame uniforms (shaders/frame.h) from the rig, the volume and its pose.
 #pragma once
+#include "render/framing.hpp"
 #include "render/shading.hpp"
 #include "shaders/frame.h"
 #include "stereo/rig.hpp"
@@ -21,6 +22,10 @@ struct FrameOptions {
     // plain cast (docs/notes.md §10).
     bool skipEmpty = false;
     ShadingOptions shading;
+    // Framing by content (render/framing.hpp): this box of the volume, not the whole, is posed at the
+    // rig's distance, its bounding sphere filling kContentViewShare of the view (never more than the
+    // rig's radius), and rays sample only inside it. Nothing: the whole volume fills the rig's sphere.
+    std::optional<TextureBox> content;
 };
 
 struct FrameSetup {

@@ -215,6 +215,14 @@ nlohmann::json rigJson(const Job& job, const Renderer& renderer) {
         {"layer_memory_bytes_formula", layers ? rig.layerMemoryBytes() : 0}};
 }
 
+nlohmann::json framingJson(const std::optional<TextureBox>& box) {
+    if (!box) return {{"mode", "box"}};
+    return {{"mode", "content"},
+            {"content_box_lo", {box->lo.x, box->lo.y, box->lo.z}},
+            {"content_box_hi", {box->hi.x, box->hi.y, box->hi.z}},
+            {"view_share", kContentViewShare}};
+}
+
 nlohmann::json sceneJson(const Job& job) {
     const Volume& v = job.scene.volume;
     const auto& w = job.frame.window;
@@ -225,8 +233,15 @@ nlohmann::json sceneJson(const Job& job) {
               {"type", scalarTypeName(v.sourceType)},
               {"value_range", {v.valueMin, v.valueMax}}}},
             {"transfer_function", job.scene.tf.name()},
-            {"shading", shadingModelName(job.o.frame.shading.model)},
-            {"shading_samples", extraSamples(job.o.frame.shading)},
+            {"shading", shadingModelName(job.frame.shading.model)},
+            {"shading_samples", extraSamples(job.frame.shading)},
+            {"first_look",
+             {{"modality", modalityName(job.scene.look.modality.modality)},
+              {"modality_reason", job.scene.look.modality.reason},
+              {"transfer_function_chosen", job.scene.look.tfChosen},
+              {"window_source", job.scene.look.windowSource},
+              {"shading_chosen", !job.o.shadingGiven}}},
+            {"framing", framingJson(job.frame.content)},
             {"step_m", makeFrame(job.rig, v, job.frame).stepMetres},
             {"display_window", w ? nlohmann::json{(*w)[0], (*w)[1]} : nlohmann::json()},
             {"oriented", v.oriented}};
@@ -318,6 +333,10 @@ Job prepareJob(const JobOptions& o, std::ostream& log) {
         loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
     FrameOptions frame = o.frame;
     frame.window = scene.window;
+    if (!o.shadingGiven) frame.shading.model = scene.look.shade ? ShadingModel::Phong : ShadingModel::None;
+    if (o.frameContent) frame.content = visibleBounds(scene.volume, scene.tf, scene.window);
+    if (!o.quiet)
+        log << "stereocast: " << describeFirstLook(scene, frame.shading.model != ShadingModel::None) << "\n";
     Job job{o, std::move(scene), frame, stereo::StereoRig(stereo::loadHmdProfile(o.hmd), o.rig),
             o.mode != Mode::TwoPass};
     if (o.explain) log << job.rig.explain();

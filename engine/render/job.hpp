@@ -23,6 +23,10 @@ struct JobOptions {
     LayerInit layerInit = LayerInit::Spans;
     Improvements improvements;
     FrameOptions frame;
+    bool shadingGiven = false; // --shading: else the first look's (Phong for CT and MR)
+    // Frame the TF-visible content rather than the whole box (render/framing.hpp); off when
+    // --distance or --radius place the volume exactly, or with --framing box.
+    bool frameContent = true;
     std::uint32_t frames = 1;  // frames of a 360 degree turn about y, starting at frame.angleDeg
     std::uint32_t repeat = 1;  // timed repetitions per frame and mode (medians reported)
     bool reference = false;    // write right_reference.* (two-pass right eye)

@@ -123,7 +123,6 @@ void measureShading(Sweep& s, const Setting& st, const ShadingOptions& sh, bool 
         r.layerBytes = layersMode ? st.renderer.layerMemoryBytes() : 0;
         r.spanBytes = layersMode ? st.renderer.spanMemoryBytes() : 0;
         r.extraBytes = st.renderer.extraMemoryBytes(r.variant.mode);
-        r.recastShare /= double(st.rig.width()) * double(st.rig.height());
         r.sharedBytes = layersMode ? 0u : st.renderer.fusedSharedBytes();
         r.finish();
     }
@@ -228,7 +227,8 @@ void ProfileRun::finish() {
         l.push_back(f.twoPass.leftMs), r.push_back(f.twoPass.rightMs), st.push_back(f.stereo.stereoMs);
         cl.push_back(f.stereo.clearMs), ca.push_back(f.stereo.castMs), co.push_back(f.stereo.compositeMs);
         rc.push_back(f.stereo.recastMs);
-        recastShare += double(f.stereo.recastPixels) / double(frames.size()); // pixels until scaled
+        recastShare +=
+            double(f.stereo.recastPixels) / (double(width) * double(height) * double(frames.size()));
         v.push_back(f.speedup());
         dssimMean += f.dssim / double(frames.size());
         dssimMax = std::max(dssimMax, f.dssim);

@@ -1,8 +1,10 @@
 // What render, preview and profiler load before they render: the volume (with progress, downsampled
-// to --max-dim), its transfer function (the given one or the volume's default) and the display
-// window (the given one, else the TF's, else the file's).
+// to --max-dim), its transfer function (the given one, else the first look's) and the display
+// window (the given one, else the TF's, else the file's). The first look: a CT opens with the bone
+// preset in Hounsfield units, an MR with the mri preset over its tissue's value range, both lit.
 #pragma once
 #include "volume/load.hpp"
+#include "volume/modality.hpp"
 #include "volume/transfer_function.hpp"
 #include <glm/vec2.hpp>
 #include <optional>
@@ -18,16 +20,28 @@ struct SceneRequest {
     bool quiet = false;               // no load progress
 };
 
+// What the loader chose when the options left it open, and why (printed, and in summary.json).
+struct FirstLook {
+    ModalityGuess modality;
+    bool tfChosen = false;    // the TF is the first look's (no --tf)
+    std::string windowSource; // where the display window came from
+    bool shade = false;       // Phong suggested: a CT or MR (an explicit --shading wins)
+};
+
 struct LoadedScene {
     Volume volume;
     TransferFunction tf;
     std::optional<glm::dvec2> window; // the display window the frames use (nothing: whole range)
+    FirstLook look;
 };
 
 LoadedScene loadScene(const SceneRequest& request);
 
-// Default transfer function for a volume when none is given.
-std::string defaultTransferFunction(const Volume& volume);
+// Default transfer function for a volume when none is given: by modality, else by built-in name.
+std::string defaultTransferFunction(const Volume& volume, Modality modality = Modality::Unknown);
+
+// One line: the modality and why, the TF, the window and the shading the scene opens with.
+std::string describeFirstLook(const LoadedScene& scene, bool shaded);
 
 // The volume of a job: loaded (with progress for long loads) and downsampled to maxDim.
 Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet);

@@ -251,8 +251,10 @@ Volume loadMetaImage(const fs::path& path) {
     std::string file = need("ElementDataFile");
     std::vector<std::uint8_t> data = file == "LOCAL" ? readExactly(path, dataOffset, bytes, what)
                                                      : readExactly(path.parent_path() / file, 0, bytes, what);
-    return volumeFromScalars(path.filename().string(), dims, spacing, t->second, msb != hostIsBigEndian(),
-                             data.data(), data.size());
+    Volume v = volumeFromScalars(path.filename().string(), dims, spacing, t->second, msb != hostIsBigEndian(),
+                                 data.data(), data.size());
+    if (h.count("Modality")) v.modalityHint = "metaimage:" + h["Modality"].substr(0, 64);
+    return v;
 }
 
 Volume loadVtk(const fs::path& path) {

@@ -142,6 +142,7 @@ Volume loadNrrd(const fs::path& path) {
                                  static_cast<const std::uint8_t*>(nrrd->data), bytes);
     v.oriented = oriented;
     v.axes = axes;
+    if (nrrd->content) v.modalityHint = "nrrd-content:" + std::string(nrrd->content).substr(0, 200);
     return v;
 }
 
@@ -213,6 +214,7 @@ Volume loadNifti(const fs::path& path) {
     std::size_t n = std::size_t(dims.x) * dims.y * dims.z, bytes = n * scalarBytes(type);
     // Orientation: sform, else qform (both RAS), converted to LPS.
     auto orient = [&](Volume v) {
+        v.modalityHint = "nifti";
         const nifti_dmat44* m = image->sform_code > 0   ? &image->sto_xyz
                                 : image->qform_code > 0 ? &image->qto_xyz
                                                         : nullptr;
@@ -351,6 +353,18 @@ std::optional<double> numberTag(const gdcm::DataSet& header, std::uint16_t g, st
     return std::isfinite(x) ? std::optional<double>(x) : std::nullopt;
 }
 
+// A string tag without its padding; empty when absent.
+std::string stringTag(const gdcm::DataSet& header, std::uint16_t g, std::uint16_t e) {
+    const gdcm::Tag tag(g, e);
+    if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return {};
+    const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
+    if (!bv) return {};
+    std::string s(bv->GetPointer(), std::min<std::size_t>(bv->GetLength(), 64));
+    s.erase(s.find_last_not_of(std::string(" \0", 2)) + 1);
+    s.erase(0, s.find_first_not_of(' '));
+    return s;
+}
+
 // What the first slice says about the whole volume.
 struct DicomGeometry {
     glm::uvec3 dims{0};
@@ -361,6 +375,7 @@ struct DicomGeometry {
     glm::mat3 axes{1.0f};
     bool oriented = false;
     std::optional<glm::dvec2> window;
+    std::string modalityHint; // Volume::modalityHint
 };
 
 DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount, double zSpacing,
@@ -384,6 +399,11 @@ DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount,
     }
     auto center = numberTag(header, 0x0028, 0x1050), width = numberTag(header, 0x0028, 0x1051);
     if (center && width && *width > 0) g.window = glm::dvec2(*center, *width);
+    std::string modality = stringTag(header, 0x0008, 0x0060);
+    if (!modality.empty())
+        g.modalityHint = "dicom-tag:" + modality;
+    else if (img.GetSlope() == 1.0 && img.GetIntercept() <= -1000.0 && img.GetIntercept() >= -1024.0)
+        g.modalityHint = "dicom-rescale-hu:intercept " + std::to_string(int(img.GetIntercept()));
     g.type = dicomScalarType(img, what);
     g.slope = img.GetSlope();
     g.intercept = img.GetIntercept();
@@ -432,6 +452,7 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
     v.oriented = g.oriented;
     v.axes = g.axes;
     v.window = g.window;
+    v.modalityHint = g.modalityHint;
     return v;
 }
 

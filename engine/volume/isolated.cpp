@@ -22,7 +22,7 @@ struct VolumeHeader {
     std::int32_t oriented, hasWindow;
     float axes[9];
     double window[2];
-    std::uint64_t nameBytes, texelBytes;
+    std::uint64_t nameBytes, hintBytes, texelBytes;
 };
 
 bool writeAll(int fd, const void* data, std::size_t n) {
@@ -50,8 +50,10 @@ void sendVolume(int fd, const Volume& v) {
     h.hasWindow = v.window.has_value();
     if (v.window) h.window[0] = (*v.window)[0], h.window[1] = (*v.window)[1];
     h.nameBytes = v.name.size();
+    h.hintBytes = v.modalityHint.size();
     h.texelBytes = v.textureBytes();
     if (!writeAll(fd, &h, sizeof h) || !writeAll(fd, v.name.data(), v.name.size()) ||
+        !writeAll(fd, v.modalityHint.data(), v.modalityHint.size()) ||
         !writeAll(fd, v.textureData(), v.textureBytes()))
         _exit(3);
 }
@@ -63,9 +65,12 @@ Volume receiveVolume(const std::string& bytes, const std::string& what) {
     if (bytes.size() < sizeof(VolumeHeader)) broken();
     VolumeHeader h;
     std::memcpy(&h, bytes.data(), sizeof h);
-    if (bytes.size() != sizeof h + h.nameBytes + h.texelBytes) broken();
+    if (h.nameBytes > 4096 || h.hintBytes > 4096 ||
+        bytes.size() != sizeof h + h.nameBytes + h.hintBytes + h.texelBytes)
+        broken();
     Volume v;
     v.name.assign(bytes.data() + sizeof h, h.nameBytes);
+    v.modalityHint.assign(bytes.data() + sizeof h + h.nameBytes, h.hintBytes);
     v.dims = glm::uvec3(h.dims[0], h.dims[1], h.dims[2]);
     v.spacing = glm::vec3(h.spacing[0], h.spacing[1], h.spacing[2]);
     v.sourceType = ScalarType(h.sourceType);
@@ -76,7 +81,7 @@ Volume receiveVolume(const std::string& bytes, const std::string& what) {
         for (int r = 0; r < 3; ++r)
             v.axes[c][r] = h.axes[3 * c + r];
     if (h.hasWindow) v.window = glm::dvec2(h.window[0], h.window[1]);
-    const char* texels = bytes.data() + sizeof h + h.nameBytes;
+    const char* texels = bytes.data() + sizeof h + h.nameBytes + h.hintBytes;
     if (h.texelBytes != v.voxelCount() * (v.format == TexelFormat::R8 ? 1 : 2)) broken();
     if (v.format == TexelFormat::R8)
         v.texels8.assign(texels, texels + h.texelBytes);

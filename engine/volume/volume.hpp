@@ -35,6 +35,9 @@ struct Volume {
     glm::mat3 axes{1.0f};
     // Display window (level, width) in data units when the file suggests one (DICOM window tags).
     std::optional<glm::dvec2> window;
+    // What the file says about its modality (volume/modality.hpp): "dicom-tag:CT", "dicom-rescale-hu:...",
+    // "metaimage:MET_MOD_MR", "nifti", "nrrd-content:<text>"; empty when it says nothing.
+    std::string modalityHint;
     std::vector<std::uint8_t> texels8;   // format R8
     std::vector<std::uint16_t> texels16; // format R16
 
