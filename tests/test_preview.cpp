@@ -115,4 +115,37 @@ TEST(Preview, TwoPassModeAndBadOptions) {
     EXPECT_EQ(noFrames.code, 2) << noFrames.output;
 }
 
+// Share of the screenshot's rows (left half) with a lit pixel: how much of the view the volume fills.
+double litRowShare(const sc::ImageRGBA& img) {
+    std::uint32_t lit = 0;
+    for (std::uint32_t y = 0; y < img.height; ++y)
+        for (std::uint32_t x = 0; x < img.width / 2; ++x)
+            if (img.at(x, y).r + img.at(x, y).g + img.at(x, y).b > 0.1f) {
+                ++lit;
+                break;
+            }
+    return double(lit) / double(img.height);
+}
+
+// Issue 16: the chest CT and the MRI open lit, with their preset, filling the view.
+TEST(Preview, FirstLookOfTheSharedCtAndMri) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    std::string root = sc::test::sharedDataDir();
+    if (root.empty()) GTEST_SKIP() << "../shared/data is not present";
+    const std::pair<std::string, std::string> cases[] = {
+        {root + "/ct_chest_pancreas_dicom/series",
+         "CT (DICOM Modality (0008,0060) is CT): transfer function ct-bone-hu"},
+        {root + "/mri_brain/ch2.nii.gz", "MR (a NIfTI file"}};
+    for (const auto& [volume, says] : cases) {
+        fs::path shot =
+            fs::temp_directory_path() / ("stereocast-preview-look" + std::to_string(::getpid()) + ".png");
+        Shot s = runPreview("--volume " + volume + " --frames 3 --scale 0.125 --no-rotate --screenshot " +
+                            shot.string());
+        ASSERT_EQ(s.code, 0) << s.output;
+        EXPECT_NE(s.output.find(says), std::string::npos) << s.output;
+        EXPECT_NE(s.output.find("Phong shading"), std::string::npos) << s.output;
+        EXPECT_GT(litRowShare(sc::io::readPng(shot)), 0.4) << volume << ": the content fills the view";
+    }
+}
+
 } // namespace
