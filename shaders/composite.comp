@@ -78,12 +78,16 @@ vec4 blend(ivec2 p, inout bool doubtful, inout float depth) {
         // plus that stays within the tolerance, nothing behind can make the pixel doubtful.
         float open = 1.0 - acc.a;
         if (!settled && bound + open <= pc.tolerance) settled = true;
-        bool stopped = (span & SC_SPAN_TERMINATED) != 0u &&
-                       (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
+        // Ray i stopped early: past its last column its samples are missing; in that column its
+        // segment ends at the terminating sample, so what lies behind it there is missing too.
+        bool terminated = (span & SC_SPAN_TERMINATED) != 0u;
+        bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
+        bool cut = terminated && p.x == spanLast(span);
         if (!settled)
             bound += stopped ? open
                              : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
-                                          lateral(i - 1, p.x - 1, p.y, rowBase, s));
+                                          lateral(i - 1, p.x - 1, p.y, rowBase, s)) +
+                                   (cut ? open * (1.0 - s.a) : 0.0);
         if (bound > pc.tolerance) {
             // Ray i reaches column p where floor(i + 0.5 - shift(t)) = p, i.e. from
             // t = reproject.x / (i + 0.5 - p - reproject.y) on (ray.glsl, columnEnd).
@@ -115,7 +119,10 @@ void appendRecast(bool doubtful, ivec2 p, float depth) {
         atomicMax(recast.groupsY, (groups + RECAST_MAX_GROUPS_X - 1u) / RECAST_MAX_GROUPS_X);
     }
     base = subgroupMax(base); // the elected lane's; the others hold 0
-    if (doubtful) recastEntries[base + offset] = RecastEntry(uint(p.x) | (uint(p.y) << 16), depth);
+    if (doubtful && base + offset < recast.capacity)
+        recastEntries[base + offset] = RecastEntry(uint(p.x) | (uint(p.y) << 16), depth);
+    else if (doubtful)
+        atomicOr(recast.overflow, 1u);
 }
 #endif
 

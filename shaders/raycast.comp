@@ -118,7 +118,7 @@ void main() {
     // The list's pixels in the order the composite appended them; the image does not depend on it.
     uint index = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * RECAST_WG +
                  gl_LocalInvocationIndex;
-    if (index >= recast.count) return;
+    if (index >= min(recast.count, recast.capacity)) return;
     RecastEntry entry = recastEntries[index];
     i = int(entry.pixel & 0xFFFFu);
     j = int(entry.pixel >> 16);
@@ -133,7 +133,7 @@ void main() {
     // Continue the composite's blend from the depth where its doubt began: the samples in front are
     // the ones it could vouch for.
     acc = imageLoad(eyeImage, ivec2(i, j));
-    kFirst = max(kFirst, int(ceil(entry.depth / ray.dt)));
+    kFirst = max(kFirst, int(min(ceil(entry.depth / ray.dt), float(ray.kEnd + 1))));
 #endif
 #if SC_REPROJECT
     // Segments, one per right column, marched in rounds that keep the subgroup's lanes in step: each

@@ -12,12 +12,17 @@
 
 SC_SHADER_NAMESPACE_BEGIN
 // The buffer begins with a VkDispatchIndirectCommand (groupsX..Z), then the count; the listed pixels
-// follow as RecastEntry. The frame starts it as {0, 1, 1, 0}. A listed pixel of the right-eye image
+// follow as RecastEntry, at most `capacity` of them (the buffer's binding may not exceed the device's
+// maxStorageBufferRange); a doubtful pixel past it sets `overflow`, and the frame is refused
+// (Renderer::times). The frame starts it as {0, 1, 1, 0, capacity, 0}. A listed pixel of the right-eye image
 // holds the composite's blend in front of `depth` (premultiplied, no background), which the ray
 // caster continues from there.
 struct RecastHeader {
     uint groupsX, groupsY, groupsZ;
-    uint count;
+    uint count;    // doubtful pixels (also those past the capacity)
+    uint capacity; // entries the list holds
+    uint overflow; // 1: a doubtful pixel found no entry
+    uint pad0, pad1;
 };
 struct RecastEntry {
     uint pixel;  // x | y << 16
@@ -26,7 +31,7 @@ struct RecastEntry {
 SC_SHADER_NAMESPACE_END
 
 #ifdef __cplusplus
-static_assert(sizeof(sc::shader::RecastHeader) == 16, "std430 layout of RecastHeader");
+static_assert(sizeof(sc::shader::RecastHeader) == 32, "std430 layout of RecastHeader");
 static_assert(sizeof(sc::shader::RecastEntry) == 8, "std430 layout of RecastEntry");
 #endif
 

@@ -1,11 +1,13 @@
 // stereocast-render as a user runs it: the default job's files, and bad input ending with a clear
 // message and exit code 2.
 #include "support.hpp"
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <unistd.h>
 
 namespace {
 
@@ -129,6 +131,12 @@ TEST(Cli, BadInputExitsWithTwo) {
     expectBadInput("--layers many", {"many"});
     expectBadInput("--hmd /nonexistent/hmd.json", {"hmd.json"});
     expectBadInput("--width 100000", {"100000"});
+    // Issue 15: 16384^2 per eye ran for minutes at gigabytes; it needs 32 GiB of images, refused
+    // before loading on any machine with less than twice that.
+    if (double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE)) < 64.0 * double(1ull << 30))
+        for (const char* mode : {"two-pass", "fused", "hybrid"})
+            expectBadInput(std::string("--mode ") + mode + " --width 16384 --height 16384",
+                           {"16384x16384 (--width, --height) needs about 32 GiB"});
     expectBadInput("--no-such-option", {"no-such-option"});
     expectBadInput("--near -1", {"near"});
     expectBadInput("--background 1,2", {"background"});
@@ -258,6 +266,49 @@ TEST(Cli, SequencesAndConcurrentRunsNeverMix) {
         ASSERT_TRUE(leftOf.count(angle)) << angle;
         EXPECT_TRUE(slurp(shared / "left.exr") == leftOf[angle]) << "left.exr is not the run of summary.json";
     }
+}
+
+// Issue 15: SIGINT or SIGTERM during a --sequence leaves none of the run's temporaries in --out,
+// and the folder keeps the previous run's files (nothing was committed); the process ends as the
+// signal would have ended it.
+TEST(Cli, InterruptedSequenceLeavesNoTemporaries) {
+    for (const char* sig : {"INT", "TERM"}) {
+        fs::path out = temp(std::string("interrupted-") + sig);
+        fs::remove_all(out);
+        ASSERT_EQ(run("--width 24 --height 24 --quiet --out " + out.string()).code, 0);
+        std::string before = slurp(out / "summary.json");
+        // Start a long sequence, wait until it has staged a frame, interrupt it.
+        // A shell's background job starts with SIGINT ignored; env restores the default action.
+        std::string script =
+            "(env --default-signal=INT " + std::string(STEREOCAST_BIN_DIR) +
+            "/stereocast-render --width 48 --height 48 --frames 400 --sequence --quiet --out " +
+            out.string() + " & pid=$!; for i in $(seq 1 600); do ls " + out.string() +
+            "/.stereocast-*sbs_*.tmp >/dev/null 2>&1 && break; sleep 0.05; done; kill -" + sig +
+            " $pid; wait $pid; echo status=$?)";
+        CommandResult r = sc::test::runCommand(script);
+        std::string expected = std::string("status=") + (std::string(sig) == "INT" ? "130" : "143");
+        EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+        std::size_t temporaries = 0;
+        for (const auto& e : fs::directory_iterator(out))
+            temporaries +=
+                e.path().filename().string().rfind(".stereocast-", 0) == 0 && e.path().extension() == ".tmp";
+        EXPECT_EQ(temporaries, 0u) << sig;
+        EXPECT_EQ(slurp(out / "summary.json"), before) << sig << ": the previous run's summary stays";
+        EXPECT_FALSE(fs::exists(out / "sbs_0000.png")) << sig << ": nothing of the interrupted run committed";
+    }
+    // A run killed outright (SIGKILL) cannot clean up: the next run into the folder removes what a
+    // dead process left, and nothing of a live one.
+    fs::path out = temp("killed");
+    fs::remove_all(out);
+    fs::create_directories(out);
+    pid_t dead = 4194000; // above any pid in use on a test machine (pid_max allows up to 2^22)
+    while (dead > 1000 && ::kill(dead, 0) == 0)
+        --dead;
+    std::ofstream(out / (".stereocast-" + std::to_string(dead) + "-0-sbs_0000.png.tmp")) << "stale";
+    std::ofstream(out / (".stereocast-" + std::to_string(::getpid()) + "-0-left.png.tmp")) << "live";
+    ASSERT_EQ(run("--width 24 --height 24 --quiet --out " + out.string()).code, 0);
+    EXPECT_FALSE(fs::exists(out / (".stereocast-" + std::to_string(dead) + "-0-sbs_0000.png.tmp")));
+    EXPECT_TRUE(fs::exists(out / (".stereocast-" + std::to_string(::getpid()) + "-0-left.png.tmp")));
 }
 
 } // namespace

@@ -1,6 +1,7 @@
 // The first look (issue 16): the modality read from the shared CT, MRI and DICOM files and from
 // synthetic volumes, the preset, window and shading it opens with, explicit options winning, and
 // framing by the transfer function's visible content.
+#include "io/image_io.hpp"
 #include "render/framing.hpp"
 #include "render/scene_source.hpp"
 #include "support.hpp"
@@ -49,7 +50,10 @@ TEST(FirstLook, ModalityFromTagsValuesAndNames) {
     EXPECT_EQ(detectModality(tagged).modality, Modality::MR);
     tagged.modalityHint = "dicom-tag:PT";
     EXPECT_EQ(detectModality(tagged).modality, Modality::Unknown);
-    EXPECT_NE(detectModality(tagged).reason.find("PT"), std::string::npos);
+    // Another modality's tag (a secondary capture of a CT, say) leaves the decision to the values.
+    Volume capture = int16Volume("capture.dcm", -1024, 1800);
+    capture.modalityHint = "dicom-tag:OT";
+    EXPECT_EQ(detectModality(capture).modality, Modality::CT);
     EXPECT_EQ(detectModality(bytesVolume("sub-01_T1w.raw")).modality, Modality::MR);
     EXPECT_EQ(detectModality(bytesVolume("HeadMRVolume.mhd")).modality, Modality::MR);
     EXPECT_EQ(detectModality(bytesVolume("engine_256x256x128_uint8.raw")).modality, Modality::Unknown);
@@ -105,7 +109,6 @@ TEST(FirstLook, MrWindowSpansTheTissue) {
 }
 
 TEST(FirstLook, ExplicitOptionsWin) {
-    Volume ct = int16Volume("scan.raw", -1024, 2000);
     fs::path file = tempDir("first-look") / "ct_16x16x16_int16.raw";
     {
         std::vector<std::int16_t> values(16 * 16 * 16, -1024);
@@ -150,10 +153,27 @@ TEST(FirstLook, RenderToolOpensCtLitAndFramed) {
         return nlohmann::json::parse(std::ifstream(dir / out / "summary.json"));
     };
     auto first = render("", "first");
+    // The ball spans voxels 31..49 in x, 19..37 in y, 21..39 in z; the box keeps two more.
+    auto lo = first["framing"]["content_box_lo"], hi = first["framing"]["content_box_hi"];
+    const double ballLo[3] = {31, 19, 21}, ballHi[3] = {50, 38, 40};
+    for (int a = 0; a < 3; ++a) {
+        EXPECT_NEAR(lo[a].get<double>() * 64.0, ballLo[a] - 2.0, 1.01) << "axis " << a;
+        EXPECT_NEAR(hi[a].get<double>() * 64.0, ballHi[a] + 2.0, 1.01) << "axis " << a;
+    }
     EXPECT_EQ(first["transfer_function"], "ct-bone-hu");
     EXPECT_EQ(first["shading"], "phong");
     EXPECT_EQ(first["first_look"]["modality"], "CT");
     EXPECT_EQ(first["framing"]["mode"], "content");
+    // Framed by content the ball fills more of the view than framed by the box.
+    auto litPixels = [&](const std::string& out) {
+        ImageRGBA left = io::readPng(dir / out / "left.png");
+        std::size_t n = 0;
+        for (const auto& p : left.pixels)
+            n += p.r + p.g + p.b > 0.05f;
+        return n;
+    };
+    render("--framing box", "box");
+    EXPECT_GT(litPixels("first"), 2 * litPixels("box"));
     auto explicitOptions = render("--tf grayscale --shading none --framing box", "explicit");
     EXPECT_EQ(explicitOptions["transfer_function"], "grayscale");
     EXPECT_EQ(explicitOptions["shading"], "none");

@@ -204,6 +204,12 @@ TEST(Formats, MalformedFilesAreClearErrors) {
                "8\nPOINT_DATA 512\nSCALARS s unsigned_char\nLOOKUP_TABLE default\n",
                data.data(), 64);
     expectInputError(load("trunc.vtk"), {"trunc.vtk", "truncated"});
+    // Issue 15: a negative count was read as 18446744073709551615 and printed so.
+    writeBytes(d / "negative.vtk",
+               "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 4 4 "
+               "4\nPOINT_DATA -1\nSCALARS s unsigned_char\nLOOKUP_TABLE default\n",
+               data.data(), 64);
+    expectInputError(load("negative.vtk"), {"negative.vtk", "POINT_DATA '-1' is not a voxel count"});
     writeBytes(d / "grid.vtk", "# vtk DataFile Version 3.0\nt\nBINARY\nDATASET UNSTRUCTURED_GRID\n", nullptr,
                0);
     expectInputError(load("grid.vtk"), {"grid.vtk", "STRUCTURED_POINTS"});
@@ -237,6 +243,59 @@ TEST(Formats, MalformedFilesAreClearErrors) {
         fs::resize_file(d / "cut.dcm", bytes / 2);
         expectInputError(load("cut.dcm"), {"cut.dcm"});
     }
+}
+
+// Issue 15: tiny gzip inputs declaring gigabytes are refused before anything is allocated (deflate
+// expands at most 1032:1): a 24-byte .raw.gz of 16384x16384x16, an attached gzip NRRD and a
+// detached one of 4 GiB, and a .nii.gz of 2048^3 (each reached about 4 GB before the refusal).
+TEST(Formats, GzipDeclaringMoreThanItCanHoldIsRefused) {
+    fs::path d = tempDir();
+    auto gzipBytes = [](std::vector<std::uint8_t> zeros) {
+        std::size_t n = zeros.size();
+        uLongf size = compressBound(uLong(n)) + 32;
+        std::vector<std::uint8_t> out(size);
+        z_stream z{};
+        deflateInit2(&z, Z_BEST_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY); // gzip wrapper
+        z.next_in = zeros.data(), z.avail_in = uInt(n), z.next_out = out.data(), z.avail_out = uInt(size);
+        deflate(&z, Z_FINISH);
+        out.resize(z.total_out);
+        deflateEnd(&z);
+        return out;
+    };
+    auto gzipOf = [&](std::size_t n) { return gzipBytes(std::vector<std::uint8_t>(n, 0)); };
+    auto small = gzipOf(64);
+    auto load = [&](const char* name) { return [&, name] { loadVolume({.spec = (d / name).string()}); }; };
+    writeBytes(d / "x_16384x16384x16_uint8.raw.gz", "", small.data(), small.size());
+    expectInputError(load("x_16384x16384x16_uint8.raw.gz"), {"x_16384x16384x16_uint8.raw.gz", "1032:1"});
+    writeBytes(d / "big.nrrd",
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2048 2048 1024\nencoding: gzip\n\n", small.data(),
+               small.size());
+    expectInputError(load("big.nrrd"), {"big.nrrd", "4294967296 bytes", "1032:1"});
+    writeBytes(d / "big_data.raw.gz", "", small.data(), small.size());
+    writeBytes(d / "detached.nhdr",
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2048 2048 1024\nencoding: gzip\ndata file: "
+               "big_data.raw.gz\n",
+               nullptr, 0);
+    expectInputError(load("detached.nhdr"), {"detached.nhdr", "1032:1"});
+    // NIfTI-1: 2048^3 uint8 behind a 352-byte header, gzip-compressed to a few hundred bytes.
+    std::vector<std::uint8_t> nifti(352 + 64, 0);
+    auto put = [&](std::size_t at, auto value) { std::memcpy(nifti.data() + at, &value, sizeof value); };
+    put(0, std::int32_t(348));
+    const std::int16_t dim[8] = {3, 2048, 2048, 2048, 1, 1, 1, 1};
+    std::memcpy(nifti.data() + 40, dim, sizeof dim);
+    put(70, std::int16_t(2)), put(72, std::int16_t(8)); // DT_UINT8, 8 bits
+    const float pixdim[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+    std::memcpy(nifti.data() + 76, pixdim, sizeof pixdim);
+    put(108, 352.0f);
+    std::memcpy(nifti.data() + 344, "n+1", 4);
+    auto packed = gzipBytes(nifti);
+    writeBytes(d / "big.nii.gz", "", packed.data(), packed.size());
+    expectInputError(load("big.nii.gz"), {"big.nii.gz", "1032:1"});
+    // A well-formed one still loads: 64^3 zeros compress to a few hundred bytes.
+    auto zeros = gzipOf(64 * 64 * 64);
+    writeBytes(d / "fine.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 64 64 64\nencoding: gzip\n\n",
+               zeros.data(), zeros.size());
+    EXPECT_EQ(loadVolume({.spec = (d / "fine.nrrd").string()}).dims, glm::uvec3(64));
 }
 
 TEST(Formats, DeviceLimitOrDownsample) {

@@ -56,7 +56,7 @@ TEST_F(GpuTest, HybridFillsTheHolesOfEarlyTermination) {
         EXPECT_EQ(hybridHoles, 0.0) << angle << " deg";
         EXPECT_LT(holes25(f.hybrid, f.oracle), 0.002) << angle << " deg, against the CPU oracle";
         EXPECT_GT(f.recastPixels, 0u);
-        EXPECT_LT(f.recastPixels, 128u * 128u / 4u) << "only the doubtful pixels are cast";
+        EXPECT_LT(f.recastPixels, f.reference.pixels.size() / 4) << "only the doubtful pixels are cast";
     }
 }
 
@@ -114,6 +114,26 @@ TEST_F(GpuTest, HybridIsDeterministic) {
     HybridFrames a = renderHybrid(s), b = renderHybrid(s);
     EXPECT_IMAGE_NEAR(a.hybrid, b.hybrid, 0.0);
     EXPECT_EQ(a.recastPixels, b.recastPixels);
+}
+
+// One renderer over several frames: the list, the spans and the rows are reset each frame, so a
+// pose rendered after others (in hybrid and layers mode) is the pose rendered first, bit for bit.
+TEST_F(GpuTest, HybridFramesDoNotInheritEarlierFrames) {
+    Scene s;
+    s.custom = occluderScene();
+    s.tf = "ct-bone";
+    s.angle = 20.0;
+    SceneSetup a = setUp(s);
+    s.angle = 70.0;
+    SceneSetup b = setUp(s);
+    auto tr = makeRenderer(s, a, false);
+    render::Renderer& r = tr->renderer;
+    std::uint32_t first = r.render(render::Mode::Hybrid, a.frame).recastPixels;
+    ImageRGBA fresh = r.readRight(render::Mode::Hybrid);
+    r.render(render::Mode::Hybrid, b.frame);
+    r.render(render::Mode::Layers, b.frame);
+    EXPECT_EQ(r.render(render::Mode::Hybrid, a.frame).recastPixels, first);
+    EXPECT_IMAGE_NEAR(r.readRight(render::Mode::Hybrid), fresh, 0.0);
 }
 
 // Shaded samples and empty-space skipping take the same paths in the re-cast rays.

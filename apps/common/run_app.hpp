@@ -48,8 +48,8 @@ inline std::optional<glm::dvec2> parseWindow(const std::string& text) {
     double level = 0, width = 0;
     char tail;
     if (std::sscanf(text.c_str(), "%lf,%lf%c", &level, &width, &tail) != 2 || !(width > 0) ||
-        !std::isfinite(level))
-        inputError("--window '" + text + "' is not LEVEL,WIDTH with a positive width");
+        !std::isfinite(width) || !std::isfinite(level))
+        inputError("--window '" + text + "' is not LEVEL,WIDTH with a finite, positive width");
     return glm::dvec2(level, width);
 }
 

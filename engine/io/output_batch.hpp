@@ -30,6 +30,7 @@ class OutputBatch {
     std::filesystem::path temporaryFor(const std::filesystem::path& path);
     struct Staged {
         std::filesystem::path temporary, target;
+        int slot = -1; // in the table SIGINT/SIGTERM/SIGHUP clean up (output_batch.cpp)
     };
     std::vector<Staged> staged_;
 };

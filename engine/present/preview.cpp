@@ -124,7 +124,7 @@ class Preview {
     void saveScreenshot();
     void measureAgainstTwoPass(render::Mode mode, const render::FrameSetup& setup);
     void updateTitle();
-    // The content box of the current TF and window, unless --distance-like placement was asked for.
+    // The content box of the current TF and window (the first look's framing; docs/first-look.md).
     void reframe() {
         content_ = render::visibleBounds(loaded_.volume, loaded_.tf,
                                          render::chooseWindow(o_.window, loaded_.tf, loaded_.volume));

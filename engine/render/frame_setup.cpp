@@ -22,6 +22,8 @@ double contentRadius(const stereo::StereoRig& rig) {
         const auto& t = rig.tangents(eye);
         tangent = std::min({tangent, -t.left, t.right, -t.top, t.bottom});
     }
+    // A frustum that does not contain the view axis (a custom profile) has no such cube: the rig's.
+    if (!(tangent > 0.0)) return rig.radius();
     double distance = rig.nearPlane() + rig.radius(), k = kContentViewShare * tangent;
     return std::min(rig.radius(), std::sqrt(3.0) * distance * k / (1.0 + k));
 }
@@ -38,7 +40,12 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     FrameSetup f;
     glm::dvec3 extent = glm::dvec3(volume.extent());
     glm::dvec3 boxLo(0.0), boxHi(1.0);
-    if (o.content) boxLo = glm::dvec3(o.content->lo), boxHi = glm::dvec3(o.content->hi);
+    if (o.content) {
+        boxLo = glm::clamp(glm::dvec3(o.content->lo), 0.0, 1.0);
+        boxHi = glm::clamp(glm::dvec3(o.content->hi), 0.0, 1.0);
+        if (!glm::all(glm::lessThan(boxLo, boxHi)))
+            throw Error(ErrorKind::Internal, "makeFrame: an empty content box");
+    }
     double scale = o.content ? contentRadius(rig) / (0.5 * glm::length((boxHi - boxLo) * extent))
                              : volumeScale(volume, rig.radius());
     glm::dmat4 m(1.0);
@@ -69,7 +76,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.classifyMap = glm::vec4(1.0f, 0.0f, 0.0f, 0.0f);
     if (o.window) {
         double level = (*o.window)[0], width = (*o.window)[1];
-        if (!(width > 0) || !std::isfinite(level))
+        if (!(width > 0) || !std::isfinite(width) || !std::isfinite(level))
             inputError("window width must be positive and the level finite");
         double range = volume.valueMax - volume.valueMin, lo = level - 0.5 * width;
         u.classifyMap = glm::vec4(float(range / width), float((volume.valueMin - lo) / width), 0.0f, 0.0f);

@@ -26,8 +26,10 @@ std::vector<std::uint8_t> visibleTexels(const Volume& v, const TransferFunction&
         threshold = std::max(threshold, 0.1f * entry.a);
     std::vector<std::uint8_t> out(levels);
     for (std::size_t t = 0; t < levels; ++t) {
-        double x = std::clamp(scale * double(t) / double(levels - 1) + offset, 0.0, 1.0);
-        auto entry = std::size_t(std::lround(x * double(table.size() - 1)));
+        double x = scale * double(t) / double(levels - 1) + offset;
+        x = std::isfinite(x) ? std::clamp(x, 0.0, 1.0) : 0.0;
+        // The GPU's linear filter centres entry e at (e + 0.5) / N: the nearest entry of x.
+        auto entry = std::min(table.size() - 1, std::size_t(x * double(table.size())));
         out[t] = table[entry].a > threshold;
     }
     return out;

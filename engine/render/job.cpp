@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <numeric>
+#include <unistd.h>
 
 namespace sc::render {
 namespace {
@@ -324,11 +325,30 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
         log << "  wrote " << o.out.string() << "/{left,right,sbs}.png, EXRs and summary.json\n";
 }
 
+// A job at W x H per eye holds about 4 device images (RGBA16F) and 6 host images (RGBA32F: left,
+// right, reference, the DSSIM map and the PNG/EXR encodings' copies) per pixel: refused before
+// anything is loaded when that passes half this machine's memory (16384^2 would take 32 GiB).
+void checkJobMemory(const JobOptions& o) {
+    stereo::HmdProfile profile = stereo::loadHmdProfile(o.hmd);
+    double pixels =
+        double(o.rig.width.value_or(profile.width)) * double(o.rig.height.value_or(profile.height));
+    double bytes = pixels * (4.0 * 8.0 + 6.0 * 16.0);
+    double memory = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
+    if (memory > 0 && bytes > 0.5 * memory)
+        deviceLimitError("the per-eye size " + std::to_string(o.rig.width.value_or(profile.width)) + "x" +
+                         std::to_string(o.rig.height.value_or(profile.height)) +
+                         " (--width, --height) needs about " + std::to_string(int(bytes / double(1 << 30))) +
+                         " GiB for its images (device and host copies) but this machine has " +
+                         std::to_string(int(memory / double(1 << 30))) +
+                         " GiB of memory; render at a smaller size");
+}
+
 Job prepareJob(const JobOptions& o, std::ostream& log) {
     if (o.frames < 1 || o.frames > 100000) inputError("--frames must lie in 1..100000");
     if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
     if (o.mode != Mode::TwoPass && ((o.rig.width && *o.rig.width < 8) || (o.rig.height && *o.rig.height < 8)))
         inputError("--width and --height must be at least 8 in a stereo mode: DSSIM compares 8x8 windows");
+    checkJobMemory(o);
     LoadedScene scene =
         loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
     FrameOptions frame = o.frame;

@@ -211,9 +211,14 @@ FrameTimes Renderer::times(Mode mode) {
     out.recastMs = t[std::size_t(Pass::Recast)];
     if (usesLayers(mode) && targets_->options().countOverlap)
         std::memcpy(&out.overlappingWrites, targets_->overlap.mapped(), sizeof(std::uint32_t));
-    std::uint32_t status[2] = {};
+    std::uint32_t status[4] = {};
     if (mode != Mode::Fused) std::memcpy(status, targets_->status.mapped(), sizeof(status));
     if (mode == Mode::Hybrid) out.recastPixels = status[1]; // copied from the list's count
+    if (mode == Mode::Hybrid && status[3] != 0)
+        deviceLimitError("the hybrid mode doubted " + std::to_string(status[1]) + " right pixels but " +
+                         ctx_.deviceName() + " binds a list of " + std::to_string(status[2]) +
+                         " (maxStorageBufferRange); use --mode layers, a larger --recast-tolerance or a "
+                         "smaller size");
     if (status[0] & SC_STATUS_LOOP_LIMIT)
         deviceLimitError(
             "a ray of this frame needed more than " + std::to_string(SC_LOOP_BUDGET) +
@@ -361,18 +366,19 @@ void Renderer::resetRecast(vk::CommandBuffer cmd) {
             {computeRead.stage | gpu::access::indirectRead.stage | gpu::access::transferRead.stage,
              computeRead.access | gpu::access::indirectRead.access | gpu::access::transferRead.access},
             gpu::access::transferWrite)});
-    const shader::RecastHeader empty{.groupsX = 0, .groupsY = 1, .groupsZ = 1, .count = 0};
+    const shader::RecastHeader empty{
+        .groupsX = 0, .groupsY = 1, .groupsZ = 1, .count = 0, .capacity = t.recastCapacity, .overflow = 0};
     cmd.updateBuffer(t.recast.handle(), 0, sizeof(empty), &empty);
     gpu::pipelineBarrier(cmd, {},
                          {gpu::bufferBarrier(t.recast, gpu::access::transferWrite, computeReadWrite)});
 }
 
 // The doubtful pixels, ray cast for the right eye by the two-pass code over the composite's
-// values; the list's count goes to status[1] for times().
+// values; the list's count, capacity and overflow flag go to status[1..3] for times().
 void Renderer::recordRecast(vk::CommandBuffer cmd, const CastVariant& variant) {
     StereoTargets& t = *targets_;
     gpu::pipelineBarrier(
-        cmd, {gpu::imageBarrier(t.hybridRight, vk::ImageLayout::eGeneral, computeWrite, computeWrite)},
+        cmd, {gpu::imageBarrier(t.hybridRight, vk::ImageLayout::eGeneral, computeWrite, computeReadWrite)},
         {gpu::bufferBarrier(t.recast, computeReadWrite,
                             {computeRead.stage | gpu::access::indirectRead.stage,
                              computeRead.access | gpu::access::indirectRead.access})});
@@ -386,9 +392,9 @@ void Renderer::recordRecast(vk::CommandBuffer cmd, const CastVariant& variant) {
     gpu::pipelineBarrier(cmd, {},
                          {gpu::bufferBarrier(t.recast, computeRead, gpu::access::transferRead),
                           gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::transferWrite)});
-    cmd.copyBuffer(
-        t.recast.handle(), t.status.handle(),
-        vk::BufferCopy{offsetof(shader::RecastHeader, count), sizeof(std::uint32_t), sizeof(std::uint32_t)});
+    cmd.copyBuffer(t.recast.handle(), t.status.handle(),
+                   vk::BufferCopy{offsetof(shader::RecastHeader, count), sizeof(std::uint32_t),
+                                  3 * sizeof(std::uint32_t)});
     gpu::pipelineBarrier(cmd, {},
                          {gpu::bufferBarrier(t.status, gpu::access::transferWrite, gpu::access::hostRead)});
 }

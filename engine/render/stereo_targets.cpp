@@ -152,12 +152,15 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
                         "span-records");
     rows = gpu::Buffer(ctx, 8 * vk::DeviceSize(options_.height), B::eStorageBuffer | B::eTransferDst, false,
                        "row-records");
-    // Room for every pixel: the composite may doubt all of them.
-    recast = gpu::Buffer(ctx,
-                         sizeof(shader::RecastHeader) +
-                             sizeof(shader::RecastEntry) * vk::DeviceSize(options_.width) * options_.height,
-                         B::eStorageBuffer | B::eIndirectBuffer | B::eTransferDst | B::eTransferSrc, false,
-                         "recast-list");
+    // Room for every pixel (the composite may doubt all of them) where the device binds that much;
+    // a frame that doubts more than fits is refused (Renderer::times).
+    vk::DeviceSize range = ctx.limits().maxStorageBufferRange;
+    recastCapacity = std::uint32_t(
+        std::min<vk::DeviceSize>(vk::DeviceSize(options_.width) * options_.height,
+                                 (range - sizeof(shader::RecastHeader)) / sizeof(shader::RecastEntry)));
+    recast = gpu::Buffer(
+        ctx, sizeof(shader::RecastHeader) + sizeof(shader::RecastEntry) * vk::DeviceSize(recastCapacity),
+        B::eStorageBuffer | B::eIndirectBuffer | B::eTransferDst | B::eTransferSrc, false, "recast-list");
 }
 
 void StereoTargets::writeSets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene) {

@@ -61,6 +61,8 @@ class StereoTargets {
 
     std::uint64_t layerMemoryBytes() const { return layers ? layers->allocationSize() : 0; }
     std::uint64_t recastMemoryBytes() const { return recast.allocationSize(); }
+    // Entries of the re-cast list: every pixel, unless the device binds less (maxStorageBufferRange).
+    std::uint32_t recastCapacity = 0;
     // The bookkeeping of the layers mode: span, row and overlap records.
     std::uint64_t recordMemoryBytes() const {
         return spans.allocationSize() + rows.allocationSize() + overlap.allocationSize();

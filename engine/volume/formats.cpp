@@ -31,6 +31,21 @@ const char* volumeFormatName(VolumeFormat f) {
     return nameOf(kFormats, f);
 }
 
+void checkInflation(const std::string& what, std::uint64_t declared, std::uint64_t compressed) {
+    constexpr std::uint64_t kDeflateMaxRatio = 1032, kSlack = 4096; // gzip's header and trailer
+    if (declared > kDeflateMaxRatio * compressed + kSlack)
+        inputError(what + ": declares " + std::to_string(declared) + " bytes of voxels, more than its " +
+                   std::to_string(compressed) + " bytes of gzip data can hold (deflate expands at most " +
+                   std::to_string(kDeflateMaxRatio) + ":1)");
+}
+
+bool isGzipFile(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    unsigned char magic[2] = {0, 0};
+    in.read(reinterpret_cast<char*>(magic), 2);
+    return in.gcount() == 2 && magic[0] == 0x1f && magic[1] == 0x8b;
+}
+
 void checkGeometry(const std::string& what, glm::uvec3 dims, glm::vec3 spacing, std::size_t bytesPerVoxel) {
     for (int i = 0; i < 3; ++i) {
         if (dims[i] == 0 || dims[i] > kMaxImageSide)
@@ -274,7 +289,7 @@ Volume loadVtk(const fs::path& path) {
     glm::uvec3 dims(0);
     glm::vec3 spacing(1.0f);
     std::string scalarType;
-    std::uint64_t points = 0;
+    long long points = -1; // signed: an unsigned read takes "-1" as 2^64 - 1
     bool dataset = false;
     for (int guard = 0; guard < 64 && std::getline(in, line); ++guard) {
         std::istringstream s(line);
@@ -297,7 +312,13 @@ Volume loadVtk(const fs::path& path) {
             if (!(s >> spacing.x >> spacing.y >> spacing.z))
                 inputError(what + ": " + key + " is not 3 numbers");
         } else if (key == "POINT_DATA") {
-            s >> points;
+            std::string text;
+            s >> text;
+            char* end = nullptr;
+            errno = 0;
+            points = std::strtoll(text.c_str(), &end, 10);
+            if (text.empty() || *end != '\0' || errno != 0 || points < 0)
+                inputError(what + ": POINT_DATA '" + text.substr(0, 24) + "' is not a voxel count");
         } else if (key == "SCALARS") {
             std::string name;
             s >> name >> scalarType;
@@ -319,7 +340,8 @@ Volume loadVtk(const fs::path& path) {
     if (t == types.end()) inputError(what + ": unsupported scalar type " + scalarType);
     checkGeometry(what, dims, spacing, scalarBytes(t->second));
     std::uint64_t n = std::uint64_t(dims.x) * dims.y * dims.z;
-    if (points != n)
+    if (points < 0) inputError(what + ": no POINT_DATA section");
+    if (std::uint64_t(points) != n)
         inputError(what + ": POINT_DATA " + std::to_string(points) + " does not match the dimensions (" +
                    std::to_string(n) + ")");
     std::uint64_t bytes = n * scalarBytes(t->second);

@@ -37,4 +37,11 @@ Volume volumeFromScalars(std::string name, glm::uvec3 dims, glm::vec3 spacing, S
 // Rejects zero, negative, NaN and absurd sizes before anything is allocated.
 void checkGeometry(const std::string& what, glm::uvec3 dims, glm::vec3 spacing, std::size_t bytesPerVoxel);
 
+// Deflate expands at most 1032:1, so `compressed` bytes of gzip data can hold at most that many
+// times their size: a header declaring more is refused before anything is allocated (a 101-byte
+// gzip NRRD declared 4 GiB and took 4 GB of memory before the refusal).
+void checkInflation(const std::string& what, std::uint64_t declared, std::uint64_t compressed);
+// True when the file starts with gzip's magic bytes.
+bool isGzipFile(const std::filesystem::path& path);
+
 } // namespace sc

@@ -89,11 +89,23 @@ Volume loadNrrd(const fs::path& path) {
     const std::string what = path.string();
     rejectNanSpacing(path);
     std::unique_ptr<Nrrd, NrrdDeleter> nrrd(nrrdNew());
-    // Header first (skipData), so absurd sizes are refused before Teem allocates them.
+    // Header first (skipData), so absurd sizes are refused before Teem allocates them; gzip data also
+    // bounds what it can inflate to (the header file itself, or its detached data files).
+    bool gzip = false;
+    std::uint64_t compressed = 0;
     {
         std::unique_ptr<NrrdIoState, NrrdIoDeleter> nio(nrrdIoStateNew());
         nio->skipData = AIR_TRUE;
         if (nrrdLoad(nrrd.get(), path.c_str(), nio.get())) inputError(what + ": " + biffMessage());
+        gzip = nio->encoding == nrrdEncodingGzip;
+        std::error_code ec;
+        if (nio->dataFNArr->len == 0) compressed = fs::file_size(path, ec);
+        for (unsigned i = 0; i < nio->dataFNArr->len; ++i) {
+            fs::path data(nio->dataFN[i]);
+            if (data.is_relative()) data = path.parent_path() / data;
+            std::uint64_t size = fs::file_size(data, ec);
+            compressed += ec ? 0 : size;
+        }
     }
     if (nrrd->dim != 3)
         inputError(what + ": only 3-dimensional NRRDs are supported (dimension " + std::to_string(nrrd->dim) +
@@ -119,6 +131,7 @@ Volume loadNrrd(const fs::path& path) {
     }
     ScalarType type = nrrdScalar(nrrd->type, what);
     checkGeometry(what, dims, spacing, scalarBytes(type));
+    if (gzip) checkInflation(what, std::uint64_t(dims.x) * dims.y * dims.z * scalarBytes(type), compressed);
     // Orientation from space directions (3-D spaces only), converted to LPS.
     glm::mat3 axes(1.0f);
     bool oriented = nrrd->spaceDim == 3 && !std::isnan(nrrd->axis[0].spaceDirection[0]);
@@ -207,6 +220,10 @@ Volume loadNifti(const fs::path& path) {
     glm::vec3 spacing(float(std::abs(header->dx)), float(std::abs(header->dy)), float(std::abs(header->dz)));
     ScalarType type = niftiScalarType(header->datatype, what);
     checkGeometry(what, dims, spacing, scalarBytes(type) * std::size_t(components));
+    if (isGzipFile(path))
+        checkInflation(
+            what, std::uint64_t(dims.x) * dims.y * dims.z * scalarBytes(type) * std::uint64_t(components),
+            fs::file_size(path));
     std::unique_ptr<nifti_image, Free> image(nifti_image_read(path.c_str(), 1));
     if (!image || !image->data) inputError(what + ": truncated or corrupt NIfTI data");
     double slope = image->scl_slope, inter = image->scl_inter;
@@ -360,9 +377,9 @@ std::string stringTag(const gdcm::DataSet& header, std::uint16_t g, std::uint16_
     const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
     if (!bv) return {};
     std::string s(bv->GetPointer(), std::min<std::size_t>(bv->GetLength(), 64));
-    s.erase(s.find_last_not_of(std::string(" \0", 2)) + 1);
-    s.erase(0, s.find_first_not_of(' '));
-    return s;
+    s = s.substr(0, s.find('\0')); // the value ends at its padding
+    std::size_t first = s.find_first_not_of(' '), last = s.find_last_not_of(' ');
+    return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
 }
 
 // What the first slice says about the whole volume.
@@ -400,7 +417,7 @@ DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount,
     auto center = numberTag(header, 0x0028, 0x1050), width = numberTag(header, 0x0028, 0x1051);
     if (center && width && *width > 0) g.window = glm::dvec2(*center, *width);
     std::string modality = stringTag(header, 0x0008, 0x0060);
-    if (!modality.empty())
+    if (modality == "CT" || modality == "MR")
         g.modalityHint = "dicom-tag:" + modality;
     else if (img.GetSlope() == 1.0 && img.GetIntercept() <= -1000.0 && img.GetIntercept() >= -1024.0)
         g.modalityHint = "dicom-rescale-hu:intercept " + std::to_string(int(img.GetIntercept()));

@@ -3,6 +3,7 @@
 // through its parser; a child that dies takes only itself down, and the parent reports the file. The
 // child sends the finished Volume back through a pipe.
 #include "core/error.hpp"
+#include "core/limits.hpp"
 #include "volume/formats.hpp"
 #include <cerrno>
 #include <csignal>
@@ -65,9 +66,14 @@ Volume receiveVolume(const std::string& bytes, const std::string& what) {
     if (bytes.size() < sizeof(VolumeHeader)) broken();
     VolumeHeader h;
     std::memcpy(&h, bytes.data(), sizeof h);
-    if (h.nameBytes > 4096 || h.hintBytes > 4096 ||
-        bytes.size() != sizeof h + h.nameBytes + h.hintBytes + h.texelBytes)
+    // Subtracted, not summed: a corrupt texel count near 2^64 must not wrap onto the real size.
+    if (h.nameBytes > 4096 || h.hintBytes > 4096 || bytes.size() - sizeof h < h.nameBytes + h.hintBytes ||
+        h.texelBytes != bytes.size() - sizeof h - h.nameBytes - h.hintBytes)
         broken();
+    for (std::uint32_t d : h.dims)
+        if (d == 0 || d > kMaxImageSide) broken();
+    if (h.format != std::int32_t(TexelFormat::R8) && h.format != std::int32_t(TexelFormat::R16)) broken();
+    if (h.sourceType < 0 || h.sourceType > std::int32_t(ScalarType::F64)) broken();
     Volume v;
     v.name.assign(bytes.data() + sizeof h, h.nameBytes);
     v.modalityHint.assign(bytes.data() + sizeof h + h.nameBytes, h.hintBytes);

@@ -70,7 +70,8 @@ ModalityGuess detectModality(const Volume& v) {
     if (hintIs(v, "dicom-tag:")) {
         std::string tag = hintValue(v);
         Modality m = tag == "CT" ? Modality::CT : tag == "MR" ? Modality::MR : Modality::Unknown;
-        return {m, "DICOM Modality (0008,0060) is " + tag};
+        if (m != Modality::Unknown) return {m, "DICOM Modality (0008,0060) is " + tag};
+        // Other modalities (OT, SC: secondary captures of a CT, say) fall through to the values.
     }
     if (hintIs(v, "dicom-rescale-hu"))
         return {Modality::CT, "DICOM rescale to Hounsfield units (" + hintValue(v) + ")"};

@@ -60,7 +60,17 @@ Volume loadRaw(const std::filesystem::path& path, const RawDesc& desc) {
     gzFile f = gzopen(path.c_str(), "rb");
     if (!f) inputError(what + ": cannot open");
     bool compressed = gzdirect(f) == 0;
-    // An uncompressed file's size is known up front: reject a mismatch before allocating.
+    // An uncompressed file's size is known up front: reject a mismatch before allocating; a
+    // compressed one bounds what it can inflate to.
+    if (compressed) {
+        auto size = std::filesystem::file_size(path, ec);
+        try {
+            if (!ec) checkInflation(what, expected, size);
+        } catch (...) {
+            gzclose(f);
+            throw;
+        }
+    }
     if (!compressed) {
         auto size = std::filesystem::file_size(path, ec);
         if (!ec && size != expected) {

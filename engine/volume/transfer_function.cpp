@@ -39,7 +39,7 @@ TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std
         const auto& w = j["window"];
         if (!w.is_object() || !w.contains("level") || !w.contains("width") || !w["level"].is_number() ||
             !w["width"].is_number() || !(w["width"].get<double>() > 0) ||
-            !std::isfinite(w["level"].get<double>()))
+            !std::isfinite(w["width"].get<double>()) || !std::isfinite(w["level"].get<double>()))
             inputError(source + ": \"window\" must be {\"level\": number, \"width\": positive number}");
         tf.window_ = glm::dvec2(w["level"].get<double>(), w["width"].get<double>());
     }
