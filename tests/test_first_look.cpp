@@ -181,6 +181,35 @@ TEST(FirstLook, RenderToolOpensCtLitAndFramed) {
     EXPECT_EQ(render("--radius 1", "placed")["framing"]["mode"], "box") << "--radius places it exactly";
 }
 
+// Issue 16's "done when": the shared chest CT and MRI open lit, with their preset, filling the view
+// in the render tool (the preview's counterpart is in test_preview).
+TEST(FirstLook, RenderToolOpensTheSharedCtAndMri) {
+    std::string root = sharedDataDir();
+    if (root.empty()) GTEST_SKIP() << "../shared/data is not present";
+    fs::path dir = tempDir("first-look-shared");
+    const std::pair<const char*, const char*> cases[] = {{"ct_chest_pancreas_dicom/series", "ct-bone-hu"},
+                                                         {"mri_brain/ch2.nii.gz", "mri"}};
+    for (const auto& [file, preset] : cases) {
+        fs::path out = dir / fs::path(file).filename();
+        CommandResult r = runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + root + "/" +
+                                     file + " --width 90 --height 100 --quiet --out " + out.string());
+        ASSERT_EQ(r.code, 0) << r.output;
+        auto s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+        EXPECT_EQ(s["transfer_function"], preset) << file;
+        EXPECT_EQ(s["shading"], "phong") << file;
+        // Filling the view: the share of the left eye's rows with a visible pixel.
+        ImageRGBA left = io::readPng(out / "left.png");
+        std::uint32_t lit = 0;
+        for (std::uint32_t y = 0; y < left.height; ++y)
+            for (std::uint32_t x = 0; x < left.width; ++x)
+                if (left.at(x, y).r + left.at(x, y).g + left.at(x, y).b > 0.1f) {
+                    ++lit;
+                    break;
+                }
+        EXPECT_GT(double(lit) / left.height, 0.4) << file;
+    }
+}
+
 // The box of the visible voxels: a cube in an empty volume, and stray voxels left out.
 TEST(FirstLook, VisibleBoundsFindTheContent) {
     std::vector<std::uint8_t> bytes(64 * 64 * 64, 0);
