@@ -3,6 +3,7 @@ project(stereocast VERSION 0.1.0 LANGUAGES CXX)
 
 option(STEREOCAST_TESTS "Build the GoogleTest suite" OFF)
 option(STEREOCAST_FUZZ "Build the libFuzzer targets (clang; sanitizers on everything)" OFF)
+option(STEREOCAST_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer on everything (scripts/sanitize.sh)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -40,6 +41,10 @@ if(STEREOCAST_FUZZ)
     message(FATAL_ERROR "STEREOCAST_FUZZ needs clang (CC=clang CXX=clang++)")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(STEREOCAST_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 # vulkan.hpp: construct through the loader's exported symbols; errors surface as exceptions that

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <dlfcn.h>
 
 namespace sc::gpu {
 namespace {
@@ -37,9 +38,21 @@ int deviceRank(vk::PhysicalDeviceType t) {
 
 constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 
+// AddressSanitizer builds (scripts/sanitize.sh): LeakSanitizer reports at exit, after the loader has
+// unloaded the ICD and the layers; their process-lifetime allocations then show as "<unknown
+// module>" and no suppression can name them. Pinned (RTLD_NODELETE), they stay mapped and
+// scripts/lsan.supp names them. No effect on other builds.
+void pinDriversForLeakChecks() {
+#if defined(__SANITIZE_ADDRESS__)
+    for (const char* lib : {"libvulkan_lvp.so", "libVkLayer_khronos_validation.so"})
+        ::dlopen(lib, RTLD_NOW | RTLD_NODELETE);
+#endif
+}
+
 } // namespace
 
 Context::Context(ContextOptions options) {
+    pinDriversForLeakChecks();
     validation_ = options.validation || debug::validationFromEnv();
     createInstance(options);
     pickPhysicalDevice(options.device.empty() ? debug::deviceFromEnv() : options.device);
