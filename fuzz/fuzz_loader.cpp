@@ -36,6 +36,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #elif STEREOCAST_FUZZ_FORMAT == 1
         sc::loadNifti(p);
 #elif STEREOCAST_FUZZ_FORMAT == 2
+        // In process, so that libFuzzer sees GDCM's coverage; the product reads through a child
+        // process (loadDicomIsolated), where GDCM's own assertions end as input errors.
         sc::loadDicom(p);
 #elif STEREOCAST_FUZZ_FORMAT == 3
         sc::loadMetaImage(p);
