@@ -51,6 +51,18 @@ double alphaCentroidX(const ImageRGBA& image) {
     return sw > 0 ? sx / sw : -1.0;
 }
 
+double litRowShare(const ImageRGBA& image, std::uint32_t x0, std::uint32_t x1) {
+    if (x1 == 0) x1 = image.width;
+    std::uint32_t lit = 0;
+    for (std::uint32_t y = 0; y < image.height; ++y)
+        for (std::uint32_t x = x0; x < x1; ++x)
+            if (image.at(x, y).r + image.at(x, y).g + image.at(x, y).b > 0.1f) {
+                ++lit;
+                break;
+            }
+    return image.height ? double(lit) / double(image.height) : 0.0;
+}
+
 CommandResult runCommand(const std::string& command) {
     CommandResult r;
     FILE* p = popen((command + " 2>&1").c_str(), "r");

@@ -39,6 +39,10 @@ ImageDiff compareImages(const ImageRGBA& a, const ImageRGBA& b, double threshold
 // Alpha-weighted centroid column of an image (the object's horizontal position), in pixels.
 double alphaCentroidX(const ImageRGBA& image);
 
+// Share of the rows with a visible pixel (r + g + b > 0.1) among columns [x0, x1) (x1 0: all):
+// how much of a view's height the volume fills.
+double litRowShare(const ImageRGBA& image, std::uint32_t x0 = 0, std::uint32_t x1 = 0);
+
 // Runs a shell command, capturing stdout and stderr together.
 struct CommandResult {
     int code = -1; // exit status, -1 when the command did not exit normally

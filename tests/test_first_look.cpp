@@ -197,16 +197,7 @@ TEST(FirstLook, RenderToolOpensTheSharedCtAndMri) {
         auto s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
         EXPECT_EQ(s["transfer_function"], preset) << file;
         EXPECT_EQ(s["shading"], "phong") << file;
-        // Filling the view: the share of the left eye's rows with a visible pixel.
-        ImageRGBA left = io::readPng(out / "left.png");
-        std::uint32_t lit = 0;
-        for (std::uint32_t y = 0; y < left.height; ++y)
-            for (std::uint32_t x = 0; x < left.width; ++x)
-                if (left.at(x, y).r + left.at(x, y).g + left.at(x, y).b > 0.1f) {
-                    ++lit;
-                    break;
-                }
-        EXPECT_GT(double(lit) / left.height, 0.4) << file;
+        EXPECT_GT(litRowShare(io::readPng(out / "left.png")), 0.4) << file << ": the content fills the view";
     }
 }
 

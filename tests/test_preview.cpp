@@ -115,18 +115,6 @@ TEST(Preview, TwoPassModeAndBadOptions) {
     EXPECT_EQ(noFrames.code, 2) << noFrames.output;
 }
 
-// Share of the screenshot's rows (left half) with a lit pixel: how much of the view the volume fills.
-double litRowShare(const sc::ImageRGBA& img) {
-    std::uint32_t lit = 0;
-    for (std::uint32_t y = 0; y < img.height; ++y)
-        for (std::uint32_t x = 0; x < img.width / 2; ++x)
-            if (img.at(x, y).r + img.at(x, y).g + img.at(x, y).b > 0.1f) {
-                ++lit;
-                break;
-            }
-    return double(lit) / double(img.height);
-}
-
 // Issue 16: the chest CT and the MRI open lit, with their preset, filling the view.
 TEST(Preview, FirstLookOfTheSharedCtAndMri) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
@@ -144,7 +132,9 @@ TEST(Preview, FirstLookOfTheSharedCtAndMri) {
         ASSERT_EQ(s.code, 0) << s.output;
         EXPECT_NE(s.output.find(says), std::string::npos) << s.output;
         EXPECT_NE(s.output.find("Phong shading"), std::string::npos) << s.output;
-        EXPECT_GT(litRowShare(sc::io::readPng(shot)), 0.4) << volume << ": the content fills the view";
+        sc::ImageRGBA img = sc::io::readPng(shot);
+        EXPECT_GT(sc::test::litRowShare(img, 0, img.width / 2), 0.4)
+            << volume << ": the content fills the view";
     }
 }
 

@@ -328,8 +328,7 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
 // A job at W x H per eye holds about 4 device images (RGBA16F) and 6 host images (RGBA32F: left,
 // right, reference, the DSSIM map and the PNG/EXR encodings' copies) per pixel: refused before
 // anything is loaded when that passes half this machine's memory (16384^2 would take 32 GiB).
-void checkJobMemory(const JobOptions& o) {
-    stereo::HmdProfile profile = stereo::loadHmdProfile(o.hmd);
+void checkJobMemory(const JobOptions& o, const stereo::HmdProfile& profile) {
     double pixels =
         double(o.rig.width.value_or(profile.width)) * double(o.rig.height.value_or(profile.height));
     double bytes = pixels * (4.0 * 8.0 + 6.0 * 16.0);
@@ -348,7 +347,8 @@ Job prepareJob(const JobOptions& o, std::ostream& log) {
     if (o.repeat < 1 || o.repeat > 1000) inputError("--repeat must lie in 1..1000");
     if (o.mode != Mode::TwoPass && ((o.rig.width && *o.rig.width < 8) || (o.rig.height && *o.rig.height < 8)))
         inputError("--width and --height must be at least 8 in a stereo mode: DSSIM compares 8x8 windows");
-    checkJobMemory(o);
+    stereo::HmdProfile profile = stereo::loadHmdProfile(o.hmd);
+    checkJobMemory(o, profile);
     LoadedScene scene =
         loadScene({.volume = o.volume, .tf = o.tf, .window = o.window, .maxDim = o.maxDim, .quiet = o.quiet});
     FrameOptions frame = o.frame;
@@ -357,7 +357,7 @@ Job prepareJob(const JobOptions& o, std::ostream& log) {
     if (o.frameContent) frame.content = visibleBounds(scene.volume, scene.tf, scene.window);
     if (!o.quiet)
         log << "stereocast: " << describeFirstLook(scene, frame.shading.model != ShadingModel::None) << "\n";
-    Job job{o, std::move(scene), frame, stereo::StereoRig(stereo::loadHmdProfile(o.hmd), o.rig),
+    Job job{o, std::move(scene), frame, stereo::StereoRig(std::move(profile), o.rig),
             o.mode != Mode::TwoPass};
     if (o.explain) log << job.rig.explain();
     if (!job.rig.layersFromEstimate() && job.rig.layers() < job.rig.estimatedLayers())

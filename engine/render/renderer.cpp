@@ -361,11 +361,8 @@ void Renderer::resetRecast(vk::CommandBuffer cmd) {
     StereoTargets& t = *targets_;
     gpu::pipelineBarrier(
         cmd, {},
-        {gpu::bufferBarrier(
-            t.recast,
-            {computeRead.stage | gpu::access::indirectRead.stage | gpu::access::transferRead.stage,
-             computeRead.access | gpu::access::indirectRead.access | gpu::access::transferRead.access},
-            gpu::access::transferWrite)});
+        {gpu::bufferBarrier(t.recast, computeRead | gpu::access::indirectRead | gpu::access::transferRead,
+                            gpu::access::transferWrite)});
     const shader::RecastHeader empty{
         .groupsX = 0, .groupsY = 1, .groupsZ = 1, .count = 0, .capacity = t.recastCapacity, .overflow = 0};
     cmd.updateBuffer(t.recast.handle(), 0, sizeof(empty), &empty);
@@ -379,9 +376,7 @@ void Renderer::recordRecast(vk::CommandBuffer cmd, const CastVariant& variant) {
     StereoTargets& t = *targets_;
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.hybridRight, vk::ImageLayout::eGeneral, computeWrite, computeReadWrite)},
-        {gpu::bufferBarrier(t.recast, computeReadWrite,
-                            {computeRead.stage | gpu::access::indirectRead.stage,
-                             computeRead.access | gpu::access::indirectRead.access})});
+        {gpu::bufferBarrier(t.recast, computeReadWrite, computeRead | gpu::access::indirectRead)});
     {
         auto scope = timer_.scope(cmd, Pass::Recast);
         shader::RaycastPush push{.eye = 1, .firstColumn = 0, .flags = castFlags(), .pad = 0};

@@ -10,6 +10,11 @@ struct Access {
     vk::AccessFlags2 access;
 };
 
+// Both accesses in one scope (stages and access masks joined).
+constexpr Access operator|(Access a, Access b) {
+    return {a.stage | b.stage, a.access | b.access};
+}
+
 namespace access {
 inline constexpr Access none{vk::PipelineStageFlagBits2::eNone, vk::AccessFlagBits2::eNone};
 inline constexpr Access computeRead{vk::PipelineStageFlagBits2::eComputeShader,

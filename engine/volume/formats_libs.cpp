@@ -360,11 +360,16 @@ ScalarType dicomScalarType(const gdcm::Image& img, const std::string& file) {
     }
 }
 
+// The value bytes of a tag; nullptr when it is absent or empty.
+const gdcm::ByteValue* tagBytes(const gdcm::DataSet& header, std::uint16_t g, std::uint16_t e) {
+    const gdcm::Tag tag(g, e);
+    if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return nullptr;
+    return header.GetDataElement(tag).GetByteValue();
+}
+
 // A decimal string tag's first value ("c1\\c2"), when present and finite.
 std::optional<double> numberTag(const gdcm::DataSet& header, std::uint16_t g, std::uint16_t e) {
-    const gdcm::Tag tag(g, e);
-    if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return std::nullopt;
-    const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
+    const gdcm::ByteValue* bv = tagBytes(header, g, e);
     if (!bv) return std::nullopt;
     double x = std::atof(std::string(bv->GetPointer(), bv->GetLength()).c_str());
     return std::isfinite(x) ? std::optional<double>(x) : std::nullopt;
@@ -372,9 +377,7 @@ std::optional<double> numberTag(const gdcm::DataSet& header, std::uint16_t g, st
 
 // A string tag without its padding; empty when absent.
 std::string stringTag(const gdcm::DataSet& header, std::uint16_t g, std::uint16_t e) {
-    const gdcm::Tag tag(g, e);
-    if (!header.FindDataElement(tag) || header.GetDataElement(tag).IsEmpty()) return {};
-    const gdcm::ByteValue* bv = header.GetDataElement(tag).GetByteValue();
+    const gdcm::ByteValue* bv = tagBytes(header, g, e);
     if (!bv) return {};
     std::string s(bv->GetPointer(), std::min<std::size_t>(bv->GetLength(), 64));
     s = s.substr(0, s.find('\0')); // the value ends at its padding

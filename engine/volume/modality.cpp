@@ -1,4 +1,5 @@
 #include "volume/modality.hpp"
+#include "core/names.hpp"
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -55,15 +56,9 @@ std::string number(double x) {
 } // namespace
 
 const char* modalityName(Modality m) {
-    switch (m) {
-    case Modality::CT:
-        return "CT";
-    case Modality::MR:
-        return "MR";
-    case Modality::Unknown:
-        break;
-    }
-    return "unknown";
+    static constexpr Named<Modality> kNames[] = {
+        {Modality::Unknown, "unknown"}, {Modality::CT, "CT"}, {Modality::MR, "MR"}};
+    return nameOf(kNames, m);
 }
 
 ModalityGuess detectModality(const Volume& v) {
