@@ -14,14 +14,15 @@ std::string windowText(const glm::dvec2& w) {
     return buf;
 }
 
-} // namespace
-
+// The transfer function when none is given: by modality, else by built-in name.
 std::string defaultTransferFunction(const Volume& v, Modality modality) {
     if (modality == Modality::CT) return "ct-bone-hu";
     if (modality == Modality::MR) return "mri";
     if (v.name == "phantom" || v.name == "sphere" || v.name == "marschner-lobb") return "phantom";
     return "grayscale";
 }
+
+} // namespace
 
 Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet) {
     if (!quiet && !source.progress)

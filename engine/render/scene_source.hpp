@@ -37,9 +37,6 @@ struct LoadedScene {
 
 LoadedScene loadScene(const SceneRequest& request);
 
-// Default transfer function for a volume when none is given: by modality, else by built-in name.
-std::string defaultTransferFunction(const Volume& volume, Modality modality = Modality::Unknown);
-
 // One line: the modality and why, the TF, the window and the shading the scene opens with.
 std::string describeFirstLook(const LoadedScene& scene, bool shaded);
 
