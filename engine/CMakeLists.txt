@@ -24,7 +24,7 @@ add_library(sc_io STATIC
   io/output_batch.cpp
 )
 target_include_directories(sc_io PRIVATE ${STB_INCLUDE_DIR})
-target_link_libraries(sc_io PUBLIC sc_core sc_config PRIVATE OpenEXR::OpenEXR)
+target_link_libraries(sc_io PUBLIC sc_core sc_config PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json ZLIB::ZLIB)
 add_library(stereocast::io ALIAS sc_io)
 
 add_library(sc_volume STATIC

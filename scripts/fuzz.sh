@@ -3,6 +3,8 @@
 # (default 60), seeded from ../shared/data where present. Fork mode keeps a target going past an
 # out-of-memory input or a timeout (each is saved as oom-*/timeout-* and counted), so a campaign
 # runs its whole time; a crash still stops it. Not part of ./test.sh.
+# With FUZZ_RUNS=N a target runs until N executions instead (the campaign; SECONDS then only caps
+# it). The full log of each target goes to build-fuzz/logs/<target>.log.
 # Usage: scripts/fuzz.sh [SECONDS] [target ...]   (targets: nrrd nifti dicom metaimage vtk slc raw tf hmd)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,15 +31,17 @@ seed() { # target -> seed files
     hmd) ls config/hmd/*.json ;;
   esac
 }
-mkdir -p build-fuzz/findings
+mkdir -p build-fuzz/findings build-fuzz/logs
+runs=""; [ -n "${FUZZ_RUNS:-}" ] && runs="-runs=$FUZZ_RUNS"
 for t in "${targets[@]}"; do
   corpus=build-fuzz/corpus/$t; mkdir -p "$corpus"
   for f in $(seed "$t"); do cp -n "$f" "$corpus/" 2>/dev/null || true; done
-  echo "== fuzz_$t: ${seconds}s"
+  echo "== fuzz_$t: ${seconds}s ${runs}"
   # GDCM asserts (aborts) on some malformed files; the product isolates it in a child process, so
   # for this target a crash is saved (crash-*) and replayed through stereocast-render, not a stop.
   extra=""; [ "$t" = dicom ] && extra="-ignore_crashes=1"
   (cd build-fuzz/findings && ASAN_OPTIONS=detect_leaks=0 ../bin/fuzz_$t -max_total_time="$seconds" -rss_limit_mb=2048 \
-      -max_len=1048576 -timeout=10 -fork=1 -ignore_ooms=1 -ignore_timeouts=1 $extra -print_final_stats=1 \
-      "../corpus/$t" 2>&1 | tail -25 | grep -E "stat::number_of_executed_units|stat::peak_rss|#[0-9]+: cov|ERROR|SUMMARY|crash-|timeout-|oom-" || true)
+      -max_len=1048576 -timeout=10 -fork=1 -ignore_ooms=1 -ignore_timeouts=1 $extra -print_final_stats=1 $runs \
+      "../corpus/$t" > "../logs/$t.log" 2>&1; grep -E "^#[0-9]+: cov" "../logs/$t.log" | tail -1
+      grep -E "ERROR|SUMMARY|INFO: fuzzed for|Test unit written" "../logs/$t.log" | sort | uniq -c | tail -8 || true)
 done

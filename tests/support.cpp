@@ -1,8 +1,11 @@
 #include "support.hpp"
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -72,6 +75,43 @@ CommandResult runCommand(const std::string& command) {
         r.output.append(buf, n);
     int status = pclose(p);
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+MeasuredCommand runCommandMeasured(const std::string& command) {
+    MeasuredCommand r;
+    int pipeFds[2];
+    if (::pipe(pipeFds) != 0) return r;
+    pid_t pid = ::fork();
+    if (pid < 0) return r;
+    if (pid == 0) { // a fresh process: its children's rusage is the command's alone
+        ::close(pipeFds[0]);
+        CommandResult c = runCommand(command);
+        struct rusage usage {};
+        ::getrusage(RUSAGE_CHILDREN, &usage);
+        long header[2] = {c.code, usage.ru_maxrss};
+        ssize_t ok = ::write(pipeFds[1], header, sizeof header);
+        ok += ::write(pipeFds[1], c.output.data(), c.output.size());
+        _exit(ok > 0 ? 0 : 1);
+    }
+    ::close(pipeFds[1]);
+    std::string bytes;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(pipeFds[0], buf, sizeof buf)) != 0;) {
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) break;
+        bytes.append(buf, std::size_t(n));
+    }
+    ::close(pipeFds[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    long header[2];
+    if (bytes.size() < sizeof header) return r;
+    std::memcpy(header, bytes.data(), sizeof header);
+    r.code = int(header[0]);
+    r.peakKiB = header[1];
+    r.output = bytes.substr(sizeof header);
     return r;
 }
 

@@ -50,6 +50,13 @@ struct CommandResult {
 };
 CommandResult runCommand(const std::string& command);
 
+// runCommand, also measuring the peak resident memory (KiB) of the command and every process it
+// started: run from a fresh child process, whose RUSAGE_CHILDREN covers that tree alone.
+struct MeasuredCommand : CommandResult {
+    long peakKiB = -1;
+};
+MeasuredCommand runCommandMeasured(const std::string& command);
+
 // A per-process scratch folder under the system's temporary directory.
 std::filesystem::path tempDir(const std::string& name);
 

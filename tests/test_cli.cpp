@@ -1,5 +1,6 @@
 // stereocast-render as a user runs it: the default job's files, and bad input ending with a clear
 // message and exit code 2.
+#include "io/output_batch.hpp"
 #include "support.hpp"
 #include <csignal>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <unistd.h>
 
 namespace {
@@ -309,6 +311,66 @@ TEST(Cli, InterruptedSequenceLeavesNoTemporaries) {
     ASSERT_EQ(run("--width 24 --height 24 --quiet --out " + out.string()).code, 0);
     EXPECT_FALSE(fs::exists(out / (".stereocast-" + std::to_string(dead) + "-0-sbs_0000.png.tmp")));
     EXPECT_TRUE(fs::exists(out / (".stereocast-" + std::to_string(::getpid()) + "-0-left.png.tmp")));
+}
+
+} // namespace
+
+namespace {
+
+std::set<std::string> visibleFiles(const fs::path& folder) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(folder))
+        if (e.path().filename().string().front() != '.') names.insert(e.path().filename().string());
+    return names;
+}
+
+// Issue 15: manifest.json lists exactly the run's files (sizes as on disk) under the run id of its
+// summary.json; a later run with fewer outputs removes the earlier run's other files; a folder
+// whose commit was cut short, or whose file was changed, fails `--check` with exit 2.
+TEST(Cli, ManifestNamesOneRunWhole) {
+    fs::path out = temp("manifest");
+    fs::remove_all(out);
+    auto expectOneRun = [&](std::size_t files) {
+        auto manifest = nlohmann::json::parse(std::ifstream(out / "manifest.json"));
+        auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+        EXPECT_EQ(manifest["run_id"], summary["run_id"]);
+        std::set<std::string> listed{"manifest.json"};
+        for (const auto& f : manifest["files"]) {
+            listed.insert(f["name"].get<std::string>());
+            EXPECT_EQ(f["bytes"].get<std::uintmax_t>(), fs::file_size(out / f["name"].get<std::string>()));
+        }
+        EXPECT_EQ(listed, visibleFiles(out));
+        EXPECT_EQ(listed.size(), files + 1);
+        CommandResult check = run("--check " + out.string());
+        EXPECT_EQ(check.code, 0) << check.output;
+        EXPECT_NE(check.output.find("intact"), std::string::npos) << check.output;
+    };
+    ASSERT_EQ(
+        run("--width 24 --height 24 --reference --quiet --frames 3 --sequence --out " + out.string()).code,
+        0);
+    expectOneRun(12); // 5 images, 2 reference images, dssim.png, 3 frames, summary.json
+    std::string firstRun = nlohmann::json::parse(std::ifstream(out / "summary.json"))["run_id"];
+    ASSERT_EQ(run("--width 24 --height 24 --mode two-pass --quiet --out " + out.string()).code, 0);
+    expectOneRun(6);
+    EXPECT_NE(nlohmann::json::parse(std::ifstream(out / "summary.json"))["run_id"], firstRun);
+    EXPECT_FALSE(fs::exists(out / "right_reference.png"));
+    EXPECT_FALSE(fs::exists(out / "sbs_0000.png"));
+
+    std::ofstream(out / "left.png", std::ios::app) << "x";
+    CommandResult changed = run("--check " + out.string());
+    EXPECT_EQ(changed.code, 2) << changed.output;
+    EXPECT_NE(changed.output.find("left.png: differs"), std::string::npos) << changed.output;
+
+    // A commit cut short after its renames (as by SIGKILL) leaves no manifest: the folder says so.
+    {
+        sc::io::OutputBatch batch;
+        batch.add(out / "left.png", "new");
+        batch.setManifest(out / "manifest.json", sc::io::newRunId());
+        EXPECT_ANY_THROW(batch.commit([] { throw std::runtime_error("cut short"); }));
+    }
+    CommandResult cut = run("--check " + out.string());
+    EXPECT_EQ(cut.code, 2) << cut.output;
+    EXPECT_NE(cut.output.find("no manifest"), std::string::npos) << cut.output;
 }
 
 } // namespace

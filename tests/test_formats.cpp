@@ -30,6 +30,9 @@ void writeBytes(const fs::path& p, const std::string& header, const void* data, 
 
 using test::expectInputError;
 
+// Peak memory allowed for a job refused at loading: a whole 32x32 render costs about 100 MB.
+constexpr long kSmallJobKiB = 256 * 1024;
+
 struct Expect {
     const char* path;
     glm::uvec3 dims;
@@ -296,6 +299,14 @@ TEST(Formats, GzipDeclaringMoreThanItCanHoldIsRefused) {
     writeBytes(d / "fine.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 64 64 64\nencoding: gzip\n\n",
                zeros.data(), zeros.size());
     EXPECT_EQ(loadVolume({.spec = (d / "fine.nrrd").string()}).dims, glm::uvec3(64));
+    // And through the product, none costs more memory than a small job.
+    for (const char* name : {"x_16384x16384x16_uint8.raw.gz", "big.nrrd", "detached.nhdr", "big.nii.gz"}) {
+        auto r = test::runCommandMeasured(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " +
+                                          (d / name).string() + " --width 32 --height 32 --quiet --out " +
+                                          (d / "out").string());
+        EXPECT_EQ(r.code, 2) << name << "\n" << r.output;
+        EXPECT_LT(r.peakKiB, kSmallJobKiB) << name;
+    }
 }
 
 TEST(Formats, DeviceLimitOrDownsample) {
@@ -349,17 +360,19 @@ TEST(Formats, FifosDevicesAndLinkLoopsAreRefusedByType) {
 }
 
 // The reproducers of ../shared/repro (issue 15): each is an input error naming the file, exit 2 —
-// the GDCM assertions too, which now abort only the DICOM reader's child process.
+// the GDCM assertions too, which now abort only the DICOM reader's child process — and none costs
+// more memory than a small job (gdcm_huge_allocation.dcm, 129 KiB, reached 3.9 GB in GDCM).
 TEST(Formats, ReproducersAreInputErrors) {
     fs::path repro = fs::path(STEREOCAST_SOURCE_DIR) / "../shared/repro";
     if (!fs::is_directory(repro)) GTEST_SKIP() << "no ../shared/repro";
     int checked = 0;
     for (const char* sub : {"nifti", "metaimage", "dicom"})
         for (const auto& e : fs::directory_iterator(repro / sub)) {
-            auto r =
-                test::runCommand(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " + e.path().string() +
-                                 " --width 32 --height 32 --quiet --out " + (tempDir() / "repro").string());
+            auto r = test::runCommandMeasured(std::string(STEREOCAST_BIN_DIR) + "/stereocast-render " +
+                                              e.path().string() + " --width 32 --height 32 --quiet --out " +
+                                              (tempDir() / "repro").string());
             EXPECT_EQ(r.code, 2) << e.path() << "\n" << r.output;
+            EXPECT_LT(r.peakKiB, kSmallJobKiB) << e.path();
             EXPECT_NE(r.output.find(e.path().filename().string()), std::string::npos) << r.output;
             EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
             EXPECT_LT(r.output.size(), 600u) << "a message, not a dump: " << r.output;

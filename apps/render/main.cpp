@@ -1,6 +1,7 @@
 // stereocast-render: offscreen stereo rendering of a volume to PNG/EXR and summary.json.
 // Thin: parses options into sc::render::JobOptions and runs the engine's job.
 #include "common/run_app.hpp"
+#include "io/output_batch.hpp"
 #include "render/job.hpp"
 
 namespace {
@@ -19,7 +20,7 @@ struct TextOptions {
                 layerInit = "spans";
     std::string window, shading = "none", out = "out";
     bool shadingGiven = false, placed = false;
-    std::string framing = "content";
+    std::string framing = "content", check;
     std::optional<std::string> dims, type;
     std::optional<std::uint32_t> width, height;
     std::optional<double> nearPlane, distance, eyeDistance;
@@ -117,6 +118,9 @@ void addOutputOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) 
     cli.add_flag("--validation", o.validation,
                  "Enable the Khronos validation layer (also STEREOCAST_VALIDATION=1)");
     cli.add_flag("--quiet", o.quiet, "Print nothing but errors");
+    cli.add_option("--check", t.check,
+                   "Check an output folder against its manifest.json (one run's files, whole) and exit: 0 "
+                   "if intact, 2 with each problem");
 }
 
 void apply(const TextOptions& t, sc::render::JobOptions& o) {
@@ -142,6 +146,15 @@ void apply(const TextOptions& t, sc::render::JobOptions& o) {
     o.out = t.out;
 }
 
+int checkOutput(const std::filesystem::path& folder) {
+    auto check = sc::io::checkManifest(folder / "manifest.json");
+    for (const auto& p : check.problems)
+        std::fprintf(stderr, "stereocast-render: %s: %s\n", folder.c_str(), p.c_str());
+    if (!check.problems.empty()) return 2;
+    std::printf("%s: run %s, %zu files, intact\n", folder.c_str(), check.runId.c_str(), check.files.size());
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -159,6 +172,7 @@ int main(int argc, char** argv) {
     return app::run("stereocast-render", cli, argc, argv, [&] {
         t.shadingGiven = cli.count("--shading") > 0;
         t.placed = cli.count("--distance") > 0 || cli.count("--radius") > 0;
+        if (!t.check.empty()) return checkOutput(t.check);
         apply(t, o);
         render::runRenderJob(o, std::cerr);
         return 0;

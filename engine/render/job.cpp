@@ -393,6 +393,10 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     Totals t = totals(result.frames, job.stereo, double(job.rig.width()) * double(job.rig.height()));
     result.summary = summaryJson(job, ctx, renderer, t);
     if (o.writeImages) {
+        // manifest.json names this run's files; a reader checks them against it (io::checkManifest).
+        std::string runId = io::newRunId();
+        result.summary["run_id"] = runId;
+        outputs.setManifest(o.out / "manifest.json", runId);
         result.summaryPath = o.out / "summary.json";
         // File names need not be UTF-8 (a volume's path, say): invalid bytes become U+FFFD rather
         // than an exception that loses the summary.

@@ -5,9 +5,14 @@
 #include "core/error.hpp"
 #include "core/limits.hpp"
 #include "volume/formats.hpp"
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <new>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -98,6 +103,64 @@ Volume receiveVolume(const std::string& bytes, const std::string& what) {
     return v;
 }
 
+// GDCM allocates the pixel data a file declares before reading it (a 129 KiB file,
+// ../shared/repro/dicom/gdcm_huge_allocation.dcm, asked for 4 GB). The child's address space is
+// capped at what it maps now plus what the input can need: a fixed allowance for the reader and
+// kBytesPerInputByte for each byte of the input's files (compressed pixel data expands; a
+// volume's texels are at most 8 bytes a voxel), at most half the machine's memory. Sanitizer
+// builds map terabytes of shadow memory and are left uncapped.
+constexpr std::uint64_t kReaderAllowance = 256ull << 20, kBytesPerInputByte = 64;
+
+std::uint64_t inputBytes(const std::filesystem::path& input) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(input, ec)) return std::filesystem::file_size(input, ec);
+    std::uint64_t total = 0; // GDCM reads the folder's files, not its subfolders
+    for (const auto& e : std::filesystem::directory_iterator(input, ec))
+        if (e.is_regular_file(ec)) total += e.file_size(ec);
+    return total;
+}
+
+std::uint64_t childMemoryLimit(const std::filesystem::path& input) {
+    std::uint64_t mapped = 0;
+    if (FILE* statm = std::fopen("/proc/self/statm", "r")) {
+        unsigned long long pages = 0;
+        if (std::fscanf(statm, "%llu", &pages) == 1) mapped = pages * std::uint64_t(::sysconf(_SC_PAGESIZE));
+        std::fclose(statm);
+    }
+    std::uint64_t ram = std::uint64_t(::sysconf(_SC_PHYS_PAGES)) * std::uint64_t(::sysconf(_SC_PAGESIZE));
+    std::uint64_t need = kReaderAllowance + std::min(inputBytes(input), ram) * kBytesPerInputByte;
+    return mapped + std::min(need, std::max(ram / 2, kReaderAllowance));
+}
+
+// Set when an allocation ran into the cap: GDCM catches the std::bad_alloc and reports only that it
+// could not read the file, so the child adds the reason.
+bool gAllocationRefused = false;
+
+void noteRefusedAllocation() {
+    gAllocationRefused = true;
+    std::set_new_handler(nullptr);
+    throw std::bad_alloc();
+}
+
+void capChildMemory(const std::filesystem::path& input) {
+    std::set_new_handler(noteRefusedAllocation);
+#if defined(__SANITIZE_ADDRESS__)
+    (void)input;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    (void)input;
+#else
+    struct rlimit limit {};
+    limit.rlim_cur = limit.rlim_max = rlim_t(childMemoryLimit(input));
+    ::setrlimit(RLIMIT_AS, &limit);
+#endif
+#else
+    struct rlimit limit {};
+    limit.rlim_cur = limit.rlim_max = rlim_t(childMemoryLimit(input));
+    ::setrlimit(RLIMIT_AS, &limit);
+#endif
+}
+
 } // namespace
 
 Volume loadDicomIsolated(const std::filesystem::path& input, const LoadProgress& progress) {
@@ -109,11 +172,22 @@ Volume loadDicomIsolated(const std::filesystem::path& input, const LoadProgress&
     if (pid < 0) throw Error(ErrorKind::Internal, what + ": cannot fork (" + std::strerror(errno) + ")");
     if (pid == 0) { // the child: parse, send, exit without running the parent's destructors
         ::close(data[0]), ::close(message[0]);
+        const std::string refusedAllocation =
+            "the DICOM reader asked for more memory than " + std::to_string(inputBytes(input) >> 10) +
+            " KiB of input can need, over " +
+            std::to_string((kReaderAllowance + inputBytes(input) * kBytesPerInputByte) >> 20) +
+            " MiB: it declares more pixel data than it holds";
         try {
+            capChildMemory(input);
             sendVolume(data[1], loadDicom(input, progress));
             _exit(0);
+        } catch (const std::bad_alloc&) {
+            std::string m = what + ": " + refusedAllocation;
+            writeAll(message[1], m.data(), m.size());
+            _exit(2);
         } catch (const Error& e) {
             std::string m = e.what();
+            if (gAllocationRefused) m += " (" + refusedAllocation + ")";
             writeAll(message[1], m.data(), m.size());
             _exit(e.exitCode() == 2 ? 2 : 4);
         } catch (...) {
