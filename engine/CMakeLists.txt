@@ -60,6 +60,7 @@ add_library(stereocast::metrics ALIAS sc_metrics)
 add_library(sc_render STATIC
   render/frame_setup.cpp
   render/framing.cpp
+  render/clipping.cpp
   render/shading.cpp
   render/cells.cpp
   render/cpu_oracle.cpp

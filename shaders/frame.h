@@ -6,6 +6,8 @@
 
 // Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (the `_skip` pipeline variants).
 #define SC_CELL_SIZE 8
+// Cuts (render/clipping.hpp): a clip box's six faces and up to six clip planes.
+#define SC_MAX_CLIP_PLANES 12
 
 SC_SHADER_NAMESPACE_BEGIN
 
@@ -29,13 +31,16 @@ struct FrameUniforms {
     // Re-projection of a left sample at depth z to the right image row: the right pixel column is
     // floor(i + 0.5 - shift(z)) with shift(z) = reproject.x / z + reproject.y, i the left column.
     vec4 reproject; // x: k*e (px*m), y: k*c (px, principal-point shift), zw unused
-    ivec4 size;     // x: width, y: height (per eye), z: layer count L, w: unused
+    ivec4 size;     // x: width, y: height (per eye), z: layer count L, w: clip planes in use
     // Ray i can only reach right columns [i + window.x, i + window.y] (integers from the frame's depth
     // bounds); rays are cast for columns [window.z, window.w) in layers mode (guard bands included).
     ivec4 window;
     // The part of texture space rays sample (xyz; w unused): [0,1]^3, or the volume's visible content
     // when the first look frames it (render/framing.hpp).
     vec4 boxMin, boxMax;
+    // Cuts as half-spaces of texture space: samples p with dot(xyz, p) + w < 0 are cut away. Both
+    // eyes sample the same cut volume. The first size.w are in use.
+    vec4 clipPlanes[SC_MAX_CLIP_PLANES];
 };
 
 SC_SHADER_NAMESPACE_END
@@ -52,7 +57,8 @@ int layerOf(int i, int L, int firstRay) {
 
 #ifdef __cplusplus
 static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
-static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + 8 * 16, "std140 layout of FrameUniforms");
+static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + (8 + SC_MAX_CLIP_PLANES) * 16,
+              "std140 layout of FrameUniforms");
 #endif
 
 #endif

@@ -40,6 +40,17 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
     vec3 tmax = max(t0, t1);
     float tEnter = max(max(max(tmin.x, tmin.y), tmin.z), frame.march.x);
     float tExit = min(min(tmax.x, tmax.y), tmax.z);
+    // Cuts: the samples a convex set of half-spaces keeps along a ray are one interval.
+    for (int c = 0; c < frame.size.w; ++c) {
+        vec4 plane = frame.clipPlanes[c];
+        float at0 = dot(plane.xyz, r.origin) + plane.w, slope = dot(plane.xyz, r.direction);
+        if (slope > 0.0)
+            tEnter = max(tEnter, -at0 / slope);
+        else if (slope < 0.0)
+            tExit = min(tExit, -at0 / slope);
+        else if (at0 < 0.0)
+            tExit = -1.0; // parallel to the plane, on its cut side
+    }
     int j0 = j & ~7;
     float longest = max(max(length(eyeDirection(eye, i0, j0)), length(eyeDirection(eye, i0 + 7, j0))),
                         max(length(eyeDirection(eye, i0, j0 + 7)),

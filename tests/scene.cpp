@@ -45,6 +45,7 @@ SceneSetup setUp(const Scene& s) {
     fo.skipEmpty = s.skipEmpty;
     fo.terminationOpacity = s.termination;
     fo.stepFactor = s.stepFactor;
+    fo.clip = s.clip;
     render::FrameSetup frame = render::makeFrame(rig, volume, fo);
     return {std::move(volume), std::move(tf), std::move(rig), frame};
 }

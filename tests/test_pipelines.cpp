@@ -76,7 +76,10 @@ TEST(Pipelines, ReflectionRefusesMalformedCode) {
     const std::uint32_t junk[] = {1, 2, 3, 4, 5, 6};
     EXPECT_THROW(gpu::reflectBindings(junk, "junk"), Error);
     auto code = shader::findShader({Program::Composite})->code;
-    std::vector<std::uint32_t> cut(code.begin(), code.begin() + code.size() / 2);
+    std::size_t at = 5; // the first instruction after the header, then the one nearest half way
+    while (at < code.size() / 2)
+        at += code[at] >> 16;
+    std::vector<std::uint32_t> cut(code.begin(), code.begin() + std::ptrdiff_t(at) + 1);
     cut.back() = 0xFFFF0000u | 71u; // an instruction claiming more words than remain
     EXPECT_THROW(gpu::reflectBindings(cut, "cut"), Error);
 }

@@ -139,3 +139,39 @@ TEST(Preview, FirstLookOfTheSharedCtAndMri) {
 }
 
 } // namespace
+
+namespace {
+
+// Issue 13, cuts in the preview: C adds a plane through the phantom's centre (less of it remains in
+// view), ] moves it further (less still), and C with a plane given turns the cut off (the image of
+// no cut, exactly).
+TEST(Preview, CutKeysOpenAndMoveThePlane) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    auto shot = [](const std::string& args, const std::string& tag, std::string* output = nullptr) {
+        fs::path file = fs::temp_directory_path() /
+                        ("stereocast-preview-cut" + tag + std::to_string(::getpid()) + ".png");
+        Shot s =
+            runPreview("--frames 8 --scale 0.125 --no-rotate --screenshot " + file.string() + " " + args);
+        EXPECT_EQ(s.code, 0) << s.output;
+        if (output) *output = s.output;
+        return sc::io::readPng(file);
+    };
+    auto mass = [](const sc::ImageRGBA& img) {
+        double m = 0;
+        centroid(img, 0, img.width / 2, m);
+        return m;
+    };
+    std::string said;
+    sc::ImageRGBA whole = shot("", "whole"), cut = shot("--keys C", "cut", &said);
+    EXPECT_NE(said.find("cuts on"), std::string::npos) << said;
+    sc::ImageRGBA moved = shot("--keys 'C]]]]'", "moved", &said);
+    EXPECT_NE(said.find("cut plane moved to"), std::string::npos) << said;
+    EXPECT_LT(mass(cut), 0.95 * mass(whole));
+    EXPECT_GT(mass(cut), 0.05 * mass(whole)) << "half the phantom remains";
+    EXPECT_LT(mass(moved), 0.95 * mass(cut));
+    sc::ImageRGBA off = shot("--clip-plane 0,0,1,-32 --keys C", "off", &said);
+    EXPECT_NE(said.find("cuts off"), std::string::npos) << said;
+    EXPECT_TRUE(off.pixels == whole.pixels) << "with the cut off, the image of no cut";
+}
+
+} // namespace

@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
         "(hybrid/layers/fused/two-pass), S "
         "shading,\n"
         "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, R stereo-aware ERT,\n"
-        "X sub-pixel re-projection, P path-length correction (fused), Esc/Q quit.\n"
+        "X sub-pixel re-projection, P path-length correction (fused), C cuts on/off (adds a plane if none),\n"
+        "[ ] move the cut plane, middle drag tilts it, Esc/Q quit.\n"
         "The title shows per-pass GPU times, V, L, h and the device."};
     std::string volume = "phantom", mode = "hybrid", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
@@ -43,6 +44,10 @@ int main(int argc, char** argv) {
     cli.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
     cli.add_option("--keys", o.keys, "Tests: press these keys, one per frame from frame 1 (e.g. =-L)");
     cli.add_flag("!--no-rotate", o.autoRotate, "Start with auto-rotation off");
+    std::string clipBox;
+    std::vector<std::string> clipPlanes;
+    cli.add_option("--clip-box", clipBox, "Keep only X0,Y0,Z0,X1,Y1,Z1 of the volume (physical frame)");
+    cli.add_option("--clip-plane", clipPlanes, "Cut away A x + B y + C z + D < 0 (physical frame; up to 6)");
     cli.add_option("--device", o.device, "Vulkan device: substring of its name");
     cli.add_flag("--validation", o.validation, "Enable the Khronos validation layer");
     return app::run("stereocast-preview", cli, argc, argv, [&] {
@@ -54,6 +59,10 @@ int main(int argc, char** argv) {
         o.shadingGiven = cli.count("--shading") > 0;
         o.layers = app::parseLayers(layers);
         o.window = app::parseWindow(windowText);
+        if (!clipBox.empty()) o.clip.box = render::parseClipBox(clipBox);
+        for (const auto& p : clipPlanes)
+            o.clip.planes.push_back(render::parseClipPlane(p));
+        render::validateClip(o.clip);
         if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");
         std::uint32_t messages = present::runPreview(o);
         if (o.validation && messages > 0) {

@@ -20,7 +20,8 @@ struct TextOptions {
                 layerInit = "spans";
     std::string window, shading = "none", out = "out";
     bool shadingGiven = false, placed = false;
-    std::string framing = "content", check;
+    std::string framing = "content", check, clipBox;
+    std::vector<std::string> clipPlanes;
     std::optional<std::string> dims, type;
     std::optional<std::uint32_t> width, height;
     std::optional<double> nearPlane, distance, eyeDistance;
@@ -99,6 +100,11 @@ void addFrameOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
         "Empty-space skipping: leap over macro cells the transfer function makes transparent (same image)");
     cli.add_option("--termination", o.frame.terminationOpacity, "Early ray termination opacity (1 = off)")
         ->capture_default_str();
+    cli.add_option("--clip-box", t.clipBox,
+                   "Keep only X0,Y0,Z0,X1,Y1,Z1 of the volume, in its physical frame (the file's own: mm for "
+                   "medical files; else index x spacing)");
+    cli.add_option("--clip-plane", t.clipPlanes,
+                   "Cut away A x + B y + C z + D < 0, physical frame; repeatable, up to 6");
 }
 
 void addOutputOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
@@ -143,6 +149,10 @@ void apply(const TextOptions& t, sc::render::JobOptions& o) {
     o.rig.eyeDistance = t.eyeDistance;
     o.rig.radius = t.radius;
     o.frame.background = parseTriple(t.background, "--background");
+    if (!t.clipBox.empty()) o.frame.clip.box = render::parseClipBox(t.clipBox);
+    for (const auto& p : t.clipPlanes)
+        o.frame.clip.planes.push_back(render::parseClipPlane(p));
+    render::validateClip(o.frame.clip);
     o.out = t.out;
 }
 

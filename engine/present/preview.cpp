@@ -34,8 +34,8 @@ struct WindowGuard {
 };
 
 struct Input {
-    bool resized = false, dragging = false;
-    double lastX = 0, lastY = 0, dx = 0, dy = 0, wheel = 0;
+    bool resized = false, dragging = false, tilting = false; // left drag orbits, middle drag tilts the cut
+    double lastX = 0, lastY = 0, dx = 0, dy = 0, wheel = 0, tiltX = 0, tiltY = 0;
     std::vector<int> keys;
 };
 
@@ -46,6 +46,10 @@ struct View {
     bool autoRotate, swapEyes = false, manualLayers = false;
     std::uint32_t layers = 0;
     double angle = 0, pitch = 0, distanceScale = 1.0;
+    // The active cut plane (the last --clip-plane, or one the C key adds): moved along its normal by
+    // [ and ] (physical units), tilted by the middle-button drag (degrees).
+    double cutOffset = 0;
+    glm::dvec2 cutTilt{0.0};
 };
 
 // GPU times shown in the title, from the last completed frame of each kind.
@@ -66,6 +70,8 @@ int keyForChar(char c) {
     if (c == '=' || c == '+') return GLFW_KEY_EQUAL;
     if (c == '-') return GLFW_KEY_MINUS;
     if (c == ' ') return GLFW_KEY_SPACE;
+    if (c == '[') return GLFW_KEY_LEFT_BRACKET;
+    if (c == ']') return GLFW_KEY_RIGHT_BRACKET;
     if (std::isalpha(static_cast<unsigned char>(c)))
         return GLFW_KEY_A + (std::toupper(static_cast<unsigned char>(c)) - 'A');
     inputError(std::string("--keys: no key for '") + c + "'");
@@ -79,11 +85,13 @@ void installCallbacks(GLFWwindow* window, Input& input) {
     glfwSetMouseButtonCallback(window, [](GLFWwindow* w, int button, int action, int) {
         auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
         if (button == GLFW_MOUSE_BUTTON_LEFT) in->dragging = action == GLFW_PRESS;
+        if (button == GLFW_MOUSE_BUTTON_MIDDLE) in->tilting = action == GLFW_PRESS;
         glfwGetCursorPos(w, &in->lastX, &in->lastY);
     });
     glfwSetCursorPosCallback(window, [](GLFWwindow* w, double x, double y) {
         auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
         if (in->dragging) in->dx += x - in->lastX, in->dy += y - in->lastY;
+        if (in->tilting) in->tiltX += x - in->lastX, in->tiltY += y - in->lastY;
         in->lastX = x, in->lastY = y;
     });
     glfwSetScrollCallback(window, [](GLFWwindow* w, double, double y) {
@@ -124,6 +132,9 @@ class Preview {
     void saveScreenshot();
     void measureAgainstTwoPass(render::Mode mode, const render::FrameSetup& setup);
     void updateTitle();
+    void toggleCut();
+    void moveCut(double steps);
+    render::ClipOptions currentClip() const;
     // The content box of the current TF and window (the first look's framing; docs/first-look.md).
     void reframe() {
         content_ = render::visibleBounds(loaded_.volume, loaded_.tf,
@@ -146,6 +157,7 @@ class Preview {
     View view_;
     render::ShadingOptions shading_;
     render::Improvements improvements_;
+    render::ClipOptions clip_;
     render::PipelineCache pipelines_;
     render::VolumeScene scene_;
     std::optional<stereo::StereoRig> rig_;
@@ -172,8 +184,8 @@ Preview::Preview(const PreviewOptions& o)
       window_((glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API),
                glfwCreateWindow(windowW_, windowH_, "stereocast-preview", nullptr, nullptr))),
       windowGuard_{window_}, view_{.mode = o.mode, .autoRotate = o.autoRotate}, shading_(o.shading),
-      improvements_(o.improvements), pipelines_(ctx_), scene_(ctx_, loaded_.volume, loaded_.tf),
-      pendingMode_(o.mode) {
+      improvements_(o.improvements), clip_(o.clip), pipelines_(ctx_),
+      scene_(ctx_, loaded_.volume, loaded_.tf), pendingMode_(o.mode) {
     if (!window_)
         deviceLimitError("cannot create a " + std::to_string(windowW_) + "x" + std::to_string(windowH_) +
                          " window");
@@ -279,6 +291,13 @@ bool Preview::handleKeys() {
         case GLFW_KEY_E:
             view_.swapEyes = !view_.swapEyes;
             break;
+        case GLFW_KEY_C:
+            toggleCut();
+            break;
+        case GLFW_KEY_LEFT_BRACKET:
+        case GLFW_KEY_RIGHT_BRACKET:
+            moveCut(key == GLFW_KEY_RIGHT_BRACKET ? 1.0 : -1.0);
+            break;
         case GLFW_KEY_L:
             view_.manualLayers = !view_.manualLayers, rebuild = true;
             break;
@@ -375,12 +394,46 @@ void Preview::saveScreenshot() {
                  ext.height);
 }
 
+// C: cuts off and on. With no cut given, the first press adds a plane through the volume's centre,
+// across its slice axis (k), that keeps the higher half: at the start view of a volume without an
+// orientation, the far half, so the inside opens.
+void Preview::toggleCut() {
+    if (!clip_.box && clip_.planes.empty()) {
+        glm::dmat4 m = textureToPhysical(loaded_.volume);
+        glm::dvec3 centre(m * glm::dvec4(0.5, 0.5, 0.5, 1.0)), forward = glm::normalize(glm::dvec3(m[2]));
+        clip_.planes.push_back(glm::dvec4(forward, -glm::dot(forward, centre)));
+        clip_.enabled = true;
+    } else {
+        clip_.enabled = !clip_.enabled;
+    }
+    std::fprintf(stderr, "stereocast-preview: cuts %s\n", clip_.enabled ? "on" : "off");
+}
+
+// [ and ]: the active plane moves by 2% of the volume's diagonal along its normal.
+void Preview::moveCut(double steps) {
+    if (clip_.planes.empty()) return;
+    glm::dmat4 m = textureToPhysical(loaded_.volume);
+    double diagonal =
+        glm::length(glm::dvec3(m * glm::dvec4(1, 1, 1, 1)) - glm::dvec3(m * glm::dvec4(0, 0, 0, 1)));
+    view_.cutOffset += 0.02 * diagonal * steps;
+    std::fprintf(stderr, "stereocast-preview: cut plane moved to %.1f along its normal\n", view_.cutOffset);
+}
+
+render::ClipOptions Preview::currentClip() const {
+    render::ClipOptions clip = clip_;
+    if (!clip.planes.empty())
+        clip.planes.back() = render::movedPlane(clip.planes.back(), view_.cutOffset, view_.cutTilt);
+    return clip;
+}
+
 // One frame: input, the stereo pair, the blit, present. False when the swapchain needs recreating.
 bool Preview::frame(std::uint32_t n) {
     if (n >= 1 && n <= o_.keys.size()) input_.keys.push_back(keyForChar(o_.keys[n - 1]));
     bool rebuild = handleKeys();
     view_.angle += input_.dx * 0.3 + (view_.autoRotate ? 1.0 : 0.0);
     view_.pitch = std::clamp(view_.pitch + input_.dy * 0.3, -89.0, 89.0);
+    view_.cutTilt += glm::dvec2(input_.tiltX, input_.tiltY) * 0.3;
+    input_.tiltX = input_.tiltY = 0;
     if (input_.wheel != 0)
         view_.distanceScale = std::clamp(view_.distanceScale * std::pow(0.9, input_.wheel), 0.3, 5.0);
     bool zoomed = input_.wheel != 0;
@@ -398,7 +451,8 @@ bool Preview::frame(std::uint32_t n) {
                             .pitchDeg = view_.pitch,
                             .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume),
                             .shading = shading_,
-                            .content = content_};
+                            .content = content_,
+                            .clip = currentClip()};
     render::FrameSetup setup = render::makeFrame(*rig_, loaded_.volume, fo);
     // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
     render::Mode mode = view_.mode;

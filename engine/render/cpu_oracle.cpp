@@ -127,6 +127,10 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
         for (int k = int(std::ceil(tEnter / dt)); k <= kEnd; ++k) {
             float t = float(k) * dt;
             glm::vec3 p = origin + t * dir;
+            bool cut = false; // tested per sample (the GPU clips the ray's interval instead)
+            for (int c = 0; c < f.size.w; ++c)
+                cut = cut || glm::dot(glm::vec3(f.clipPlanes[c]), p) + f.clipPlanes[c].w < 0.0f;
+            if (cut) continue;
             glm::vec4 c = cl.at(p);
             float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), exponent);
             glm::vec3 rgb = a > 0.0f ? shade(setup.shading, cl, p, glm::vec3(c)) : glm::vec3(c);

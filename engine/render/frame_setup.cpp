@@ -86,6 +86,10 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
 
     u.boxMin = glm::vec4(glm::vec3(boxLo), 0.0f);
     u.boxMax = glm::vec4(glm::vec3(boxHi), 0.0f);
+    auto planes = clipPlanesInTexture(volume, o.clip);
+    static_assert(SC_MAX_CLIP_PLANES == 2 * 3 + kMaxClipPlanes);
+    for (std::size_t c = 0; c < planes.size(); ++c)
+        u.clipPlanes[c] = planes[c];
 
     // Depth range of this pose: the rotated sampled box's corners (always inside the bounding sphere).
     double zMin = 1e30, zMax = -1e30;
@@ -100,7 +104,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     f.window = rig.window(std::max(zMin, bound.zNear), std::min(zMax, bound.zFar));
     double k = rig.pixelsPerTangent();
     u.reproject = glm::vec4(float(k * rig.eyeDistance()), float(k * rig.principalShift()), 0.0f, 0.0f);
-    u.size = glm::ivec4(int(rig.width()), int(rig.height()), int(rig.layers()), 0);
+    u.size = glm::ivec4(int(rig.width()), int(rig.height()), int(rig.layers()), int(planes.size()));
     u.window = glm::ivec4(f.window.lo, f.window.hi, f.window.castBegin, f.window.castEnd);
     f.shading = makeShading(o.shading, f.textureToHead, f.stepMetres, volume);
     f.variant = castVariant(o.shading, o.skipEmpty);
@@ -115,7 +119,9 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         longest = std::max(longest, std::sqrt(1.0 + tx * tx + ty * ty));
     }
     double depth = std::max(0.0, zMax - std::max(zMin, rig.nearPlane()));
-    f.maxSamplesPerRay = std::uint32_t(std::min(1e9, std::ceil(depth * longest / f.stepMetres) + 2.0));
+    // Plus the clip-plane loop of each ray's set-up, which llvmpipe's loop budget counts too.
+    f.maxSamplesPerRay =
+        std::uint32_t(std::min(1e9, std::ceil(depth * longest / f.stepMetres) + 2.0 + double(planes.size())));
     return f;
 }
 

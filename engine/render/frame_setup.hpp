@@ -1,5 +1,6 @@
 // Builds the per-frame uniforms (shaders/frame.h) from the rig, the volume and its pose.
 #pragma once
+#include "render/clipping.hpp"
 #include "render/framing.hpp"
 #include "render/shading.hpp"
 #include "shaders/frame.h"
@@ -26,6 +27,7 @@ struct FrameOptions {
     // rig's distance, its bounding sphere filling kContentViewShare of the view (never more than the
     // rig's radius), and rays sample only inside it. Nothing: the whole volume fills the rig's sphere.
     std::optional<TextureBox> content;
+    ClipOptions clip; // cuts in the volume's physical frame (render/clipping.hpp)
 };
 
 struct FrameSetup {

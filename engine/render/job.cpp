@@ -224,6 +224,17 @@ nlohmann::json framingJson(const std::optional<TextureBox>& box) {
             {"view_share", kContentViewShare}};
 }
 
+nlohmann::json clipJson(const ClipOptions& clip) {
+    nlohmann::json planes = nlohmann::json::array();
+    for (const auto& p : clip.planes)
+        planes.push_back({p.x, p.y, p.z, p.w});
+    nlohmann::json box;
+    if (clip.box)
+        box = {clip.box->lo.x, clip.box->lo.y, clip.box->lo.z,
+               clip.box->hi.x, clip.box->hi.y, clip.box->hi.z};
+    return {{"box", box}, {"planes", planes}};
+}
+
 nlohmann::json sceneJson(const Job& job) {
     const Volume& v = job.scene.volume;
     const auto& w = job.frame.window;
@@ -245,7 +256,9 @@ nlohmann::json sceneJson(const Job& job) {
             {"framing", framingJson(job.frame.content)},
             {"step_m", makeFrame(job.rig, v, job.frame).stepMetres},
             {"display_window", w ? nlohmann::json{(*w)[0], (*w)[1]} : nlohmann::json()},
-            {"oriented", v.oriented}};
+            {"oriented", v.oriented},
+            {"physical_frame", v.physicalFrame},
+            {"clip", clipJson(job.frame.clip)}};
 }
 
 nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Renderer& renderer,

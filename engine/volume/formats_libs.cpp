@@ -155,6 +155,15 @@ Volume loadNrrd(const fs::path& path) {
                                  static_cast<const std::uint8_t*>(nrrd->data), bytes);
     v.oriented = oriented;
     v.axes = axes;
+    if (oriented) { // the file's own space: directions (with their lengths) and origin, unconverted
+        for (int i = 0; i < 3; ++i)
+            for (int r = 0; r < 3; ++r)
+                v.indexToPhysical[i][r] = nrrd->axis[i].spaceDirection[r];
+        for (int r = 0; r < 3; ++r)
+            v.indexToPhysical[3][r] = std::isnan(nrrd->spaceOrigin[r]) ? 0.0 : nrrd->spaceOrigin[r];
+        const char* space = airEnumStr(nrrdSpace, nrrd->space);
+        v.physicalFrame = nrrd->space != nrrdSpaceUnknown && space ? space : "NRRD space";
+    }
     if (nrrd->content) v.modalityHint = "nrrd-content:" + std::string(nrrd->content).substr(0, 200);
     return v;
 }
@@ -241,6 +250,10 @@ Volume loadNifti(const fs::path& path) {
             if (glm::length(d) > 0) v.axes[i] = glm::normalize(d);
         }
         v.oriented = true;
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 3; ++r)
+                v.indexToPhysical[c][r] = m->m[r][c];
+        v.physicalFrame = "RAS";
         return v;
     };
     // niftilib swaps to host byte order while reading.
@@ -394,6 +407,7 @@ struct DicomGeometry {
     std::size_t sliceBytes = 0;
     glm::mat3 axes{1.0f};
     bool oriented = false;
+    glm::dvec3 position{0.0}; // of the first slice's first voxel, patient LPS
     std::optional<glm::dvec2> window;
     std::string modalityHint; // Volume::modalityHint
 };
@@ -416,6 +430,8 @@ DicomGeometry firstSlice(const gdcm::ImageReader& reader, std::size_t fileCount,
     if (glm::length(row) > 0.5f && glm::length(col) > 0.5f) {
         g.axes = glm::mat3(glm::normalize(row), glm::normalize(col), glm::normalize(glm::cross(row, col)));
         g.oriented = true;
+        const double* o = img.GetOrigin();
+        g.position = glm::dvec3(o[0], o[1], o[2]);
     }
     auto center = numberTag(header, 0x0028, 0x1050), width = numberTag(header, 0x0028, 0x1051);
     if (center && width && *width > 0) g.window = glm::dvec2(*center, *width);
@@ -471,6 +487,12 @@ Volume loadDicom(const fs::path& input, const LoadProgress& progress) {
                                  data.size(), g.slope, g.intercept);
     v.oriented = g.oriented;
     v.axes = g.axes;
+    if (g.oriented) {
+        for (int i = 0; i < 3; ++i)
+            v.indexToPhysical[i] = glm::dvec4(glm::dvec3(g.axes[i]) * double(g.spacing[i]), 0.0);
+        v.indexToPhysical[3] = glm::dvec4(g.position, 1.0);
+        v.physicalFrame = "LPS";
+    }
     v.window = g.window;
     v.modalityHint = g.modalityHint;
     return v;

@@ -28,6 +28,8 @@ struct VolumeHeader {
     std::int32_t oriented, hasWindow;
     float axes[9];
     double window[2];
+    double indexToPhysical[16];
+    char physicalFrame[32];
     std::uint64_t nameBytes, hintBytes, texelBytes;
 };
 
@@ -55,6 +57,10 @@ void sendVolume(int fd, const Volume& v) {
             h.axes[3 * c + r] = v.axes[c][r];
     h.hasWindow = v.window.has_value();
     if (v.window) h.window[0] = (*v.window)[0], h.window[1] = (*v.window)[1];
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            h.indexToPhysical[4 * c + r] = v.indexToPhysical[c][r];
+    std::snprintf(h.physicalFrame, sizeof h.physicalFrame, "%s", v.physicalFrame.c_str());
     h.nameBytes = v.name.size();
     h.hintBytes = v.modalityHint.size();
     h.texelBytes = v.textureBytes();
@@ -84,6 +90,11 @@ Volume receiveVolume(const std::string& bytes, const std::string& what) {
     v.modalityHint.assign(bytes.data() + sizeof h + h.nameBytes, h.hintBytes);
     v.dims = glm::uvec3(h.dims[0], h.dims[1], h.dims[2]);
     v.spacing = glm::vec3(h.spacing[0], h.spacing[1], h.spacing[2]);
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            v.indexToPhysical[c][r] = h.indexToPhysical[4 * c + r];
+    h.physicalFrame[sizeof h.physicalFrame - 1] = '\0';
+    v.physicalFrame = h.physicalFrame;
     v.sourceType = ScalarType(h.sourceType);
     v.format = TexelFormat(h.format);
     v.valueMin = h.valueMin, v.valueMax = h.valueMax;

@@ -56,6 +56,9 @@ Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, Sc
     v.name = std::move(name);
     v.dims = dims;
     v.spacing = spacing;
+    v.indexToPhysical = glm::dmat4(1.0);
+    for (int a = 0; a < 3; ++a)
+        v.indexToPhysical[a][a] = double(spacing[a]);
     v.sourceType = type;
     std::size_t n = v.voxelCount();
     if (type != ScalarType::U8 && type != ScalarType::U16 && type != ScalarType::I16 &&
@@ -109,6 +112,15 @@ Volume volumeFromVoxels(std::string name, glm::uvec3 dims, glm::vec3 spacing, Sc
     return v;
 }
 
+glm::dmat4 textureToPhysical(const Volume& v) {
+    glm::dmat4 textureToIndex(1.0); // i = u * dims - 0.5
+    for (int a = 0; a < 3; ++a) {
+        textureToIndex[a][a] = double(v.dims[a]);
+        textureToIndex[3][a] = -0.5;
+    }
+    return v.indexToPhysical * textureToIndex;
+}
+
 Volume downsample(const Volume& v, std::uint32_t maxDim) {
     if (maxDim < 2) inputError("--max-dim must be at least 2");
     glm::uvec3 f(1);
@@ -118,6 +130,12 @@ Volume downsample(const Volume& v, std::uint32_t maxDim) {
     Volume out = v;
     out.dims = glm::max(glm::uvec3(1), v.dims / f);
     out.spacing = v.spacing * glm::vec3(f);
+    glm::dmat4 newToOld(1.0); // voxel i' averages old voxels f i' .. f i' + f - 1
+    for (int a = 0; a < 3; ++a) {
+        newToOld[a][a] = double(f[a]);
+        newToOld[3][a] = 0.5 * double(f[a] - 1);
+    }
+    out.indexToPhysical = v.indexToPhysical * newToOld;
     out.name = v.name + " (downsampled " + std::to_string(f.x) + "x" + std::to_string(f.y) + "x" +
                std::to_string(f.z) + ")";
     std::size_t n = out.voxelCount();

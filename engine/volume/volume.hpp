@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <glm/mat3x3.hpp>
+#include <glm/mat4x4.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 #include <optional>
@@ -33,6 +34,13 @@ struct Volume {
     // axes in LPS patient space (DICOM's convention; NIfTI's RAS and NRRD spaces are converted).
     bool oriented = false;
     glm::mat3 axes{1.0f};
+    // The file's own physical frame (in its units, mm for medical files): the position of voxel
+    // (i, j, k)'s centre is indexToPhysical * (i, j, k, 1). NRRD: space directions and origin, in
+    // its space; NIfTI: sform, else qform (RAS); DICOM: patient LPS from the first slice's position
+    // and the direction cosines; otherwise index x spacing. Meshes (--mesh) and cuts (--clip-*)
+    // are given in this frame.
+    glm::dmat4 indexToPhysical{1.0};
+    std::string physicalFrame = "index x spacing"; // its name: "LPS", "RAS", a NRRD space, ...
     // Display window (level, width) in data units when the file suggests one (DICOM window tags).
     std::optional<glm::dvec2> window;
     // What the file says about its modality (volume/modality.hpp): "dicom-tag:CT", "dicom-rescale-hu:...",
@@ -57,6 +65,9 @@ struct Volume {
         return format == TexelFormat::R8 ? static_cast<const void*>(texels8.data()) : texels16.data();
     }
 };
+
+// Volume texture space ([0,1]^3, voxel i's centre at (i + 0.5) / dims) -> the physical frame.
+glm::dmat4 textureToPhysical(const Volume& v);
 
 // Built-in procedural volumes (no files needed): "phantom" (nested ellipsoids, the default),
 // "box" (the paper's solid box), "marschner-lobb", "sphere" (a small dense sphere at the centre).
