@@ -44,6 +44,15 @@ target_link_libraries(sc_volume PUBLIC sc_core sc_config
 target_include_directories(sc_volume PRIVATE ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
 add_library(stereocast::volume ALIAS sc_volume)
 
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED) # libtinygltf-dev: header only
+add_library(sc_mesh STATIC
+  mesh/mesh.cpp
+)
+target_include_directories(sc_mesh PRIVATE ${STB_INCLUDE_DIR} ${TINYGLTF_INCLUDE_DIR})
+# tinygltf decodes images through stb_image, whose implementation sc_io holds.
+target_link_libraries(sc_mesh PUBLIC sc_core PRIVATE sc_io nlohmann_json::nlohmann_json)
+add_library(stereocast::mesh ALIAS sc_mesh)
+
 add_library(sc_stereo STATIC
   stereo/rig.cpp
 )
@@ -75,7 +84,7 @@ add_library(sc_render STATIC
   render/profile_report.cpp
 )
 find_package(Threads REQUIRED)
-target_link_libraries(sc_render PUBLIC sc_vk sc_volume sc_stereo sc_metrics sc_io nlohmann_json::nlohmann_json
+target_link_libraries(sc_render PUBLIC sc_vk sc_volume sc_mesh sc_stereo sc_metrics sc_io nlohmann_json::nlohmann_json
                       PRIVATE Threads::Threads)
 add_library(stereocast::render ALIAS sc_render)
 # Relative volume paths in benchmark configs also resolve against the source tree.

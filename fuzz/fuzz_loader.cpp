@@ -3,6 +3,7 @@
 // expected outcome for bad input; a crash, a sanitizer report, a hang or an allocation beyond
 // libFuzzer's -rss_limit_mb is a finding.
 #include "core/error.hpp"
+#include "mesh/mesh.hpp"
 #include "stereo/rig.hpp"
 #include "volume/formats.hpp"
 #include "volume/transfer_function.hpp"
@@ -53,6 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         sc::stereo::StereoRig(
             sc::stereo::hmdProfileFromJson(std::string(reinterpret_cast<const char*>(data), size), "fuzz"),
             {});
+#elif STEREOCAST_FUZZ_FORMAT == 9
+        sc::mesh::loadGltf(p);
 #endif
     } catch (const sc::Error&) {
     }

@@ -5,11 +5,11 @@
 # runs its whole time; a crash still stops it. Not part of ./test.sh.
 # With FUZZ_RUNS=N a target runs until N executions instead (the campaign; SECONDS then only caps
 # it). The full log of each target goes to build-fuzz/logs/<target>.log.
-# Usage: scripts/fuzz.sh [SECONDS] [target ...]   (targets: nrrd nifti dicom metaimage vtk slc raw tf hmd)
+# Usage: scripts/fuzz.sh [SECONDS] [target ...]   (targets: nrrd nifti dicom metaimage vtk slc raw tf hmd gltf)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"; shift || true
-targets=("$@"); [ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti dicom metaimage vtk slc raw tf hmd)
+targets=("$@"); [ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti dicom metaimage vtk slc raw tf hmd gltf)
 scripts/deps.sh build
 for p in clang libfuzzer-14-dev libclang-rt-14-dev; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing="${missing:-} $p"
@@ -29,6 +29,7 @@ seed() { # target -> seed files
     raw) ls $data/sim_classic/Bucky.raw 2>/dev/null ;;
     tf) ls config/tf/*.json ;;
     hmd) ls config/hmd/*.json ;;
+    gltf) ls tests/data/gltf/*.gl* 2>/dev/null ;; # small seeds; the shared skull is 2.4 MB
   esac
 }
 mkdir -p build-fuzz/findings build-fuzz/logs

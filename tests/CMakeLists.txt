@@ -37,6 +37,8 @@ target_link_libraries(test_first_look PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_first_look stereocast-render)
 stereocast_test(test_pipelines test_pipelines.cpp)
 stereocast_test(test_clipping test_clipping.cpp)
+stereocast_test(test_mesh test_mesh.cpp)
+target_link_libraries(test_mesh PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_clipping stereocast-render)
 
 # Subgroups of 4 and 16 lanes (lavapipe's LP_NATIVE_VECTOR_WIDTH=128 and 512; 256 gives the 8 of the
