@@ -76,6 +76,7 @@ add_library(sc_render STATIC
   render/pipeline_cache.cpp
   render/volume_scene.cpp
   render/stereo_targets.cpp
+  render/surfaces.cpp
   render/renderer.cpp
   render/scene_source.cpp
   render/job.cpp

@@ -1,4 +1,4 @@
-# GLSL compute shaders -> SPIR-V headers in the build tree, embedded by the sc_shaders library.
+# GLSL compute shaders (and the surface pass's vertex and fragment shaders) -> SPIR-V headers in the build tree, embedded by the sc_shaders library.
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 set(STEREOCAST_SPIRV_TABLE "")
@@ -38,6 +38,10 @@ stereocast_add_shader(NAME composite SOURCE composite.comp PROGRAM Composite SHA
                       DEFINES SC_HYBRID=0 DEPENDS ${composite_deps})
 stereocast_add_shader(NAME composite_hybrid SOURCE composite.comp PROGRAM CompositeHybrid SHADING 0
                       SKIP 0 DEFINES SC_HYBRID=1 DEPENDS ${composite_deps})
+
+set(mesh_deps mesh.h frame.h common.h)
+stereocast_add_shader(NAME mesh_vert SOURCE mesh.vert PROGRAM MeshVertex SHADING 0 SKIP 0 DEPENDS ${mesh_deps})
+stereocast_add_shader(NAME mesh_frag SOURCE mesh.frag PROGRAM MeshFragment SHADING 0 SKIP 0 DEPENDS ${mesh_deps})
 
 # One translation unit that includes every generated header and holds the table key -> SPIR-V.
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)

@@ -14,6 +14,7 @@
 //   (ray i +- 1 at column c +- 1, see ray.glsl's column rule): the right ray passes up to half a
 //   pixel beside ray i, so at an edge its own samples are not ray i's (weight: the difference).
 #include "composite.h"
+#include "mesh.h"
 #include "raycast.h"
 #ifndef SC_HYBRID
 #define SC_HYBRID 0
@@ -32,7 +33,16 @@ layout(std430, binding = COMPOSITE_BINDING_RECAST) buffer RecastBlock {
     RecastEntry recastEntries[];
 };
 #endif
+layout(binding = COMPOSITE_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { CompositePush pc; };
+
+// Depth at which left ray i's samples begin to fall into right column c: floor(i + 0.5 - shift(t))
+// reaches c from t = reproject.x / (i + 0.5 - c - reproject.y) on (ray.glsl, columnEnd); 0 when
+// every depth does.
+float segmentNear(int i, int c) {
+    float d = float(i) + 0.5 - float(c) - frame.reproject.y;
+    return d > 0.0 ? frame.reproject.x / d : 0.0;
+}
 
 // Spans: texels outside the span of a ray hold stale data from earlier frames and read as empty.
 uint spanOf(int i, uint rowBase) {
@@ -57,7 +67,10 @@ float lateral(int n, int column, int row, uint rowBase, vec4 s) {
 
 // The blend of pixel p's layers; `doubtful` when (hybrid) its error bound passed the tolerance,
 // and then the blend in front of `depth`, where the doubtful segment (ray i at column p) begins.
-vec4 blend(ivec2 p, inout bool doubtful, inout float depth) {
+// With a surface at `surfaceDepth` (mesh.h), the blend stops at the first segment that lies wholly
+// behind it; a segment it cuts through is blended whole, and in the hybrid mode doubted (its depth
+// interval ends at the next ray's start).
+vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
     int rowBegin = frame.size.x - int(rows[2 * p.y]);
     int rowEnd = int(rows[2 * p.y + 1]);
@@ -71,6 +84,9 @@ vec4 blend(ivec2 p, inout bool doubtful, inout float depth) {
     bool settled = false; // the bound can no longer pass the tolerance
 #endif
     for (int i = first; i >= last; --i) {
+        float near = segmentNear(i, p.x);
+        if (near >= surfaceDepth) break; // this segment and every one behind lie past the surface
+        bool cutBySurface = surfaceDepth < SC_NO_SURFACE && segmentNear(i - 1, p.x) > surfaceDepth;
         uint span = spanOf(i, rowBase);
         vec4 s = segmentOf(i, p.x, p.y, span);
 #if SC_HYBRID
@@ -84,15 +100,13 @@ vec4 blend(ivec2 p, inout bool doubtful, inout float depth) {
         bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
         bool cut = terminated && p.x == spanLast(span);
         if (!settled)
-            bound += stopped ? open
-                             : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
-                                          lateral(i - 1, p.x - 1, p.y, rowBase, s)) +
-                                   (cut ? open * (1.0 - s.a) : 0.0);
+            bound += stopped || (cutBySurface && s.a > 0.0)
+                         ? open
+                         : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
+                                      lateral(i - 1, p.x - 1, p.y, rowBase, s)) +
+                               (cut ? open * (1.0 - s.a) : 0.0);
         if (bound > pc.tolerance) {
-            // Ray i reaches column p where floor(i + 0.5 - shift(t)) = p, i.e. from
-            // t = reproject.x / (i + 0.5 - p - reproject.y) on (ray.glsl, columnEnd).
-            float d = float(i) + 0.5 - float(p.x) - frame.reproject.y;
-            depth = d > 0.0 ? frame.reproject.x / d : 0.0;
+            depth = near; // the re-cast continues from where this segment begins
             doubtful = true;
             break;
         }
@@ -131,8 +145,12 @@ void main() {
     bool doubtful = false;
     float depth = 0.0;
     if (p.x < frame.size.x && p.y < frame.size.y) {
-        vec4 acc = blend(p, doubtful, depth);
-        // A doubtful pixel keeps the bare blend for the ray caster to continue (recast.h).
+        vec4 surface = frame.surfaces.x != 0 ? imageLoad(surfaceImage, ivec3(p, 1))
+                                              : vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
+        vec4 acc = blend(p, surface.a, doubtful, depth);
+        // A doubtful pixel keeps the bare blend for the ray caster to continue (recast.h), which
+        // also composites the surface.
+        if (!doubtful && surface.a < SC_NO_SURFACE) acc += (1.0 - acc.a) * vec4(surface.rgb, 1.0);
         vec3 rgb = doubtful ? acc.rgb : acc.rgb + (1.0 - acc.a) * frame.background.rgb;
         imageStore(rightImage, p, vec4(rgb, acc.a));
     }

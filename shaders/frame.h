@@ -41,6 +41,7 @@ struct FrameUniforms {
     // Cuts as half-spaces of texture space: samples p with dot(xyz, p) + w < 0 are cut away. Both
     // eyes sample the same cut volume. The first size.w are in use.
     vec4 clipPlanes[SC_MAX_CLIP_PLANES];
+    ivec4 surfaces; // x: 1 when the surface image (mesh.h) holds meshes; yzw unused
 };
 
 SC_SHADER_NAMESPACE_END
@@ -57,7 +58,7 @@ int layerOf(int i, int L, int firstRay) {
 
 #ifdef __cplusplus
 static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
-static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + (8 + SC_MAX_CLIP_PLANES) * 16,
+static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + (9 + SC_MAX_CLIP_PLANES) * 16,
               "std140 layout of FrameUniforms");
 #endif
 

@@ -7,6 +7,7 @@
 // composite consecutive samples that fall into one right-eye pixel into a segment and store each
 // segment in layer (i mod L) at that right pixel (paper §3.1-3.2). With SC_RECAST it casts the
 // right-eye pixels of the hybrid mode's re-cast list, one per invocation, with the two-pass code.
+#include "mesh.h"
 #include "raycast.h"
 #ifndef SC_RECAST
 #define SC_RECAST 0
@@ -40,7 +41,19 @@ layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
     RecastEntry recastEntries[];
 };
 #endif
+layout(binding = RAYCAST_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
+
+// The eye's surface at pixel (i, j) (mesh.h): rgb its colour, a its depth, SC_NO_SURFACE for none.
+vec4 surfaceAt(int eye, int i, int j) {
+    if (frame.surfaces.x == 0 || i < 0 || i >= frame.size.x) return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
+    return imageLoad(surfaceImage, ivec3(i, j, eye));
+}
+
+// The last sample index in front of depth z (samples lie at k * dt): every index when z is none.
+int lastBefore(float z, float dt, int kEnd) {
+    return z >= SC_NO_SURFACE ? kEnd : int(min(float(kEnd), ceil(z / dt) - 1.0));
+}
 
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
 // a loop runs while any active lane needs it): march iterations plus the shading probes' (ray.glsl).
@@ -129,6 +142,24 @@ void main() {
     Ray ray = setupRay(pc.eye, i, j);
     vec4 acc = vec4(0.0);
     int kFirst = ray.kBegin;
+    vec4 surface = surfaceAt(pc.eye, i, j); // the eye's own surface: the ray's samples end there
+#if SC_REPROJECT
+    // A left ray hidden behind its own surface still owes the right eye the samples it sees: it
+    // marches on to the farthest right surface among the columns it can reach, and stores its left
+    // colour as it was at its own surface (docs/method.md, "Surfaces").
+    float rightSurfaceFar = 0.0;
+    if (frame.surfaces.x != 0) {
+        for (int c = max(windowBegin, 0); c <= min(windowLast, frame.size.x - 1); ++c)
+            rightSurfaceFar = max(rightSurfaceFar, surfaceAt(1, c, j).a);
+    } else {
+        rightSurfaceFar = SC_NO_SURFACE;
+    }
+    int kLeft = lastBefore(surface.a, ray.dt, ray.kEnd);
+    ray.kEnd = max(kLeft, lastBefore(rightSurfaceFar, ray.dt, ray.kEnd));
+    vec4 leftAcc = vec4(0.0);
+#else
+    ray.kEnd = lastBefore(surface.a, ray.dt, ray.kEnd);
+#endif
 #if SC_RECAST
     // Continue the composite's blend from the depth where its doubt began: the samples in front are
     // the ones it could vouch for.
@@ -173,6 +204,7 @@ void main() {
             if (live && !terminated && kk >= k) {
                 vec4 s = classify(ray, float(kk) * ray.dt);
                 blendUnder(acc, s);
+                if (kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
                 if (directSegments) blendUnder(seg, s);
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
@@ -229,9 +261,11 @@ void main() {
     }
     reportLoops();
     if (i < 0 || i >= frame.size.x) return; // guard-band rays feed the right eye only
+    acc = leftAcc;
 #else
     reportLoops();
 #endif
+    if (surface.a < SC_NO_SURFACE) blendUnder(acc, vec4(surface.rgb, 1.0)); // opaque surfaces
     vec3 rgb = acc.rgb + (1.0 - acc.a) * frame.background.rgb;
     imageStore(eyeImage, ivec2(i, j), vec4(rgb, acc.a));
 }

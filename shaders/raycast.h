@@ -23,6 +23,7 @@
 #define RAYCAST_BINDING_CELLS 9   // usampler3D: 1 where a macro cell can hold a visible sample
 #define RAYCAST_BINDING_STATUS 10 // buffer: uint status, SC_STATUS_* bits set by any invocation
 #define RAYCAST_BINDING_RECAST 11 // buffer: RecastHeader + pixels (recast variant, recast.h)
+#define RAYCAST_BINDING_SURFACES 12 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
 
 // RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE
 // nor SPANS the array was cleared: rays write non-empty segments only.

@@ -18,8 +18,10 @@ enum class Program : std::uint8_t {
     Composite,       // composite.comp, SC_HYBRID=0
     RaycastRecast,   // raycast.comp, SC_RECAST=1: the right-eye pixels of the hybrid re-cast list
     CompositeHybrid, // composite.comp, SC_HYBRID=1: also lists the pixels to re-cast
+    MeshVertex,      // mesh.vert: the surface pass (a graphics pipeline, render/surfaces.cpp)
+    MeshFragment,    // mesh.frag
 };
-inline constexpr int kProgramCount = 7;
+inline constexpr int kProgramCount = 9;
 
 // What the compiled code depends on: SC_SHADING (SHADING_* of shading.h) and SC_SKIP.
 struct Variant {

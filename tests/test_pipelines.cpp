@@ -19,32 +19,33 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
     using D = vk::DescriptorType;
     switch (p) {
     case Program::Raycast:
-        return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
-                {3, D::eStorageImage},  {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
-                {10, D::eStorageBuffer}};
+        return {{0, D::eUniformBuffer},  {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
+                {3, D::eStorageImage},   {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
+                {10, D::eStorageBuffer}, {12, D::eStorageImage}};
     case Program::RaycastLayers:
         return {{0, D::eUniformBuffer},        {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},         {4, D::eStorageImage},         {5, D::eStorageBuffer},
                 {6, D::eStorageBuffer},        {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
-                {9, D::eCombinedImageSampler}, {10, D::eStorageBuffer}};
+                {9, D::eCombinedImageSampler}, {10, D::eStorageBuffer},       {12, D::eStorageImage}};
     case Program::Fused:
     case Program::FusedSubpixel:
         return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},  {4, D::eUniformBuffer},        {5, D::eCombinedImageSampler},
                 {6, D::eStorageImage}};
     case Program::Composite:
-        return {{0, D::eUniformBuffer},
-                {1, D::eStorageImage},
-                {2, D::eStorageImage},
-                {3, D::eStorageBuffer},
-                {4, D::eStorageBuffer}};
+        return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage},
+                {3, D::eStorageBuffer}, {4, D::eStorageBuffer}, {6, D::eStorageImage}};
     case Program::RaycastRecast:
         return {{0, D::eUniformBuffer},  {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},   {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
-                {10, D::eStorageBuffer}, {11, D::eStorageBuffer}};
+                {10, D::eStorageBuffer}, {11, D::eStorageBuffer},       {12, D::eStorageImage}};
     case Program::CompositeHybrid:
-        return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage},
-                {3, D::eStorageBuffer}, {4, D::eStorageBuffer}, {5, D::eStorageBuffer}};
+        return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage}, {3, D::eStorageBuffer},
+                {4, D::eStorageBuffer}, {5, D::eStorageBuffer}, {6, D::eStorageImage}};
+    case Program::MeshVertex: // mesh.vert reads the view uniforms only
+        return {{0, D::eUniformBuffer}};
+    case Program::MeshFragment:
+        return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}};
     }
     return {};
 }
@@ -62,12 +63,14 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
         std::map<std::uint32_t, vk::DescriptorType> listed;
         for (const auto& b : render::programBindings(s.variant.program))
             listed[b.binding] = render::descriptorType(b.slot);
+        if (s.variant.program == Program::MeshVertex) // one list serves both stages of the surface pass
+            listed.erase(1);
         EXPECT_EQ(listed, got) << s.name << ": the program's binding list and its SPIR-V disagree";
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
     // 6 shading variants x (raycast, layers, recast, fused) x skip on/off, sub-pixel without skip,
-    // composite and its hybrid variant.
-    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 4u * 2u + 6u + 2u);
+    // composite and its hybrid variant, the surface pass's two stages.
+    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 4u * 2u + 6u + 2u + 2u);
     EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true}), nullptr);
     EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true}), nullptr);
 }

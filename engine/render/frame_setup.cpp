@@ -28,6 +28,42 @@ double contentRadius(const stereo::StereoRig& rig) {
     return std::min(rig.radius(), std::sqrt(3.0) * distance * k / (1.0 + k));
 }
 
+namespace {
+
+// The surface pass's transforms: physical frame -> texture -> head -> each eye, and each eye's
+// projection, which puts pixel (i, j)'s centre where the ray caster's ray (i, j) goes (frame.h):
+// x_ndc = (2 x / z - (l + r)) / (r - l), y likewise with top and bottom (y down), and depth in [0, 1]
+// over [n, f].
+void meshView(FrameSetup& f, const stereo::StereoRig& rig, const Volume& volume, const glm::dmat4& textureToHead,
+              const FrameOptions& o) {
+    glm::dmat4 physicalToTexture = glm::inverse(textureToPhysical(volume));
+    double n = 0.25 * rig.nearPlane(), far = 16.0 * (rig.distance() + rig.radius());
+    for (int eye = 0; eye < 2; ++eye) {
+        glm::dmat4 headToEye = glm::translate(glm::dmat4(1.0), -rig.eyePosition(eye));
+        glm::dmat4 physicalToEye = headToEye * textureToHead * physicalToTexture;
+        const auto& t = rig.tangents(eye);
+        glm::dmat4 eyeToClip(0.0);
+        eyeToClip[0][0] = 2.0 / (t.right - t.left);
+        eyeToClip[2][0] = -(t.left + t.right) / (t.right - t.left);
+        eyeToClip[1][1] = 2.0 / (t.bottom - t.top);
+        eyeToClip[2][1] = -(t.top + t.bottom) / (t.bottom - t.top);
+        eyeToClip[2][2] = far / (far - n);
+        eyeToClip[3][2] = -far * n / (far - n);
+        eyeToClip[2][3] = 1.0;
+        f.mesh.physicalToEye[eye] = glm::mat4(physicalToEye);
+        f.mesh.physicalToClip[eye] = glm::mat4(eyeToClip * physicalToEye);
+    }
+    f.mesh.physicalToTexture = glm::mat4(physicalToTexture);
+    if (o.clip.meshes && o.clip.any()) {
+        auto planes = clipPlanesInTexture(volume, o.clip);
+        for (std::size_t c = 0; c < planes.size(); ++c)
+            f.mesh.clipPlanes[c] = planes[c];
+        f.mesh.clip = glm::ivec4(int(planes.size()), 0, 0, 0);
+    }
+}
+
+} // namespace
+
 FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& o) {
     if (!(o.stepFactor > 0.0 && o.stepFactor <= 64.0)) inputError("step factor must lie in (0, 64]");
     if (!std::isfinite(o.angleDeg) || !std::isfinite(o.pitchDeg))
@@ -84,6 +120,8 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity),
                         float(o.stepFactor));
 
+    meshView(f, rig, volume, m, o);
+    u.surfaces = glm::ivec4(o.surfaces ? 1 : 0, 0, 0, 0);
     u.boxMin = glm::vec4(glm::vec3(boxLo), 0.0f);
     u.boxMax = glm::vec4(glm::vec3(boxHi), 0.0f);
     auto planes = clipPlanesInTexture(volume, o.clip);

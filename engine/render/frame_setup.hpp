@@ -4,6 +4,7 @@
 #include "render/framing.hpp"
 #include "render/shading.hpp"
 #include "shaders/frame.h"
+#include "shaders/mesh.h"
 #include "stereo/rig.hpp"
 #include "volume/volume.hpp"
 #include <glm/mat4x4.hpp>
@@ -28,11 +29,13 @@ struct FrameOptions {
     // rig's radius), and rays sample only inside it. Nothing: the whole volume fills the rig's sphere.
     std::optional<TextureBox> content;
     ClipOptions clip; // cuts in the volume's physical frame (render/clipping.hpp)
+    bool surfaces = false; // meshes are drawn: rays stop at them (render/surfaces.hpp)
 };
 
 struct FrameSetup {
     shader::FrameUniforms uniforms{};
     shader::ShadingUniforms shading{};
+    shader::MeshUniforms mesh{}; // the surface pass's view of this pose (both eyes)
     CastVariant variant;               // which pipeline variant casts this frame (shading model, skipping)
     stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
     glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)

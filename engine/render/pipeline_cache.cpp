@@ -1,6 +1,7 @@
 #include "render/pipeline_cache.hpp"
 #include "shaders/composite.h"
 #include "shaders/fused.h"
+#include "shaders/mesh.h"
 #include "shaders/raycast.h"
 
 namespace sc::render {
@@ -11,6 +12,7 @@ constexpr SlotBinding kRaycast[] = {
     {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
     {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
     {RAYCAST_BINDING_STATUS, Slot::Status},
+    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kRaycastLayers[] = {
     {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
@@ -19,6 +21,7 @@ constexpr SlotBinding kRaycastLayers[] = {
     {RAYCAST_BINDING_LAYERS, Slot::Layers},   {RAYCAST_BINDING_OVERLAP, Slot::Overlap},
     {RAYCAST_BINDING_SPANS, Slot::Spans},     {RAYCAST_BINDING_ROWS, Slot::Rows},
     {RAYCAST_BINDING_STATUS, Slot::Status},
+    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kFused[] = {
     {FUSED_BINDING_FRAME, Slot::Frame},     {FUSED_BINDING_VOLUME, Slot::Volume},
@@ -30,17 +33,25 @@ constexpr SlotBinding kComposite[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
     {COMPOSITE_BINDING_IMAGE, Slot::Right}, {COMPOSITE_BINDING_SPANS, Slot::Spans},
     {COMPOSITE_BINDING_ROWS, Slot::Rows},
+    {COMPOSITE_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kRaycastRecast[] = {
     {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
     {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
     {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
     {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_RECAST, Slot::Recast},
+    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kCompositeHybrid[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
     {COMPOSITE_BINDING_IMAGE, Slot::Right}, {COMPOSITE_BINDING_SPANS, Slot::Spans},
     {COMPOSITE_BINDING_ROWS, Slot::Rows},   {COMPOSITE_BINDING_RECAST, Slot::Recast},
+    {COMPOSITE_BINDING_SURFACES, Slot::Surfaces},
+};
+
+constexpr SlotBinding kMesh[] = {
+    {MESH_BINDING_VIEW, Slot::MeshView},
+    {MESH_BINDING_TEXTURE, Slot::MeshTexture},
 };
 
 std::uint32_t pushBytes(Program p) {
@@ -55,6 +66,9 @@ std::uint32_t pushBytes(Program p) {
     case Program::Composite:
     case Program::CompositeHybrid:
         return sizeof(shader::CompositePush);
+    case Program::MeshVertex:
+    case Program::MeshFragment:
+        return sizeof(shader::MeshPush);
     }
     return 0;
 }
@@ -75,6 +89,9 @@ const char* programName(Program p) {
         return "raycast-recast";
     case Program::CompositeHybrid:
         return "composite-hybrid";
+    case Program::MeshVertex:
+    case Program::MeshFragment:
+        return "mesh";
     }
     return "?";
 }
@@ -86,10 +103,14 @@ vk::DescriptorType descriptorType(Slot slot) {
     case Slot::Frame:
     case Slot::Shading:
         return vk::DescriptorType::eUniformBuffer;
+    case Slot::MeshView:
+        return vk::DescriptorType::eUniformBuffer;
     case Slot::Volume:
     case Slot::Tf:
     case Slot::Cells:
+    case Slot::MeshTexture:
         return vk::DescriptorType::eCombinedImageSampler;
+    case Slot::Surfaces:
     case Slot::Eye:
     case Slot::Right:
     case Slot::Layers:
@@ -119,6 +140,9 @@ std::span<const SlotBinding> programBindings(Program p) {
         return kRaycastRecast;
     case Program::CompositeHybrid:
         return kCompositeHybrid;
+    case Program::MeshVertex:
+    case Program::MeshFragment:
+        return kMesh;
     }
     return {};
 }
@@ -169,6 +193,9 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
     case Program::Composite:
     case Program::CompositeHybrid:
         break;
+    case Program::MeshVertex:
+    case Program::MeshFragment:
+        throw Error(ErrorKind::Internal, "the surface pass is a graphics pipeline (render/surfaces.cpp)");
     }
     auto pipeline = std::make_unique<gpu::ComputePipeline>(ctx_, std::string(shader->name), shader->code,
                                                            layout(key.variant.program), spec);

@@ -32,6 +32,9 @@ enum class Slot {
     Rows,    // storage buffer: row records
     Status,  // storage buffer: SC_STATUS_* bits of a pass (raycast.h)
     Recast,  // storage buffer: the hybrid mode's re-cast list (recast.h), also its indirect dispatch
+    Surfaces,    // storage image array: both eyes' surface colour and depth (mesh.h)
+    MeshView,    // uniform MeshUniforms (the surface pass)
+    MeshTexture, // sampler2D: a material's base colour (the surface pass)
 };
 vk::DescriptorType descriptorType(Slot slot);
 

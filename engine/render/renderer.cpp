@@ -2,6 +2,7 @@
 #include "core/names.hpp"
 #include "shaders/composite.h"
 #include "shaders/fused.h"
+#include "shaders/mesh.h"
 #include "shaders/raycast.h"
 #include "shaders/recast.h"
 #include "vk/sync.hpp"
@@ -18,8 +19,8 @@ std::uint32_t groups(int n, int size) {
     return std::uint32_t((n + size - 1) / size);
 }
 
-constexpr std::string_view kPassNames[] = {"left",        "right",     "stereo", "clear",
-                                           "cast-layers", "composite", "fused",  "recast"};
+constexpr std::string_view kPassNames[] = {"left",      "right", "stereo", "clear", "cast-layers",
+                                           "composite", "fused", "recast", "mesh"};
 static_assert(std::size(kPassNames) == std::size_t(Pass::Count));
 
 constexpr Named<Mode> kModes[] = {
@@ -138,6 +139,10 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
         inputError(
             "sub-pixel re-projection and empty-space skipping cannot be combined: a ray's empty stretch "
             "may be its neighbour's visible one");
+    if (frame.surfaces.x != 0 && (!surfaces_ || !o.surfaces))
+        throw Error(ErrorKind::Internal, "a frame with surfaces on a renderer without them");
+    if (frame.surfaces.x != 0 && mode == Mode::Fused)
+        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or two-pass mode");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
         (usesLayers(mode) && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
@@ -182,6 +187,7 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     else if (loopLimited_)
         checkLoopBudget(setup);
     timer_.reset(cmd);
+    recordSurfaces(cmd, setup);
     switch (mode) {
     case Mode::TwoPass:
         recordTwoPass(cmd, setup.variant);
@@ -209,6 +215,7 @@ FrameTimes Renderer::times(Mode mode) {
     out.compositeMs = t[std::size_t(Pass::Composite)];
     out.stereoMs = t[std::size_t(Pass::Stereo)];
     out.recastMs = t[std::size_t(Pass::Recast)];
+    out.meshMs = t[std::size_t(Pass::Mesh)];
     if (usesLayers(mode) && targets_->options().countOverlap)
         std::memcpy(&out.overlappingWrites, targets_->overlap.mapped(), sizeof(std::uint32_t));
     std::uint32_t status[4] = {};
@@ -241,6 +248,23 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     ctx_.waitFence(*fence_);
     ctx_.device().resetFences(*fence_);
     return times(mode);
+}
+
+// Both eyes' surfaces, before any ray reads them; without meshes the (one-texel) image says "none".
+void Renderer::recordSurfaces(vk::CommandBuffer cmd, const FrameSetup& setup) {
+    StereoTargets& t = *targets_;
+    if (setup.uniforms.surfaces.x != 0) {
+        auto scope = timer_.scope(cmd, Pass::Mesh);
+        surfaces_->record(cmd, setup.mesh, t.surfaces, t.surfaceDepth);
+        return;
+    }
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, computeRead, gpu::access::clearWrite)});
+    cmd.clearColorImage(t.surfaces.handle(), vk::ImageLayout::eGeneral,
+                        vk::ClearColorValue(std::array<float, 4>{0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE)}),
+                        vk::ImageSubresourceRange{vk::ImageAspectFlagBits::eColor, 0, 1, 0, 2});
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, gpu::access::clearWrite, computeRead)});
 }
 
 // The ray casters report through the status buffer; it is zeroed before a two-pass or layers frame.

@@ -11,6 +11,7 @@
 #include "render/frame_setup.hpp"
 #include "render/pipeline_cache.hpp"
 #include "render/stereo_targets.hpp"
+#include "render/surfaces.hpp"
 #include "render/volume_scene.hpp"
 #include "vk/timer.hpp"
 #include <memory>
@@ -45,7 +46,7 @@ struct Improvements {
 };
 
 // The timed sections of a frame (GPU timestamps).
-enum class Pass : std::uint32_t { Left, Right, Stereo, Clear, CastLayers, Composite, Fused, Recast, Count };
+enum class Pass : std::uint32_t { Left, Right, Stereo, Clear, CastLayers, Composite, Fused, Recast, Mesh, Count };
 
 // GPU times of one frame in milliseconds (from timestamps), and the debug counter.
 struct FrameTimes {
@@ -55,6 +56,7 @@ struct FrameTimes {
         0; // layers: clear + cast + composite (hybrid: + recast), end to end; fused: its one dispatch
     double recastMs = 0;            // hybrid: the right-eye cast of the doubtful pixels
     std::uint32_t recastPixels = 0; // hybrid: right pixels ray cast
+    double meshMs = 0;              // the surface pass (both eyes, every mode), outside the times above
     std::uint32_t overlappingWrites = 0;
     std::vector<gpu::GpuTimer::Section> sections; // for traces
 };
@@ -79,6 +81,9 @@ class Renderer {
     // New size, layer count or modes: waits for the device and rebuilds the targets only.
     void resize(const RendererOptions& options);
     void setImprovements(const Improvements& improvements) { improvements_ = improvements; }
+    // Meshes drawn into both eyes before the casts (frames with FrameOptions::surfaces); the
+    // targets must have been built with RendererOptions::surfaces. Not owned.
+    void setSurfaces(SurfaceScene* surfaces) { surfaces_ = surfaces; }
     const Improvements& improvements() const { return improvements_; }
     // Records, submits and waits; returns the frame's GPU times.
     FrameTimes render(Mode mode, const FrameSetup& frame);
@@ -120,6 +125,7 @@ class Renderer {
     void resetRecast(vk::CommandBuffer cmd);
     void recordRecast(vk::CommandBuffer cmd, const CastVariant& variant);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);
+    void recordSurfaces(vk::CommandBuffer cmd, const FrameSetup& setup);
     // llvmpipe ends an invocation's loops after 65535 iterations in all: refuse frames whose rays
     // could exceed it (two-pass, layers) and size fused spans to stay below it (throws when none fits).
     void checkLoopBudget(const FrameSetup& setup) const;
@@ -130,6 +136,7 @@ class Renderer {
     PipelineCache& pipelines_;
     VolumeScene& scene_;
     std::unique_ptr<StereoTargets> targets_;
+    SurfaceScene* surfaces_ = nullptr;
     Improvements improvements_;
     std::uint32_t fusedSpanUsed_ = 0;
     bool loopLimited_ = false; // llvmpipe

@@ -1,5 +1,6 @@
 #include "render/stereo_targets.hpp"
 #include "shaders/frame.h"
+#include "core/error.hpp"
 #include "shaders/fused.h"
 #include "shaders/recast.h"
 #include "stereo/rig.hpp"
@@ -61,6 +62,12 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
         case Slot::Status:
             w.storageBuffer(b.binding, t.status);
             break;
+        case Slot::Surfaces:
+            w.storageImage(b.binding, t.surfaces);
+            break;
+        case Slot::MeshView:
+        case Slot::MeshTexture:
+            throw Error(ErrorKind::Internal, "the surface pass's slots have no place in a compute set");
         }
     }
     w.commit(ctx);
@@ -103,6 +110,24 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
     right = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-layers");
     reference = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
     if (ring.slots) fusedRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-fused");
+    // Both eyes' surfaces (mesh.h): full size only for a renderer that draws meshes; otherwise one
+    // texel per eye, cleared to "no surface" and never read (FrameUniforms::surfaces).
+    vk::Extent3D surfaceExtent = options_.surfaces ? eyeExtent : vk::Extent3D{1, 1, 1};
+    surfaces = gpu::Image(ctx,
+                          {.kind = gpu::ImageKind::e2DArray,
+                           .format = vk::Format::eR32G32B32A32Sfloat,
+                           .extent = surfaceExtent,
+                           .layers = 2,
+                           .usage = U::eStorage | U::eColorAttachment | U::eTransferDst | U::eTransferSrc},
+                          "surfaces");
+    if (options_.surfaces)
+        surfaceDepth = gpu::Image(ctx,
+                                  {.kind = gpu::ImageKind::e2DArray,
+                                   .format = vk::Format::eD32Sfloat,
+                                   .extent = surfaceExtent,
+                                   .layers = 2,
+                                   .usage = U::eDepthStencilAttachment},
+                                  "surface-depth");
     if (options_.layers == 0) return;
     hybridRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-hybrid");
     std::uint64_t bytes = stereo::eq::layerBytes(options_.width, options_.height, options_.layers);

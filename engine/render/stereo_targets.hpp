@@ -27,6 +27,7 @@ struct RendererOptions {
     // Fused mode: created when maxWindow > 0, the widest re-projection window (window.y - window.x + 1)
     // a frame may have; it sizes the shared-memory accumulators.
     std::uint32_t maxWindow = 0;
+    bool surfaces = false; // meshes are drawn: eye-sized surface images (render/surfaces.hpp)
 };
 
 // Shared-memory accumulators of a fused workgroup for a window of `maxWindow` columns: ring slots
@@ -53,6 +54,8 @@ class StereoTargets {
     // reference: two-pass
     gpu::Image left, right, hybridRight, reference, fusedRight;
     std::optional<gpu::Image> layers;
+    // Both eyes' surfaces, layer = eye (mesh.h: rgb colour, a eye depth), and the pass's depth buffer.
+    gpu::Image surfaces, surfaceDepth;
     // recast: the hybrid mode's re-cast list (recast.h), with the layer array
     gpu::Buffer frame, shading, status, overlap, spans, rows, recast;
     FusedRing ring; // slots == 0 without fused mode

@@ -135,23 +135,26 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
 
 void Context::createDevice(const ContextOptions& options) {
     auto families = physical_.getQueueFamilyProperties();
+    // A family that also draws (the surface pass, render/surfaces.cpp) is preferred; every device
+    // with a display has one. Without it meshes are refused.
     bool found = false;
-    for (std::uint32_t i = 0; i < families.size(); ++i) {
-        if (families[i].queueFlags & vk::QueueFlagBits::eCompute) {
-            queueFamily_ = i;
-            found = true;
-            break;
-        }
-    }
+    const auto both = vk::QueueFlagBits::eCompute | vk::QueueFlagBits::eGraphics;
+    for (std::uint32_t i = 0; i < families.size() && !graphics_; ++i)
+        if ((families[i].queueFlags & both) == both) queueFamily_ = i, found = graphics_ = true;
+    for (std::uint32_t i = 0; i < families.size() && !found; ++i)
+        if (families[i].queueFlags & vk::QueueFlagBits::eCompute) queueFamily_ = i, found = true;
     if (!found) throw Error(ErrorKind::Vulkan, deviceName() + " has no compute queue");
 
     float priority = 1.0f;
     vk::DeviceQueueCreateInfo queueInfo{
         .queueFamilyIndex = queueFamily_, .queueCount = 1, .pQueuePriorities = &priority};
     // maintenance4: glslang's SPIR-V 1.6 declares workgroup sizes with LocalSizeId.
-    vk::PhysicalDeviceVulkan13Features f13{.synchronization2 = VK_TRUE, .maintenance4 = VK_TRUE};
+    // dynamicRendering (1.3) and multiview (1.1) are required by those versions: the surface pass.
+    vk::PhysicalDeviceVulkan13Features f13{
+        .synchronization2 = VK_TRUE, .dynamicRendering = VK_TRUE, .maintenance4 = VK_TRUE};
     vk::PhysicalDeviceVulkan12Features f12{.pNext = &f13, .hostQueryReset = VK_TRUE};
-    vk::PhysicalDeviceFeatures2 f2{.pNext = &f12};
+    vk::PhysicalDeviceVulkan11Features f11{.pNext = &f12, .multiview = VK_TRUE};
+    vk::PhysicalDeviceFeatures2 f2{.pNext = &f11};
     vk::DeviceCreateInfo deviceInfo{.pNext = &f2,
                                     .queueCreateInfoCount = 1,
                                     .pQueueCreateInfos = &queueInfo,

@@ -30,6 +30,7 @@ class Context {
     const vk::raii::Device& device() const { return device_; }
     const vk::raii::Queue& queue() const { return queue_; }
     std::uint32_t queueFamily() const { return queueFamily_; }
+    bool canDraw() const { return graphics_; } // the queue also has graphics (the surface pass)
     const vk::PhysicalDeviceProperties& properties() const { return properties_; }
     const vk::PhysicalDeviceLimits& limits() const { return properties_.limits; }
     const vk::PhysicalDeviceSubgroupProperties& subgroups() const { return subgroups_; }
@@ -83,6 +84,7 @@ class Context {
     std::string driverInfo_;
     vk::DriverId driverId_{};
     std::uint32_t queueFamily_ = 0;
+    bool graphics_ = false;
     vk::raii::Device device_{nullptr};
     vk::raii::Queue queue_{nullptr};
     vk::raii::CommandPool pool_{nullptr};

@@ -6,7 +6,7 @@
 namespace sc::gpu {
 
 PipelineLayout::PipelineLayout(const Context& ctx, const std::string& name, std::span<const Binding> bindings,
-                               std::uint32_t pushConstantBytes)
+                               std::uint32_t pushConstantBytes, vk::ShaderStageFlags stages)
     : name_(name), bindings_(bindings.begin(), bindings.end()) {
     if (pushConstantBytes > ctx.limits().maxPushConstantsSize)
         deviceLimitError(name + " needs " + std::to_string(pushConstantBytes) + " bytes of push constants; " +
@@ -20,12 +20,11 @@ PipelineLayout::PipelineLayout(const Context& ctx, const std::string& name, std:
         layoutBindings.push_back({.binding = b.binding,
                                   .descriptorType = b.type,
                                   .descriptorCount = 1,
-                                  .stageFlags = vk::ShaderStageFlagBits::eCompute});
+                                  .stageFlags = stages});
     }
     setLayout_ = SC_VK(ctx.device().createDescriptorSetLayout(
         {.bindingCount = std::uint32_t(layoutBindings.size()), .pBindings = layoutBindings.data()}));
-    vk::PushConstantRange range{
-        .stageFlags = vk::ShaderStageFlagBits::eCompute, .offset = 0, .size = pushConstantBytes};
+    vk::PushConstantRange range{.stageFlags = stages, .offset = 0, .size = pushConstantBytes};
     vk::DescriptorSetLayout setLayout = *setLayout_;
     layout_ = SC_VK(ctx.device().createPipelineLayout({.setLayoutCount = 1,
                                                        .pSetLayouts = &setLayout,
@@ -41,10 +40,9 @@ const Binding* PipelineLayout::find(std::uint32_t binding) const {
     return nullptr;
 }
 
-ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name,
-                                 std::span<const std::uint32_t> code, const PipelineLayout& layout,
-                                 std::span<const std::int32_t> specialization)
-    : layout_(layout) {
+namespace {
+
+void checkAgainstLayout(std::span<const std::uint32_t> code, const std::string& name, const PipelineLayout& layout) {
     if (code.empty()) throw Error(ErrorKind::Internal, "no SPIR-V for " + name);
     for (const auto& r : reflectBindings(code, name)) {
         const Binding* b = layout.find(r.binding);
@@ -54,6 +52,68 @@ ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name,
                             std::to_string(r.set) + ") as " + vk::to_string(r.type) + " but the layout " +
                             layout.name() + " says " + (b ? vk::to_string(b->type) : std::string("nothing")));
     }
+}
+
+} // namespace
+
+GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, const GraphicsDesc& d,
+                                   const PipelineLayout& layout)
+    : layout_(layout) {
+    checkAgainstLayout(d.vertexCode, name + " (vertex)", layout);
+    checkAgainstLayout(d.fragmentCode, name + " (fragment)", layout);
+    auto module = [&](std::span<const std::uint32_t> code) {
+        return SC_VK(ctx.device().createShaderModule({.codeSize = code.size_bytes(), .pCode = code.data()}));
+    };
+    vk::raii::ShaderModule vertex = module(d.vertexCode), fragment = module(d.fragmentCode);
+    vk::PipelineShaderStageCreateInfo stages[] = {
+        {.stage = vk::ShaderStageFlagBits::eVertex, .module = *vertex, .pName = "main"},
+        {.stage = vk::ShaderStageFlagBits::eFragment, .module = *fragment, .pName = "main"}};
+    vk::VertexInputBindingDescription binding{.binding = 0, .stride = d.vertexStride};
+    vk::PipelineVertexInputStateCreateInfo input{.vertexBindingDescriptionCount = 1,
+                                                 .pVertexBindingDescriptions = &binding,
+                                                 .vertexAttributeDescriptionCount = std::uint32_t(d.attributes.size()),
+                                                 .pVertexAttributeDescriptions = d.attributes.data()};
+    vk::PipelineInputAssemblyStateCreateInfo assembly{.topology = vk::PrimitiveTopology::eTriangleList};
+    vk::PipelineViewportStateCreateInfo viewport{.viewportCount = 1, .scissorCount = 1};
+    vk::PipelineRasterizationStateCreateInfo raster{.polygonMode = vk::PolygonMode::eFill,
+                                                    .cullMode = vk::CullModeFlagBits::eNone,
+                                                    .lineWidth = 1.0f};
+    vk::PipelineMultisampleStateCreateInfo multisample{.rasterizationSamples = vk::SampleCountFlagBits::e1};
+    vk::PipelineDepthStencilStateCreateInfo depth{.depthTestEnable = VK_TRUE,
+                                                  .depthWriteEnable = VK_TRUE,
+                                                  .depthCompareOp = vk::CompareOp::eLess};
+    std::vector<vk::PipelineColorBlendAttachmentState> blends(
+        d.colorFormats.size(), {.colorWriteMask = vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
+                                                  vk::ColorComponentFlagBits::eB | vk::ColorComponentFlagBits::eA});
+    vk::PipelineColorBlendStateCreateInfo blend{.attachmentCount = std::uint32_t(blends.size()),
+                                                .pAttachments = blends.data()};
+    vk::DynamicState dynamic[] = {vk::DynamicState::eViewport, vk::DynamicState::eScissor};
+    vk::PipelineDynamicStateCreateInfo dynamicState{.dynamicStateCount = 2, .pDynamicStates = dynamic};
+    vk::PipelineRenderingCreateInfo rendering{.viewMask = d.viewMask,
+                                              .colorAttachmentCount = std::uint32_t(d.colorFormats.size()),
+                                              .pColorAttachmentFormats = d.colorFormats.data(),
+                                              .depthAttachmentFormat = d.depthFormat};
+    vk::GraphicsPipelineCreateInfo info{.pNext = &rendering,
+                                        .stageCount = 2,
+                                        .pStages = stages,
+                                        .pVertexInputState = &input,
+                                        .pInputAssemblyState = &assembly,
+                                        .pViewportState = &viewport,
+                                        .pRasterizationState = &raster,
+                                        .pMultisampleState = &multisample,
+                                        .pDepthStencilState = &depth,
+                                        .pColorBlendState = &blend,
+                                        .pDynamicState = &dynamicState,
+                                        .layout = layout.handle()};
+    pipeline_ = SC_VK(ctx.device().createGraphicsPipeline(nullptr, info));
+    ctx.name(*pipeline_, name);
+}
+
+ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name,
+                                 std::span<const std::uint32_t> code, const PipelineLayout& layout,
+                                 std::span<const std::int32_t> specialization)
+    : layout_(layout) {
+    checkAgainstLayout(code, name, layout);
     vk::raii::ShaderModule module =
         SC_VK(ctx.device().createShaderModule({.codeSize = code.size_bytes(), .pCode = code.data()}));
     std::vector<vk::SpecializationMapEntry> entries;

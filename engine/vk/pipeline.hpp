@@ -17,8 +17,10 @@ struct Binding {
 
 class PipelineLayout {
   public:
+    // `stages` see the bindings and the push constants (compute, or a graphics pipeline's stages).
     PipelineLayout(const Context& ctx, const std::string& name, std::span<const Binding> bindings,
-                   std::uint32_t pushConstantBytes);
+                   std::uint32_t pushConstantBytes,
+                   vk::ShaderStageFlags stages = vk::ShaderStageFlagBits::eCompute);
     vk::PipelineLayout handle() const { return *layout_; }
     vk::DescriptorSetLayout setLayout() const { return *setLayout_; }
     std::span<const Binding> bindings() const { return bindings_; }
@@ -38,6 +40,31 @@ class ComputePipeline {
     // and `layout` lacks, or declares with another type, is an internal error.
     ComputePipeline(const Context& ctx, const std::string& name, std::span<const std::uint32_t> code,
                     const PipelineLayout& layout, std::span<const std::int32_t> specialization = {});
+    vk::Pipeline handle() const { return *pipeline_; }
+    const PipelineLayout& layout() const { return layout_; }
+
+  private:
+    const PipelineLayout& layout_;
+    vk::raii::Pipeline pipeline_{nullptr};
+};
+
+// A graphics pipeline drawing triangle lists into colour and depth attachments with dynamic
+// rendering (Vulkan 1.3 core), for `viewMask` views at once (multiview, 1.1 core: gl_ViewIndex).
+// Viewport and scissor are dynamic; culling off (surfaces are seen from both sides); depth test
+// LESS with writes. Each stage's bindings are checked by reflection against the layout.
+struct GraphicsDesc {
+    std::span<const std::uint32_t> vertexCode, fragmentCode;
+    std::span<const vk::VertexInputAttributeDescription> attributes; // binding 0
+    std::uint32_t vertexStride = 0;
+    std::span<const vk::Format> colorFormats;
+    vk::Format depthFormat = vk::Format::eUndefined;
+    std::uint32_t viewMask = 0;
+};
+
+class GraphicsPipeline {
+  public:
+    GraphicsPipeline(const Context& ctx, const std::string& name, const GraphicsDesc& desc,
+                     const PipelineLayout& layout);
     vk::Pipeline handle() const { return *pipeline_; }
     const PipelineLayout& layout() const { return layout_; }
 

@@ -60,11 +60,24 @@ std::uint32_t texelBytes(vk::Format format) {
         return 4;
     case vk::Format::eR16G16B16A16Sfloat:
         return 8;
+    case vk::Format::eD32Sfloat:
+        return 4;
     case vk::Format::eR32G32B32A32Sfloat:
         return 16;
     default:
         throw Error(ErrorKind::Internal,
                     "texelBytes: format " + vk::to_string(format) + " not used by the engine");
+    }
+}
+
+vk::ImageAspectFlags aspectOf(vk::Format format) {
+    switch (format) {
+    case vk::Format::eD32Sfloat:
+    case vk::Format::eD16Unorm:
+    case vk::Format::eX8D24UnormPack32:
+        return vk::ImageAspectFlagBits::eDepth;
+    default:
+        return vk::ImageAspectFlagBits::eColor;
     }
 }
 
@@ -118,7 +131,7 @@ Image::Image(const Context& ctx, const ImageDesc& desc, const std::string& name)
         {.image = *image_,
          .viewType = viewType,
          .format = desc.format,
-         .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0, desc.layers}}));
+         .subresourceRange = {aspectOf(desc.format), 0, 1, 0, desc.layers}}));
     ctx.name(*image_, name);
     ctx.name(*view_, name + "-view");
     ctx.name(*memory_, name + "-memory");

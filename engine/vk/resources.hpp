@@ -56,6 +56,9 @@ class Image {
     vk::DeviceSize allocation_ = 0;
 };
 
+// The aspect of a format's views: depth for the depth formats, else colour.
+vk::ImageAspectFlags aspectOf(vk::Format format);
+
 // Bytes per texel of the formats the engine uses.
 std::uint32_t texelBytes(vk::Format format);
 

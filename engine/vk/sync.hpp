@@ -33,6 +33,12 @@ inline constexpr Access clearWrite{vk::PipelineStageFlagBits2::eClear, vk::Acces
 inline constexpr Access indirectRead{vk::PipelineStageFlagBits2::eDrawIndirect,
                                      vk::AccessFlagBits2::eIndirectCommandRead};
 inline constexpr Access hostRead{vk::PipelineStageFlagBits2::eHost, vk::AccessFlagBits2::eHostRead};
+inline constexpr Access colorAttachmentWrite{vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                                             vk::AccessFlagBits2::eColorAttachmentWrite};
+inline constexpr Access depthAttachment{vk::PipelineStageFlagBits2::eEarlyFragmentTests |
+                                            vk::PipelineStageFlagBits2::eLateFragmentTests,
+                                        vk::AccessFlagBits2::eDepthStencilAttachmentRead |
+                                            vk::AccessFlagBits2::eDepthStencilAttachmentWrite};
 } // namespace access
 
 inline vk::ImageSubresourceRange wholeImage(const Image& image) {
@@ -58,6 +64,7 @@ inline vk::ImageMemoryBarrier2 rawImageBarrier(vk::Image image, vk::ImageLayout 
 // Transition `image` to `newLayout`, ordering `src` before `dst`; updates image.layout.
 inline vk::ImageMemoryBarrier2 imageBarrier(Image& image, vk::ImageLayout newLayout, Access src, Access dst) {
     auto b = rawImageBarrier(image.handle(), image.layout, newLayout, src, dst, image.desc().layers);
+    b.subresourceRange.aspectMask = aspectOf(image.desc().format);
     image.layout = newLayout;
     return b;
 }
