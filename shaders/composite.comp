@@ -67,9 +67,15 @@ float lateral(int n, int column, int row, uint rowBase, vec4 s) {
 
 // The blend of pixel p's layers; `doubtful` when (hybrid) its error bound passed the tolerance,
 // and then the blend in front of `depth`, where the doubtful segment (ray i at column p) begins.
-// With a surface at `surfaceDepth` (mesh.h), the blend stops at the first segment that lies wholly
-// behind it; a segment it cuts through is blended whole, and in the hybrid mode doubted (its depth
-// interval ends at the next ray's start).
+// Depth at which they leave it again: where ray i - 1's begin (no limit when none do).
+float segmentFar(int i, int c) {
+    float d = float(i) - 0.5 - float(c) - frame.reproject.y;
+    return d > 0.0 ? frame.reproject.x / d : SC_NO_SURFACE;
+}
+
+// With a surface at `surfaceDepth` (mesh.h), the blend ends at it: a segment the surface cuts through
+// keeps the part of its opacity in front, as a uniform medium over its depth interval would
+// (1 - (1 - a)^f for the fraction f in front), and the segments behind are left out.
 vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
     int rowBegin = frame.size.x - int(rows[2 * p.y]);
@@ -84,11 +90,16 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
     bool settled = false; // the bound can no longer pass the tolerance
 #endif
     for (int i = first; i >= last; --i) {
-        float near = segmentNear(i, p.x);
+        float near = segmentNear(i, p.x), far = segmentFar(i, p.x);
         if (near >= surfaceDepth) break; // this segment and every one behind lie past the surface
-        bool cutBySurface = surfaceDepth < SC_NO_SURFACE && segmentNear(i - 1, p.x) > surfaceDepth;
+        bool cutBySurface = surfaceDepth < far;
         uint span = spanOf(i, rowBase);
         vec4 s = segmentOf(i, p.x, p.y, span);
+        if (cutBySurface && s.a > 0.0) {
+            float f = far < SC_NO_SURFACE ? clamp((surfaceDepth - near) / (far - near), 0.0, 1.0) : 1.0;
+            float a = 1.0 - pow(max(1.0 - s.a, 1e-7), f);
+            s *= a / s.a;
+        }
 #if SC_HYBRID
         // Whatever lies behind changes the blend by at most the transmittance `open`: once the bound
         // plus that stays within the tolerance, nothing behind can make the pixel doubtful.
@@ -100,11 +111,10 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
         bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
         bool cut = terminated && p.x == spanLast(span);
         if (!settled)
-            bound += stopped || (cutBySurface && s.a > 0.0)
-                         ? open
-                         : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
-                                      lateral(i - 1, p.x - 1, p.y, rowBase, s)) +
-                               (cut ? open * (1.0 - s.a) : 0.0);
+            bound += stopped ? open
+                             : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
+                                          lateral(i - 1, p.x - 1, p.y, rowBase, s)) +
+                                   (cut ? open * (1.0 - s.a) : 0.0);
         if (bound > pc.tolerance) {
             depth = near; // the re-cast continues from where this segment begins
             doubtful = true;
@@ -112,7 +122,7 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
         }
 #endif
         acc += (1.0 - acc.a) * s;
-        if (acc.a >= frame.march.z) break;
+        if (acc.a >= frame.march.z || cutBySurface) break;
     }
     return acc;
 }

@@ -28,7 +28,8 @@ struct MeshUniforms {
 
 struct MeshPush {
     vec4 baseColor; // the material's factor (linear RGBA)
-    vec4 alpha;     // x: MASK cutoff, or -1 (opaque and BLEND: every fragment kept)
+    vec4 alpha;     // x: MASK cutoff, or -1 (opaque and BLEND: every fragment kept); y: the eye when
+                    // each eye is drawn on its own (no multiview), else 0; zw unused
 };
 SC_SHADER_NAMESPACE_END
 

@@ -11,18 +11,18 @@
 #define RAYCAST_WG_X 8
 #define RAYCAST_WG_Y 8
 
-#define RAYCAST_BINDING_FRAME 0   // uniform FrameUniforms
-#define RAYCAST_BINDING_VOLUME 1  // sampler3D, single channel, normalised scalar
-#define RAYCAST_BINDING_TF 2      // sampler1D, RGBA transfer function
-#define RAYCAST_BINDING_IMAGE 3   // image2D rgba16f: the eye image (premultiplied over background)
-#define RAYCAST_BINDING_LAYERS 4  // image2DArray rgba16f: re-projection layers (layers variant)
-#define RAYCAST_BINDING_OVERLAP 5 // buffer: overlapping-write counter (layers variant, debug)
-#define RAYCAST_BINDING_SPANS 6   // buffer: per left ray, the right columns it wrote (layers variant)
-#define RAYCAST_BINDING_ROWS 7    // buffer: per row, the right columns any ray put data in (layers variant)
-#define RAYCAST_BINDING_SHADING 8 // uniform ShadingUniforms
-#define RAYCAST_BINDING_CELLS 9   // usampler3D: 1 where a macro cell can hold a visible sample
-#define RAYCAST_BINDING_STATUS 10 // buffer: uint status, SC_STATUS_* bits set by any invocation
-#define RAYCAST_BINDING_RECAST 11 // buffer: RecastHeader + pixels (recast variant, recast.h)
+#define RAYCAST_BINDING_FRAME 0     // uniform FrameUniforms
+#define RAYCAST_BINDING_VOLUME 1    // sampler3D, single channel, normalised scalar
+#define RAYCAST_BINDING_TF 2        // sampler1D, RGBA transfer function
+#define RAYCAST_BINDING_IMAGE 3     // image2D rgba16f: the eye image (premultiplied over background)
+#define RAYCAST_BINDING_LAYERS 4    // image2DArray rgba16f: re-projection layers (layers variant)
+#define RAYCAST_BINDING_OVERLAP 5   // buffer: overlapping-write counter (layers variant, debug)
+#define RAYCAST_BINDING_SPANS 6     // buffer: per left ray, the right columns it wrote (layers variant)
+#define RAYCAST_BINDING_ROWS 7      // buffer: per row, the right columns any ray put data in (layers variant)
+#define RAYCAST_BINDING_SHADING 8   // uniform ShadingUniforms
+#define RAYCAST_BINDING_CELLS 9     // usampler3D: 1 where a macro cell can hold a visible sample
+#define RAYCAST_BINDING_STATUS 10   // buffer: uint status, SC_STATUS_* bits set by any invocation
+#define RAYCAST_BINDING_RECAST 11   // buffer: RecastHeader + pixels (recast variant, recast.h)
 #define RAYCAST_BINDING_SURFACES 12 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
 
 // RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE

@@ -38,13 +38,14 @@ add_dependencies(test_first_look stereocast-render)
 stereocast_test(test_pipelines test_pipelines.cpp)
 stereocast_test(test_clipping test_clipping.cpp)
 stereocast_test(test_mesh test_mesh.cpp)
+stereocast_test(test_surfaces test_surfaces.cpp)
 target_link_libraries(test_mesh PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_clipping stereocast-render)
 
 # Subgroups of 4 and 16 lanes (lavapipe's LP_NATIVE_VECTOR_WIDTH=128 and 512; 256 gives the 8 of the
 # runs above): the GPU tests again, whole binaries, one test each.
 foreach(width 128 512)
-  foreach(binary test_layers test_fused test_hybrid test_oracle test_pipelines test_clipping)
+  foreach(binary test_layers test_fused test_hybrid test_oracle test_pipelines test_clipping test_surfaces)
     add_test(NAME subgroups${width}.${binary} COMMAND ${binary})
     set_tests_properties(subgroups${width}.${binary} PROPERTIES
                          ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=${width};LP_NUM_THREADS=2")

@@ -46,6 +46,7 @@ SceneSetup setUp(const Scene& s) {
     fo.terminationOpacity = s.termination;
     fo.stepFactor = s.stepFactor;
     fo.clip = s.clip;
+    fo.surfaces = s.surfaces;
     render::FrameSetup frame = render::makeFrame(rig, volume, fo);
     return {std::move(volume), std::move(tf), std::move(rig), frame};
 }

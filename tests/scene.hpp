@@ -30,6 +30,7 @@ struct Scene {
     std::uint32_t maxWindow = 0;  // fused: 0 for the rig's bounding window
     std::optional<Volume> custom; // instead of the built-in `volume`
     render::ClipOptions clip;     // cuts, in the volume's physical frame
+    bool surfaces = false;        // frames draw meshes (render/surfaces.hpp)
 };
 
 // The scene's volume, TF, rig and the frame at its angle.

@@ -20,7 +20,7 @@ struct TextOptions {
                 layerInit = "spans";
     std::string window, shading = "none", out = "out";
     bool shadingGiven = false, placed = false;
-    std::string framing = "content", check, clipBox;
+    std::string framing = "content", check, clipBox, meshUnits = "m";
     std::vector<std::string> clipPlanes;
     std::optional<std::string> dims, type;
     std::optional<std::uint32_t> width, height;
@@ -105,6 +105,12 @@ void addFrameOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
                    "medical files; else index x spacing)");
     cli.add_option("--clip-plane", t.clipPlanes,
                    "Cut away A x + B y + C z + D < 0, physical frame; repeatable, up to 6");
+    cli.add_flag("--clip-meshes", o.frame.clip.meshes, "Apply the cuts to the meshes too");
+    cli.add_option(
+        "--mesh", o.meshes,
+        "A glTF surface (.gltf, .glb) in the volume's physical frame, drawn into both eyes; repeatable");
+    cli.add_option("--mesh-units", t.meshUnits, "Units of the meshes' positions: m (glTF's) or mm")
+        ->capture_default_str();
 }
 
 void addOutputOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
@@ -153,6 +159,7 @@ void apply(const TextOptions& t, sc::render::JobOptions& o) {
     for (const auto& p : t.clipPlanes)
         o.frame.clip.planes.push_back(render::parseClipPlane(p));
     render::validateClip(o.frame.clip);
+    o.meshUnits = mesh::parseUnits(t.meshUnits);
     o.out = t.out;
 }
 

@@ -28,6 +28,12 @@ inline bool countOverlapFromEnv() {
     return envFlag("STEREOCAST_COUNT_OVERLAP");
 }
 
+// STEREOCAST_SURFACE_EYES=1: the surface pass draws each eye on its own instead of both at once
+// with multiview (render/surfaces.cpp), to compare the two or to work around a driver's multiview.
+inline bool surfaceEyesFromEnv() {
+    return envFlag("STEREOCAST_SURFACE_EYES");
+}
+
 // STEREOCAST_FAIL_SUBMIT=N: the N-th queue submission of the process fails as if the device were
 // lost (VK_ERROR_DEVICE_LOST), to test that every path ends with a message instead of a terminate.
 inline unsigned failSubmitFromEnv() {

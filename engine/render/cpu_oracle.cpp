@@ -94,7 +94,89 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Classifier& cl, glm::ve
     }
 }
 
-glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classifier& cl) {
+// Meshes in one eye's space: each triangle's corners, normals and uvs, and its material.
+struct EyeTriangle {
+    glm::vec3 p[3], n[3], texture[3];
+    glm::vec2 uv[3];
+    const mesh::Material* material;
+    const mesh::Texture* image;
+};
+
+std::vector<EyeTriangle> eyeTriangles(const FrameSetup& setup, int eye, std::span<const mesh::Mesh> meshes) {
+    const glm::mat4& toEye = setup.mesh.physicalToEye[eye];
+    glm::mat3 normalToEye(toEye);
+    std::vector<EyeTriangle> out;
+    for (const auto& m : meshes)
+        for (const auto& d : m.draws)
+            for (std::uint32_t k = d.firstIndex; k + 2 < d.firstIndex + d.indexCount + 0u; k += 3) {
+                EyeTriangle t{};
+                t.material = &m.materials[d.material];
+                t.image = t.material->texture >= 0 ? &m.textures[std::size_t(t.material->texture)] : nullptr;
+                for (int c = 0; c < 3; ++c) {
+                    const mesh::Vertex& v = m.vertices[m.indices[k + std::uint32_t(c)]];
+                    t.p[c] = glm::vec3(toEye * glm::vec4(v.position, 1.0f));
+                    t.n[c] = normalToEye * v.normal;
+                    t.texture[c] = glm::vec3(setup.mesh.physicalToTexture * glm::vec4(v.position, 1.0f));
+                    t.uv[c] = v.uv;
+                }
+                out.push_back(t);
+            }
+    return out;
+}
+
+glm::vec4 sampleTexture(const mesh::Texture& t, glm::vec2 uv) { // bilinear, repeat
+    auto texel = [&](int x, int y) {
+        x = ((x % int(t.width)) + int(t.width)) % int(t.width);
+        y = ((y % int(t.height)) + int(t.height)) % int(t.height);
+        const std::uint8_t* q = &t.rgba[(std::size_t(y) * t.width + std::size_t(x)) * 4];
+        return glm::vec4(q[0], q[1], q[2], q[3]) / 255.0f;
+    };
+    float x = uv.x * float(t.width) - 0.5f, y = uv.y * float(t.height) - 0.5f;
+    int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    float fx = x - float(x0), fy = y - float(y0);
+    return glm::mix(glm::mix(texel(x0, y0), texel(x0 + 1, y0), fx),
+                    glm::mix(texel(x0, y0 + 1), texel(x0 + 1, y0 + 1), fx), fy);
+}
+
+// The nearest kept surface along eye direction d: rgb lit colour, a its depth (SC_NO_SURFACE: none).
+glm::vec4 surfaceAlong(const FrameSetup& setup, glm::vec3 d, const std::vector<EyeTriangle>& triangles) {
+    float best = float(SC_NO_SURFACE);
+    glm::vec4 out(0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE));
+    for (const auto& t : triangles) {
+        glm::vec3 e1 = t.p[1] - t.p[0], e2 = t.p[2] - t.p[0], h = glm::cross(d, e2);
+        float det = glm::dot(e1, h);
+        if (std::abs(det) < 1e-20f) continue;
+        glm::vec3 s = -t.p[0];
+        float u = glm::dot(s, h) / det;
+        glm::vec3 q = glm::cross(s, e1);
+        float v = glm::dot(d, q) / det, z = glm::dot(e2, q) / det; // the hit is z * d, at depth z
+        if (u < 0.0f || v < 0.0f || u + v > 1.0f || !(z > 0.0f) || z >= best) continue;
+        float w0 = 1.0f - u - v;
+        glm::vec4 color = t.material->baseColor;
+        if (t.image) color *= sampleTexture(*t.image, w0 * t.uv[0] + u * t.uv[1] + v * t.uv[2]);
+        if (t.material->alphaMode == mesh::AlphaMode::Mask && color.a < t.material->alphaCutoff) continue;
+        glm::vec3 texture = w0 * t.texture[0] + u * t.texture[1] + v * t.texture[2];
+        bool cut = false;
+        for (int c = 0; c < setup.mesh.clip.x; ++c)
+            cut = cut ||
+                  glm::dot(glm::vec3(setup.mesh.clipPlanes[c]), texture) + setup.mesh.clipPlanes[c].w < 0.0f;
+        if (cut) continue;
+        glm::vec3 position = z * d, normal = w0 * t.n[0] + u * t.n[1] + v * t.n[2];
+        // mesh.h litSurface
+        glm::vec3 view = glm::normalize(-position);
+        float len = glm::length(normal);
+        glm::vec3 n = len > 1e-20f ? normal / len : view;
+        float diffuse = std::abs(glm::dot(n, view));
+        glm::vec3 lit =
+            glm::vec3(color) * (0.3f + 0.7f * diffuse) + glm::vec3(0.15f * std::pow(diffuse, 40.0f));
+        best = z;
+        out = glm::vec4(lit, z);
+    }
+    return out;
+}
+
+glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classifier& cl,
+                    const std::vector<EyeTriangle>& triangles) {
     const shader::FrameUniforms& f = setup.uniforms;
     const glm::vec4 tg = f.eyes[eye].tangents;
     auto direction = [&](int x, int y) {
@@ -122,8 +204,12 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
     float dt = f.march.y / longest;
     float exponent = f.march.w * glm::length(d) / longest;
     glm::vec4 acc(0.0f);
+    glm::vec4 surface = triangles.empty() ? glm::vec4(0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE))
+                                          : surfaceAlong(setup, d, triangles);
     if (tEnter <= tExit) {
         int kEnd = int(std::floor(tExit / dt));
+        if (surface.a < float(SC_NO_SURFACE)) // samples in front of the surface only
+            kEnd = int(std::min(float(kEnd), std::ceil(surface.a / dt) - 1.0f));
         for (int k = int(std::ceil(tEnter / dt)); k <= kEnd; ++k) {
             float t = float(k) * dt;
             glm::vec3 p = origin + t * dir;
@@ -139,6 +225,7 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
             if (acc.a >= f.march.z) break;
         }
     }
+    if (surface.a < float(SC_NO_SURFACE)) acc += (1.0f - acc.a) * glm::vec4(glm::vec3(surface), 1.0f);
     glm::vec3 rgb = glm::vec3(acc) + (1.0f - acc.a) * glm::vec3(f.background);
     return glm::vec4(rgb, acc.a);
 }
@@ -147,6 +234,13 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
 
 ImageRGBA castEyeCpu(const FrameSetup& f, int eye, const Volume& volume, const TransferFunction& tf,
                      unsigned threads) {
+    return castEyeCpu(f, eye, volume, tf, {}, threads);
+}
+
+ImageRGBA castEyeCpu(const FrameSetup& f, int eye, const Volume& volume, const TransferFunction& tf,
+                     std::span<const mesh::Mesh> meshes, unsigned threads) {
+    std::vector<EyeTriangle> triangles;
+    if (f.uniforms.surfaces.x != 0) triangles = eyeTriangles(f, eye, meshes);
     ImageRGBA img(std::uint32_t(f.uniforms.size.x), std::uint32_t(f.uniforms.size.y));
     Classifier cl{volume, tf, glm::vec2(f.uniforms.classifyMap)};
     if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -155,7 +249,7 @@ ImageRGBA castEyeCpu(const FrameSetup& f, int eye, const Volume& volume, const T
         pool.emplace_back([&, t] {
             for (std::uint32_t y = t; y < img.height; y += threads)
                 for (std::uint32_t x = 0; x < img.width; ++x)
-                    img.at(x, y) = castPixel(f, eye, int(x), int(y), cl);
+                    img.at(x, y) = castPixel(f, eye, int(x), int(y), cl, triangles);
         });
     for (auto& th : pool)
         th.join();

@@ -34,8 +34,8 @@ namespace {
 // projection, which puts pixel (i, j)'s centre where the ray caster's ray (i, j) goes (frame.h):
 // x_ndc = (2 x / z - (l + r)) / (r - l), y likewise with top and bottom (y down), and depth in [0, 1]
 // over [n, f].
-void meshView(FrameSetup& f, const stereo::StereoRig& rig, const Volume& volume, const glm::dmat4& textureToHead,
-              const FrameOptions& o) {
+void meshView(FrameSetup& f, const stereo::StereoRig& rig, const Volume& volume,
+              const glm::dmat4& textureToHead, const FrameOptions& o) {
     glm::dmat4 physicalToTexture = glm::inverse(textureToPhysical(volume));
     double n = 0.25 * rig.nearPlane(), far = 16.0 * (rig.distance() + rig.radius());
     for (int eye = 0; eye < 2; ++eye) {

@@ -28,14 +28,14 @@ struct FrameOptions {
     // rig's distance, its bounding sphere filling kContentViewShare of the view (never more than the
     // rig's radius), and rays sample only inside it. Nothing: the whole volume fills the rig's sphere.
     std::optional<TextureBox> content;
-    ClipOptions clip; // cuts in the volume's physical frame (render/clipping.hpp)
+    ClipOptions clip;      // cuts in the volume's physical frame (render/clipping.hpp)
     bool surfaces = false; // meshes are drawn: rays stop at them (render/surfaces.hpp)
 };
 
 struct FrameSetup {
     shader::FrameUniforms uniforms{};
     shader::ShadingUniforms shading{};
-    shader::MeshUniforms mesh{}; // the surface pass's view of this pose (both eyes)
+    shader::MeshUniforms mesh{};       // the surface pass's view of this pose (both eyes)
     CastVariant variant;               // which pipeline variant casts this frame (shading model, skipping)
     stereo::ReprojectionWindow window; // for this pose (depths of the rotated box)
     glm::dmat4 textureToHead{1.0};     // volume texture space -> head space (metres)

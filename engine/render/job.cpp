@@ -52,6 +52,7 @@ struct Job {
     FrameOptions frame; // the job's frame options with the chosen window
     stereo::StereoRig rig;
     bool stereo;
+    std::vector<mesh::Mesh> meshes;
 };
 
 // The images of the first frame (written at the end) and its DSSIM map.
@@ -79,9 +80,13 @@ FrameRecord renderFrame(const Job& job, Renderer& renderer, std::uint32_t f, Fir
         if (job.stereo) lay.push_back(renderer.render(o.mode, setup));
         if (!twoFirst) two.push_back(renderer.render(Mode::TwoPass, setup));
     }
+    std::vector<double> meshWall;
+    for (std::uint32_t r = 0; r < o.repeat && !job.meshes.empty(); ++r)
+        meshWall.push_back(renderer.surfacePassWallMs(setup));
     ImageRGBA left = renderer.readLeft(), reference = renderer.readRight(Mode::TwoPass);
     ImageRGBA right = job.stereo ? renderer.readRight(o.mode) : reference;
     FrameRecord rec{.angleDeg = fo.angleDeg, .twoPass = medianTimes(two)};
+    if (!meshWall.empty()) rec.meshWallMs = median(meshWall);
     if (job.stereo) {
         rec.stereo = medianTimes(lay);
         rec.overlappingWrites = rec.stereo.overlappingWrites;
@@ -136,13 +141,20 @@ void writeImages(io::OutputBatch& outputs, const JobOptions& o, const FirstFrame
 
 // Means over frames of the per-frame medians, and the per-frame records.
 struct Totals {
-    double tLeft = 0, tRight = 0, tStereo = 0, tClear = 0, tCast = 0, tComposite = 0, tRecast = 0;
+    double tLeft = 0, tRight = 0, tStereo = 0, tClear = 0, tCast = 0, tComposite = 0, tRecast = 0, tMesh = 0,
+           tMeshWall = 0;
     double recastShare = 0, recastShareMax = 0; // hybrid: re-cast pixels / pixels of the eye
     double dssimMean = 0, dssimMax = 0, vFrameMean = 0, vFrameMedian = 0;
     double holes25Mean = 0, holes25Max = 0, holes10Mean = 0, holes10Max = 0;
     std::uint32_t overlaps = 0;
     nlohmann::json perFrame = nlohmann::json::array();
 };
+
+// The surface pass of the frame's stereo render (of the two-pass one without a stereo mode): drawn
+// once for both eyes, outside T_left, T_right and T_stereo.
+double surfaceMs(const FrameRecord& r, bool stereo) {
+    return stereo ? r.stereo.meshMs : r.twoPass.meshMs;
+}
 
 Totals totals(const std::vector<FrameRecord>& frames, bool stereo, double pixels) {
     Totals t;
@@ -154,6 +166,8 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo, double pixels
         t.tLeft += r.twoPass.leftMs, t.tRight += r.twoPass.rightMs, t.tStereo += st;
         t.tClear += r.stereo.clearMs, t.tCast += r.stereo.castMs, t.tComposite += r.stereo.compositeMs;
         t.tRecast += r.stereo.recastMs;
+        t.tMesh += surfaceMs(r, stereo);
+        t.tMeshWall += r.meshWallMs;
         double share = double(r.stereo.recastPixels) / pixels;
         t.recastShare += share;
         t.recastShareMax = std::max(t.recastShareMax, share);
@@ -171,6 +185,8 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo, double pixels
                               {"t_cast_layers_ms", r.stereo.castMs},
                               {"t_composite_ms", r.stereo.compositeMs},
                               {"t_recast_ms", r.stereo.recastMs},
+                              {"t_mesh_ms", surfaceMs(r, stereo)},
+                              {"t_mesh_wall_ms", r.meshWallMs},
                               {"recast_pixels", r.stereo.recastPixels},
                               {"speedup_v", v},
                               {"dssim", r.dssim},
@@ -179,7 +195,7 @@ Totals totals(const std::vector<FrameRecord>& frames, bool stereo, double pixels
                               {"overlapping_writes", r.overlappingWrites}});
     }
     for (double* x : {&t.tLeft, &t.tRight, &t.tStereo, &t.tClear, &t.tCast, &t.tComposite, &t.tRecast,
-                      &t.recastShare, &t.dssimMean, &t.holes25Mean, &t.holes10Mean})
+                      &t.tMesh, &t.tMeshWall, &t.recastShare, &t.dssimMean, &t.holes25Mean, &t.holes10Mean})
         *x /= n;
     if (!stereo) t.tStereo = t.tLeft + t.tRight;
     t.vFrameMean = std::accumulate(vs.begin(), vs.end(), 0.0) / n;
@@ -235,6 +251,17 @@ nlohmann::json clipJson(const ClipOptions& clip) {
     return {{"box", box}, {"planes", planes}};
 }
 
+nlohmann::json meshesJson(const std::vector<mesh::Mesh>& meshes) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& m : meshes)
+        out.push_back(
+            {{"file", m.file},
+             {"triangles", m.triangles()},
+             {"bounds", {m.boundsLo.x, m.boundsLo.y, m.boundsLo.z, m.boundsHi.x, m.boundsHi.y, m.boundsHi.z}},
+             {"warnings", m.warnings}});
+    return out;
+}
+
 nlohmann::json sceneJson(const Job& job) {
     const Volume& v = job.scene.volume;
     const auto& w = job.frame.window;
@@ -258,7 +285,9 @@ nlohmann::json sceneJson(const Job& job) {
             {"display_window", w ? nlohmann::json{(*w)[0], (*w)[1]} : nlohmann::json()},
             {"oriented", v.oriented},
             {"physical_frame", v.physicalFrame},
-            {"clip", clipJson(job.frame.clip)}};
+            {"clip", clipJson(job.frame.clip)},
+            {"clip_meshes", job.frame.clip.meshes},
+            {"meshes", meshesJson(job.meshes)}};
 }
 
 nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Renderer& renderer,
@@ -285,6 +314,8 @@ nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Render
         {"t_cast_layers_ms", t.tCast},
         {"t_composite_ms", t.tComposite},
         {"t_recast_ms", t.tRecast},
+        {"t_mesh_ms", t.tMesh},
+        {"t_mesh_wall_ms", t.tMeshWall},
         {"recast_tolerance", o.mode == Mode::Hybrid ? o.improvements.recastTolerance : 0.0f},
         {"recast_share", t.recastShare},
         {"recast_share_max", t.recastShareMax},
@@ -326,6 +357,13 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
             log << "   recast " << t.tRecast << " ms (" << std::setprecision(1) << 100.0 * t.recastShare
                 << "% of the pixels)" << std::setprecision(2);
         log << "   stereo " << t.tStereo << " ms\n";
+        if (!job.meshes.empty())
+            log << "  meshes     " << job.meshes.size() << " file(s), " << std::setprecision(0) << std::fixed
+                << double(
+                       std::accumulate(job.meshes.begin(), job.meshes.end(), std::size_t(0),
+                                       [](std::size_t n, const mesh::Mesh& m) { return n + m.triangles(); }))
+                << " triangles, surface pass " << std::setprecision(2) << t.tMesh << " ms on the GPU clock, "
+                << t.tMeshWall << " ms wall clock submitted alone (both eyes)\n";
         log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max "
             << t.dssimMax << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
             << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
@@ -370,8 +408,22 @@ Job prepareJob(const JobOptions& o, std::ostream& log) {
     if (o.frameContent) frame.content = visibleBounds(scene.volume, scene.tf, scene.window);
     if (!o.quiet)
         log << "stereocast: " << describeFirstLook(scene, frame.shading.model != ShadingModel::None) << "\n";
-    Job job{o, std::move(scene), frame, stereo::StereoRig(std::move(profile), o.rig),
-            o.mode != Mode::TwoPass};
+    std::vector<mesh::Mesh> meshes;
+    for (const auto& file : o.meshes) {
+        meshes.push_back(mesh::loadGltf(file, o.meshUnits));
+        for (const auto& w : meshes.back().warnings)
+            if (!o.quiet) log << "stereocast: " << file.string() << ": " << w << "\n";
+    }
+    if (!meshes.empty() && o.mode == Mode::Fused)
+        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or "
+                   "two-pass mode");
+    frame.surfaces = !meshes.empty();
+    Job job{o,
+            std::move(scene),
+            frame,
+            stereo::StereoRig(std::move(profile), o.rig),
+            o.mode != Mode::TwoPass,
+            std::move(meshes)};
     if (o.explain) log << job.rig.explain();
     if (!job.rig.layersFromEstimate() && job.rig.layers() < job.rig.estimatedLayers())
         log << "stereocast: warning: " << job.rig.layers() << " layers are below the estimate of "
@@ -387,10 +439,14 @@ JobResult runRenderJob(const JobOptions& o, std::ostream& log) {
     gpu::Context ctx({.validation = o.validation, .device = o.device, .quiet = o.quiet});
     PipelineCache pipelines(ctx);
     VolumeScene scene(ctx, job.scene.volume, job.scene.tf);
-    Renderer renderer(ctx, pipelines, scene,
-                      rendererOptionsFor(job.rig, usesLayers(o.mode), o.mode == Mode::Fused, o.layerInit,
-                                         o.countOverlap || debug::countOverlapFromEnv()));
+    auto options = rendererOptionsFor(job.rig, usesLayers(o.mode), o.mode == Mode::Fused, o.layerInit,
+                                      o.countOverlap || debug::countOverlapFromEnv());
+    options.surfaces = !job.meshes.empty();
+    std::optional<SurfaceScene> surfaces;
+    if (options.surfaces) surfaces.emplace(ctx, job.meshes);
+    Renderer renderer(ctx, pipelines, scene, options);
     renderer.setImprovements(o.improvements);
+    if (surfaces) renderer.setSurfaces(&*surfaces);
     if (o.writeImages) {
         std::error_code ec;
         std::filesystem::create_directories(o.out, ec);

@@ -2,6 +2,7 @@
 // turn about y in the chosen mode (always with the two-pass reference for V and DSSIM), write images
 // and summary.json. Apps only parse options into JobOptions.
 #pragma once
+#include "mesh/mesh.hpp"
 #include "render/renderer.hpp"
 #include "render/scene_source.hpp"
 #include "stereo/rig.hpp"
@@ -23,7 +24,9 @@ struct JobOptions {
     LayerInit layerInit = LayerInit::Spans;
     Improvements improvements;
     FrameOptions frame;
-    bool shadingGiven = false; // --shading: else the first look's (Phong for CT and MR)
+    bool shadingGiven = false;                 // --shading: else the first look's (Phong for CT and MR)
+    std::vector<std::filesystem::path> meshes; // --mesh: glTF files in the volume's physical frame
+    mesh::Units meshUnits = mesh::Units::Metres;
     // Frame the TF-visible content rather than the whole box (render/framing.hpp); off when
     // --distance or --radius place the volume exactly, or with --framing box.
     bool frameContent = true;
@@ -48,6 +51,7 @@ struct FrameRecord {
     double dssim = 0;
     double holes25 = 0, holes10 = 0; // shares of the reference's lit pixels off by > 0.25, > 0.1
     std::uint32_t overlappingWrites = 0;
+    double meshWallMs = 0; // the surface pass submitted alone (Renderer::surfacePassWallMs), median
 };
 
 struct JobResult {

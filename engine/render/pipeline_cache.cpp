@@ -11,8 +11,7 @@ constexpr SlotBinding kRaycast[] = {
     {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
     {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
     {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
-    {RAYCAST_BINDING_STATUS, Slot::Status},
-    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kRaycastLayers[] = {
     {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
@@ -20,8 +19,7 @@ constexpr SlotBinding kRaycastLayers[] = {
     {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
     {RAYCAST_BINDING_LAYERS, Slot::Layers},   {RAYCAST_BINDING_OVERLAP, Slot::Overlap},
     {RAYCAST_BINDING_SPANS, Slot::Spans},     {RAYCAST_BINDING_ROWS, Slot::Rows},
-    {RAYCAST_BINDING_STATUS, Slot::Status},
-    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kFused[] = {
     {FUSED_BINDING_FRAME, Slot::Frame},     {FUSED_BINDING_VOLUME, Slot::Volume},
@@ -32,20 +30,23 @@ constexpr SlotBinding kFused[] = {
 constexpr SlotBinding kComposite[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
     {COMPOSITE_BINDING_IMAGE, Slot::Right}, {COMPOSITE_BINDING_SPANS, Slot::Spans},
-    {COMPOSITE_BINDING_ROWS, Slot::Rows},
-    {COMPOSITE_BINDING_SURFACES, Slot::Surfaces},
+    {COMPOSITE_BINDING_ROWS, Slot::Rows},   {COMPOSITE_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kRaycastRecast[] = {
-    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
-    {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
-    {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
-    {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_RECAST, Slot::Recast},
+    {RAYCAST_BINDING_FRAME, Slot::Frame},
+    {RAYCAST_BINDING_VOLUME, Slot::Volume},
+    {RAYCAST_BINDING_TF, Slot::Tf},
+    {RAYCAST_BINDING_IMAGE, Slot::Eye},
+    {RAYCAST_BINDING_SHADING, Slot::Shading},
+    {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_STATUS, Slot::Status},
+    {RAYCAST_BINDING_RECAST, Slot::Recast},
     {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kCompositeHybrid[] = {
-    {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
-    {COMPOSITE_BINDING_IMAGE, Slot::Right}, {COMPOSITE_BINDING_SPANS, Slot::Spans},
-    {COMPOSITE_BINDING_ROWS, Slot::Rows},   {COMPOSITE_BINDING_RECAST, Slot::Recast},
+    {COMPOSITE_BINDING_FRAME, Slot::Frame},       {COMPOSITE_BINDING_LAYERS, Slot::Layers},
+    {COMPOSITE_BINDING_IMAGE, Slot::Right},       {COMPOSITE_BINDING_SPANS, Slot::Spans},
+    {COMPOSITE_BINDING_ROWS, Slot::Rows},         {COMPOSITE_BINDING_RECAST, Slot::Recast},
     {COMPOSITE_BINDING_SURFACES, Slot::Surfaces},
 };
 

@@ -19,19 +19,19 @@ using shader::Program;
 
 // The resource a binding of a program's set refers to; its descriptor type follows from it.
 enum class Slot {
-    Frame,   // uniform FrameUniforms
-    Shading, // uniform ShadingUniforms
-    Volume,  // sampler3D, linear
-    Tf,      // sampler1D, linear
-    Cells,   // usampler3D, nearest
-    Eye,     // storage image: the eye the program casts (left, the two-pass or the re-cast right eye)
-    Right,   // storage image: the right eye a stereo program writes (its mode's own image)
-    Layers,  // storage image array: re-projection layers
-    Overlap, // storage buffer: overlapping-write counter
-    Spans,   // storage buffer: span records
-    Rows,    // storage buffer: row records
-    Status,  // storage buffer: SC_STATUS_* bits of a pass (raycast.h)
-    Recast,  // storage buffer: the hybrid mode's re-cast list (recast.h), also its indirect dispatch
+    Frame,       // uniform FrameUniforms
+    Shading,     // uniform ShadingUniforms
+    Volume,      // sampler3D, linear
+    Tf,          // sampler1D, linear
+    Cells,       // usampler3D, nearest
+    Eye,         // storage image: the eye the program casts (left, the two-pass or the re-cast right eye)
+    Right,       // storage image: the right eye a stereo program writes (its mode's own image)
+    Layers,      // storage image array: re-projection layers
+    Overlap,     // storage buffer: overlapping-write counter
+    Spans,       // storage buffer: span records
+    Rows,        // storage buffer: row records
+    Status,      // storage buffer: SC_STATUS_* bits of a pass (raycast.h)
+    Recast,      // storage buffer: the hybrid mode's re-cast list (recast.h), also its indirect dispatch
     Surfaces,    // storage image array: both eyes' surface colour and depth (mesh.h)
     MeshView,    // uniform MeshUniforms (the surface pass)
     MeshTexture, // sampler2D: a material's base colour (the surface pass)

@@ -6,6 +6,7 @@
 #include "shaders/raycast.h"
 #include "shaders/recast.h"
 #include "vk/sync.hpp"
+#include <chrono>
 #include <cstring>
 
 namespace sc::render {
@@ -142,7 +143,8 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
     if (frame.surfaces.x != 0 && (!surfaces_ || !o.surfaces))
         throw Error(ErrorKind::Internal, "a frame with surfaces on a renderer without them");
     if (frame.surfaces.x != 0 && mode == Mode::Fused)
-        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or two-pass mode");
+        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or "
+                   "two-pass mode");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
         (usesLayers(mode) && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
@@ -250,21 +252,37 @@ FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
     return times(mode);
 }
 
+double Renderer::surfacePassWallMs(const FrameSetup& setup) {
+    if (setup.uniforms.surfaces.x == 0 || !surfaces_) return 0.0;
+    vk::CommandBuffer cmd = *cmds_[0];
+    cmd.reset();
+    cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
+    timer_.reset(cmd);
+    recordSurfaces(cmd, setup);
+    cmd.end();
+    auto start = std::chrono::steady_clock::now();
+    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
+    ctx_.submit(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_);
+    ctx_.waitFence(*fence_);
+    ctx_.device().resetFences(*fence_);
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
 // Both eyes' surfaces, before any ray reads them; without meshes the (one-texel) image says "none".
 void Renderer::recordSurfaces(vk::CommandBuffer cmd, const FrameSetup& setup) {
     StereoTargets& t = *targets_;
     if (setup.uniforms.surfaces.x != 0) {
         auto scope = timer_.scope(cmd, Pass::Mesh);
-        surfaces_->record(cmd, setup.mesh, t.surfaces, t.surfaceDepth);
+        surfaces_->record(cmd, setup.mesh, t.surfaces, t.surfaceDepth, t.surfaceEyeViews, t.depthEyeViews);
         return;
     }
-    gpu::pipelineBarrier(
-        cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, computeRead, gpu::access::clearWrite)});
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, computeRead,
+                                                 gpu::access::clearWrite)});
     cmd.clearColorImage(t.surfaces.handle(), vk::ImageLayout::eGeneral,
                         vk::ClearColorValue(std::array<float, 4>{0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE)}),
                         vk::ImageSubresourceRange{vk::ImageAspectFlagBits::eColor, 0, 1, 0, 2});
-    gpu::pipelineBarrier(
-        cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, gpu::access::clearWrite, computeRead)});
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral,
+                                                 gpu::access::clearWrite, computeRead)});
 }
 
 // The ray casters report through the status buffer; it is zeroed before a two-pass or layers frame.

@@ -46,7 +46,18 @@ struct Improvements {
 };
 
 // The timed sections of a frame (GPU timestamps).
-enum class Pass : std::uint32_t { Left, Right, Stereo, Clear, CastLayers, Composite, Fused, Recast, Mesh, Count };
+enum class Pass : std::uint32_t {
+    Left,
+    Right,
+    Stereo,
+    Clear,
+    CastLayers,
+    Composite,
+    Fused,
+    Recast,
+    Mesh,
+    Count
+};
 
 // GPU times of one frame in milliseconds (from timestamps), and the debug counter.
 struct FrameTimes {
@@ -92,6 +103,10 @@ class Renderer {
     // timestamps. The eye images stay in GENERAL layout.
     void record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& frame);
     FrameTimes times(Mode mode);
+    // The surface pass of `frame` submitted alone, wall-clock milliseconds to its completion (0 without
+    // meshes). lavapipe rasterizes draws after the timestamps around them, so FrameTimes::meshMs
+    // reads near 0 there; this measures it.
+    double surfacePassWallMs(const FrameSetup& frame);
     gpu::Image& leftImage() { return targets_->left; }
     gpu::Image& rightImage(Mode mode);
 

@@ -1,6 +1,6 @@
 #include "render/stereo_targets.hpp"
-#include "shaders/frame.h"
 #include "core/error.hpp"
+#include "shaders/frame.h"
 #include "shaders/fused.h"
 #include "shaders/recast.h"
 #include "stereo/rig.hpp"
@@ -128,6 +128,18 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
                                    .layers = 2,
                                    .usage = U::eDepthStencilAttachment},
                                   "surface-depth");
+    if (options_.surfaces)
+        for (std::uint32_t eye = 0; eye < 2; ++eye) {
+            auto view = [&](const gpu::Image& image) {
+                return SC_VK(ctx.device().createImageView(
+                    {.image = image.handle(),
+                     .viewType = vk::ImageViewType::e2D,
+                     .format = image.desc().format,
+                     .subresourceRange = {gpu::aspectOf(image.desc().format), 0, 1, eye, 1}}));
+            };
+            surfaceEyeViews.push_back(view(surfaces));
+            depthEyeViews.push_back(view(surfaceDepth));
+        }
     if (options_.layers == 0) return;
     hybridRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-hybrid");
     std::uint64_t bytes = stereo::eq::layerBytes(options_.width, options_.height, options_.layers);

@@ -56,6 +56,8 @@ class StereoTargets {
     std::optional<gpu::Image> layers;
     // Both eyes' surfaces, layer = eye (mesh.h: rgb colour, a eye depth), and the pass's depth buffer.
     gpu::Image surfaces, surfaceDepth;
+    // One 2D view per eye of each (the surface pass without multiview, render/surfaces.cpp).
+    std::vector<vk::raii::ImageView> surfaceEyeViews, depthEyeViews;
     // recast: the hybrid mode's re-cast list (recast.h), with the layer array
     gpu::Buffer frame, shading, status, overlap, spans, rows, recast;
     FusedRing ring; // slots == 0 without fused mode

@@ -1,4 +1,5 @@
 #include "render/surfaces.hpp"
+#include "core/debug.hpp"
 #include "render/pipeline_cache.hpp"
 #include "shaders/spirv.hpp"
 #include "vk/sync.hpp"
@@ -35,6 +36,7 @@ SurfaceScene::SurfaceScene(const gpu::Context& ctx, std::vector<mesh::Mesh> mesh
         {MESH_ATTRIBUTE_NORMAL, 0, vk::Format::eR32G32B32Sfloat, offsetof(mesh::Vertex, normal)},
         {MESH_ATTRIBUTE_UV, 0, vk::Format::eR32G32Sfloat, offsetof(mesh::Vertex, uv)}};
     const vk::Format color = vk::Format::eR32G32B32A32Sfloat;
+    multiview_ = !debug::surfaceEyesFromEnv();
     pipeline_ = std::make_unique<gpu::GraphicsPipeline>(
         ctx, "mesh",
         gpu::GraphicsDesc{.vertexCode = shader::findShader({shader::Program::MeshVertex})->code,
@@ -43,7 +45,7 @@ SurfaceScene::SurfaceScene(const gpu::Context& ctx, std::vector<mesh::Mesh> mesh
                           .vertexStride = sizeof(mesh::Vertex),
                           .colorFormats = std::span(&color, 1),
                           .depthFormat = vk::Format::eD32Sfloat,
-                          .viewMask = 0b11},
+                          .viewMask = multiview_ ? 0b11u : 0u},
         *layout_);
     std::vector<const gpu::PipelineLayout*> sets;
     for (const auto& m : meshes_)
@@ -69,7 +71,8 @@ SurfaceScene::SurfaceScene(const gpu::Context& ctx, std::vector<mesh::Mesh> mesh
             vk::DescriptorSet set = pool_->allocate(*layout_, "mesh-material " + material.name);
             gpu::DescriptorWriter(set, *layout_)
                 .uniform(MESH_BINDING_VIEW, view_)
-                .sampled(MESH_BINDING_TEXTURE, material.texture >= 0 ? u.textures[std::size_t(material.texture)] : white_,
+                .sampled(MESH_BINDING_TEXTURE,
+                         material.texture >= 0 ? u.textures[std::size_t(material.texture)] : white_,
                          *sampler_)
                 .commit(ctx);
             u.sets.push_back(set);
@@ -95,34 +98,7 @@ std::uint64_t SurfaceScene::memoryBytes() const {
     return n;
 }
 
-void SurfaceScene::record(vk::CommandBuffer cmd, const shader::MeshUniforms& view, gpu::Image& surfaces,
-                          gpu::Image& depth) {
-    using namespace gpu::access;
-    view_.write(&view, sizeof(view));
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(surfaces, vk::ImageLayout::eGeneral, computeRead, colorAttachmentWrite),
-                               gpu::imageBarrier(depth, vk::ImageLayout::eDepthAttachmentOptimal, depthAttachment,
-                                                 depthAttachment)});
-    const auto& e = surfaces.desc().extent;
-    vk::RenderingAttachmentInfo color{
-        .imageView = surfaces.view(),
-        .imageLayout = vk::ImageLayout::eGeneral,
-        .loadOp = vk::AttachmentLoadOp::eClear,
-        .storeOp = vk::AttachmentStoreOp::eStore,
-        .clearValue = vk::ClearValue(vk::ClearColorValue(std::array<float, 4>{0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE)}))};
-    vk::RenderingAttachmentInfo depthInfo{.imageView = depth.view(),
-                                          .imageLayout = vk::ImageLayout::eDepthAttachmentOptimal,
-                                          .loadOp = vk::AttachmentLoadOp::eClear,
-                                          .storeOp = vk::AttachmentStoreOp::eDontCare,
-                                          .clearValue = vk::ClearValue{}.setDepthStencil({1.0f, 0})};
-    cmd.beginRendering({.renderArea = {{0, 0}, {e.width, e.height}},
-                        .layerCount = 1,
-                        .viewMask = 0b11,
-                        .colorAttachmentCount = 1,
-                        .pColorAttachments = &color,
-                        .pDepthAttachment = &depthInfo});
-    cmd.setViewport(0, vk::Viewport(0.0f, 0.0f, float(e.width), float(e.height), 0.0f, 1.0f));
-    cmd.setScissor(0, vk::Rect2D({0, 0}, {e.width, e.height}));
-    cmd.bindPipeline(vk::PipelineBindPoint::eGraphics, pipeline_->handle());
+void SurfaceScene::drawMeshes(vk::CommandBuffer cmd, float eye) {
     for (std::size_t k = 0; k < meshes_.size(); ++k) {
         const auto& m = meshes_[k];
         const auto& u = uploaded_[k];
@@ -130,19 +106,59 @@ void SurfaceScene::record(vk::CommandBuffer cmd, const shader::MeshUniforms& vie
         cmd.bindIndexBuffer(u.indices.handle(), 0, vk::IndexType::eUint32);
         for (const auto& d : m.draws) {
             const auto& material = m.materials[d.material];
+            float cutoff = material.alphaMode == mesh::AlphaMode::Mask ? material.alphaCutoff : -1.0f;
             shader::MeshPush push{.baseColor = material.baseColor,
-                                  .alpha = glm::vec4(material.alphaMode == mesh::AlphaMode::Mask ? material.alphaCutoff
-                                                                                                   : -1.0f,
-                                                     0.0f, 0.0f, 0.0f)};
-            cmd.bindDescriptorSets(vk::PipelineBindPoint::eGraphics, layout_->handle(), 0, u.sets[d.material], {});
+                                  .alpha = glm::vec4(cutoff, eye, 0.0f, 0.0f)};
+            cmd.bindDescriptorSets(vk::PipelineBindPoint::eGraphics, layout_->handle(), 0, u.sets[d.material],
+                                   {});
             cmd.pushConstants(layout_->handle(),
-                              vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment, 0, sizeof(push),
-                              &push);
+                              vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment, 0,
+                              sizeof(push), &push);
             cmd.drawIndexed(d.indexCount, 1, d.firstIndex, 0, 0);
         }
     }
-    cmd.endRendering();
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(surfaces, vk::ImageLayout::eGeneral, colorAttachmentWrite, computeRead)});
+}
+
+void SurfaceScene::record(vk::CommandBuffer cmd, const shader::MeshUniforms& view, gpu::Image& surfaces,
+                          gpu::Image& depth, std::span<const vk::raii::ImageView> eyeViews,
+                          std::span<const vk::raii::ImageView> depthViews) {
+    using namespace gpu::access;
+    view_.write(&view, sizeof(view));
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(surfaces, vk::ImageLayout::eGeneral, computeRead, colorAttachmentWrite),
+              gpu::imageBarrier(depth, vk::ImageLayout::eDepthAttachmentOptimal, depthAttachment,
+                                depthAttachment)});
+    const auto& e = surfaces.desc().extent;
+    vk::RenderingAttachmentInfo color{.imageView = surfaces.view(),
+                                      .imageLayout = vk::ImageLayout::eGeneral,
+                                      .loadOp = vk::AttachmentLoadOp::eClear,
+                                      .storeOp = vk::AttachmentStoreOp::eStore,
+                                      .clearValue = vk::ClearValue(vk::ClearColorValue(
+                                          std::array<float, 4>{0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE)}))};
+    vk::RenderingAttachmentInfo depthInfo{.imageView = depth.view(),
+                                          .imageLayout = vk::ImageLayout::eDepthAttachmentOptimal,
+                                          .loadOp = vk::AttachmentLoadOp::eClear,
+                                          .storeOp = vk::AttachmentStoreOp::eDontCare,
+                                          .clearValue = vk::ClearValue{}.setDepthStencil({1.0f, 0})};
+    // Multiview draws both eyes in one pass; otherwise each eye is one pass into its own layer.
+    for (int eye = 0; eye < (multiview_ ? 1 : 2); ++eye) {
+        if (!multiview_)
+            color.imageView = *eyeViews[std::size_t(eye)],
+            depthInfo.imageView = *depthViews[std::size_t(eye)];
+        cmd.beginRendering({.renderArea = {{0, 0}, {e.width, e.height}},
+                            .layerCount = 1,
+                            .viewMask = multiview_ ? 0b11u : 0u,
+                            .colorAttachmentCount = 1,
+                            .pColorAttachments = &color,
+                            .pDepthAttachment = &depthInfo});
+        cmd.setViewport(0, vk::Viewport(0.0f, 0.0f, float(e.width), float(e.height), 0.0f, 1.0f));
+        cmd.setScissor(0, vk::Rect2D({0, 0}, {e.width, e.height}));
+        cmd.bindPipeline(vk::PipelineBindPoint::eGraphics, pipeline_->handle());
+        drawMeshes(cmd, float(eye));
+        cmd.endRendering();
+    }
+    gpu::pipelineBarrier(
+        cmd, {gpu::imageBarrier(surfaces, vk::ImageLayout::eGeneral, colorAttachmentWrite, computeRead)});
 }
 
 } // namespace sc::render

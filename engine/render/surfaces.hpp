@@ -6,6 +6,7 @@
 #include "shaders/mesh.h"
 #include "vk/pipeline.hpp"
 #include <memory>
+#include <span>
 #include <vector>
 
 namespace sc::render {
@@ -22,7 +23,11 @@ class SurfaceScene {
 
     // Draws every mesh for both eyes into `surfaces` (RGBA32F, 2 layers) with `depth` (D32, 2 layers),
     // leaving `surfaces` in GENERAL, visible to compute reads.
-    void record(vk::CommandBuffer cmd, const shader::MeshUniforms& view, gpu::Image& surfaces, gpu::Image& depth);
+    // eyeViews, depthViews: one 2D view of each eye's layer, for drawing the eyes one by one.
+    void record(vk::CommandBuffer cmd, const shader::MeshUniforms& view, gpu::Image& surfaces,
+                gpu::Image& depth, std::span<const vk::raii::ImageView> eyeViews,
+                std::span<const vk::raii::ImageView> depthViews);
+    bool multiview() const { return multiview_; }
 
   private:
     struct Uploaded {
@@ -30,8 +35,10 @@ class SurfaceScene {
         std::vector<gpu::Image> textures;
         std::vector<vk::DescriptorSet> sets; // per material
     };
+    void drawMeshes(vk::CommandBuffer cmd, float eye);
     const gpu::Context& ctx_;
     std::vector<mesh::Mesh> meshes_;
+    bool multiview_ = true;
     gpu::Buffer view_;
     gpu::Image white_; // the texture of materials without one
     vk::raii::Sampler sampler_{nullptr};

@@ -17,10 +17,8 @@ PipelineLayout::PipelineLayout(const Context& ctx, const std::string& name, std:
                           [&](const Binding& o) { return o.binding == b.binding; }) > 1)
             throw Error(ErrorKind::Internal,
                         name + ": binding " + std::to_string(b.binding) + " listed twice");
-        layoutBindings.push_back({.binding = b.binding,
-                                  .descriptorType = b.type,
-                                  .descriptorCount = 1,
-                                  .stageFlags = stages});
+        layoutBindings.push_back(
+            {.binding = b.binding, .descriptorType = b.type, .descriptorCount = 1, .stageFlags = stages});
     }
     setLayout_ = SC_VK(ctx.device().createDescriptorSetLayout(
         {.bindingCount = std::uint32_t(layoutBindings.size()), .pBindings = layoutBindings.data()}));
@@ -42,7 +40,8 @@ const Binding* PipelineLayout::find(std::uint32_t binding) const {
 
 namespace {
 
-void checkAgainstLayout(std::span<const std::uint32_t> code, const std::string& name, const PipelineLayout& layout) {
+void checkAgainstLayout(std::span<const std::uint32_t> code, const std::string& name,
+                        const PipelineLayout& layout) {
     if (code.empty()) throw Error(ErrorKind::Internal, "no SPIR-V for " + name);
     for (const auto& r : reflectBindings(code, name)) {
         const Binding* b = layout.find(r.binding);
@@ -71,20 +70,20 @@ GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, 
     vk::VertexInputBindingDescription binding{.binding = 0, .stride = d.vertexStride};
     vk::PipelineVertexInputStateCreateInfo input{.vertexBindingDescriptionCount = 1,
                                                  .pVertexBindingDescriptions = &binding,
-                                                 .vertexAttributeDescriptionCount = std::uint32_t(d.attributes.size()),
+                                                 .vertexAttributeDescriptionCount =
+                                                     std::uint32_t(d.attributes.size()),
                                                  .pVertexAttributeDescriptions = d.attributes.data()};
     vk::PipelineInputAssemblyStateCreateInfo assembly{.topology = vk::PrimitiveTopology::eTriangleList};
     vk::PipelineViewportStateCreateInfo viewport{.viewportCount = 1, .scissorCount = 1};
-    vk::PipelineRasterizationStateCreateInfo raster{.polygonMode = vk::PolygonMode::eFill,
-                                                    .cullMode = vk::CullModeFlagBits::eNone,
-                                                    .lineWidth = 1.0f};
+    vk::PipelineRasterizationStateCreateInfo raster{
+        .polygonMode = vk::PolygonMode::eFill, .cullMode = vk::CullModeFlagBits::eNone, .lineWidth = 1.0f};
     vk::PipelineMultisampleStateCreateInfo multisample{.rasterizationSamples = vk::SampleCountFlagBits::e1};
-    vk::PipelineDepthStencilStateCreateInfo depth{.depthTestEnable = VK_TRUE,
-                                                  .depthWriteEnable = VK_TRUE,
-                                                  .depthCompareOp = vk::CompareOp::eLess};
+    vk::PipelineDepthStencilStateCreateInfo depth{
+        .depthTestEnable = VK_TRUE, .depthWriteEnable = VK_TRUE, .depthCompareOp = vk::CompareOp::eLess};
     std::vector<vk::PipelineColorBlendAttachmentState> blends(
-        d.colorFormats.size(), {.colorWriteMask = vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
-                                                  vk::ColorComponentFlagBits::eB | vk::ColorComponentFlagBits::eA});
+        d.colorFormats.size(),
+        {.colorWriteMask = vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
+                           vk::ColorComponentFlagBits::eB | vk::ColorComponentFlagBits::eA});
     vk::PipelineColorBlendStateCreateInfo blend{.attachmentCount = std::uint32_t(blends.size()),
                                                 .pAttachments = blends.data()};
     vk::DynamicState dynamic[] = {vk::DynamicState::eViewport, vk::DynamicState::eScissor};

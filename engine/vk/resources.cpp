@@ -127,11 +127,11 @@ Image::Image(const Context& ctx, const ImageDesc& desc, const std::string& name)
     memory_ = allocate(ctx, req, vk::MemoryPropertyFlagBits::eDeviceLocal, name);
     allocation_ = req.size;
     image_.bindMemory(*memory_, 0);
-    view_ = SC_VK(ctx.device().createImageView(
-        {.image = *image_,
-         .viewType = viewType,
-         .format = desc.format,
-         .subresourceRange = {aspectOf(desc.format), 0, 1, 0, desc.layers}}));
+    view_ = SC_VK(
+        ctx.device().createImageView({.image = *image_,
+                                      .viewType = viewType,
+                                      .format = desc.format,
+                                      .subresourceRange = {aspectOf(desc.format), 0, 1, 0, desc.layers}}));
     ctx.name(*image_, name);
     ctx.name(*view_, name + "-view");
     ctx.name(*memory_, name + "-memory");

@@ -35,10 +35,9 @@ inline constexpr Access indirectRead{vk::PipelineStageFlagBits2::eDrawIndirect,
 inline constexpr Access hostRead{vk::PipelineStageFlagBits2::eHost, vk::AccessFlagBits2::eHostRead};
 inline constexpr Access colorAttachmentWrite{vk::PipelineStageFlagBits2::eColorAttachmentOutput,
                                              vk::AccessFlagBits2::eColorAttachmentWrite};
-inline constexpr Access depthAttachment{vk::PipelineStageFlagBits2::eEarlyFragmentTests |
-                                            vk::PipelineStageFlagBits2::eLateFragmentTests,
-                                        vk::AccessFlagBits2::eDepthStencilAttachmentRead |
-                                            vk::AccessFlagBits2::eDepthStencilAttachmentWrite};
+inline constexpr Access depthAttachment{
+    vk::PipelineStageFlagBits2::eEarlyFragmentTests | vk::PipelineStageFlagBits2::eLateFragmentTests,
+    vk::AccessFlagBits2::eDepthStencilAttachmentRead | vk::AccessFlagBits2::eDepthStencilAttachmentWrite};
 } // namespace access
 
 inline vk::ImageSubresourceRange wholeImage(const Image& image) {
