@@ -210,3 +210,35 @@ TEST(Mesh, MalformedFilesAreInputErrors) {
 
 } // namespace
 } // namespace sc::test
+
+namespace sc::test {
+namespace {
+
+// Through the render tool: a malformed mesh or a mesh in fused mode is exit 2 with the reason, and a
+// good one is recorded in summary.json (file, triangles, bounds) with the surface pass's time.
+TEST(Mesh, RenderToolRecordsMeshesAndRefusesBadOnes) {
+    std::string bin = std::string(STEREOCAST_BIN_DIR) + "/stereocast-render --width 24 --height 24 --quiet ";
+    fs::path out = tempDir("mesh-cli");
+    fs::path quad = fs::path(STEREOCAST_SOURCE_DIR) / "tests/data/gltf/quad.glb";
+    fs::path bad = tempDir("mesh") / "bad.glb";
+    std::ofstream(bad, std::ios::binary) << "glTF\x02";
+    auto r = runCommand(bin + "--mesh " + bad.string() + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("bad.glb: not a readable glTF file"), std::string::npos) << r.output;
+    r = runCommand(bin + "--mode fused --mesh " + quad.string() + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("fused mode does not draw meshes"), std::string::npos) << r.output;
+    r = runCommand(bin + "--mesh-units inches --mesh " + quad.string() + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    r = runCommand(bin + "--mesh " + quad.string() + " --mesh-units mm --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    auto s = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    ASSERT_EQ(s["meshes"].size(), 1u);
+    EXPECT_EQ(s["meshes"][0]["triangles"], 2);
+    EXPECT_NEAR(s["meshes"][0]["bounds"][3].get<double>(), 0.011, 1e-6)
+        << "mm: the file's numbers as they are";
+    EXPECT_GE(s["t_mesh_wall_ms"].get<double>(), 0.0);
+}
+
+} // namespace
+} // namespace sc::test

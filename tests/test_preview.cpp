@@ -175,3 +175,34 @@ TEST(Preview, CutKeysOpenAndMoveThePlane) {
 }
 
 } // namespace
+
+namespace {
+
+// Issue 13, surfaces in the preview: the skull of the shared head CT over an invisible volume fills
+// the view in both halves; G hides it.
+TEST(Preview, MeshesShowAndHide) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    std::string root = sc::test::sharedDataDir();
+    if (root.empty()) GTEST_SKIP() << "../shared/data is not present";
+    auto shot = [&](const std::string& keys, const std::string& tag, std::string* said) {
+        fs::path file = fs::temp_directory_path() /
+                        ("stereocast-preview-mesh" + tag + std::to_string(::getpid()) + ".png");
+        Shot s = runPreview(
+            "--volume " + root +
+            "/ct_head_invesalius_0051/ct0051_head_256x256x108_int16.nhdr --window 9000,10 --mesh " + root +
+            "/meshes/ct0051_skull.glb --frames 3 --scale 0.125 --no-rotate --screenshot " + file.string() +
+            keys);
+        EXPECT_EQ(s.code, 0) << s.output;
+        *said = s.output;
+        return sc::io::readPng(file);
+    };
+    std::string said;
+    sc::ImageRGBA shown = shot("", "shown", &said);
+    EXPECT_GT(sc::test::litRowShare(shown, 0, shown.width / 2), 0.3) << "the skull, left half";
+    EXPECT_GT(sc::test::litRowShare(shown, shown.width / 2, shown.width), 0.3) << "the skull, right half";
+    sc::ImageRGBA hidden = shot(" --keys G", "hidden", &said);
+    EXPECT_NE(said.find("surfaces hidden"), std::string::npos) << said;
+    EXPECT_LT(sc::test::litRowShare(hidden), 0.05) << "nothing but the invisible volume";
+}
+
+} // namespace

@@ -70,17 +70,21 @@ double opaqueShare(const ImageRGBA& image) {
     return n / double(image.pixels.size());
 }
 
-// Spheres in front of the phantom and inside it (cutting its shells): both eyes of the two-pass
-// frame agree with the oracle, up to the pixels on a silhouette, where rasterization and the
-// oracle's exact intersection may take either side.
+// Spheres in front of the phantom and inside it (cutting its shells), unshaded, lit, and cut with
+// --clip-meshes: both eyes of the two-pass frame agree with the oracle, up to the pixels on a
+// silhouette, where rasterization and the oracle's exact intersection may take either side.
 TEST_F(GpuTest, SurfacesMatchTheCpuOracle) {
     std::vector<mesh::Mesh> meshes = {sphereMesh({24, 30, -6}, 8, {0.9f, 0.5f, 0.3f, 1}),
                                       sphereMesh({38, 34, 32}, 14, {0.3f, 0.7f, 0.9f, 1})};
-    for (auto model : {render::ShadingModel::None, render::ShadingModel::Phong}) {
+    for (int variant = 0; variant < 3; ++variant) {
         Scene s;
         s.size = 96;
         s.angle = 20.0;
-        s.shading.model = model;
+        s.shading.model = variant == 1 ? render::ShadingModel::Phong : render::ShadingModel::None;
+        if (variant == 2) { // --clip-meshes: the cut opens the volume and the spheres alike
+            s.clip.planes.push_back(glm::dvec4(-1.0, 0.2, 0.0, 33.0));
+            s.clip.meshes = true;
+        }
         SurfaceFrames f = renderWithMeshes(s, meshes, true);
         for (int eye = 0; eye < 2; ++eye) {
             const ImageRGBA& gpu = eye ? f.reference : f.left;

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
         "shading,\n"
         "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, R stereo-aware ERT,\n"
         "X sub-pixel re-projection, P path-length correction (fused), C cuts on/off (adds a plane if none),\n"
-        "[ ] move the cut plane, middle drag tilts it, Esc/Q quit.\n"
+        "[ ] move the cut plane, middle drag tilts it, G surfaces (--mesh) on/off, Esc/Q quit.\n"
         "The title shows per-pass GPU times, V, L, h and the device."};
     std::string volume = "phantom", mode = "hybrid", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
@@ -48,6 +48,12 @@ int main(int argc, char** argv) {
     std::vector<std::string> clipPlanes;
     cli.add_option("--clip-box", clipBox, "Keep only X0,Y0,Z0,X1,Y1,Z1 of the volume (physical frame)");
     cli.add_option("--clip-plane", clipPlanes, "Cut away A x + B y + C z + D < 0 (physical frame; up to 6)");
+    cli.add_option("--mesh", o.meshes,
+                   "A glTF surface (.gltf, .glb) in the volume's physical frame; repeatable");
+    std::string meshUnits = "m";
+    cli.add_option("--mesh-units", meshUnits, "Units of the meshes' positions: m or mm")
+        ->capture_default_str();
+    cli.add_flag("--clip-meshes", o.clip.meshes, "Apply the cuts to the meshes too");
     cli.add_option("--device", o.device, "Vulkan device: substring of its name");
     cli.add_flag("--validation", o.validation, "Enable the Khronos validation layer");
     return app::run("stereocast-preview", cli, argc, argv, [&] {
@@ -63,6 +69,7 @@ int main(int argc, char** argv) {
         for (const auto& p : clipPlanes)
             o.clip.planes.push_back(render::parseClipPlane(p));
         render::validateClip(o.clip);
+        o.meshUnits = mesh::parseUnits(meshUnits);
         if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");
         std::uint32_t messages = present::runPreview(o);
         if (o.validation && messages > 0) {

@@ -158,9 +158,12 @@ class Preview {
     render::ShadingOptions shading_;
     render::Improvements improvements_;
     render::ClipOptions clip_;
+    std::vector<mesh::Mesh> meshes_;
+    bool showMeshes_ = true;
     render::PipelineCache pipelines_;
     render::VolumeScene scene_;
     std::optional<stereo::StereoRig> rig_;
+    std::optional<render::SurfaceScene> surfaces_;
     std::unique_ptr<render::Renderer> renderer_;
     std::uint32_t targetBuilds_ = 0;
     vk::raii::CommandPool pool_{nullptr};
@@ -208,6 +211,12 @@ Preview::Preview(const PreviewOptions& o)
     for (std::size_t i = 0; i < tfs_.size(); ++i)
         if (tfs_[i] == loaded_.tf.name() || tfs_[i] == o.tf) view_.tfIndex = i;
     reframe();
+    for (const auto& file : o.meshes)
+        meshes_.push_back(mesh::loadGltf(file, o.meshUnits));
+    if (!meshes_.empty() && view_.mode == render::Mode::Fused)
+        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or "
+                   "two-pass mode");
+    if (!meshes_.empty()) surfaces_.emplace(ctx_, meshes_);
     if (!o.shadingGiven)
         shading_.model = loaded_.look.shade ? render::ShadingModel::Phong : render::ShadingModel::None;
     std::fprintf(stderr, "stereocast-preview: %s\n",
@@ -244,10 +253,12 @@ void Preview::rebuildTargets() {
     rig_.emplace(makeRig());
     if (!view_.manualLayers) view_.layers = rig_->layers();
     auto options = render::rendererOptionsFor(*rig_, true, true);
+    options.surfaces = surfaces_.has_value();
     if (renderer_)
         renderer_->resize(options);
     else
         renderer_ = std::make_unique<render::Renderer>(ctx_, pipelines_, scene_, options);
+    if (surfaces_) renderer_->setSurfaces(&*surfaces_);
     ++targetBuilds_;
 }
 
@@ -262,11 +273,17 @@ bool Preview::handleKeys() {
         case GLFW_KEY_SPACE:
             view_.autoRotate = !view_.autoRotate;
             break;
-        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid
+        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid (fused left out with meshes)
             view_.mode = view_.mode == render::Mode::Hybrid   ? render::Mode::Layers
                          : view_.mode == render::Mode::Layers ? render::Mode::Fused
                          : view_.mode == render::Mode::Fused  ? render::Mode::TwoPass
                                                               : render::Mode::Hybrid;
+            if (view_.mode == render::Mode::Fused && surfaces_) view_.mode = render::Mode::TwoPass;
+            break;
+        case GLFW_KEY_G:
+            showMeshes_ = !showMeshes_;
+            std::fprintf(stderr, "stereocast-preview: surfaces %s\n",
+                         showMeshes_ && surfaces_ ? "shown" : "hidden");
             break;
         case GLFW_KEY_R:
             improvements_.stereoErt = !improvements_.stereoErt;
@@ -452,7 +469,8 @@ bool Preview::frame(std::uint32_t n) {
                             .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume),
                             .shading = shading_,
                             .content = content_,
-                            .clip = currentClip()};
+                            .clip = currentClip(),
+                            .surfaces = surfaces_ && showMeshes_};
     render::FrameSetup setup = render::makeFrame(*rig_, loaded_.volume, fo);
     // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
     render::Mode mode = view_.mode;

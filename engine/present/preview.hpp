@@ -17,7 +17,9 @@ struct PreviewOptions {
     render::Improvements improvements;   // fused mode's switches (keys R, P, X toggle them)
     std::optional<std::uint32_t> layers; // nullopt: the estimate
     render::ShadingOptions shading;
-    render::ClipOptions clip;  // cuts; keys C (toggle), [ ] (move the last plane), middle drag (tilt)
+    render::ClipOptions clip; // cuts; keys C (toggle), [ ] (move the last plane), middle drag (tilt)
+    std::vector<std::filesystem::path> meshes; // glTF surfaces (key G shows and hides them)
+    mesh::Units meshUnits = mesh::Units::Metres;
     bool shadingGiven = false; // --shading: else the first look's (Phong for CT and MR)
     double scale = 1.0;        // eye images at scale x the profile's size, upscaled by the blit
     std::string present = "fifo";
