@@ -33,6 +33,7 @@
 // the previous chunk's first ray as that neighbour (chunks advance by 7 and each chunk's 8 rays form
 // the depth-grid tile). Every column still takes one sample per depth, from one lane: front to back.
 #include "fused.h"
+#include "mesh.h"
 
 layout(local_size_x = FUSED_WG_X) in;
 
@@ -43,6 +44,7 @@ layout(std140, binding = FUSED_BINDING_SHADING) uniform ShadingBlock { ShadingUn
 layout(binding = FUSED_BINDING_CELLS) uniform usampler3D cellsTex;
 layout(binding = FUSED_BINDING_LEFT, rgba16f) uniform writeonly image2D leftImage;
 layout(binding = FUSED_BINDING_RIGHT, rgba16f) uniform writeonly image2D rightImage;
+layout(binding = FUSED_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { FusedPush pc; };
 
 layout(constant_id = FUSED_SPEC_RING) const int kRing = 64;
@@ -176,6 +178,13 @@ void main() {
         syncRing();
 
         Ray ray = setupRayTile(0, i, j, b);
+        // Surfaces: the left eye sees up to its own; the ray marches on for the right eye to the
+        // farthest right surface it can reach, and each right column takes samples in front of its
+        // own surface only (docs/method.md, "Surfaces").
+        vec4 leftSurface = surfaceAt(0, i, j);
+        int kLeft = lastBefore(leftSurface.a, ray.dt, ray.kEnd);
+        ray.kEnd = max(kLeft, lastBefore(rightSurfaceFar(i + lo, i + hi, j), ray.dt, ray.kEnd));
+        float columnSurface = SC_NO_SURFACE; // the right surface of the segment's column
         bool own = !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
         bool live = !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;
         // The left accumulator runs for own rays; without stereo-aware ERT every ray runs it and
@@ -184,7 +193,7 @@ void main() {
         bool terminated = false, startSegment = true, sampling = false, feeds = false;
         int k = ray.kBegin, kStop = 0, r = lo - 1, column = i + r;
         float segLimit = 2.0; // stereo ERT: the segment's opacity at which its right pixel is opaque
-        vec4 acc = vec4(0.0), seg = vec4(0.0);
+        vec4 acc = vec4(0.0), seg = vec4(0.0), leftAcc = vec4(0.0);
         while (groupAny(live)) {
             if (live && startSegment) {
                 k = skipEmpty(ray, k);
@@ -201,6 +210,8 @@ void main() {
                     column = i + r;
                     kStop = r == hi ? kInf : segmentEnd(r, ray.dt);
                     feeds = column >= s0 && column < s1;
+                    columnSurface = feeds ? surfaceAt(1, column, j).a : SC_NO_SURFACE;
+                    feeds = feeds && float(k) * ray.dt < columnSurface; // else the surface hides it
                     float ringAlpha = feeds ? loadSlot(column).a : 0.0;
                     feeds = feeds && ringAlpha < threshold;
                     segLimit = stereoErt && !accActive ? (threshold - ringAlpha) / (1.0 - ringAlpha) : 2.0;
@@ -225,14 +236,15 @@ void main() {
                     // Weight of ray i + 1: the distance from x_i to the centre of column i + r.
                     float w = clamp(float(r) + frame.reproject.x / (float(kk) * ray.dt) + frame.reproject.y,
                                     0.0, 1.0);
-                    blendUnder(seg, mix(s, next, w));
+                    if (float(kk) * ray.dt < columnSurface) blendUnder(seg, mix(s, next, w));
 #else
                 if (sampling && kk >= k) {
                     vec4 s = classify(ray, float(kk) * ray.dt);
-                    blendUnder(seg, s);
+                    if (float(kk) * ray.dt < columnSurface) blendUnder(seg, s);
 #endif
                     if (accActive) {
                         blendUnder(acc, s);
+                        if (kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
                         if (acc.a >= threshold) {
                             accActive = false;
                             terminated = !stereoErt || !own;
@@ -265,14 +277,19 @@ void main() {
                 live = !terminated && k <= ray.kEnd && (accActive || column + 1 < s1);
             }
         }
-        if (own)
-            imageStore(leftImage, ivec2(i, j), vec4(acc.rgb + (1.0 - acc.a) * frame.background.rgb, acc.a));
+        if (own) {
+            if (leftSurface.a < SC_NO_SURFACE) blendUnder(leftAcc, vec4(leftSurface.rgb, 1.0));
+            imageStore(leftImage, ivec2(i, j),
+                       vec4(leftAcc.rgb + (1.0 - leftAcc.a) * frame.background.rgb, leftAcc.a));
+        }
         // Columns >= b + window.y are reached only by rays >= b, all cast now. The bound only falls:
         // a chunk whose reach ends past the span's top has nothing new to write (and columns >= s1
         // belong to the next span, or lie past the image edge).
         int newTop = b - 1 < rayLo ? s0 : min(max(b + hi, s0), top);
         for (int c = newTop + lane; c < top; c += FUSED_WG_X) {
             vec4 a = loadSlot(c);
+            vec4 rightSurface = surfaceAt(1, c, j);
+            if (rightSurface.a < SC_NO_SURFACE) blendUnder(a, vec4(rightSurface.rgb, 1.0));
             imageStore(rightImage, ivec2(c, j), vec4(a.rgb + (1.0 - a.a) * frame.background.rgb, a.a));
         }
         top = newTop;

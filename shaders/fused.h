@@ -12,13 +12,14 @@
 // subgroups the collective operations go through shared memory (FUSED_SPEC_WORKGROUP_SYNC).
 #define FUSED_WG_X 8
 
-#define FUSED_BINDING_FRAME 0   // uniform FrameUniforms
-#define FUSED_BINDING_VOLUME 1  // sampler3D
-#define FUSED_BINDING_TF 2      // sampler1D
-#define FUSED_BINDING_LEFT 3    // image2D rgba16f: the left eye
-#define FUSED_BINDING_SHADING 4 // uniform ShadingUniforms
-#define FUSED_BINDING_CELLS 5   // usampler3D: macro-cell occupancy (empty-space skipping)
-#define FUSED_BINDING_RIGHT 6   // image2D rgba16f: the right eye
+#define FUSED_BINDING_FRAME 0    // uniform FrameUniforms
+#define FUSED_BINDING_VOLUME 1   // sampler3D
+#define FUSED_BINDING_TF 2       // sampler1D
+#define FUSED_BINDING_LEFT 3     // image2D rgba16f: the left eye
+#define FUSED_BINDING_SHADING 4  // uniform ShadingUniforms
+#define FUSED_BINDING_CELLS 5    // usampler3D: macro-cell occupancy (empty-space skipping)
+#define FUSED_BINDING_RIGHT 6    // image2D rgba16f: the right eye
+#define FUSED_BINDING_SURFACES 7 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
 
 // Specialization constants (after shading.glsl's 0 and 1).
 #define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup, a power of two

@@ -142,6 +142,28 @@ int columnEnd(int i, int c, float dt, int limit) {
     return int(min(ceil(frame.reproject.x / d / dt), float(limit)));
 }
 
+// The eye's surface at pixel (i, j) (mesh.h): rgb its colour, a its depth, SC_NO_SURFACE for none.
+// Requires `surfaceImage` (image2DArray rgba32f) and mesh.h.
+vec4 surfaceAt(int eye, int i, int j) {
+    if (frame.surfaces.x == 0 || i < 0 || i >= frame.size.x) return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
+    return imageLoad(surfaceImage, ivec3(i, j, eye));
+}
+
+// The last sample index in front of depth z (samples lie at k * dt): every index when z is none.
+int lastBefore(float z, float dt, int kEnd) {
+    return z >= SC_NO_SURFACE ? kEnd : int(min(float(kEnd), ceil(z / dt) - 1.0));
+}
+
+// The farthest right-eye surface among right columns [c0, c1] of row j (inside the image): a left
+// ray reaching those columns owes the right eye its samples up to there (docs/method.md, "Surfaces").
+float rightSurfaceFar(int c0, int c1, int j) {
+    if (frame.surfaces.x == 0) return SC_NO_SURFACE;
+    float far = 0.0;
+    for (int c = max(c0, 0); c <= min(c1, frame.size.x - 1); ++c)
+        far = max(far, surfaceAt(1, c, j).a);
+    return far;
+}
+
 // Front-to-back "over": dst in front of src.
 void blendUnder(inout vec4 dst, vec4 src) {
     dst += (1.0 - dst.a) * src;

@@ -44,17 +44,6 @@ layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
 layout(binding = RAYCAST_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
 
-// The eye's surface at pixel (i, j) (mesh.h): rgb its colour, a its depth, SC_NO_SURFACE for none.
-vec4 surfaceAt(int eye, int i, int j) {
-    if (frame.surfaces.x == 0 || i < 0 || i >= frame.size.x) return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
-    return imageLoad(surfaceImage, ivec3(i, j, eye));
-}
-
-// The last sample index in front of depth z (samples lie at k * dt): every index when z is none.
-int lastBefore(float z, float dt, int kEnd) {
-    return z >= SC_NO_SURFACE ? kEnd : int(min(float(kEnd), ceil(z / dt) - 1.0));
-}
-
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
 // a loop runs while any active lane needs it): march iterations plus the shading probes' (ray.glsl).
 int gLoops = 0;
@@ -147,15 +136,8 @@ void main() {
     // A left ray hidden behind its own surface still owes the right eye the samples it sees: it
     // marches on to the farthest right surface among the columns it can reach, and stores its left
     // colour as it was at its own surface (docs/method.md, "Surfaces").
-    float rightSurfaceFar = 0.0;
-    if (frame.surfaces.x != 0) {
-        for (int c = max(windowBegin, 0); c <= min(windowLast, frame.size.x - 1); ++c)
-            rightSurfaceFar = max(rightSurfaceFar, surfaceAt(1, c, j).a);
-    } else {
-        rightSurfaceFar = SC_NO_SURFACE;
-    }
     int kLeft = lastBefore(surface.a, ray.dt, ray.kEnd);
-    ray.kEnd = max(kLeft, lastBefore(rightSurfaceFar, ray.dt, ray.kEnd));
+    ray.kEnd = max(kLeft, lastBefore(rightSurfaceFar(windowBegin, windowLast, j), ray.dt, ray.kEnd));
     vec4 leftAcc = vec4(0.0);
 #else
     ray.kEnd = lastBefore(surface.a, ray.dt, ray.kEnd);

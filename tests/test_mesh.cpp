@@ -214,8 +214,9 @@ TEST(Mesh, MalformedFilesAreInputErrors) {
 namespace sc::test {
 namespace {
 
-// Through the render tool: a malformed mesh or a mesh in fused mode is exit 2 with the reason, and a
-// good one is recorded in summary.json (file, triangles, bounds) with the surface pass's time.
+// Through the render tool: a malformed mesh or unknown units are exit 2 with the reason, and a good
+// mesh is drawn (fused mode too) and recorded in summary.json (file, triangles, bounds) with the
+// surface pass's time.
 TEST(Mesh, RenderToolRecordsMeshesAndRefusesBadOnes) {
     std::string bin = std::string(STEREOCAST_BIN_DIR) + "/stereocast-render --width 24 --height 24 --quiet ";
     fs::path out = tempDir("mesh-cli");
@@ -225,9 +226,8 @@ TEST(Mesh, RenderToolRecordsMeshesAndRefusesBadOnes) {
     auto r = runCommand(bin + "--mesh " + bad.string() + " --out " + out.string());
     EXPECT_EQ(r.code, 2) << r.output;
     EXPECT_NE(r.output.find("bad.glb: not a readable glTF file"), std::string::npos) << r.output;
-    r = runCommand(bin + "--mode fused --mesh " + quad.string() + " --out " + out.string());
-    EXPECT_EQ(r.code, 2) << r.output;
-    EXPECT_NE(r.output.find("fused mode does not draw meshes"), std::string::npos) << r.output;
+    r = runCommand(bin + "--mode fused --mesh " + quad.string() + " --mesh-units mm --out " + out.string());
+    EXPECT_EQ(r.code, 0) << "every mode draws meshes\n" << r.output;
     r = runCommand(bin + "--mesh-units inches --mesh " + quad.string() + " --out " + out.string());
     EXPECT_EQ(r.code, 2) << r.output;
     r = runCommand(bin + "--mesh " + quad.string() + " --mesh-units mm --out " + out.string());

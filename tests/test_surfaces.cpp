@@ -37,13 +37,13 @@ mesh::Mesh sphereMesh(glm::vec3 centre, float radius, glm::vec4 color, int stack
 }
 
 struct SurfaceFrames {
-    ImageRGBA left, reference, layers, hybrid, oracleLeft, oracleRight;
+    ImageRGBA left, reference, layers, hybrid, fused, fusedLeft, oracleLeft, oracleRight;
 };
 
 SurfaceFrames renderWithMeshes(Scene s, const std::vector<mesh::Mesh>& meshes, bool oracle) {
     s.surfaces = true;
     SceneSetup setup = setUp(s);
-    auto options = render::rendererOptionsFor(setup.rig, true, false, s.init);
+    auto options = render::rendererOptionsFor(setup.rig, true, true, s.init);
     options.surfaces = true;
     TestRenderer tr(setup.volume, setup.tf, options);
     render::SurfaceScene surfaces(context(), meshes);
@@ -52,6 +52,10 @@ SurfaceFrames renderWithMeshes(Scene s, const std::vector<mesh::Mesh>& meshes, b
     tr.renderer.render(render::Mode::TwoPass, setup.frame);
     tr.renderer.render(render::Mode::Layers, setup.frame);
     tr.renderer.render(render::Mode::Hybrid, setup.frame);
+    tr.renderer.render(render::Mode::Fused, setup.frame);
+    f.fused = tr.renderer.readRight(render::Mode::Fused);
+    f.fusedLeft = tr.renderer.readLeft();
+    tr.renderer.render(render::Mode::TwoPass, setup.frame); // readLeft below: the two-pass left eye
     f.left = tr.renderer.readLeft();
     f.reference = tr.renderer.readRight(render::Mode::TwoPass);
     f.layers = tr.renderer.readRight(render::Mode::Layers);
@@ -98,7 +102,8 @@ TEST_F(GpuTest, SurfacesMatchTheCpuOracle) {
 }
 
 // The synthesized right eye stops at the right eye's own surfaces: against the two-pass right eye
-// with the same mesh in front of, inside and behind the volume, the default path keeps its fidelity.
+// with the same mesh in front of, inside and behind the volume, the default path keeps its fidelity,
+// and the layers and fused modes theirs; the fused left eye is the two-pass left eye.
 TEST_F(GpuTest, SynthesizedEyeStopsAtItsOwnSurface) {
     const glm::vec3 centres[] = {{30, 32, -8}, {36, 30, 30}, {32, 32, 76}};
     for (const auto& c : centres) {
@@ -112,6 +117,10 @@ TEST_F(GpuTest, SynthesizedEyeStopsAtItsOwnSurface) {
         EXPECT_LT(hybridHoles, 0.002) << "sphere at z " << c.z;
         EXPECT_LT(hybridDssim, 0.005) << "sphere at z " << c.z;
         EXPECT_LT(layersHoles, 0.05) << "sphere at z " << c.z;
+        EXPECT_LT(metrics::holes(f.fused, f.reference).over25, 0.05) << "fused, sphere at z " << c.z;
+        EXPECT_LT(metrics::dssim(f.fused, f.reference).dssim, 0.03) << "fused, sphere at z " << c.z;
+        EXPECT_LT(compareImages(f.fusedLeft, f.left, 0.02).fractionOver, 0.001)
+            << "fused left eye, z " << c.z;
         EXPECT_GT(opaqueShare(f.reference), 0.002) << "sphere at z " << c.z;
     }
 }

@@ -213,9 +213,6 @@ Preview::Preview(const PreviewOptions& o)
     reframe();
     for (const auto& file : o.meshes)
         meshes_.push_back(mesh::loadGltf(file, o.meshUnits));
-    if (!meshes_.empty() && view_.mode == render::Mode::Fused)
-        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or "
-                   "two-pass mode");
     if (!meshes_.empty()) surfaces_.emplace(ctx_, meshes_);
     if (!o.shadingGiven)
         shading_.model = loaded_.look.shade ? render::ShadingModel::Phong : render::ShadingModel::None;
@@ -273,12 +270,11 @@ bool Preview::handleKeys() {
         case GLFW_KEY_SPACE:
             view_.autoRotate = !view_.autoRotate;
             break;
-        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid (fused left out with meshes)
+        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid
             view_.mode = view_.mode == render::Mode::Hybrid   ? render::Mode::Layers
                          : view_.mode == render::Mode::Layers ? render::Mode::Fused
                          : view_.mode == render::Mode::Fused  ? render::Mode::TwoPass
                                                               : render::Mode::Hybrid;
-            if (view_.mode == render::Mode::Fused && surfaces_) view_.mode = render::Mode::TwoPass;
             break;
         case GLFW_KEY_G:
             showMeshes_ = !showMeshes_;

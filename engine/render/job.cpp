@@ -414,9 +414,6 @@ Job prepareJob(const JobOptions& o, std::ostream& log) {
         for (const auto& w : meshes.back().warnings)
             if (!o.quiet) log << "stereocast: " << file.string() << ": " << w << "\n";
     }
-    if (!meshes.empty() && o.mode == Mode::Fused)
-        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or "
-                   "two-pass mode");
     frame.surfaces = !meshes.empty();
     Job job{o,
             std::move(scene),

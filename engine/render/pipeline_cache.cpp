@@ -25,7 +25,7 @@ constexpr SlotBinding kFused[] = {
     {FUSED_BINDING_FRAME, Slot::Frame},     {FUSED_BINDING_VOLUME, Slot::Volume},
     {FUSED_BINDING_TF, Slot::Tf},           {FUSED_BINDING_LEFT, Slot::Eye},
     {FUSED_BINDING_SHADING, Slot::Shading}, {FUSED_BINDING_CELLS, Slot::Cells},
-    {FUSED_BINDING_RIGHT, Slot::Right},
+    {FUSED_BINDING_RIGHT, Slot::Right},     {FUSED_BINDING_SURFACES, Slot::Surfaces},
 };
 constexpr SlotBinding kComposite[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},

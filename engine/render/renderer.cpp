@@ -142,9 +142,6 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
             "may be its neighbour's visible one");
     if (frame.surfaces.x != 0 && (!surfaces_ || !o.surfaces))
         throw Error(ErrorKind::Internal, "a frame with surfaces on a renderer without them");
-    if (frame.surfaces.x != 0 && mode == Mode::Fused)
-        inputError("fused mode does not draw meshes yet (--mesh); use the hybrid (default), layers or "
-                   "two-pass mode");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
         (usesLayers(mode) && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");
@@ -459,7 +456,9 @@ std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
     std::int64_t window = setup.uniforms.window.y - setup.uniforms.window.x + 2;
     // With empty-space skipping every sample may also cost a pass of skipEmpty's loop.
     std::int64_t perSample = setup.variant.skip ? 2 : 1;
-    std::int64_t perChunk = perSample * std::int64_t(setup.maxSamplesPerRay) + 2 * window + 8;
+    // With surfaces each ray also scans its window for the farthest right surface (ray.glsl).
+    std::int64_t perChunk = perSample * std::int64_t(setup.maxSamplesPerRay) + 2 * window + 8 +
+                            (setup.uniforms.surfaces.x != 0 ? window : 0);
     std::int64_t stride = improvements_.subpixel ? FUSED_WG_X - 1 : FUSED_WG_X;
     std::int64_t chunks = std::int64_t(kLoopBudget) / perChunk;
     std::int64_t span = (chunks - 2) * stride - window;
