@@ -12,9 +12,18 @@ namespace fs = std::filesystem;
 using Shot = sc::test::CommandResult;
 
 Shot runPreview(const std::string& args) {
-    // xvfb-run starts a private X server (-a: a free display number) for the command.
-    return sc::test::runCommand("xvfb-run -a -s '-screen 0 2400x1400x24' " + std::string(STEREOCAST_BIN_DIR) +
-                                "/stereocast-preview " + args);
+    // xvfb-run starts a private X server (-a: a free display number) for the command. Its own exit
+    // status can mask the preview's: it exits 5 when it cannot clean up its temporary folder, which
+    // happened once in a while under ctest -j2. The preview's status is echoed and taken from there.
+    Shot s = sc::test::runCommand("xvfb-run -a -s '-screen 0 2400x1400x24' bash -c '\"$@\"; echo "
+                                  "stereocast-exit=$?' _ " +
+                                  std::string(STEREOCAST_BIN_DIR) + "/stereocast-preview " + args);
+    std::size_t at = s.output.rfind("stereocast-exit=");
+    if (at != std::string::npos) {
+        s.code = std::atoi(s.output.c_str() + at + 16);
+        s.output.erase(at, s.output.find('\n', at) - at);
+    }
+    return s;
 }
 
 bool haveXvfb() {
