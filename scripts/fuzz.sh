@@ -34,6 +34,7 @@ seed() { # target -> seed files
 }
 mkdir -p build-fuzz/findings build-fuzz/logs
 runs=""; [ -n "${FUZZ_RUNS:-}" ] && runs="-runs=$FUZZ_RUNS"
+max_len="${FUZZ_MAX_LEN:-1048576}" # FUZZ_MAX_LEN: smaller inputs, more executions (DICOM slices are 0.5 MB)
 for t in "${targets[@]}"; do
   corpus=build-fuzz/corpus/$t; mkdir -p "$corpus"
   for f in $(seed "$t"); do cp -n "$f" "$corpus/" 2>/dev/null || true; done
@@ -42,7 +43,7 @@ for t in "${targets[@]}"; do
   # for this target a crash is saved (crash-*) and replayed through stereocast-render, not a stop.
   extra=""; [ "$t" = dicom ] && extra="-ignore_crashes=1"
   (cd build-fuzz/findings && ASAN_OPTIONS=detect_leaks=0 ../bin/fuzz_$t -max_total_time="$seconds" -rss_limit_mb=2048 \
-      -max_len=1048576 -timeout=10 -fork=1 -ignore_ooms=1 -ignore_timeouts=1 $extra -print_final_stats=1 $runs \
+      -max_len="$max_len" -timeout=10 -fork=1 -ignore_ooms=1 -ignore_timeouts=1 $extra -print_final_stats=1 $runs \
       "../corpus/$t" > "../logs/$t.log" 2>&1; grep -E "^#[0-9]+: cov" "../logs/$t.log" | tail -1
       grep -E "ERROR|SUMMARY|INFO: fuzzed for|Test unit written" "../logs/$t.log" | sort | uniq -c | tail -8 || true)
 done

@@ -78,6 +78,13 @@ CommandResult runCommand(const std::string& command) {
     return r;
 }
 
+double alphaShare(const ImageRGBA& image, float threshold) {
+    double n = 0;
+    for (const auto& p : image.pixels)
+        n += p.a > threshold;
+    return image.pixels.empty() ? 0.0 : n / double(image.pixels.size());
+}
+
 MeasuredCommand runCommandMeasured(const std::string& command) {
     MeasuredCommand r;
     int pipeFds[2];

@@ -43,6 +43,9 @@ double alphaCentroidX(const ImageRGBA& image);
 // how much of a view's height the volume fills.
 double litRowShare(const ImageRGBA& image, std::uint32_t x0 = 0, std::uint32_t x1 = 0);
 
+// Share of the pixels whose alpha exceeds `threshold`.
+double alphaShare(const ImageRGBA& image, float threshold);
+
 // Runs a shell command, capturing stdout and stderr together.
 struct CommandResult {
     int code = -1; // exit status, -1 when the command did not exit normally

@@ -26,10 +26,7 @@ render::ClipOptions obliqueCut() {
 }
 
 double litShare(const ImageRGBA& image) {
-    double lit = 0;
-    for (const auto& p : image.pixels)
-        lit += p.a > 0.005f;
-    return lit / double(image.pixels.size());
+    return alphaShare(image, 0.005f);
 }
 
 // The GPU's interval clipping equals the oracle's per-sample test, in both eyes, unshaded and lit,

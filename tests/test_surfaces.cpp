@@ -68,10 +68,7 @@ SurfaceFrames renderWithMeshes(Scene s, const std::vector<mesh::Mesh>& meshes, b
 }
 
 double opaqueShare(const ImageRGBA& image) {
-    double n = 0;
-    for (const auto& p : image.pixels)
-        n += p.a > 0.999f;
-    return n / double(image.pixels.size());
+    return alphaShare(image, 0.999f);
 }
 
 // Spheres in front of the phantom and inside it (cutting its shells), unshaded, lit, and cut with
