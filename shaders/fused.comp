@@ -178,12 +178,12 @@ void main() {
         syncRing();
 
         Ray ray = setupRayTile(0, i, j, b);
-        // Surfaces: the left eye sees up to its own; the ray marches on for the right eye to the
-        // farthest right surface it can reach, and each right column takes samples in front of its
-        // own surface only (docs/method.md, "Surfaces").
+        // Surfaces: the left eye sees up to its own; the ray marches on as far as the right columns
+        // it feeds past it need, and each right column takes samples in front of its own surface
+        // only (docs/method.md, "Surfaces").
         vec4 leftSurface = surfaceAt(0, i, j);
         int kLeft = lastBefore(leftSurface.a, ray.dt, ray.kEnd);
-        ray.kEnd = max(kLeft, lastBefore(rightSurfaceFar(i + lo, i + hi, j), ray.dt, ray.kEnd));
+        ray.kEnd = max(kLeft, lastBefore(rightSurfaceNeed(i, j, leftSurface.a, i + lo, i + hi), ray.dt, ray.kEnd));
         float columnSurface = SC_NO_SURFACE; // the right surface of the segment's column
         bool own = !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
         bool live = !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;

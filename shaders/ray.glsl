@@ -154,14 +154,23 @@ int lastBefore(float z, float dt, int kEnd) {
     return z >= SC_NO_SURFACE ? kEnd : int(min(float(kEnd), ceil(z / dt) - 1.0));
 }
 
-// The farthest right-eye surface among right columns [c0, c1] of row j (inside the image): a left
-// ray reaching those columns owes the right eye its samples up to there (docs/method.md, "Surfaces").
-float rightSurfaceFar(int c0, int c1, int j) {
-    if (frame.surfaces.x == 0) return SC_NO_SURFACE;
-    float far = 0.0;
-    for (int c = max(c0, 0); c <= min(c1, frame.size.x - 1); ++c)
-        far = max(far, surfaceAt(1, c, j).a);
-    return far;
+// How far left ray i of row j must march for the right eye once past its own surface at depth
+// zLeft (docs/method.md, "Surfaces"). The samples beyond zLeft fall into right columns from
+// c(zLeft) on (columns grow with depth; one column of slack for the sub-pixel rule) up to c1, and
+// each column needs them up to its own surface or to where the ray leaves it, whichever is nearer.
+float rightSurfaceNeed(int i, int j, float zLeft, int c0, int c1) {
+    if (frame.surfaces.x == 0 || zLeft >= SC_NO_SURFACE) return SC_NO_SURFACE;
+    int cLeft = int(floor(float(i) + 0.5 - (frame.reproject.x / zLeft + frame.reproject.y))) - 1;
+    float need = 0.0;
+    for (int c = max(max(c0, cLeft), 0); c <= min(c1, frame.size.x - 1); ++c) {
+        // Ray i is in column c from k e / (d + 1) to k e / d (columnEnd's rule).
+        float d = float(i) - 0.5 - float(c) - frame.reproject.y;
+        float enters = d + 1.0 > 0.0 ? frame.reproject.x / (d + 1.0) : 0.0;
+        float leaves = d > 0.0 ? frame.reproject.x / d : SC_NO_SURFACE;
+        float surface = surfaceAt(1, c, j).a;
+        if (enters < surface) need = max(need, min(surface, leaves)); // else the column's surface hides it
+    }
+    return need;
 }
 
 // Front-to-back "over": dst in front of src.

@@ -134,10 +134,10 @@ void main() {
     vec4 surface = surfaceAt(pc.eye, i, j); // the eye's own surface: the ray's samples end there
 #if SC_REPROJECT
     // A left ray hidden behind its own surface still owes the right eye the samples it sees: it
-    // marches on to the farthest right surface among the columns it can reach, and stores its left
+    // marches on as far as the right columns it feeds past its surface need, and stores its left
     // colour as it was at its own surface (docs/method.md, "Surfaces").
     int kLeft = lastBefore(surface.a, ray.dt, ray.kEnd);
-    ray.kEnd = max(kLeft, lastBefore(rightSurfaceFar(windowBegin, windowLast, j), ray.dt, ray.kEnd));
+    ray.kEnd = max(kLeft, lastBefore(rightSurfaceNeed(i, j, surface.a, windowBegin, windowLast), ray.dt, ray.kEnd));
     vec4 leftAcc = vec4(0.0);
 #else
     ray.kEnd = lastBefore(surface.a, ray.dt, ray.kEnd);
