@@ -188,6 +188,18 @@ TEST(Mesh, MalformedFilesAreInputErrors) {
     texture.json["textures"] = {{{"source", 0}}};
     texture.json["images"] = {{{"uri", "no-such.png"}}};
     expectRefused(texture.write("missing-texture"), "no-such.png");
+    // An image whose buffer view runs past its buffer: tinygltf handed it to stb_image unchecked,
+    // which read past the end (fuzz_gltf; tests/data/gltf/fuzz-image-view-past-buffer.glb).
+    GltfFile image = primitiveFile(kQuad, {0, 1, 2}, 4);
+    image.json["meshes"][0]["primitives"][0]["material"] = 0;
+    image.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+    image.json["textures"] = {{{"source", 0}}};
+    image.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 8}, {"byteLength", 100000}});
+    image.json["images"] = {
+        {{"bufferView", image.json["bufferViews"].size() - 1}, {"mimeType", "image/png"}}};
+    expectRefused(image.write("image-past-buffer"), "past the end of buffer 0");
+    expectRefused(fs::path(STEREOCAST_SOURCE_DIR) / "tests/data/gltf/fuzz-image-view-past-buffer.glb",
+                  "not a readable glTF file");
     GltfFile past = primitiveFile(kQuad, {0, 1, 2}, 4);
     past.json["accessors"][0]["count"] = 400;
     expectRefused(past.write("past-view"), "do not fit in its buffer view");

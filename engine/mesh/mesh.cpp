@@ -72,7 +72,21 @@ bool writeRefused(std::string* err, const std::string&, const std::vector<unsign
 // Decodes an embedded or external image after checking its declared size (a PNG header may claim
 // gigapixels): RGBA8.
 bool decodeImage(tinygltf::Image* image, const int index, std::string* err, std::string*, int, int,
-                 const unsigned char* bytes, int size, void*) {
+                 const unsigned char* bytes, int size, void* user) {
+    // tinygltf 2.7 hands over an image's buffer view without checking it against its buffer (a
+    // fuzzed .glb read past the buffer's end in stb_image): the view must lie inside the buffer.
+    const auto* model = static_cast<const tinygltf::Model*>(user);
+    if (image->bufferView >= 0) {
+        const auto& view = model->bufferViews[std::size_t(image->bufferView)]; // tinygltf checked the index
+        const auto& buffer = model->buffers[std::size_t(view.buffer)];
+        if (size < 0 || view.byteOffset > buffer.data.size() ||
+            view.byteLength > buffer.data.size() - view.byteOffset) {
+            if (err)
+                *err += "image " + std::to_string(index) + ": its buffer view lies past the end of buffer " +
+                        std::to_string(view.buffer) + "\n";
+            return false;
+        }
+    }
     int w = 0, h = 0, n = 0;
     if (!stbi_info_from_memory(bytes, size, &w, &h, &n)) {
         if (err) *err += "image " + std::to_string(index) + ": not a PNG or JPEG stb_image can read\n";
@@ -370,8 +384,8 @@ Mesh loadGltf(const fs::path& path, Units units) {
         fail(what, "not a regular file (a folder, a FIFO or a device)");
     tinygltf::TinyGLTF loader;
     loader.SetFsCallbacks({fileExists, expandPath, readFile, writeRefused, nullptr});
-    loader.SetImageLoader(decodeImage, nullptr);
     tinygltf::Model model;
+    loader.SetImageLoader(decodeImage, &model); // images are read after the buffers and views
     std::string err, warn;
     std::vector<unsigned char> bytes;
     if (!readFile(&bytes, &err, path.string(), nullptr)) fail(what, err);
