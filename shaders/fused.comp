@@ -183,7 +183,8 @@ void main() {
         // only (docs/method.md, "Surfaces").
         vec4 leftSurface = surfaceAt(0, i, j);
         int kLeft = lastBefore(leftSurface.a, ray.dt, ray.kEnd);
-        ray.kEnd = max(kLeft, lastBefore(rightSurfaceNeed(i, j, leftSurface.a, i + lo, i + hi), ray.dt, ray.kEnd));
+        float rightNeed = rightSurfaceNeed(i, j, leftSurface.a, i + lo, i + hi);
+        ray.kEnd = max(kLeft, lastBefore(rightNeed, ray.dt, ray.kEnd));
         float columnSurface = SC_NO_SURFACE; // the right surface of the segment's column
         bool own = !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
         bool live = !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;

@@ -137,7 +137,8 @@ void main() {
     // marches on as far as the right columns it feeds past its surface need, and stores its left
     // colour as it was at its own surface (docs/method.md, "Surfaces").
     int kLeft = lastBefore(surface.a, ray.dt, ray.kEnd);
-    ray.kEnd = max(kLeft, lastBefore(rightSurfaceNeed(i, j, surface.a, windowBegin, windowLast), ray.dt, ray.kEnd));
+    float rightNeed = rightSurfaceNeed(i, j, surface.a, windowBegin, windowLast);
+    ray.kEnd = max(kLeft, lastBefore(rightNeed, ray.dt, ray.kEnd));
     vec4 leftAcc = vec4(0.0);
 #else
     ray.kEnd = lastBefore(surface.a, ray.dt, ray.kEnd);
