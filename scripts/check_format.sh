@@ -12,7 +12,7 @@ if ! clang-format --dry-run --Werror "${cxx[@]}" 2>/tmp/stereocast-format.log; t
   echo "check_format: run  clang-format -i \$(git ls-files '*.cpp' '*.hpp' 'shaders/*.h')"
   status=1
 fi
-mapfile -t glsl < <(git ls-files '*.comp' '*.glsl')
+mapfile -t glsl < <(git ls-files '*.comp' '*.vert' '*.frag' '*.glsl')
 if awk 'length > 110 { print FILENAME ":" FNR ": " length " columns"; bad = 1 } END { exit bad }' "${glsl[@]}"; then :; else
   status=1
 fi
