@@ -3,9 +3,12 @@
 // written in four formats by this test loads identically from each.
 #include "core/error.hpp"
 #include "io/image_io.hpp"
+#include "mesh/mesh.hpp"
+#include "stereo/rig.hpp"
 #include "support.hpp"
 #include "volume/formats.hpp"
 #include "volume/load.hpp"
+#include "volume/transfer_function.hpp"
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -379,6 +382,57 @@ TEST(Formats, ReproducersAreInputErrors) {
             ++checked;
         }
     EXPECT_GE(checked, 10);
+}
+
+} // namespace
+} // namespace sc
+
+namespace sc {
+namespace {
+
+// A short replay of the fuzz campaign's corpora (issue 15): tests/data/fuzz/<target> holds a spread
+// of each corpus by size (docs/fuzzing.md). Every input ends in a result or an sc::Error (input or
+// device limit), in process: a crash, a sanitizer report or another exception fails the suite.
+TEST(Formats, FuzzCorporaReplay) {
+    fs::path root = fs::path(STEREOCAST_SOURCE_DIR) / "tests/data/fuzz";
+    std::size_t replayed = 0;
+    for (const auto& dir : fs::directory_iterator(root)) {
+        std::string target = dir.path().filename().string();
+        for (const auto& e : fs::directory_iterator(dir.path())) {
+            const fs::path& p = e.path();
+            auto text = [&] {
+                std::ifstream in(p, std::ios::binary);
+                return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            };
+            try {
+                if (target == "nrrd")
+                    loadNrrd(p);
+                else if (target == "nifti")
+                    loadNifti(p);
+                else if (target == "metaimage")
+                    loadMetaImage(p);
+                else if (target == "vtk")
+                    loadVtk(p);
+                else if (target == "slc")
+                    loadSlc(p);
+                else if (target == "raw")
+                    loadRaw(p, {.dims = {16, 16, 8}, .type = ScalarType::U8});
+                else if (target == "tf")
+                    TransferFunction::fromJson(text(), p.string());
+                else if (target == "hmd")
+                    stereo::StereoRig(stereo::hmdProfileFromJson(text(), p.string()), {});
+                else if (target == "gltf")
+                    mesh::loadGltf(p);
+                else
+                    ADD_FAILURE() << "no loader for " << target;
+            } catch (const Error&) {
+            } catch (const std::exception& x) {
+                ADD_FAILURE() << p << ": " << x.what();
+            }
+            ++replayed;
+        }
+    }
+    EXPECT_GE(replayed, 150u);
 }
 
 } // namespace
