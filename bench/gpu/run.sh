@@ -3,8 +3,9 @@
 # (config/bench/paper.json: 768^2, 32 layers, 50 steps, shading 0/4/16/64, shadow, AO; overhead up to
 # 1512^2 x 96 layers) through Vulkan on the NVIDIA driver, within a time limit, and leaves the
 # results in $OUT (or out/gpu), then, when the shared data was carried, a shortened fidelity sweep
-# (config/bench/fidelity.json) and the default path's speed sweep (config/bench/speed.json: hybrid
-# against layers). Budget: under 8 minutes.
+# (config/bench/fidelity.json), the default path's speed sweep (config/bench/speed.json: hybrid
+# against layers) and the skull surface over the head CT with and without the mesh. Budget: under
+# 9 minutes.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 out="${OUT:-out/gpu}"
@@ -33,6 +34,15 @@ if [ -d .gpu/shared/data ]; then
   (cd .gpu/run && timeout 90 ../bin/stereocast-profile speed --out "$abs/speed" 2>&1 | tail -20) \
     | tee "$out/speed.log"
   cp "$out/speed/summary.json" "$out/speed_summary.json" 2>/dev/null
+  # Surfaces (issue 13): the skull over the head CT at the Vive size, with and without the mesh;
+  # on a GPU t_mesh_ms is the surface pass on the GPU's own clock.
+  ct=.gpu/shared/data/ct_head_invesalius_0051/ct0051_head_256x256x108_int16.nhdr
+  for variant in mesh none; do
+    extra=""; [ "$variant" = mesh ] && extra="--mesh .gpu/shared/data/meshes/ct0051_skull.glb"
+    timeout 60 .gpu/bin/stereocast-render "$ct" --tf ct-soft-tissue-hu $extra --frames 5 --repeat 3 \
+      --quiet --out "$out/skull_$variant" 2>&1 | tee "$out/skull_$variant.log"
+    cp "$out/skull_$variant/summary.json" "$out/skull_${variant}_summary.json" 2>/dev/null
+  done
 fi
 # Only files two levels down come back: flatten the sweep's outputs.
 for f in summary.json summary.csv overhead.csv; do cp "$out/paper/$f" "$out/paper_$f" 2>/dev/null; done
