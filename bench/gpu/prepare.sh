@@ -20,7 +20,7 @@ apt-get $o update -qq
 # not), where ../shared/data exists; run.sh runs the sweep from .gpu/run so ../shared/data resolves.
 if [ -d ../shared/data ]; then
   mkdir -p .gpu/run .gpu/shared/data
-  for d in ct_head_invesalius_0051 ct_head_vtk_headsq mri_brain mri_head_vtk_small microct_walnut engine; do
+  for d in ct_head_invesalius_0051 ct_head_vtk_headsq mri_brain mri_head_vtk_small microct_walnut engine meshes; do
     cp -r "../shared/data/$d" .gpu/shared/data/
   done
 fi
