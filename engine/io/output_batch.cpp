@@ -11,6 +11,7 @@
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <set>
 #include <sys/file.h>
@@ -200,7 +201,7 @@ void OutputBatch::commit(const std::function<void()>& whileLocked) {
     SignalsHeld held;
     std::vector<std::string> earlier; // the previous run's files, by its manifest
     if (!manifest_.empty()) {         // from here until the new one is in place, the folder is mid-commit
-        earlier = checkManifest(manifest_).files;
+        earlier = manifestNames(manifest_);
         std::error_code ec;
         fs::remove(manifest_, ec);
         if (ec) writeFailed(manifest_, ec.message());
@@ -251,20 +252,43 @@ std::string newRunId() {
     return text;
 }
 
+namespace {
+
+// The manifest's JSON, or nothing when it is missing or not one of ours.
+std::optional<nlohmann::json> readManifest(const fs::path& manifest) {
+    std::ifstream in(manifest, std::ios::binary);
+    if (!in) return std::nullopt;
+    auto json = nlohmann::json::parse(in, nullptr, false);
+    if (json.is_discarded() || !json.is_object() || !json.contains("files") || !json["files"].is_array())
+        return std::nullopt;
+    return json;
+}
+
+} // namespace
+
+std::vector<std::string> manifestNames(const fs::path& manifest) {
+    std::vector<std::string> names;
+    if (auto json = readManifest(manifest))
+        for (const auto& f : (*json)["files"])
+            if (f.is_object()) names.push_back(f.value("name", ""));
+    return names;
+}
+
 ManifestCheck checkManifest(const fs::path& manifest) {
     ManifestCheck check;
-    std::ifstream in(manifest, std::ios::binary);
-    if (!in) {
+    std::error_code ec;
+    if (!fs::exists(manifest, ec)) {
         check.problems.push_back(manifest.string() +
                                  ": no manifest (the run into this folder was cut short while committing, "
                                  "or the folder is not a stereocast output)");
         return check;
     }
-    auto json = nlohmann::json::parse(in, nullptr, false);
-    if (json.is_discarded() || !json.is_object() || !json.contains("files") || !json["files"].is_array()) {
+    auto read = readManifest(manifest);
+    if (!read) {
         check.problems.push_back(manifest.string() + ": not a stereocast manifest");
         return check;
     }
+    nlohmann::json& json = *read;
     check.runId = json.value("run_id", "");
     fs::path folder = manifest.parent_path().empty() ? fs::path(".") : manifest.parent_path();
     std::set<std::string> listed{manifest.filename().string()};

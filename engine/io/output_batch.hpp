@@ -60,6 +60,8 @@ struct ManifestCheck {
     std::vector<std::string> files, problems;
 };
 ManifestCheck checkManifest(const std::filesystem::path& manifest);
+// The file names a manifest lists (none when it is missing or malformed), without reading the files.
+std::vector<std::string> manifestNames(const std::filesystem::path& manifest);
 
 // The error of a failed output: an input error (exit 2) naming the file and the reason.
 [[noreturn]] void writeFailed(const std::filesystem::path& path, const std::string& why);
