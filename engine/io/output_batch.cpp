@@ -305,7 +305,6 @@ ManifestCheck checkManifest(const fs::path& manifest) {
         if (bytes.size() != f.value("bytes", std::uint64_t(0)) || hex32(crcOf(bytes)) != f.value("crc32", ""))
             check.problems.push_back(name + ": differs from the manifest (size or CRC-32)");
     }
-    std::error_code ec;
     for (const auto& e : fs::directory_iterator(folder, ec)) {
         std::string name = e.path().filename().string();
         if (name.front() == '.' || !e.is_regular_file() || listed.count(name)) continue;
