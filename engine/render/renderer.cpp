@@ -236,26 +236,13 @@ FrameTimes Renderer::times(Mode mode) {
     return out;
 }
 
-FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
+// Records with `recordInto` into the renderer's command buffer, submits and waits; returns the wall
+// time from the submission to the fence.
+double Renderer::submitAndWait(const std::function<void(vk::CommandBuffer)>& recordInto) {
     vk::CommandBuffer cmd = *cmds_[0];
     cmd.reset();
     cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
-    record(cmd, mode, setup);
-    cmd.end();
-    vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
-    ctx_.submit(vk::SubmitInfo2{.commandBufferInfoCount = 1, .pCommandBufferInfos = &cmdInfo}, *fence_);
-    ctx_.waitFence(*fence_);
-    ctx_.device().resetFences(*fence_);
-    return times(mode);
-}
-
-double Renderer::surfacePassWallMs(const FrameSetup& setup) {
-    if (setup.uniforms.surfaces.x == 0 || !surfaces_) return 0.0;
-    vk::CommandBuffer cmd = *cmds_[0];
-    cmd.reset();
-    cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
-    timer_.reset(cmd);
-    recordSurfaces(cmd, setup);
+    recordInto(cmd);
     cmd.end();
     auto start = std::chrono::steady_clock::now();
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
@@ -263,6 +250,19 @@ double Renderer::surfacePassWallMs(const FrameSetup& setup) {
     ctx_.waitFence(*fence_);
     ctx_.device().resetFences(*fence_);
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
+    submitAndWait([&](vk::CommandBuffer cmd) { record(cmd, mode, setup); });
+    return times(mode);
+}
+
+double Renderer::surfacePassWallMs(const FrameSetup& setup) {
+    if (setup.uniforms.surfaces.x == 0 || !surfaces_) return 0.0;
+    return submitAndWait([&](vk::CommandBuffer cmd) {
+        timer_.reset(cmd);
+        recordSurfaces(cmd, setup);
+    });
 }
 
 // Both eyes' surfaces, before any ray reads them; without meshes the (one-texel) image says "none".

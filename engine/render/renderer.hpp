@@ -14,6 +14,7 @@
 #include "render/surfaces.hpp"
 #include "render/volume_scene.hpp"
 #include "vk/timer.hpp"
+#include <functional>
 #include <memory>
 
 namespace sc::render {
@@ -141,6 +142,7 @@ class Renderer {
     void recordRecast(vk::CommandBuffer cmd, const CastVariant& variant);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);
     void recordSurfaces(vk::CommandBuffer cmd, const FrameSetup& setup);
+    double submitAndWait(const std::function<void(vk::CommandBuffer)>& recordInto);
     // llvmpipe ends an invocation's loops after 65535 iterations in all: refuse frames whose rays
     // could exceed it (two-pass, layers) and size fused spans to stay below it (throws when none fits).
     void checkLoopBudget(const FrameSetup& setup) const;
