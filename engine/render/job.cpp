@@ -357,13 +357,14 @@ void printReport(const Job& job, const Renderer& renderer, const Totals& t, std:
             log << "   recast " << t.tRecast << " ms (" << std::setprecision(1) << 100.0 * t.recastShare
                 << "% of the pixels)" << std::setprecision(2);
         log << "   stereo " << t.tStereo << " ms\n";
-        if (!job.meshes.empty())
-            log << "  meshes     " << job.meshes.size() << " file(s), " << std::setprecision(0) << std::fixed
-                << double(
-                       std::accumulate(job.meshes.begin(), job.meshes.end(), std::size_t(0),
-                                       [](std::size_t n, const mesh::Mesh& m) { return n + m.triangles(); }))
-                << " triangles, surface pass " << std::setprecision(2) << t.tMesh << " ms on the GPU clock, "
-                << t.tMeshWall << " ms wall clock submitted alone (both eyes)\n";
+        if (!job.meshes.empty()) {
+            std::size_t triangles = 0;
+            for (const auto& m : job.meshes)
+                triangles += m.triangles();
+            log << "  meshes     " << job.meshes.size() << " file(s), " << triangles
+                << " triangles, surface pass " << t.tMesh << " ms on the GPU clock, " << t.tMeshWall
+                << " ms wall clock submitted alone (both eyes)\n";
+        }
         log << std::setprecision(4) << "  V = " << v << "   DSSIM mean " << t.dssimMean << " max "
             << t.dssimMax << "   L = " << job.rig.layers() << " (" << std::setprecision(1)
             << double(renderer.layerMemoryBytes()) / 1048576.0 << " MiB)\n";
