@@ -4,7 +4,8 @@
 # out-of-memory input or a timeout (each is saved as oom-*/timeout-* and counted), so a campaign
 # runs its whole time; a crash still stops it. Not part of ./test.sh.
 # With FUZZ_RUNS=N a target runs until N executions instead (the campaign; SECONDS then only caps
-# it). The full log of each target goes to build-fuzz/logs/<target>.log.
+# it); FUZZ_MAX_LEN and FUZZ_JOBS set -max_len and the parallel jobs. The full log of each target
+# goes to build-fuzz/logs/<target>.log.
 # Usage: scripts/fuzz.sh [SECONDS] [target ...]   (targets: nrrd nifti dicom metaimage vtk slc raw tf hmd gltf)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,6 +36,7 @@ seed() { # target -> seed files
 mkdir -p build-fuzz/findings build-fuzz/logs
 runs=""; [ -n "${FUZZ_RUNS:-}" ] && runs="-runs=$FUZZ_RUNS"
 max_len="${FUZZ_MAX_LEN:-1048576}" # FUZZ_MAX_LEN: smaller inputs, more executions (DICOM slices are 0.5 MB)
+jobs="${FUZZ_JOBS:-1}"              # FUZZ_JOBS: parallel fork-mode jobs (one per core to spare)
 for t in "${targets[@]}"; do
   corpus=build-fuzz/corpus/$t; mkdir -p "$corpus"
   for f in $(seed "$t"); do cp -n "$f" "$corpus/" 2>/dev/null || true; done
@@ -43,7 +45,7 @@ for t in "${targets[@]}"; do
   # for this target a crash is saved (crash-*) and replayed through stereocast-render, not a stop.
   extra=""; [ "$t" = dicom ] && extra="-ignore_crashes=1"
   (cd build-fuzz/findings && ASAN_OPTIONS=detect_leaks=0 ../bin/fuzz_$t -max_total_time="$seconds" -rss_limit_mb=2048 \
-      -max_len="$max_len" -timeout=10 -fork=1 -ignore_ooms=1 -ignore_timeouts=1 $extra -print_final_stats=1 $runs \
+      -max_len="$max_len" -timeout=10 -fork="$jobs" -ignore_ooms=1 -ignore_timeouts=1 $extra -print_final_stats=1 $runs \
       "../corpus/$t" > "../logs/$t.log" 2>&1; grep -E "^#[0-9]+: cov" "../logs/$t.log" | tail -1
       grep -E "ERROR|SUMMARY|INFO: fuzzed for|Test unit written" "../logs/$t.log" | sort | uniq -c | tail -8 || true)
 done
