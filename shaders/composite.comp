@@ -74,8 +74,8 @@ float segmentFar(int i, int c) {
 }
 
 // With a surface at `surfaceDepth` (mesh.h), the blend ends at it: a segment the surface cuts through
-// keeps the part of its opacity in front, as a uniform medium over its depth interval would
-// (1 - (1 - a)^f for the fraction f in front), and the segments behind are left out.
+// holds only the samples in front of it (the left rays cut it there, raycast.comp), and the segments
+// behind are left out.
 vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
     int rowBegin = frame.size.x - int(rows[2 * p.y]);
@@ -95,11 +95,6 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
         bool cutBySurface = surfaceDepth < far;
         uint span = spanOf(i, rowBase);
         vec4 s = segmentOf(i, p.x, p.y, span);
-        if (cutBySurface && s.a > 0.0) {
-            float f = far < SC_NO_SURFACE ? clamp((surfaceDepth - near) / (far - near), 0.0, 1.0) : 1.0;
-            float a = 1.0 - pow(max(1.0 - s.a, 1e-7), f);
-            s *= a / s.a;
-        }
 #if SC_HYBRID
         // Whatever lies behind changes the blend by at most the transmittance `open`: once the bound
         // plus that stays within the tolerance, nothing behind can make the pixel doubtful.

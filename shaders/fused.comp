@@ -183,8 +183,11 @@ void main() {
         // only (docs/method.md, "Surfaces").
         vec4 leftSurface = surfaceAt(0, i, j);
         int kLeft = lastBefore(leftSurface.a, ray.dt, ray.kEnd);
+#if !SC_SUBPIXEL
+        // (Sub-pixel: every lane samples its whole ray, since its left neighbour mixes its samples in.)
         float rightNeed = rightSurfaceNeed(i, j, leftSurface.a, i + lo, i + hi);
         ray.kEnd = max(kLeft, lastBefore(rightNeed, ray.dt, ray.kEnd));
+#endif
         float columnSurface = SC_NO_SURFACE; // the right surface of the segment's column
         bool own = !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
         bool live = !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;

@@ -156,8 +156,8 @@ int lastBefore(float z, float dt, int kEnd) {
 
 // How far left ray i of row j must march for the right eye once past its own surface at depth
 // zLeft (docs/method.md, "Surfaces"). The samples beyond zLeft fall into right columns from
-// c(zLeft) on (columns grow with depth; one column of slack for the sub-pixel rule) up to c1, and
-// each column needs them up to its own surface or to where the ray leaves it, whichever is nearer.
+// c(zLeft) on (columns grow with depth; one column of slack) up to c1, and each column whose surface
+// lies past where the ray enters it needs them up to that surface or to where the ray leaves it.
 float rightSurfaceNeed(int i, int j, float zLeft, int c0, int c1) {
     if (frame.surfaces.x == 0 || zLeft >= SC_NO_SURFACE) return SC_NO_SURFACE;
     int cLeft = int(floor(float(i) + 0.5 - (frame.reproject.x / zLeft + frame.reproject.y))) - 1;
@@ -168,7 +168,8 @@ float rightSurfaceNeed(int i, int j, float zLeft, int c0, int c1) {
         float enters = d + 1.0 > 0.0 ? frame.reproject.x / (d + 1.0) : 0.0;
         float leaves = d > 0.0 ? frame.reproject.x / d : SC_NO_SURFACE;
         float surface = surfaceAt(1, c, j).a;
-        if (enters < surface) need = max(need, min(surface, leaves)); // else the column's surface hides it
+        // The segment ends at the column's surface (the casts cut it there) or where the ray leaves.
+        if (enters < surface) need = max(need, min(surface, leaves));
     }
     return need;
 }

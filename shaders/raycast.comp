@@ -159,7 +159,8 @@ void main() {
     bool live = ray.kBegin <= ray.kEnd;
     bool startSegment = true, terminated = false;
     int k = ray.kBegin, kStop = 0, column = windowBegin - 1;
-    vec4 before = vec4(0.0), seg = vec4(0.0);
+    vec4 before = vec4(0.0), seg = vec4(0.0), accCut = vec4(0.0);
+    float columnSurface = SC_NO_SURFACE;
     // A segment is acc's growth over it: (acc - before) / (1 - before.a), one blend per sample. Past
     // an ERT threshold of 0.99 before.a can near 1 and that quotient loses its digits, so the segment
     // is then blended on its own as well (uniform: the whole dispatch takes one path).
@@ -177,7 +178,10 @@ void main() {
             column = min(max(c, column + 1), windowLast); // a ray ends at windowLast: column + 1 fits
             kStop = column == windowLast ? ray.kEnd + 1 : columnEnd(i, column, ray.dt, ray.kEnd + 1);
             before = acc;
+            accCut = acc;
             seg = vec4(0.0);
+            // The column's own surface cuts the segment: it keeps the samples in front (mesh.h).
+            columnSurface = surfaceAt(1, column, j).a;
             startSegment = false;
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
@@ -188,7 +192,9 @@ void main() {
                 vec4 s = classify(ray, float(kk) * ray.dt);
                 blendUnder(acc, s);
                 if (kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
-                if (directSegments) blendUnder(seg, s);
+                bool inFront = float(kk) * ray.dt < columnSurface;
+                if (inFront) accCut = acc;
+                if (directSegments && inFront) blendUnder(seg, s);
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
@@ -203,7 +209,7 @@ void main() {
         if (live && (terminated || k >= kStop || k > ray.kEnd)) {
             // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
             // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
-            storeSegment(column, directSegments ? seg : (acc - before) / (1.0 - before.a), windowBegin);
+            storeSegment(column, directSegments ? seg : (accCut - before) / (1.0 - before.a), windowBegin);
             startSegment = true;
             live = !terminated && k <= ray.kEnd;
         }

@@ -200,6 +200,21 @@ TEST(Mesh, MalformedFilesAreInputErrors) {
     expectRefused(image.write("image-past-buffer"), "past the end of buffer 0");
     expectRefused(fs::path(STEREOCAST_SOURCE_DIR) / "tests/data/gltf/fuzz-image-view-past-buffer.glb",
                   "not a readable glTF file");
+    // A chain of nodes deep enough to overflow a recursive walk's stack, and a small primitive
+    // instanced until its vertices would fill gigabytes: refused before either happens.
+    GltfFile deep = primitiveFile(kQuad, {0, 1, 2}, 4);
+    for (int k = 0; k < 50000; ++k) {
+        deep.json["nodes"][k]["children"] = {k + 1};
+        deep.json["nodes"].push_back({{"mesh", 0}});
+    }
+    expectRefused(deep.write("deep"), "deeper than 256 levels");
+    std::vector<glm::vec3> many(20000, glm::vec3(1.0f));
+    GltfFile instanced = primitiveFile(many, {0, 1, 2}, 4);
+    for (int k = 1; k < 1000; ++k) {
+        instanced.json["nodes"].push_back({{"mesh", 0}});
+        instanced.json["scenes"][0]["nodes"].push_back(k);
+    }
+    expectRefused(instanced.write("instanced"), "vertices (node instances included)");
     GltfFile past = primitiveFile(kQuad, {0, 1, 2}, 4);
     past.json["accessors"][0]["count"] = 400;
     expectRefused(past.write("past-view"), "do not fit in its buffer view");

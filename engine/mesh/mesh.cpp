@@ -9,6 +9,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/mat4x4.hpp>
+#include <map>
 #include <stb_image.h>
 
 #define TINYGLTF_IMPLEMENTATION
@@ -96,6 +97,14 @@ bool decodeImage(tinygltf::Image* image, const int index, std::string* err, std:
         if (err)
             *err += "image " + std::to_string(index) + ": " + std::to_string(w) + "x" + std::to_string(h) +
                     " texels; at most " + std::to_string(kMaxTextureSide) + " a side\n";
+        return false;
+    }
+    std::uint64_t decoded = std::uint64_t(w) * std::uint64_t(h) * 4; // with the images read before it
+    for (const auto& earlier : model->images)
+        decoded += earlier.image.size();
+    if (decoded > kMaxImageBytes) {
+        if (err)
+            *err += "images of more than " + std::to_string(kMaxImageBytes >> 20) + " MiB of texels in all\n";
         return false;
     }
     unsigned char* texels = stbi_load_from_memory(bytes, size, &w, &h, &n, 4);
@@ -208,12 +217,15 @@ struct Builder {
     const std::string what;
     double unitScale;
     Mesh mesh;
-    std::vector<int> state; // per node: 0 not seen, 1 on the current path, 2 done
+    std::vector<int> state;            // per node: 0 not seen, 1 on the current path, 2 done
+    std::map<int, int> textureOfImage; // glTF image -> index in mesh.textures
     std::size_t visits = 0;
 
-    void node(int index, const glm::dmat4& parent) {
+    void node(int index, const glm::dmat4& parent, std::size_t depth = 0) {
         if (index < 0 || std::size_t(index) >= model.nodes.size())
             fail(what, "node " + std::to_string(index) + " does not exist");
+        if (depth >= kMaxNodeDepth) // each level is a stack frame
+            fail(what, "the node tree is deeper than " + std::to_string(kMaxNodeDepth) + " levels");
         if (state[std::size_t(index)] == 1)
             fail(what, "the node graph has a cycle through node " + std::to_string(index));
         if (++visits > (1u << 20)) fail(what, "more than 2^20 node instances");
@@ -227,7 +239,7 @@ struct Builder {
                 primitive(p, m);
         }
         for (int child : n.children)
-            node(child, m);
+            node(child, m, depth + 1);
         state[std::size_t(index)] = 2;
     }
 
@@ -243,6 +255,8 @@ struct Builder {
         if (pos == p.attributes.end()) fail(what, "a primitive has no POSITION");
         Elements positions =
             elements(model, pos->second, 3, {TINYGLTF_COMPONENT_TYPE_FLOAT}, what, "POSITION");
+        if (mesh.vertices.size() + positions.count > kMaxVertices)
+            fail(what, "more than " + std::to_string(kMaxVertices) + " vertices (node instances included)");
         std::vector<std::uint32_t> order; // the primitive's vertex sequence
         if (p.indices >= 0) {
             Elements ix =
@@ -250,6 +264,9 @@ struct Builder {
                          {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
                           TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT},
                          what, "indices");
+            std::size_t implied = mode == TINYGLTF_MODE_TRIANGLES ? ix.count / 3 : ix.count;
+            if (mesh.indices.size() / 3 + implied > kMaxTriangles + 2)
+                fail(what, "more than " + std::to_string(kMaxTriangles) + " triangles");
             order.resize(ix.count);
             for (std::size_t k = 0; k < ix.count; ++k) {
                 double v = ix.component(k, 0);
@@ -365,8 +382,10 @@ std::uint32_t Builder::material(int index) {
                            " is missing or could not be read");
         if (src.pbrMetallicRoughness.baseColorTexture.texCoord != 0)
             mesh.warnings.push_back("material '" + src.name + "' uses TEXCOORD_1: read as TEXCOORD_0");
-        m.texture = int(mesh.textures.size());
-        mesh.textures.push_back({std::uint32_t(image.width), std::uint32_t(image.height), image.image});
+        auto [slot, added] = textureOfImage.try_emplace(source, int(mesh.textures.size()));
+        if (added)
+            mesh.textures.push_back({std::uint32_t(image.width), std::uint32_t(image.height), image.image});
+        m.texture = slot->second; // materials sharing an image share its texture
     }
     return std::uint32_t(index) + 1;
 }

@@ -58,6 +58,9 @@ struct Mesh {
 
 // Limits on what a file may declare, far above the shared skull's 100k triangles.
 inline constexpr std::size_t kMaxTriangles = 16u << 20;
+inline constexpr std::size_t kMaxVertices = 16u << 20;                  // 512 MiB of Vertex
+inline constexpr std::size_t kMaxNodeDepth = 256;                       // levels of the node tree
+inline constexpr std::uint64_t kMaxImageBytes = std::uint64_t(1) << 30; // decoded texels, all images
 inline constexpr std::uint32_t kMaxTextureSide = 8192;
 
 // Reads a glTF file; every malformed, truncated or unsupported file is an input error naming it and

@@ -126,7 +126,7 @@ void SurfaceScene::record(vk::CommandBuffer cmd, const shader::MeshUniforms& vie
     view_.write(&view, sizeof(view));
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(surfaces, vk::ImageLayout::eGeneral, computeRead, colorAttachmentWrite),
-              gpu::imageBarrier(depth, vk::ImageLayout::eDepthAttachmentOptimal, depthAttachment,
+              gpu::imageBarrier(depth, vk::ImageLayout::eDepthStencilAttachmentOptimal, depthAttachment,
                                 depthAttachment)});
     const auto& e = surfaces.desc().extent;
     vk::RenderingAttachmentInfo color{.imageView = surfaces.view(),
@@ -136,7 +136,7 @@ void SurfaceScene::record(vk::CommandBuffer cmd, const shader::MeshUniforms& vie
                                       .clearValue = vk::ClearValue(vk::ClearColorValue(
                                           std::array<float, 4>{0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE)}))};
     vk::RenderingAttachmentInfo depthInfo{.imageView = depth.view(),
-                                          .imageLayout = vk::ImageLayout::eDepthAttachmentOptimal,
+                                          .imageLayout = vk::ImageLayout::eDepthStencilAttachmentOptimal,
                                           .loadOp = vk::AttachmentLoadOp::eClear,
                                           .storeOp = vk::AttachmentStoreOp::eDontCare,
                                           .clearValue = vk::ClearValue{}.setDepthStencil({1.0f, 0})};
