@@ -10,6 +10,7 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace sc::app {
 
@@ -74,5 +75,32 @@ inline void addImprovementOptions(CLI::App& cli, render::Improvements& im) {
         ->capture_default_str()
         ->check(CLI::Range(0.0f, 1.0f));
 }
+
+// The surface and cut options both apps take, held as text until apply() parses them.
+struct SurfaceOptions {
+    std::string clipBox, meshUnits = "m";
+    std::vector<std::string> clipPlanes;
+
+    void add(CLI::App& cli, render::ClipOptions& clip, std::vector<std::filesystem::path>& meshes) {
+        cli.add_option("--clip-box", clipBox,
+                       "Keep only X0,Y0,Z0,X1,Y1,Z1 of the volume, in its physical frame (the file's own: mm "
+                       "for medical files; else index x spacing)");
+        cli.add_option("--clip-plane", clipPlanes,
+                       "Cut away A x + B y + C z + D < 0, physical frame; repeatable, up to 6");
+        cli.add_flag("--clip-meshes", clip.meshes, "Apply the cuts to the meshes too");
+        cli.add_option("--mesh", meshes,
+                       "A glTF surface (.gltf, .glb) in the volume's physical frame, drawn into both eyes; "
+                       "repeatable");
+        cli.add_option("--mesh-units", meshUnits, "Units of the meshes' positions: m (glTF's) or mm")
+            ->capture_default_str();
+    }
+    void apply(render::ClipOptions& clip, mesh::Units& units) const {
+        if (!clipBox.empty()) clip.box = render::parseClipBox(clipBox);
+        for (const auto& p : clipPlanes)
+            clip.planes.push_back(render::parseClipPlane(p));
+        render::validateClip(clip);
+        units = mesh::parseUnits(meshUnits);
+    }
+};
 
 } // namespace sc::app

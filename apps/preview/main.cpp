@@ -44,16 +44,8 @@ int main(int argc, char** argv) {
     cli.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
     cli.add_option("--keys", o.keys, "Tests: press these keys, one per frame from frame 1 (e.g. =-L)");
     cli.add_flag("!--no-rotate", o.autoRotate, "Start with auto-rotation off");
-    std::string clipBox;
-    std::vector<std::string> clipPlanes;
-    cli.add_option("--clip-box", clipBox, "Keep only X0,Y0,Z0,X1,Y1,Z1 of the volume (physical frame)");
-    cli.add_option("--clip-plane", clipPlanes, "Cut away A x + B y + C z + D < 0 (physical frame; up to 6)");
-    cli.add_option("--mesh", o.meshes,
-                   "A glTF surface (.gltf, .glb) in the volume's physical frame; repeatable");
-    std::string meshUnits = "m";
-    cli.add_option("--mesh-units", meshUnits, "Units of the meshes' positions: m or mm")
-        ->capture_default_str();
-    cli.add_flag("--clip-meshes", o.clip.meshes, "Apply the cuts to the meshes too");
+    app::SurfaceOptions surfaces;
+    surfaces.add(cli, o.clip, o.meshes);
     cli.add_option("--device", o.device, "Vulkan device: substring of its name");
     cli.add_flag("--validation", o.validation, "Enable the Khronos validation layer");
     return app::run("stereocast-preview", cli, argc, argv, [&] {
@@ -65,11 +57,7 @@ int main(int argc, char** argv) {
         o.shadingGiven = cli.count("--shading") > 0;
         o.layers = app::parseLayers(layers);
         o.window = app::parseWindow(windowText);
-        if (!clipBox.empty()) o.clip.box = render::parseClipBox(clipBox);
-        for (const auto& p : clipPlanes)
-            o.clip.planes.push_back(render::parseClipPlane(p));
-        render::validateClip(o.clip);
-        o.meshUnits = mesh::parseUnits(meshUnits);
+        surfaces.apply(o.clip, o.meshUnits);
         if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");
         std::uint32_t messages = present::runPreview(o);
         if (o.validation && messages > 0) {

@@ -20,8 +20,8 @@ struct TextOptions {
                 layerInit = "spans";
     std::string window, shading = "none", out = "out";
     bool shadingGiven = false, placed = false;
-    std::string framing = "content", check, clipBox, meshUnits = "m";
-    std::vector<std::string> clipPlanes;
+    std::string framing = "content", check;
+    sc::app::SurfaceOptions surfaces;
     std::optional<std::string> dims, type;
     std::optional<std::uint32_t> width, height;
     std::optional<double> nearPlane, distance, eyeDistance;
@@ -100,17 +100,7 @@ void addFrameOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
         "Empty-space skipping: leap over macro cells the transfer function makes transparent (same image)");
     cli.add_option("--termination", o.frame.terminationOpacity, "Early ray termination opacity (1 = off)")
         ->capture_default_str();
-    cli.add_option("--clip-box", t.clipBox,
-                   "Keep only X0,Y0,Z0,X1,Y1,Z1 of the volume, in its physical frame (the file's own: mm for "
-                   "medical files; else index x spacing)");
-    cli.add_option("--clip-plane", t.clipPlanes,
-                   "Cut away A x + B y + C z + D < 0, physical frame; repeatable, up to 6");
-    cli.add_flag("--clip-meshes", o.frame.clip.meshes, "Apply the cuts to the meshes too");
-    cli.add_option(
-        "--mesh", o.meshes,
-        "A glTF surface (.gltf, .glb) in the volume's physical frame, drawn into both eyes; repeatable");
-    cli.add_option("--mesh-units", t.meshUnits, "Units of the meshes' positions: m (glTF's) or mm")
-        ->capture_default_str();
+    t.surfaces.add(cli, o.frame.clip, o.meshes);
 }
 
 void addOutputOptions(CLI::App& cli, sc::render::JobOptions& o, TextOptions& t) {
@@ -155,11 +145,7 @@ void apply(const TextOptions& t, sc::render::JobOptions& o) {
     o.rig.eyeDistance = t.eyeDistance;
     o.rig.radius = t.radius;
     o.frame.background = parseTriple(t.background, "--background");
-    if (!t.clipBox.empty()) o.frame.clip.box = render::parseClipBox(t.clipBox);
-    for (const auto& p : t.clipPlanes)
-        o.frame.clip.planes.push_back(render::parseClipPlane(p));
-    render::validateClip(o.frame.clip);
-    o.meshUnits = mesh::parseUnits(t.meshUnits);
+    t.surfaces.apply(o.frame.clip, o.meshUnits);
     o.out = t.out;
 }
 
