@@ -2,7 +2,6 @@
 #include "core/names.hpp"
 #include "shaders/composite.h"
 #include "shaders/fused.h"
-#include "shaders/mesh.h"
 #include "shaders/raycast.h"
 #include "shaders/recast.h"
 #include "vk/sync.hpp"
@@ -265,21 +264,17 @@ double Renderer::surfacePassWallMs(const FrameSetup& setup) {
     });
 }
 
-// Both eyes' surfaces, before any ray reads them; without meshes the (one-texel) image says "none".
+// Both eyes' surfaces, before any ray reads them. Without meshes the rays never read the image
+// (FrameUniforms::surfaces is 0): it only has to be in the layout its descriptors name.
 void Renderer::recordSurfaces(vk::CommandBuffer cmd, const FrameSetup& setup) {
     StereoTargets& t = *targets_;
     if (setup.uniforms.surfaces.x != 0) {
         auto scope = timer_.scope(cmd, Pass::Mesh);
         surfaces_->record(cmd, setup.mesh, t.surfaces, t.surfaceDepth, t.surfaceEyeViews, t.depthEyeViews);
-        return;
+    } else if (t.surfaces.layout != vk::ImageLayout::eGeneral) {
+        gpu::pipelineBarrier(
+            cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, gpu::access::none, computeRead)});
     }
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral, computeRead,
-                                                 gpu::access::clearWrite)});
-    cmd.clearColorImage(t.surfaces.handle(), vk::ImageLayout::eGeneral,
-                        vk::ClearColorValue(std::array<float, 4>{0.0f, 0.0f, 0.0f, float(SC_NO_SURFACE)}),
-                        vk::ImageSubresourceRange{vk::ImageAspectFlagBits::eColor, 0, 1, 0, 2});
-    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(t.surfaces, vk::ImageLayout::eGeneral,
-                                                 gpu::access::clearWrite, computeRead)});
 }
 
 // The ray casters report through the status buffer; it is zeroed before a two-pass or layers frame.
