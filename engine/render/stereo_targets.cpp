@@ -111,7 +111,7 @@ void StereoTargets::createImages(const gpu::Context& ctx) {
     reference = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
     if (ring.slots) fusedRight = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-fused");
     // Both eyes' surfaces (mesh.h): full size only for a renderer that draws meshes; otherwise one
-    // texel per eye, cleared to "no surface" and never read (FrameUniforms::surfaces).
+    // texel per eye, which no ray reads (FrameUniforms::surfaces is 0).
     vk::Extent3D surfaceExtent = options_.surfaces ? eyeExtent : vk::Extent3D{1, 1, 1};
     surfaces = gpu::Image(ctx,
                           {.kind = gpu::ImageKind::e2DArray,
