@@ -94,6 +94,13 @@ glm::vec3 shade(const shader::ShadingUniforms& sh, const Classifier& cl, glm::ve
     }
 }
 
+// Whether texture-space point p lies on the cut side of any of the first `count` half-spaces.
+bool cutAway(const glm::vec4* planes, int count, glm::vec3 p) {
+    for (int c = 0; c < count; ++c)
+        if (glm::dot(glm::vec3(planes[c]), p) + planes[c].w < 0.0f) return true;
+    return false;
+}
+
 // Meshes in one eye's space: each triangle's corners, normals and uvs, and its material.
 struct EyeTriangle {
     glm::vec3 p[3], n[3], texture[3];
@@ -156,11 +163,7 @@ glm::vec4 surfaceAlong(const FrameSetup& setup, glm::vec3 d, const std::vector<E
         if (t.image) color *= sampleTexture(*t.image, w0 * t.uv[0] + u * t.uv[1] + v * t.uv[2]);
         if (t.material->alphaMode == mesh::AlphaMode::Mask && color.a < t.material->alphaCutoff) continue;
         glm::vec3 texture = w0 * t.texture[0] + u * t.texture[1] + v * t.texture[2];
-        bool cut = false;
-        for (int c = 0; c < setup.mesh.clip.x; ++c)
-            cut = cut ||
-                  glm::dot(glm::vec3(setup.mesh.clipPlanes[c]), texture) + setup.mesh.clipPlanes[c].w < 0.0f;
-        if (cut) continue;
+        if (cutAway(setup.mesh.clipPlanes, setup.mesh.clip.x, texture)) continue;
         glm::vec3 position = z * d, normal = w0 * t.n[0] + u * t.n[1] + v * t.n[2];
         // mesh.h litSurface
         glm::vec3 view = glm::normalize(-position);
@@ -213,10 +216,7 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
         for (int k = int(std::ceil(tEnter / dt)); k <= kEnd; ++k) {
             float t = float(k) * dt;
             glm::vec3 p = origin + t * dir;
-            bool cut = false; // tested per sample (the GPU clips the ray's interval instead)
-            for (int c = 0; c < f.size.w; ++c)
-                cut = cut || glm::dot(glm::vec3(f.clipPlanes[c]), p) + f.clipPlanes[c].w < 0.0f;
-            if (cut) continue;
+            if (cutAway(f.clipPlanes, f.size.w, p)) continue; // per sample; the GPU clips the interval
             glm::vec4 c = cl.at(p);
             float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), exponent);
             glm::vec3 rgb = a > 0.0f ? shade(setup.shading, cl, p, glm::vec3(c)) : glm::vec3(c);
