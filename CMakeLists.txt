@@ -34,6 +34,9 @@ find_library(TEEM_LIBRARY teem REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+# Dear ImGui (libimgui-dev 1.86): a static library with its backends, found through pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 if(STEREOCAST_FUZZ)

@@ -92,7 +92,11 @@ add_library(stereocast::render ALIAS sc_render)
 target_compile_definitions(sc_render PRIVATE STEREOCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_library(sc_present STATIC
+  present/governor.cpp
+  present/hud.cpp
+  present/hud_panel.cpp
   present/preview.cpp
+  present/preview_controls.cpp
 )
-target_link_libraries(sc_present PUBLIC sc_render PRIVATE glfw)
+target_link_libraries(sc_present PUBLIC sc_render PRIVATE glfw PkgConfig::IMGUI)
 add_library(stereocast::present ALIAS sc_present)

@@ -9,8 +9,10 @@
 #include "volume/transfer_function.hpp"
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <string>
 #include <unistd.h>
 
@@ -24,6 +26,52 @@ const std::filesystem::path& scratch() {
 }
 
 } // namespace
+
+#if STEREOCAST_FUZZ_FORMAT == 2
+// GDCM allocates what a file declares. The product reads DICOM in a child whose address space is
+// capped (volume/isolated.cpp), so there such an allocation throws std::bad_alloc and ends as an
+// input error. Under ASan a failed throwing `new` is a fatal report instead, and in fork mode each
+// one restarts the job (5-27 executions a second before). Replacing the global new with one that
+// refuses what the child's cap would refuse keeps the fuzzer on the product's path.
+namespace {
+constexpr std::size_t kLargestAllocation = std::size_t(512) << 20;
+void* cappedAlloc(std::size_t n) {
+    void* p = n <= kLargestAllocation ? std::malloc(n ? n : 1) : nullptr;
+    if (!p) throw std::bad_alloc();
+    return p;
+}
+} // namespace
+void* operator new(std::size_t n) {
+    return cappedAlloc(n);
+}
+void* operator new[](std::size_t n) {
+    return cappedAlloc(n);
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+    return n <= kLargestAllocation ? std::malloc(n ? n : 1) : nullptr;
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+    return n <= kLargestAllocation ? std::malloc(n ? n : 1) : nullptr;
+}
+void operator delete(void* p) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept {
+    std::free(p);
+}
+void operator delete[](void* p, const std::nothrow_t&) noexcept {
+    std::free(p);
+}
+#endif
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     {
@@ -58,6 +106,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         sc::mesh::loadGltf(p);
 #endif
     } catch (const sc::Error&) {
+#if STEREOCAST_FUZZ_FORMAT == 2
+    } catch (const std::bad_alloc&) { // the product's capped child reports these as input errors
+#endif
     }
     return 0;
 }

@@ -5,9 +5,9 @@ set -euo pipefail
 want=(cmake ninja-build g++ pkg-config
       libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
       libglm-dev libglfw3-dev libopenexr-dev nlohmann-json3-dev libstb-dev
-      libcli11-dev zlib1g-dev libteem-dev libnifti2-dev libznz-dev libgdcm-dev libtinygltf-dev)
+      libcli11-dev zlib1g-dev libteem-dev libnifti2-dev libznz-dev libgdcm-dev libtinygltf-dev libimgui-dev)
 if [[ "${1:-build}" == test ]]; then
-  want+=(libgtest-dev xvfb xauth clang-format python3)
+  want+=(libgtest-dev xvfb xauth xdotool clang-format python3)
 fi
 missing=()
 for p in "${want[@]}"; do

@@ -1,4 +1,4 @@
-# GLSL compute shaders (and the surface pass's vertex and fragment shaders) -> SPIR-V headers in the build tree, embedded by the sc_shaders library.
+# GLSL compute shaders (and the vertex and fragment shaders of the surface pass and the panel) -> SPIR-V headers in the build tree, embedded by the sc_shaders library.
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 set(STEREOCAST_SPIRV_TABLE "")
@@ -42,6 +42,9 @@ stereocast_add_shader(NAME composite_hybrid SOURCE composite.comp PROGRAM Compos
 set(mesh_deps mesh.h frame.h common.h)
 stereocast_add_shader(NAME mesh_vert SOURCE mesh.vert PROGRAM MeshVertex SHADING 0 SKIP 0 DEPENDS ${mesh_deps})
 stereocast_add_shader(NAME mesh_frag SOURCE mesh.frag PROGRAM MeshFragment SHADING 0 SKIP 0 DEPENDS ${mesh_deps})
+set(hud_deps hud.h common.h)
+stereocast_add_shader(NAME hud_vert SOURCE hud.vert PROGRAM HudVertex SHADING 0 SKIP 0 DEPENDS ${hud_deps})
+stereocast_add_shader(NAME hud_frag SOURCE hud.frag PROGRAM HudFragment SHADING 0 SKIP 0 DEPENDS ${hud_deps})
 
 # One translation unit that includes every generated header and holds the table key -> SPIR-V.
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)

@@ -20,8 +20,10 @@ enum class Program : std::uint8_t {
     CompositeHybrid, // composite.comp, SC_HYBRID=1: also lists the pixels to re-cast
     MeshVertex,      // mesh.vert: the surface pass (a graphics pipeline, render/surfaces.cpp)
     MeshFragment,    // mesh.frag
+    HudVertex,       // hud.vert: the preview's control panel composited into each eye (present/hud.cpp)
+    HudFragment,     // hud.frag
 };
-inline constexpr int kProgramCount = 9;
+inline constexpr int kProgramCount = 11;
 
 // What the compiled code depends on: SC_SHADING (SHADING_* of shading.h) and SC_SKIP.
 struct Variant {

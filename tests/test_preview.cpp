@@ -11,11 +11,12 @@ namespace fs = std::filesystem;
 
 using Shot = sc::test::CommandResult;
 
-Shot runPreview(const std::string& args) {
+Shot runPreview(const std::string& args, const std::string& env = "") {
     // xvfb-run starts a private X server (-a: a free display number) for the command. Its own exit
     // status can mask the preview's: it exits 5 when it cannot clean up its temporary folder, which
     // happened once in a while under ctest -j2. The preview's status is echoed and taken from there.
-    Shot s = sc::test::runCommand("xvfb-run -a -s '-screen 0 2400x1400x24' bash -c '\"$@\"; echo "
+    Shot s = sc::test::runCommand(env +
+                                  " xvfb-run -a -s '-screen 0 2400x1400x24' bash -c '\"$@\"; echo "
                                   "stereocast-exit=$?' _ " +
                                   std::string(STEREOCAST_BIN_DIR) + "/stereocast-preview " + args);
     std::size_t at = s.output.rfind("stereocast-exit=");
@@ -104,9 +105,7 @@ TEST(Preview, ReportsTheHolesFigure) {
 // A lost device mid-run (injected at the 12th submission) ends the preview with a message, exit 1.
 TEST(Preview, LostDeviceEndsWithAMessage) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
-    Shot s =
-        sc::test::runCommand("STEREOCAST_FAIL_SUBMIT=12 xvfb-run -a -s '-screen 0 2400x1400x24' " +
-                             std::string(STEREOCAST_BIN_DIR) + "/stereocast-preview --frames 20 --scale 0.1");
+    Shot s = runPreview("--frames 20 --scale 0.1", "STEREOCAST_FAIL_SUBMIT=12");
     EXPECT_EQ(s.code, 1) << s.output;
     EXPECT_NE(s.output.find("VK_ERROR_DEVICE_LOST"), std::string::npos) << s.output;
     EXPECT_EQ(s.output.find("terminate"), std::string::npos) << s.output;
@@ -120,8 +119,13 @@ TEST(Preview, TwoPassModeAndBadOptions) {
     Shot bad = runPreview("--frames 1 --present sometimes");
     EXPECT_EQ(bad.code, 2) << bad.output;
     EXPECT_NE(bad.output.find("sometimes"), std::string::npos) << bad.output;
-    Shot noFrames = runPreview("--screenshot /tmp/x.png");
-    EXPECT_EQ(noFrames.code, 2) << noFrames.output;
+    for (const char* option : {"--hud-depth -1", "--hud-depth nan", "--target-ms nan", "--target-ms -5"}) {
+        Shot refused = runPreview(std::string("--frames 1 ") + option);
+        EXPECT_EQ(refused.code, 2) << option << ": " << refused.output;
+        EXPECT_NE(refused.output.find(std::string(option).substr(0, std::string(option).find(' '))),
+                  std::string::npos)
+            << refused.output;
+    }
 }
 
 // Issue 16: the chest CT and the MRI open lit, with their preset, filling the view.

@@ -13,8 +13,9 @@ int main(int argc, char** argv) {
         "shading,\n"
         "T transfer function, L layers auto/manual, +/- layer count, E swap eyes, R stereo-aware ERT,\n"
         "X sub-pixel re-projection, P path-length correction (fused), C cuts on/off (adds a plane if none),\n"
-        "[ ] move the cut plane, middle drag tilts it, G surfaces (--mesh) on/off, Esc/Q quit.\n"
-        "The title shows per-pass GPU times, V, L, h and the device."};
+        "[ ] move the cut plane, middle drag tilts it, G surfaces (--mesh) on/off, H control panel,\n"
+        "right drag window/level, F12 screenshot, Esc/Q quit.\n"
+        "The panel (and the title) show per-pass GPU times, V, the holes figure, L, h and the device."};
     std::string volume = "phantom", mode = "hybrid", shading = "none", layers = "auto";
     std::optional<std::string> dims, type;
     cli.add_option("--volume", volume,
@@ -40,10 +41,22 @@ int main(int argc, char** argv) {
     cli.add_option("--present", o.present, "Present mode: fifo, mailbox, immediate")->capture_default_str();
     cli.add_option("--frames", o.frames, "Render this many frames, then exit (0: until closed)")
         ->capture_default_str();
-    cli.add_option("--screenshot", o.screenshot, "With --frames: save the last presented image as PNG");
+    cli.add_option(
+        "--screenshot", o.screenshot,
+        "With --frames: save the last presented image as PNG; F12 saves NAME-1.png, NAME-2.png, ...");
     cli.add_flag("--resize-test", o.resizeTest, "Resize the window during the run (tests)");
-    cli.add_option("--keys", o.keys, "Tests: press these keys, one per frame from frame 1 (e.g. =-L)");
+    cli.add_option("--keys", o.keys,
+                   "Tests: press these keys, one per frame from frame 1 (e.g. =-L; ! is F12, . none)");
     cli.add_flag("!--no-rotate", o.autoRotate, "Start with auto-rotation off");
+    cli.add_flag("--hud", o.hud, "Start with the control panel shown (key H toggles it)");
+    cli.add_option("--hud-depth", o.hudDepth,
+                   "The panel's depth in metres (default: just in front of the volume)");
+    cli.add_option(
+        "--target-ms", o.targetMs,
+        "Frame-time governor target in ms, 0 off (default: one refresh of the HMD on a GPU, off on a "
+        "CPU device)");
+    cli.add_option("--frame-log", o.frameLog,
+                   "Write one CSV line per frame: GPU and wall ms, scale, step factor");
     app::SurfaceOptions surfaces;
     surfaces.add(cli, o.clip, o.meshes);
     cli.add_option("--device", o.device, "Vulkan device: substring of its name");
@@ -58,7 +71,6 @@ int main(int argc, char** argv) {
         o.layers = app::parseLayers(layers);
         o.window = app::parseWindow(windowText);
         surfaces.apply(o.clip, o.meshUnits);
-        if (!o.screenshot.empty() && o.frames == 0) inputError("--screenshot needs --frames N");
         std::uint32_t messages = present::runPreview(o);
         if (o.validation && messages > 0) {
             std::cerr << "stereocast-preview: " << messages << " validation messages\n";

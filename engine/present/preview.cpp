@@ -1,81 +1,14 @@
-#include "present/preview.hpp"
-#include "io/image_io.hpp"
 #include "metrics/dssim.hpp"
 #include "metrics/holes.hpp"
-#include "vk/swapchain.hpp"
+#include "present/preview_impl.hpp"
 #include "vk/sync.hpp"
-#define GLFW_INCLUDE_VULKAN
-#include <GLFW/glfw3.h>
-#include <cctype>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 
 namespace sc::present {
+namespace detail {
 namespace {
-
-struct Glfw {
-    Glfw() {
-        if (!glfwInit())
-            inputError("cannot open a window: no display (set DISPLAY, or run under xvfb-run for an "
-                       "offscreen X server)");
-        if (!glfwVulkanSupported()) {
-            glfwTerminate();
-            deviceLimitError("GLFW finds no Vulkan loader able to present to this display");
-        }
-    }
-    ~Glfw() { glfwTerminate(); }
-};
-
-struct WindowGuard {
-    GLFWwindow* w;
-    ~WindowGuard() { glfwDestroyWindow(w); }
-};
-
-struct Input {
-    bool resized = false, dragging = false, tilting = false; // left drag orbits, middle drag tilts the cut
-    double lastX = 0, lastY = 0, dx = 0, dy = 0, wheel = 0, tiltX = 0, tiltY = 0;
-    std::vector<int> keys;
-};
-
-// Interactive state that the keys change.
-struct View {
-    render::Mode mode;
-    std::size_t shadingIndex = 0, tfIndex = 0;
-    bool autoRotate, swapEyes = false, manualLayers = false;
-    std::uint32_t layers = 0;
-    double angle = 0, pitch = 0, distanceScale = 1.0;
-    // The active cut plane (the last --clip-plane, or one the C key adds): moved along its normal by
-    // [ and ] (physical units), tilted by the middle-button drag (degrees).
-    double cutOffset = 0;
-    glm::dvec2 cutTilt{0.0};
-};
-
-// GPU times shown in the title, from the last completed frame of each kind.
-struct Times {
-    double left = 0, right = 0, stereo = 0, cast = 0, composite = 0, recast = 0, fps = 0;
-    std::uint32_t recastPixels = 0;
-    // Fidelity of the stereo right eye against the two-pass one, measured with the timing frame.
-    std::optional<double> dssim, holes25;
-};
-
-const render::ShadingOptions kShadings[] = {{render::ShadingModel::None},
-                                            {render::ShadingModel::Phong},
-                                            {render::ShadingModel::Shadow},
-                                            {render::ShadingModel::AmbientOcclusion},
-                                            {render::ShadingModel::Random, 16}};
-
-int keyForChar(char c) {
-    if (c == '=' || c == '+') return GLFW_KEY_EQUAL;
-    if (c == '-') return GLFW_KEY_MINUS;
-    if (c == ' ') return GLFW_KEY_SPACE;
-    if (c == '[') return GLFW_KEY_LEFT_BRACKET;
-    if (c == ']') return GLFW_KEY_RIGHT_BRACKET;
-    if (std::isalpha(static_cast<unsigned char>(c)))
-        return GLFW_KEY_A + (std::toupper(static_cast<unsigned char>(c)) - 'A');
-    inputError(std::string("--keys: no key for '") + c + "'");
-}
 
 void installCallbacks(GLFWwindow* window, Input& input) {
     glfwSetWindowUserPointer(window, &input);
@@ -84,18 +17,29 @@ void installCallbacks(GLFWwindow* window, Input& input) {
     });
     glfwSetMouseButtonCallback(window, [](GLFWwindow* w, int button, int action, int) {
         auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
-        if (button == GLFW_MOUSE_BUTTON_LEFT) in->dragging = action == GLFW_PRESS;
-        if (button == GLFW_MOUSE_BUTTON_MIDDLE) in->tilting = action == GLFW_PRESS;
         glfwGetCursorPos(w, &in->lastX, &in->lastY);
+        bool down = action == GLFW_PRESS;
+        int panelButton = button == GLFW_MOUSE_BUTTON_LEFT ? 0 : button == GLFW_MOUSE_BUTTON_RIGHT ? 1 : -1;
+        if (panelButton >= 0 &&
+            (down ? in->overPanel && in->overPanel(in->lastX, in->lastY) : in->panelHeld[panelButton])) {
+            in->panelHeld[panelButton] = down;
+            in->panelEvents.emplace_back(panelButton, down);
+            return;
+        }
+        if (button == GLFW_MOUSE_BUTTON_LEFT) in->dragging = down;
+        if (button == GLFW_MOUSE_BUTTON_MIDDLE) in->tilting = down;
+        if (button == GLFW_MOUSE_BUTTON_RIGHT) in->windowing = down;
     });
     glfwSetCursorPosCallback(window, [](GLFWwindow* w, double x, double y) {
         auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
         if (in->dragging) in->dx += x - in->lastX, in->dy += y - in->lastY;
         if (in->tilting) in->tiltX += x - in->lastX, in->tiltY += y - in->lastY;
+        if (in->windowing) in->wlX += x - in->lastX, in->wlY += y - in->lastY;
         in->lastX = x, in->lastY = y;
     });
     glfwSetScrollCallback(window, [](GLFWwindow* w, double, double y) {
-        static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += y;
+        auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
+        (in->overPanel && in->overPanel(in->lastX, in->lastY) ? in->panelWheel : in->wheel) += y;
     });
     glfwSetKeyCallback(window, [](GLFWwindow* w, int key, int, int action, int) {
         if (action == GLFW_PRESS) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back(key);
@@ -111,73 +55,7 @@ gpu::Context makeContext(const PreviewOptions& o) {
     return gpu::Context(co);
 }
 
-// The preview's pieces, in the order they are built and the reverse order they are destroyed.
-class Preview {
-  public:
-    explicit Preview(const PreviewOptions& o);
-    // Nothing may still be in flight when the semaphores, fence and images go (vkDeviceWaitIdle: a
-    // destructor must not throw).
-    ~Preview() { ctx_.waitIdleNoThrow(); }
-    Preview(const Preview&) = delete;
-    Preview& operator=(const Preview&) = delete;
-    std::uint32_t run();
-
-  private:
-    stereo::StereoRig makeRig() const;
-    void rebuildTargets();
-    bool handleKeys(); // true: the targets need a rebuild
-    void collectTimes();
-    bool frame(std::uint32_t index);
-    void recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint32_t image, bool takeShot);
-    void saveScreenshot();
-    void measureAgainstTwoPass(render::Mode mode, const render::FrameSetup& setup);
-    void updateTitle();
-    void toggleCut();
-    void moveCut(double steps);
-    render::ClipOptions currentClip() const;
-    // The content box of the current TF and window (the first look's framing; docs/first-look.md).
-    void reframe() {
-        content_ = render::visibleBounds(loaded_.volume, loaded_.tf,
-                                         render::chooseWindow(o_.window, loaded_.tf, loaded_.volume));
-    }
-
-    const PreviewOptions& o_;
-    render::LoadedScene loaded_;
-    std::optional<render::TextureBox> content_; // the TF-visible part of the volume, framed in the view
-    stereo::HmdProfile profile_;
-    std::vector<std::string> tfs_ = TransferFunction::presetNames();
-    Glfw glfw_;
-    gpu::Context ctx_;
-    int windowW_, windowH_;
-    GLFWwindow* window_;
-    WindowGuard windowGuard_;
-    Input input_;
-    std::unique_ptr<gpu::Swapchain> swapchain_;
-    std::uint32_t eyeW_, eyeH_;
-    View view_;
-    render::ShadingOptions shading_;
-    render::Improvements improvements_;
-    render::ClipOptions clip_;
-    std::vector<mesh::Mesh> meshes_;
-    bool showMeshes_ = true;
-    render::PipelineCache pipelines_;
-    render::VolumeScene scene_;
-    std::optional<stereo::StereoRig> rig_;
-    std::optional<render::SurfaceScene> surfaces_;
-    std::unique_ptr<render::Renderer> renderer_;
-    std::uint32_t targetBuilds_ = 0;
-    vk::raii::CommandPool pool_{nullptr};
-    vk::raii::CommandBuffers cmds_{nullptr};
-    vk::raii::Fence fence_{nullptr};
-    vk::raii::Semaphore acquired_{nullptr};
-    std::vector<vk::raii::Semaphore>
-        rendered_; // one per swapchain image: reused only after that image returns
-    std::optional<gpu::Buffer> shot_;
-    Times times_;
-    bool pending_ = false;
-    render::Mode pendingMode_;
-    std::chrono::steady_clock::time_point frameStart_ = std::chrono::steady_clock::now();
-};
+} // namespace
 
 Preview::Preview(const PreviewOptions& o)
     : o_(o),
@@ -188,7 +66,12 @@ Preview::Preview(const PreviewOptions& o)
                glfwCreateWindow(windowW_, windowH_, "stereocast-preview", nullptr, nullptr))),
       windowGuard_{window_}, view_{.mode = o.mode, .autoRotate = o.autoRotate}, shading_(o.shading),
       improvements_(o.improvements), clip_(o.clip), pipelines_(ctx_),
-      scene_(ctx_, loaded_.volume, loaded_.tf), pendingMode_(o.mode) {
+      scene_(ctx_, loaded_.volume, loaded_.tf), pendingMode_(o.mode),
+      governor_(
+          {.targetMs = o.targetMs.value_or(defaultTargetMs(ctx_.properties().deviceType, profile_.refreshHz)),
+           .fullScale = o.scale,
+           .panelWidth = profile_.width,
+           .panelHeight = profile_.height}) {
     if (!window_)
         deviceLimitError("cannot create a " + std::to_string(windowW_) + "x" + std::to_string(windowH_) +
                          " window");
@@ -221,6 +104,28 @@ Preview::Preview(const PreviewOptions& o)
     for (std::size_t i = 0; i < std::size(kShadings); ++i)
         if (kShadings[i].model == shading_.model) view_.shadingIndex = i;
     if (o.layers) view_.manualLayers = true, view_.layers = *o.layers;
+    view_.window = render::chooseWindow(o.window, loaded_.tf, loaded_.volume);
+    view_.hud = o.hud;
+    rendered_ = pendingQuality_ = governor_.quality();
+    if (governor_.enabled())
+        std::fprintf(stderr, "stereocast-preview: governor: %s\n", governor_.describe().c_str());
+    else if (!o.targetMs)
+        std::fprintf(stderr,
+                     "stereocast-preview: governor off on %s (a CPU device); --target-ms T turns it on\n",
+                     ctx_.deviceName().c_str());
+    if (!o.frameLog.empty()) {
+        frameLog_.open(o.frameLog);
+        if (!frameLog_) inputError("--frame-log: cannot write " + o.frameLog.string());
+        frameLog_ << "frame,gpu_ms,wall_ms,scale,step_factor,moving,still\n";
+    }
+    // The panel: 400 pixels wide, at most 64% of the profile's height, drawn at the window's pixels.
+    hud_ = std::make_unique<Hud>(ctx_, swapchain_->format(),
+                                 glm::uvec2(400, std::min(760u, profile_.height * 16 / 25)));
+    histogram_ = volumeHistogram(loaded_.volume);
+    input_.overPanel = [this](double x, double y) {
+        glm::dvec2 local;
+        return view_.hud && hud_->toPanel({x, y}, swapchain_->extent().width / 2.0, local);
+    };
     rebuildTargets();
     pool_ =
         SC_VK(ctx_.device().createCommandPool({.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
@@ -231,7 +136,7 @@ Preview::Preview(const PreviewOptions& o)
     fence_ = SC_VK(ctx_.device().createFence({.flags = vk::FenceCreateFlagBits::eSignaled}));
     acquired_ = SC_VK(ctx_.device().createSemaphore({}));
     for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i)
-        rendered_.push_back(SC_VK(ctx_.device().createSemaphore({})));
+        renderedSemaphores_.push_back(SC_VK(ctx_.device().createSemaphore({})));
 }
 
 stereo::StereoRig Preview::makeRig() const {
@@ -259,79 +164,8 @@ void Preview::rebuildTargets() {
     ++targetBuilds_;
 }
 
-bool Preview::handleKeys() {
-    bool rebuild = false;
-    for (int key : input_.keys) {
-        switch (key) {
-        case GLFW_KEY_ESCAPE:
-        case GLFW_KEY_Q:
-            glfwSetWindowShouldClose(window_, GLFW_TRUE);
-            break;
-        case GLFW_KEY_SPACE:
-            view_.autoRotate = !view_.autoRotate;
-            break;
-        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid
-            view_.mode = view_.mode == render::Mode::Hybrid   ? render::Mode::Layers
-                         : view_.mode == render::Mode::Layers ? render::Mode::Fused
-                         : view_.mode == render::Mode::Fused  ? render::Mode::TwoPass
-                                                              : render::Mode::Hybrid;
-            break;
-        case GLFW_KEY_G:
-            showMeshes_ = !showMeshes_;
-            std::fprintf(stderr, "stereocast-preview: surfaces %s\n",
-                         showMeshes_ && surfaces_ ? "shown" : "hidden");
-            break;
-        case GLFW_KEY_R:
-            improvements_.stereoErt = !improvements_.stereoErt;
-            break;
-        case GLFW_KEY_P:
-            improvements_.pathCorrection = !improvements_.pathCorrection;
-            break;
-        case GLFW_KEY_X:
-            improvements_.subpixel = !improvements_.subpixel;
-            break;
-        case GLFW_KEY_S:
-            view_.shadingIndex = (view_.shadingIndex + 1) % std::size(kShadings);
-            shading_ = kShadings[view_.shadingIndex];
-            break;
-        case GLFW_KEY_T:
-            view_.tfIndex = (view_.tfIndex + 1) % tfs_.size();
-            SC_VK(ctx_.device().waitIdle());
-            loaded_.tf = TransferFunction::load(tfs_[view_.tfIndex]);
-            scene_.setTransferFunction(loaded_.tf);
-            reframe();
-            break;
-        case GLFW_KEY_E:
-            view_.swapEyes = !view_.swapEyes;
-            break;
-        case GLFW_KEY_C:
-            toggleCut();
-            break;
-        case GLFW_KEY_LEFT_BRACKET:
-        case GLFW_KEY_RIGHT_BRACKET:
-            moveCut(key == GLFW_KEY_RIGHT_BRACKET ? 1.0 : -1.0);
-            break;
-        case GLFW_KEY_L:
-            view_.manualLayers = !view_.manualLayers, rebuild = true;
-            break;
-        case GLFW_KEY_EQUAL:
-        case GLFW_KEY_KP_ADD:
-            view_.manualLayers = true, view_.layers = std::min(2048u, view_.layers + 1), rebuild = true;
-            break;
-        case GLFW_KEY_MINUS:
-        case GLFW_KEY_KP_SUBTRACT:
-            view_.manualLayers = true, view_.layers = std::max(2u, view_.layers - 1), rebuild = true;
-            break;
-        default:
-            break;
-        }
-    }
-    input_.keys.clear();
-    return rebuild;
-}
-
-void Preview::collectTimes() {
-    if (!pending_) return;
+bool Preview::collectTimes() {
+    if (!pending_) return false;
     auto t = renderer_->times(pendingMode_);
     if (pendingMode_ == render::Mode::TwoPass)
         times_.left = t.leftMs, times_.right = t.rightMs;
@@ -340,6 +174,7 @@ void Preview::collectTimes() {
         times_.recast = t.recastMs, times_.recastPixels = t.recastPixels;
     }
     pending_ = false;
+    return true;
 }
 
 // Blits both eyes side by side into swapchain image `image` (and into the screenshot buffer).
@@ -349,6 +184,7 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
     vk::Image target = swapchain_->image(image);
     vk::Extent2D ext = swapchain_->extent();
     using gpu::access::transferRead, gpu::access::transferWrite;
+    if (view_.hud) hud_->record(cmd); // the panel image, drawn before the blits so both eyes share it
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(left, vk::ImageLayout::eTransferSrcOptimal, gpu::access::computeWrite,
                                 transferRead),
@@ -373,9 +209,20 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
     blit(view_.swapEyes ? left : right, half, std::int32_t(ext.width));
     vk::ImageLayout last = vk::ImageLayout::eTransferDstOptimal;
     gpu::Access lastAccess = transferWrite;
+    if (view_.hud) {
+        const gpu::Access attachment{vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                                     vk::AccessFlagBits2::eColorAttachmentRead |
+                                         vk::AccessFlagBits2::eColorAttachmentWrite};
+        gpu::pipelineBarrier(cmd,
+                             {gpu::rawImageBarrier(target, last, vk::ImageLayout::eColorAttachmentOptimal,
+                                                   transferWrite, attachment)});
+        hud_->recordComposite(cmd, swapchain_->view(image), ext);
+        last = vk::ImageLayout::eColorAttachmentOptimal;
+        lastAccess = attachment;
+    }
     if (takeShot) {
         gpu::pipelineBarrier(cmd, {gpu::rawImageBarrier(target, last, vk::ImageLayout::eTransferSrcOptimal,
-                                                        transferWrite, transferRead)});
+                                                        lastAccess, transferRead)});
         vk::BufferImageCopy copy{.imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
                                  .imageExtent = {ext.width, ext.height, 1}};
         cmd.copyImageToBuffer(target, vk::ImageLayout::eTransferSrcOptimal, shot_->handle(), copy);
@@ -390,7 +237,7 @@ void Preview::recordPresent(vk::CommandBuffer cmd, render::Mode mode, std::uint3
          gpu::imageBarrier(right, vk::ImageLayout::eGeneral, transferRead, gpu::access::computeReadWrite)});
 }
 
-void Preview::saveScreenshot() {
+void Preview::saveScreenshot(const std::filesystem::path& path) {
     ctx_.waitFence(*fence_);
     vk::Extent2D ext = swapchain_->extent();
     ImageRGBA img(ext.width, ext.height);
@@ -402,47 +249,18 @@ void Preview::saveScreenshot() {
         img.pixels[i] =
             bgra ? glm::vec4(q[2], q[1], q[0], 255) / 255.0f : glm::vec4(q[0], q[1], q[2], 255) / 255.0f;
     }
-    io::writePng(o_.screenshot, img);
-    std::fprintf(stderr, "stereocast-preview: wrote %s (%ux%u)\n", o_.screenshot.c_str(), ext.width,
-                 ext.height);
-}
-
-// C: cuts off and on. With no cut given, the first press adds a plane through the volume's centre,
-// across its slice axis (k), that keeps the higher half: at the start view of a volume without an
-// orientation, the far half, so the inside opens.
-void Preview::toggleCut() {
-    if (!clip_.box && clip_.planes.empty()) {
-        glm::dmat4 m = textureToPhysical(loaded_.volume);
-        glm::dvec3 centre(m * glm::dvec4(0.5, 0.5, 0.5, 1.0)), forward = glm::normalize(glm::dvec3(m[2]));
-        clip_.planes.push_back(glm::dvec4(forward, -glm::dot(forward, centre)));
-        clip_.enabled = true;
-    } else {
-        clip_.enabled = !clip_.enabled;
-    }
-    std::fprintf(stderr, "stereocast-preview: cuts %s\n", clip_.enabled ? "on" : "off");
-}
-
-// [ and ]: the active plane moves by 2% of the volume's diagonal along its normal.
-void Preview::moveCut(double steps) {
-    if (clip_.planes.empty()) return;
-    glm::dmat4 m = textureToPhysical(loaded_.volume);
-    double diagonal =
-        glm::length(glm::dvec3(m * glm::dvec4(1, 1, 1, 1)) - glm::dvec3(m * glm::dvec4(0, 0, 0, 1)));
-    view_.cutOffset += 0.02 * diagonal * steps;
-    std::fprintf(stderr, "stereocast-preview: cut plane moved to %.1f along its normal\n", view_.cutOffset);
-}
-
-render::ClipOptions Preview::currentClip() const {
-    render::ClipOptions clip = clip_;
-    if (!clip.planes.empty())
-        clip.planes.back() = render::movedPlane(clip.planes.back(), view_.cutOffset, view_.cutTilt);
-    return clip;
+    io::writePng(path, img);
+    std::fprintf(stderr, "stereocast-preview: wrote %s (%ux%u)\n", path.c_str(), ext.width, ext.height);
 }
 
 // One frame: input, the stereo pair, the blit, present. False when the swapchain needs recreating.
 bool Preview::frame(std::uint32_t n) {
-    if (n >= 1 && n <= o_.keys.size()) input_.keys.push_back(keyForChar(o_.keys[n - 1]));
+    if (n >= 1 && n <= o_.keys.size() && keyForChar(o_.keys[n - 1]) != GLFW_KEY_UNKNOWN)
+        input_.keys.push_back(keyForChar(o_.keys[n - 1]));
+    moving_ = !input_.keys.empty() || view_.autoRotate || input_.dx != 0 || input_.dy != 0 ||
+              input_.wheel != 0 || input_.tiltX != 0 || input_.tiltY != 0;
     bool rebuild = handleKeys();
+    applyWindowDrag();
     view_.angle += input_.dx * 0.3 + (view_.autoRotate ? 1.0 : 0.0);
     view_.pitch = std::clamp(view_.pitch + input_.dy * 0.3, -89.0, 89.0);
     view_.cutTilt += glm::dvec2(input_.tiltX, input_.tiltY) * 0.3;
@@ -454,7 +272,11 @@ bool Preview::frame(std::uint32_t n) {
 
     // The previous frame must be done before its resources are reused.
     ctx_.waitFence(*fence_);
-    collectTimes();
+    if (collectTimes()) {
+        logFrame();
+        rebuild |= govern();
+    }
+    if (view_.hud) rebuild |= drawHud(lastWallMs_ / 1000.0);
     if (rebuild) rebuildTargets();
     renderer_->setImprovements(improvements_);
     if (zoomed) rig_.emplace(makeRig());
@@ -462,7 +284,8 @@ bool Preview::frame(std::uint32_t n) {
     if (!index) return false;
     render::FrameOptions fo{.angleDeg = view_.angle,
                             .pitchDeg = view_.pitch,
-                            .window = render::chooseWindow(o_.window, loaded_.tf, loaded_.volume),
+                            .stepFactor = rendered_.stepFactor,
+                            .window = view_.window,
                             .shading = shading_,
                             .content = content_,
                             .clip = currentClip(),
@@ -471,7 +294,8 @@ bool Preview::frame(std::uint32_t n) {
     // In a stereo mode a two-pass frame every 16 keeps T_left and T_right (for V) current; it is not shown.
     render::Mode mode = view_.mode;
     if (mode != render::Mode::TwoPass && n % 16 == 8) measureAgainstTwoPass(mode, setup);
-    bool takeShot = !o_.screenshot.empty() && o_.frames != 0 && n + 1 == o_.frames;
+    bool lastShot = !o_.screenshot.empty() && o_.frames != 0 && n + 1 == o_.frames;
+    bool takeShot = lastShot || shotRequested_;
     vk::Extent2D ext = swapchain_->extent();
     if (takeShot && (!shot_ || shot_->size() < vk::DeviceSize(ext.width) * ext.height * 4))
         shot_.emplace(ctx_, vk::DeviceSize(ext.width) * ext.height * 4, vk::BufferUsageFlagBits::eTransferDst,
@@ -484,7 +308,7 @@ bool Preview::frame(std::uint32_t n) {
     cmd.end();
     ctx_.device().resetFences(*fence_);
     vk::SemaphoreSubmitInfo wait{.semaphore = *acquired_, .stageMask = vk::PipelineStageFlagBits2::eTransfer};
-    vk::SemaphoreSubmitInfo signal{.semaphore = *rendered_[*index],
+    vk::SemaphoreSubmitInfo signal{.semaphore = *renderedSemaphores_[*index],
                                    .stageMask = vk::PipelineStageFlagBits2::eAllCommands};
     vk::CommandBufferSubmitInfo cmdInfo{.commandBuffer = cmd};
     ctx_.submit(vk::SubmitInfo2{.waitSemaphoreInfoCount = 1,
@@ -496,8 +320,12 @@ bool Preview::frame(std::uint32_t n) {
                 *fence_);
     pending_ = true;
     pendingMode_ = mode;
-    bool presented = swapchain_->present(*index, *rendered_[*index]);
-    if (takeShot) saveScreenshot();
+    pendingQuality_ = rendered_, pendingMoving_ = moving_, pendingFrame_ = n;
+    bool presented = swapchain_->present(*index, *renderedSemaphores_[*index]);
+    if (shotRequested_)
+        saveScreenshot(nextShotPath()), shotRequested_ = false;
+    else if (lastShot)
+        saveScreenshot(o_.screenshot);
     return presented;
 }
 
@@ -517,6 +345,7 @@ void Preview::updateTitle() {
     auto now = std::chrono::steady_clock::now();
     double dt = std::chrono::duration<double>(now - frameStart_).count();
     frameStart_ = now;
+    lastWallMs_ = dt * 1000.0;
     times_.fps = times_.fps == 0 ? 1.0 / dt : 0.9 * times_.fps + 0.1 / dt;
     const Times& t = times_;
     double v = t.right > 0 && t.stereo > 0 ? render::speedup(t.stereo, t.left, t.right) : 0.0;
@@ -574,9 +403,9 @@ std::uint32_t Preview::run() {
             ctx_.waitFence(*fence_);
             input_.resized = false;
             swapchain_->recreate({std::uint32_t(fbw), std::uint32_t(fbh)});
-            rendered_.clear();
+            renderedSemaphores_.clear();
             for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i)
-                rendered_.push_back(SC_VK(ctx_.device().createSemaphore({})));
+                renderedSemaphores_.push_back(SC_VK(ctx_.device().createSemaphore({})));
         }
         if (!frame(n)) input_.resized = true;
         updateTitle();
@@ -594,16 +423,40 @@ std::uint32_t Preview::run() {
             100.0 * times_.dssim.value_or(0.0), 100.0 * *times_.holes25);
     std::fprintf(stderr, "stereocast-preview: volume uploaded %u time(s), stereo targets built %u time(s)\n",
                  scene_.volumeUploads(), targetBuilds_);
+    // The view as the input left it: tests check that a drag changed what it says and nothing else.
+    std::string points;
+    for (const auto& p : loaded_.tf.points()) {
+        char one[48];
+        std::snprintf(one, sizeof one, " %.4f:%.4f", p.value, p.alpha);
+        points += one;
+    }
+    std::fprintf(
+        stderr, "stereocast-preview: final view: angle %.4f, pitch %.4f, zoom %.4f, window %s, tf %s:%s\n",
+        view_.angle, view_.pitch, view_.distanceScale,
+        view_.window ? (std::to_string(view_.window->x) + "," + std::to_string(view_.window->y)).c_str()
+                     : "none",
+        loaded_.tf.name().c_str(), points.c_str());
+    if (governor_.enabled())
+        std::fprintf(stderr, "stereocast-preview: governor: %s\n", governor_.describe().c_str());
     return ctx_.validationMessages();
 }
 
-} // namespace
+} // namespace detail
+
+double defaultTargetMs(vk::PhysicalDeviceType type, double refreshHz) {
+    if (type == vk::PhysicalDeviceType::eCpu || !(refreshHz > 0)) return 0.0;
+    return 1000.0 / refreshHz;
+}
 
 std::uint32_t runPreview(const PreviewOptions& o) {
     if (!(o.scale > 0.0 && o.scale <= 4.0)) inputError("--scale must lie in (0, 4]");
+    if (o.hudDepth && !(*o.hudDepth > 0.0 && *o.hudDepth < 1e6))
+        inputError("--hud-depth must be a positive depth in metres");
+    if (o.targetMs && !(*o.targetMs >= 0.0 && *o.targetMs <= 1e5))
+        inputError("--target-ms must lie in [0, 100000] (0: off)");
     for (char c : o.keys)
-        keyForChar(c); // refuse unknown keys before opening anything
-    Preview preview(o);
+        detail::keyForChar(c); // refuse unknown keys before opening anything
+    detail::Preview preview(o);
     return preview.run();
 }
 

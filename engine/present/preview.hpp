@@ -28,11 +28,19 @@ struct PreviewOptions {
     bool resizeTest = false;          // resize the window during the run (tests)
     std::string keys;                 // tests: press these keys, one per frame from frame 1 ('=' '-' letters)
     bool autoRotate = true;
+    bool hud = false;               // start with the control panel shown (key H toggles it)
+    std::optional<double> hudDepth; // the panel's eye-space depth in metres; else just in front of the volume
+    std::optional<double> targetMs; // the governor's target frame time (0: off); else the device's default
+    std::filesystem::path frameLog; // CSV: one line per frame (GPU and wall time, scale, step factor)
     std::string device;
     bool validation = false;
 };
 
 // Returns the number of validation messages seen (0 when validation is off).
 std::uint32_t runPreview(const PreviewOptions& options);
+
+// The governor's default target: one refresh of the profile (11.1 ms at 90 Hz) on a GPU; off on a
+// CPU device (lavapipe), whose frame times belong to the host, not to a display.
+double defaultTargetMs(vk::PhysicalDeviceType type, double refreshHz);
 
 } // namespace sc::present

@@ -48,6 +48,9 @@ struct FrameSetup {
 // Metres per physical unit so the volume's bounding sphere has the rig's radius.
 double volumeScale(const Volume& volume, double radius);
 
+// Radius in metres of a framed content's bounding sphere (FrameOptions::content) for this rig.
+double contentRadius(const stereo::StereoRig& rig);
+
 FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& options);
 
 } // namespace sc::render

@@ -1,6 +1,7 @@
 #include "render/pipeline_cache.hpp"
 #include "shaders/composite.h"
 #include "shaders/fused.h"
+#include "shaders/hud.h"
 #include "shaders/mesh.h"
 #include "shaders/raycast.h"
 
@@ -54,6 +55,9 @@ constexpr SlotBinding kMesh[] = {
     {MESH_BINDING_VIEW, Slot::MeshView},
     {MESH_BINDING_TEXTURE, Slot::MeshTexture},
 };
+constexpr SlotBinding kHud[] = {
+    {HUD_BINDING_PANEL, Slot::HudPanel},
+};
 
 std::uint32_t pushBytes(Program p) {
     switch (p) {
@@ -70,6 +74,9 @@ std::uint32_t pushBytes(Program p) {
     case Program::MeshVertex:
     case Program::MeshFragment:
         return sizeof(shader::MeshPush);
+    case Program::HudVertex:
+    case Program::HudFragment:
+        return sizeof(shader::HudPush);
     }
     return 0;
 }
@@ -93,6 +100,9 @@ const char* programName(Program p) {
     case Program::MeshVertex:
     case Program::MeshFragment:
         return "mesh";
+    case Program::HudVertex:
+    case Program::HudFragment:
+        return "hud";
     }
     return "?";
 }
@@ -110,6 +120,7 @@ vk::DescriptorType descriptorType(Slot slot) {
     case Slot::Tf:
     case Slot::Cells:
     case Slot::MeshTexture:
+    case Slot::HudPanel:
         return vk::DescriptorType::eCombinedImageSampler;
     case Slot::Surfaces:
     case Slot::Eye:
@@ -144,6 +155,9 @@ std::span<const SlotBinding> programBindings(Program p) {
     case Program::MeshVertex:
     case Program::MeshFragment:
         return kMesh;
+    case Program::HudVertex:
+    case Program::HudFragment:
+        return kHud;
     }
     return {};
 }
@@ -196,7 +210,9 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         break;
     case Program::MeshVertex:
     case Program::MeshFragment:
-        throw Error(ErrorKind::Internal, "the surface pass is a graphics pipeline (render/surfaces.cpp)");
+    case Program::HudVertex:
+    case Program::HudFragment:
+        throw Error(ErrorKind::Internal, "the surface pass and the panel are graphics pipelines");
     }
     auto pipeline = std::make_unique<gpu::ComputePipeline>(ctx_, std::string(shader->name), shader->code,
                                                            layout(key.variant.program), spec);

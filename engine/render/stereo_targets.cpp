@@ -67,7 +67,8 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
             break;
         case Slot::MeshView:
         case Slot::MeshTexture:
-            throw Error(ErrorKind::Internal, "the surface pass's slots have no place in a compute set");
+        case Slot::HudPanel:
+            throw Error(ErrorKind::Internal, "a graphics pass's slots have no place in a compute set");
         }
     }
     w.commit(ctx);

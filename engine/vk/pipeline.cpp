@@ -68,7 +68,7 @@ GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, 
         {.stage = vk::ShaderStageFlagBits::eVertex, .module = *vertex, .pName = "main"},
         {.stage = vk::ShaderStageFlagBits::eFragment, .module = *fragment, .pName = "main"}};
     vk::VertexInputBindingDescription binding{.binding = 0, .stride = d.vertexStride};
-    vk::PipelineVertexInputStateCreateInfo input{.vertexBindingDescriptionCount = 1,
+    vk::PipelineVertexInputStateCreateInfo input{.vertexBindingDescriptionCount = d.vertexStride ? 1u : 0u,
                                                  .pVertexBindingDescriptions = &binding,
                                                  .vertexAttributeDescriptionCount =
                                                      std::uint32_t(d.attributes.size()),
@@ -78,11 +78,20 @@ GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, 
     vk::PipelineRasterizationStateCreateInfo raster{
         .polygonMode = vk::PolygonMode::eFill, .cullMode = vk::CullModeFlagBits::eNone, .lineWidth = 1.0f};
     vk::PipelineMultisampleStateCreateInfo multisample{.rasterizationSamples = vk::SampleCountFlagBits::e1};
+    bool depthTest = d.depthFormat != vk::Format::eUndefined;
     vk::PipelineDepthStencilStateCreateInfo depth{
-        .depthTestEnable = VK_TRUE, .depthWriteEnable = VK_TRUE, .depthCompareOp = vk::CompareOp::eLess};
+        .depthTestEnable = depthTest, .depthWriteEnable = depthTest, .depthCompareOp = vk::CompareOp::eLess};
+    using F = vk::BlendFactor;
     std::vector<vk::PipelineColorBlendAttachmentState> blends(
         d.colorFormats.size(),
-        {.colorWriteMask = vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
+        {.blendEnable = d.premultipliedBlend,
+         .srcColorBlendFactor = F::eOne,
+         .dstColorBlendFactor = F::eOneMinusSrcAlpha,
+         .colorBlendOp = vk::BlendOp::eAdd,
+         .srcAlphaBlendFactor = F::eOne,
+         .dstAlphaBlendFactor = F::eOneMinusSrcAlpha,
+         .alphaBlendOp = vk::BlendOp::eAdd,
+         .colorWriteMask = vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
                            vk::ColorComponentFlagBits::eB | vk::ColorComponentFlagBits::eA});
     vk::PipelineColorBlendStateCreateInfo blend{.attachmentCount = std::uint32_t(blends.size()),
                                                 .pAttachments = blends.data()};

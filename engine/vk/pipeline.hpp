@@ -50,15 +50,17 @@ class ComputePipeline {
 
 // A graphics pipeline drawing triangle lists into colour and depth attachments with dynamic
 // rendering (Vulkan 1.3 core), for `viewMask` views at once (multiview, 1.1 core: gl_ViewIndex).
-// Viewport and scissor are dynamic; culling off (surfaces are seen from both sides); depth test
-// LESS with writes. Each stage's bindings are checked by reflection against the layout.
+// Viewport and scissor are dynamic; culling off (surfaces are seen from both sides); with a depth
+// format, depth test LESS with writes. Each stage's bindings are checked by reflection against the
+// layout.
 struct GraphicsDesc {
     std::span<const std::uint32_t> vertexCode, fragmentCode;
     std::span<const vk::VertexInputAttributeDescription> attributes; // binding 0
-    std::uint32_t vertexStride = 0;
+    std::uint32_t vertexStride = 0;                                  // 0: no vertex buffer
     std::span<const vk::Format> colorFormats;
-    vk::Format depthFormat = vk::Format::eUndefined;
+    vk::Format depthFormat = vk::Format::eUndefined; // undefined: no depth attachment, no test
     std::uint32_t viewMask = 0;
+    bool premultipliedBlend = false; // colour = src + (1 - src.a) dst, else written as is
 };
 
 class GraphicsPipeline {

@@ -47,7 +47,9 @@ void Swapchain::recreate(vk::Extent2D size) {
     }
     std::uint32_t count = caps.minImageCount + 1;
     if (caps.maxImageCount) count = std::min(count, caps.maxImageCount);
-    auto usage = vk::ImageUsageFlagBits::eTransferDst | vk::ImageUsageFlagBits::eTransferSrc;
+    // Colour attachment (always supported for swapchains): the preview's panel is drawn into it.
+    auto usage = vk::ImageUsageFlagBits::eTransferDst | vk::ImageUsageFlagBits::eTransferSrc |
+                 vk::ImageUsageFlagBits::eColorAttachment;
     if ((caps.supportedUsageFlags & usage) != usage)
         deviceLimitError("the window's swapchain does not support transfer writes and reads on " +
                          ctx_.deviceName());
@@ -65,8 +67,15 @@ void Swapchain::recreate(vk::Extent2D size) {
                                     .clipped = VK_TRUE,
                                     .oldSwapchain = *swapchain_};
     vk::raii::SwapchainKHR next = SC_VK(ctx_.device().createSwapchainKHR(info));
+    views_.clear(); // the old swapchain's images go with it
     swapchain_ = std::move(next);
     images_ = swapchain_.getImages();
+    for (vk::Image image : images_)
+        views_.push_back(SC_VK(ctx_.device().createImageView(
+            {.image = image,
+             .viewType = vk::ImageViewType::e2D,
+             .format = format_,
+             .subresourceRange = {vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}})));
     ctx_.name(*swapchain_, "swapchain");
 }
 

@@ -21,6 +21,7 @@ class Swapchain {
     bool present(std::uint32_t index, vk::Semaphore wait);
 
     vk::Image image(std::uint32_t i) const { return images_[i]; }
+    vk::ImageView view(std::uint32_t i) const { return *views_[i]; }
     std::uint32_t imageCount() const { return std::uint32_t(images_.size()); }
     vk::Format format() const { return format_; }
     vk::Extent2D extent() const { return extent_; }
@@ -35,6 +36,7 @@ class Swapchain {
     vk::Extent2D extent_{};
     vk::raii::SwapchainKHR swapchain_{nullptr};
     std::vector<vk::Image> images_;
+    std::vector<vk::raii::ImageView> views_; // after images_: they go first
 };
 
 } // namespace sc::gpu

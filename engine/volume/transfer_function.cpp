@@ -63,13 +63,43 @@ TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std
                        ".value is smaller than the previous point's (points must be sorted)");
         tf.points_.push_back(tp);
     }
+    tf.buildTable();
+    return tf;
+}
+
+TransferFunction TransferFunction::fromPoints(std::string name, std::vector<TfPoint> points,
+                                              std::optional<glm::dvec2> window) {
+    if (points.size() < 2 || points.size() > 4096)
+        inputError(name + ": a transfer function needs 2 to 4096 control points");
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const TfPoint& p = points[i];
+        bool finite = std::isfinite(p.value) && std::isfinite(p.alpha) && std::isfinite(p.color.r) &&
+                      std::isfinite(p.color.g) && std::isfinite(p.color.b);
+        auto inUnit = [](float v) { return v >= 0.0f && v <= 1.0f; };
+        if (!finite || !inUnit(p.value) || !inUnit(p.alpha) || !inUnit(p.color.r) || !inUnit(p.color.g) ||
+            !inUnit(p.color.b))
+            inputError(name + ": point " + std::to_string(i) + " lies outside [0, 1]");
+        if (i > 0 && p.value < points[i - 1].value)
+            inputError(name + ": point " + std::to_string(i) + " is left of the previous one");
+    }
+    if (window && !(window->y > 0.0 && std::isfinite(window->x) && std::isfinite(window->y)))
+        inputError(name + ": the window needs a finite level and a positive width");
+    TransferFunction tf;
+    tf.name_ = std::move(name);
+    tf.points_ = std::move(points);
+    tf.window_ = window;
+    tf.buildTable();
+    return tf;
+}
+
+void TransferFunction::buildTable() {
     // Piecewise linear between points, constant beyond the ends; sampled at texel centres so that a
     // linear texture fetch at value v reproduces the curve.
-    tf.table_.resize(kTableSize);
+    table_.resize(kTableSize);
     for (std::uint32_t i = 0; i < kTableSize; ++i) {
         float x = (float(i) + 0.5f) / float(kTableSize);
         glm::vec4 c;
-        const auto& P = tf.points_;
+        const auto& P = points_;
         if (x <= P.front().value) {
             c = glm::vec4(P.front().color, P.front().alpha);
         } else if (x >= P.back().value) {
@@ -82,9 +112,8 @@ TransferFunction TransferFunction::fromParsed(const nlohmann::json& j, const std
             float w = span > 0.0f ? (x - P[k - 1].value) / span : 1.0f;
             c = glm::mix(glm::vec4(P[k - 1].color, P[k - 1].alpha), glm::vec4(P[k].color, P[k].alpha), w);
         }
-        tf.table_[i] = glm::unpackHalf4x16(glm::packHalf4x16(c));
+        table_[i] = glm::unpackHalf4x16(glm::packHalf4x16(c));
     }
-    return tf;
 }
 
 std::vector<std::uint16_t> TransferFunction::halfTable() const {

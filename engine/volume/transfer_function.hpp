@@ -28,6 +28,9 @@ class TransferFunction {
     // A preset name (grayscale, ct-bone, ct-soft-tissue, mri, phantom) or a JSON file path.
     static TransferFunction load(const std::string& presetOrPath);
     static std::vector<std::string> presetNames();
+    // Edited points (the preview's TF editor): sorted by value, every number in [0, 1].
+    static TransferFunction fromPoints(std::string name, std::vector<TfPoint> points,
+                                       std::optional<glm::dvec2> window);
 
     const std::string& name() const { return name_; }
     const std::vector<TfPoint>& points() const { return points_; }
@@ -39,6 +42,7 @@ class TransferFunction {
 
   private:
     static TransferFunction fromParsed(const nlohmann::json& j, const std::string& source);
+    void buildTable(); // points_ -> table_
     std::string name_;
     std::vector<TfPoint> points_;
     std::vector<glm::vec4> table_;
