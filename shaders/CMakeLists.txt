@@ -45,6 +45,9 @@ stereocast_add_shader(NAME mesh_frag SOURCE mesh.frag PROGRAM MeshFragment SHADI
 set(hud_deps hud.h common.h)
 stereocast_add_shader(NAME hud_vert SOURCE hud.vert PROGRAM HudVertex SHADING 0 SKIP 0 DEPENDS ${hud_deps})
 stereocast_add_shader(NAME hud_frag SOURCE hud.frag PROGRAM HudFragment SHADING 0 SKIP 0 DEPENDS ${hud_deps})
+set(imgui_deps imgui.h common.h)
+stereocast_add_shader(NAME imgui_vert SOURCE imgui.vert PROGRAM ImGuiVertex SHADING 0 SKIP 0 DEPENDS ${imgui_deps})
+stereocast_add_shader(NAME imgui_frag SOURCE imgui.frag PROGRAM ImGuiFragment SHADING 0 SKIP 0 DEPENDS ${imgui_deps})
 
 # One translation unit that includes every generated header and holds the table key -> SPIR-V.
 set(gen ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)

@@ -22,8 +22,10 @@ enum class Program : std::uint8_t {
     MeshFragment,    // mesh.frag
     HudVertex,       // hud.vert: the preview's control panel composited into each eye (present/hud.cpp)
     HudFragment,     // hud.frag
+    ImGuiVertex,     // imgui.vert: the panel's ImGui draw lists into the panel image
+    ImGuiFragment,   // imgui.frag
 };
-inline constexpr int kProgramCount = 11;
+inline constexpr int kProgramCount = 13;
 
 // What the compiled code depends on: SC_SHADING (SHADING_* of shading.h) and SC_SKIP.
 struct Variant {

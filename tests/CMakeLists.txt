@@ -56,3 +56,9 @@ foreach(width 128 512)
                          ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=${width};LP_NUM_THREADS=2")
   endforeach()
 endforeach()
+# The panel's draws at 4-lane vectors, lavapipe's width on CPUs without AVX (ImGui's own Vulkan
+# backend crashed llvmpipe there, notes §17). At 512 bits LLVM 15 crashes in the preview's blit,
+# with or without the panel: not tested.
+add_test(NAME subgroups128.test_hud COMMAND test_hud)
+set_tests_properties(subgroups128.test_hud PROPERTIES RESOURCE_LOCK xvfb
+                     ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128;LP_NUM_THREADS=2")

@@ -49,7 +49,10 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
     case Program::HudVertex: // hud.vert reads push constants only
         return {};
     case Program::HudFragment:
+    case Program::ImGuiFragment:
         return {{0, D::eCombinedImageSampler}};
+    case Program::ImGuiVertex: // imgui.vert reads push constants and attributes only
+        return {};
     }
     return {};
 }
@@ -69,14 +72,15 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
             listed[b.binding] = render::descriptorType(b.slot);
         if (s.variant.program == Program::MeshVertex) // one list serves both stages of the surface pass
             listed.erase(1);
-        if (s.variant.program == Program::HudVertex) // likewise the panel's
-            listed.erase(0);
+        if (s.variant.program == Program::HudVertex || s.variant.program == Program::ImGuiVertex)
+            listed.erase(0); // likewise the panel's and its ImGui renderer's
         EXPECT_EQ(listed, got) << s.name << ": the program's binding list and its SPIR-V disagree";
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
     // 6 shading variants x (raycast, layers, recast, fused) x skip on/off, sub-pixel without skip,
-    // composite and its hybrid variant, the surface pass's two stages, the panel's two stages.
-    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 4u * 2u + 6u + 2u + 2u + 2u);
+    // composite and its hybrid variant, the surface pass's two stages, the panel composite's two
+    // and its ImGui renderer's two.
+    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 4u * 2u + 6u + 2u + 2u + 2u + 2u);
     EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true}), nullptr);
     EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true}), nullptr);
 }

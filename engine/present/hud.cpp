@@ -2,11 +2,11 @@
 #include "render/frame_setup.hpp"
 #include "render/pipeline_cache.hpp"
 #include "shaders/hud.h"
+#include "shaders/imgui.h"
 #include "shaders/spirv.hpp"
 #include "vk/check.hpp"
 #include "vk/sync.hpp"
 #include <algorithm>
-#include <backends/imgui_impl_vulkan.h>
 #include <cmath>
 #include <imgui.h>
 
@@ -15,47 +15,17 @@ namespace {
 
 constexpr vk::Format kPanelFormat = vk::Format::eR8G8B8A8Unorm;
 
-void checkImGuiResult(VkResult r) {
-    if (r != VK_SUCCESS) SC_VK_CHECK(r);
-}
+// The composite's read of the panel image (a fragment shader sample).
+constexpr gpu::Access kFragmentRead{vk::PipelineStageFlagBits2::eFragmentShader,
+                                    vk::AccessFlagBits2::eShaderSampledRead};
+constexpr gpu::Access kColorWrite{vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                                  vk::AccessFlagBits2::eColorAttachmentWrite};
 
-// One colour attachment cleared to transparent and left for sampling. The dependencies order the
-// previous frame's composite (a fragment read) before the clear and the draw before the composite.
-vk::raii::RenderPass makeRenderPass(const gpu::Context& ctx) {
-    vk::AttachmentDescription color{.format = kPanelFormat,
-                                    .samples = vk::SampleCountFlagBits::e1,
-                                    .loadOp = vk::AttachmentLoadOp::eClear,
-                                    .storeOp = vk::AttachmentStoreOp::eStore,
-                                    .stencilLoadOp = vk::AttachmentLoadOp::eDontCare,
-                                    .stencilStoreOp = vk::AttachmentStoreOp::eDontCare,
-                                    .initialLayout = vk::ImageLayout::eUndefined,
-                                    .finalLayout = vk::ImageLayout::eShaderReadOnlyOptimal};
-    vk::AttachmentReference ref{0, vk::ImageLayout::eColorAttachmentOptimal};
-    vk::SubpassDescription subpass{.pipelineBindPoint = vk::PipelineBindPoint::eGraphics,
-                                   .colorAttachmentCount = 1,
-                                   .pColorAttachments = &ref};
-    using S = vk::PipelineStageFlagBits;
-    using A = vk::AccessFlagBits;
-    vk::SubpassDependency deps[] = {{.srcSubpass = VK_SUBPASS_EXTERNAL,
-                                     .dstSubpass = 0,
-                                     .srcStageMask = S::eFragmentShader,
-                                     .dstStageMask = S::eColorAttachmentOutput,
-                                     .srcAccessMask = A::eShaderRead,
-                                     .dstAccessMask = A::eColorAttachmentWrite | A::eColorAttachmentRead},
-                                    {.srcSubpass = 0,
-                                     .dstSubpass = VK_SUBPASS_EXTERNAL,
-                                     .srcStageMask = S::eColorAttachmentOutput,
-                                     .dstStageMask = S::eFragmentShader,
-                                     .srcAccessMask = A::eColorAttachmentWrite,
-                                     .dstAccessMask = A::eShaderRead}};
-    auto pass = SC_VK(ctx.device().createRenderPass({.attachmentCount = 1,
-                                                     .pAttachments = &color,
-                                                     .subpassCount = 1,
-                                                     .pSubpasses = &subpass,
-                                                     .dependencyCount = 2,
-                                                     .pDependencies = deps}));
-    ctx.name(*pass, "hud-render-pass");
-    return pass;
+std::vector<gpu::Binding> bindingsOf(shader::Program program) {
+    std::vector<gpu::Binding> out;
+    for (const auto& b : render::programBindings(program))
+        out.push_back({b.binding, render::descriptorType(b.slot)});
+    return out;
 }
 
 } // namespace
@@ -88,34 +58,22 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
         ctx,
         {.format = kPanelFormat, .extent = {size_.x, size_.y, 1}, .usage = U::eColorAttachment | U::eSampled},
         "hud-panel");
-    renderPass_ = makeRenderPass(ctx);
-    vk::ImageView view = panel_.view();
-    framebuffer_ = SC_VK(ctx.device().createFramebuffer({.renderPass = *renderPass_,
-                                                         .attachmentCount = 1,
-                                                         .pAttachments = &view,
-                                                         .width = size_.x,
-                                                         .height = size_.y,
-                                                         .layers = 1}));
-    ctx.name(*framebuffer_, "hud-framebuffer");
-    vk::DescriptorPoolSize fonts{vk::DescriptorType::eCombinedImageSampler, 4};
-    imguiPool_ = SC_VK(
-        ctx.device().createDescriptorPool({.flags = vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet,
-                                           .maxSets = 4,
-                                           .poolSizeCount = 1,
-                                           .pPoolSizes = &fonts}));
-    ctx.name(*imguiPool_, "hud-imgui-descriptors");
     sampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eNearest,
                                                  .minFilter = vk::Filter::eNearest,
                                                  .addressModeU = vk::SamplerAddressMode::eClampToEdge,
                                                  .addressModeV = vk::SamplerAddressMode::eClampToEdge,
                                                  .addressModeW = vk::SamplerAddressMode::eClampToEdge}));
     ctx.name(*sampler_, "hud-sampler");
+    fontSampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eLinear,
+                                                     .minFilter = vk::Filter::eLinear,
+                                                     .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                                     .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                                     .addressModeW = vk::SamplerAddressMode::eClampToEdge}));
+    ctx.name(*fontSampler_, "hud-font-sampler");
 
     // The composite: a quad per eye sampling the panel texel for texel (nearest: the panel is drawn
     // at the window's pixel size, so text stays sharp).
-    std::vector<gpu::Binding> bindings;
-    for (const auto& b : render::programBindings(shader::Program::HudFragment))
-        bindings.push_back({b.binding, render::descriptorType(b.slot)});
+    auto bindings = bindingsOf(shader::Program::HudFragment);
     layout_ = std::make_unique<gpu::PipelineLayout>(
         ctx, "hud", bindings, std::uint32_t(sizeof(shader::HudPush)),
         vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment);
@@ -124,9 +82,31 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
         gpu::GraphicsDesc{.vertexCode = shader::findShader({shader::Program::HudVertex})->code,
                           .fragmentCode = shader::findShader({shader::Program::HudFragment})->code,
                           .colorFormats = std::span(&targetFormat_, 1),
-                          .premultipliedBlend = true},
+                          .blend = gpu::Blend::Premultiplied},
         *layout_);
-    const gpu::PipelineLayout* sets[] = {layout_.get()};
+
+    // ImGui's draw lists: straight-alpha triangles over a transparent clear leave premultiplied
+    // colour in the panel image, which the composite blends as such.
+    auto imguiBindings = bindingsOf(shader::Program::ImGuiFragment);
+    imguiLayout_ = std::make_unique<gpu::PipelineLayout>(
+        ctx, "imgui", imguiBindings, std::uint32_t(sizeof(shader::ImGuiPush)),
+        vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment);
+    using V = shader::ImGuiVertex;
+    const vk::VertexInputAttributeDescription attributes[] = {
+        {IMGUI_ATTRIBUTE_POSITION, 0, vk::Format::eR32G32Sfloat, offsetof(V, position)},
+        {IMGUI_ATTRIBUTE_UV, 0, vk::Format::eR32G32Sfloat, offsetof(V, uv)},
+        {IMGUI_ATTRIBUTE_COLOR, 0, vk::Format::eR32G32B32A32Sfloat, offsetof(V, color)}};
+    const vk::Format panelFormat = kPanelFormat;
+    imguiPipeline_ = std::make_unique<gpu::GraphicsPipeline>(
+        ctx, "imgui",
+        gpu::GraphicsDesc{.vertexCode = shader::findShader({shader::Program::ImGuiVertex})->code,
+                          .fragmentCode = shader::findShader({shader::Program::ImGuiFragment})->code,
+                          .attributes = attributes,
+                          .vertexStride = sizeof(V),
+                          .colorFormats = std::span(&panelFormat, 1),
+                          .blend = gpu::Blend::Straight},
+        *imguiLayout_);
+    const gpu::PipelineLayout* sets[] = {layout_.get(), imguiLayout_.get()};
     pool_ = std::make_unique<gpu::DescriptorPool>(ctx, sets, "hud");
     set_ = pool_->allocate(*layout_, "hud-panel");
     gpu::DescriptorWriter(set_, *layout_).sampled(HUD_BINDING_PANEL, panel_, *sampler_).commit(ctx);
@@ -139,27 +119,25 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
     io.DisplaySize = ImVec2(float(size_.x), float(size_.y));
     ImGui::StyleColorsDark();
     ImGui::GetStyle().WindowRounding = 0.0f;
-    ImGui_ImplVulkan_InitInfo info{};
-    info.Instance = *ctx.instance();
-    info.PhysicalDevice = *ctx.physicalDevice();
-    info.Device = *ctx.device();
-    info.QueueFamily = ctx.queueFamily();
-    info.Queue = *ctx.queue();
-    info.DescriptorPool = *imguiPool_;
-    info.MinImageCount = 2;
-    info.ImageCount = 2;
-    info.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
-    info.CheckVkResultFn = checkImGuiResult;
-    if (!ImGui_ImplVulkan_Init(&info, *renderPass_))
-        throw Error(ErrorKind::Internal, "ImGui's Vulkan backend did not start");
-    backend_ = true;
-    ctx.submitAndWait([](vk::CommandBuffer cmd) { ImGui_ImplVulkan_CreateFontsTexture(cmd); });
-    ImGui_ImplVulkan_DestroyFontUploadObjects();
+    // The font atlas, uploaded once.
+    unsigned char* pixels = nullptr;
+    int fw = 0, fh = 0;
+    io.Fonts->GetTexDataAsRGBA32(&pixels, &fw, &fh);
+    font_ = gpu::Image(ctx,
+                       {.format = kPanelFormat,
+                        .extent = {std::uint32_t(fw), std::uint32_t(fh), 1},
+                        .usage = U::eSampled | U::eTransferDst},
+                       "hud-font");
+    gpu::uploadImage(ctx, font_, std::as_bytes(std::span(pixels, std::size_t(fw) * std::size_t(fh) * 4)));
+    io.Fonts->SetTexID(reinterpret_cast<ImTextureID>(std::uintptr_t(1)));
+    fontSet_ = pool_->allocate(*imguiLayout_, "hud-font");
+    gpu::DescriptorWriter(fontSet_, *imguiLayout_)
+        .sampled(IMGUI_BINDING_FONT, font_, *fontSampler_)
+        .commit(ctx);
 }
 
 Hud::~Hud() {
     ctx_.waitIdleNoThrow();
-    if (backend_) ImGui_ImplVulkan_Shutdown();
     if (imgui_) ImGui::DestroyContext(imgui_);
 }
 
@@ -186,7 +164,6 @@ void Hud::newFrame(double dt) {
     ImGuiIO& io = ImGui::GetIO();
     io.DisplaySize = ImVec2(float(size_.x), float(size_.y));
     io.DeltaTime = float(std::clamp(dt, 1e-4, 1.0));
-    ImGui_ImplVulkan_NewFrame();
     ImGui::NewFrame();
 }
 
@@ -194,17 +171,81 @@ void Hud::endFrame() {
     ImGui::Render();
 }
 
+// ImGui's draw data, repacked (floats, 32-bit indices) into host-visible buffers that grow as
+// needed; the previous frame has completed when this one records (the preview waits for it).
+void Hud::upload(const ImDrawData& data) {
+    std::vector<shader::ImGuiVertex> vertices;
+    std::vector<std::uint32_t> indices;
+    vertices.reserve(std::size_t(data.TotalVtxCount));
+    indices.reserve(std::size_t(data.TotalIdxCount));
+    for (int l = 0; l < data.CmdListsCount; ++l) {
+        const ImDrawList& list = *data.CmdLists[l];
+        for (const ImDrawVert& v : list.VtxBuffer) {
+            ImVec4 c = ImGui::ColorConvertU32ToFloat4(v.col);
+            vertices.push_back({{v.pos.x, v.pos.y}, {v.uv.x, v.uv.y}, {c.x, c.y, c.z, c.w}});
+        }
+        for (ImDrawIdx i : list.IdxBuffer)
+            indices.push_back(i);
+    }
+    auto grow = [&](std::optional<gpu::Buffer>& buffer, vk::DeviceSize bytes, vk::BufferUsageFlags usage,
+                    const char* name) {
+        if (!buffer || buffer->size() < bytes)
+            buffer.emplace(ctx_, std::max<vk::DeviceSize>(2 * bytes, 64 * 1024), usage, true, name);
+    };
+    grow(vertices_, std::max<std::size_t>(1, vertices.size()) * sizeof(shader::ImGuiVertex),
+         vk::BufferUsageFlagBits::eVertexBuffer, "hud-vertices");
+    grow(indices_, std::max<std::size_t>(1, indices.size()) * 4, vk::BufferUsageFlagBits::eIndexBuffer,
+         "hud-indices");
+    vertices_->write(vertices.data(), vertices.size() * sizeof(shader::ImGuiVertex));
+    indices_->write(indices.data(), indices.size() * 4);
+}
+
 void Hud::record(vk::CommandBuffer cmd) {
-    vk::ClearValue clear{vk::ClearColorValue{std::array<float, 4>{0.0f, 0.0f, 0.0f, 0.0f}}};
-    cmd.beginRenderPass({.renderPass = *renderPass_,
-                         .framebuffer = *framebuffer_,
-                         .renderArea = {{0, 0}, {size_.x, size_.y}},
-                         .clearValueCount = 1,
-                         .pClearValues = &clear},
-                        vk::SubpassContents::eInline);
-    ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), cmd);
-    cmd.endRenderPass();
-    panel_.layout = vk::ImageLayout::eShaderReadOnlyOptimal;
+    const ImDrawData& data = *ImGui::GetDrawData();
+    upload(data);
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(panel_, vk::ImageLayout::eColorAttachmentOptimal,
+                                                 kFragmentRead, kColorWrite)});
+    vk::RenderingAttachmentInfo color{.imageView = panel_.view(),
+                                      .imageLayout = vk::ImageLayout::eColorAttachmentOptimal,
+                                      .loadOp = vk::AttachmentLoadOp::eClear,
+                                      .storeOp = vk::AttachmentStoreOp::eStore,
+                                      .clearValue = vk::ClearColorValue{std::array<float, 4>{0, 0, 0, 0}}};
+    cmd.beginRendering({.renderArea = {{0, 0}, {size_.x, size_.y}},
+                        .layerCount = 1,
+                        .colorAttachmentCount = 1,
+                        .pColorAttachments = &color});
+    cmd.bindPipeline(vk::PipelineBindPoint::eGraphics, imguiPipeline_->handle());
+    cmd.bindDescriptorSets(vk::PipelineBindPoint::eGraphics, imguiLayout_->handle(), 0, fontSet_, {});
+    cmd.bindVertexBuffers(0, vertices_->handle(), vk::DeviceSize(0));
+    cmd.bindIndexBuffer(indices_->handle(), 0, vk::IndexType::eUint32);
+    cmd.setViewport(0, vk::Viewport{0.0f, 0.0f, float(size_.x), float(size_.y), 0.0f, 1.0f});
+    glm::vec2 scale(2.0f / data.DisplaySize.x, 2.0f / data.DisplaySize.y);
+    shader::ImGuiPush push{.transform = glm::vec4(scale, -1.0f - data.DisplayPos.x * scale.x,
+                                                  -1.0f - data.DisplayPos.y * scale.y)};
+    cmd.pushConstants<shader::ImGuiPush>(
+        imguiLayout_->handle(), vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment, 0,
+        push);
+    std::uint32_t vertexBase = 0, indexBase = 0;
+    for (int l = 0; l < data.CmdListsCount; ++l) {
+        const ImDrawList& list = *data.CmdLists[l];
+        for (const ImDrawCmd& c : list.CmdBuffer) {
+            // Clip rectangles in panel pixels, clamped to the panel (a scissor may not go negative).
+            float x0 = std::max(0.0f, c.ClipRect.x - data.DisplayPos.x);
+            float y0 = std::max(0.0f, c.ClipRect.y - data.DisplayPos.y);
+            float x1 = std::min(float(size_.x), c.ClipRect.z - data.DisplayPos.x);
+            float y1 = std::min(float(size_.y), c.ClipRect.w - data.DisplayPos.y);
+            if (c.UserCallback || x1 <= x0 || y1 <= y0 || c.ElemCount == 0) continue;
+            cmd.setScissor(0, vk::Rect2D{{std::int32_t(x0), std::int32_t(y0)},
+                                         {std::uint32_t(x1 - x0), std::uint32_t(y1 - y0)}});
+            cmd.drawIndexed(c.ElemCount, 1, indexBase + c.IdxOffset, std::int32_t(vertexBase + c.VtxOffset),
+                            0);
+        }
+        vertexBase += std::uint32_t(list.VtxBuffer.Size);
+        indexBase += std::uint32_t(list.IdxBuffer.Size);
+    }
+    cmd.endRendering();
+    gpu::pipelineBarrier(cmd, {gpu::imageBarrier(panel_, vk::ImageLayout::eShaderReadOnlyOptimal, kColorWrite,
+                                                 kFragmentRead)});
 }
 
 void Hud::recordComposite(vk::CommandBuffer cmd, vk::ImageView target, vk::Extent2D extent) {

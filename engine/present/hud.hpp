@@ -1,5 +1,6 @@
 // The preview's control panel (Dear ImGui, Debian's libimgui-dev 1.86): drawn once per frame into an
-// offscreen RGBA8 image by ImGui's Vulkan backend, then composited into each eye's half of the
+// offscreen RGBA8 image by a small renderer of ImGui's draw lists (ImGui's Vulkan backend crashed
+// lavapipe at 4-lane vectors, notes §17), then composited into each eye's half of the
 // swapchain image at a depth, with that depth's disparity and the profile's off-axis shift, so that
 // in a headset it floats in front of the volume instead of at infinity (docs/hud.md).
 //
@@ -11,8 +12,10 @@
 #include "vk/pipeline.hpp"
 #include <glm/vec2.hpp>
 #include <memory>
+#include <optional>
 
 struct ImGuiContext; // imgui.h's, at global scope
+struct ImDrawData;
 
 namespace sc::present {
 
@@ -64,17 +67,15 @@ class Hud {
     glm::uvec2 size_;
     PanelPlacement placement_;
     vk::Format targetFormat_;
-    gpu::Image panel_;
-    vk::raii::RenderPass renderPass_{nullptr};
-    vk::raii::Framebuffer framebuffer_{nullptr};
-    vk::raii::DescriptorPool imguiPool_{nullptr};
-    vk::raii::Sampler sampler_{nullptr};
-    std::unique_ptr<gpu::PipelineLayout> layout_;
-    std::unique_ptr<gpu::GraphicsPipeline> pipeline_;
+    void upload(const ImDrawData& data);
+    gpu::Image panel_, font_;
+    vk::raii::Sampler sampler_{nullptr}, fontSampler_{nullptr};
+    std::unique_ptr<gpu::PipelineLayout> layout_, imguiLayout_;
+    std::unique_ptr<gpu::GraphicsPipeline> pipeline_, imguiPipeline_;
     std::unique_ptr<gpu::DescriptorPool> pool_;
-    vk::DescriptorSet set_;
+    vk::DescriptorSet set_, fontSet_;
+    std::optional<gpu::Buffer> vertices_, indices_;
     ::ImGuiContext* imgui_ = nullptr;
-    bool backend_ = false;
 };
 
 } // namespace sc::present

@@ -2,6 +2,7 @@
 #include "shaders/composite.h"
 #include "shaders/fused.h"
 #include "shaders/hud.h"
+#include "shaders/imgui.h"
 #include "shaders/mesh.h"
 #include "shaders/raycast.h"
 
@@ -58,6 +59,9 @@ constexpr SlotBinding kMesh[] = {
 constexpr SlotBinding kHud[] = {
     {HUD_BINDING_PANEL, Slot::HudPanel},
 };
+constexpr SlotBinding kImGui[] = {
+    {IMGUI_BINDING_FONT, Slot::HudPanel},
+};
 
 std::uint32_t pushBytes(Program p) {
     switch (p) {
@@ -77,6 +81,9 @@ std::uint32_t pushBytes(Program p) {
     case Program::HudVertex:
     case Program::HudFragment:
         return sizeof(shader::HudPush);
+    case Program::ImGuiVertex:
+    case Program::ImGuiFragment:
+        return sizeof(shader::ImGuiPush);
     }
     return 0;
 }
@@ -103,6 +110,9 @@ const char* programName(Program p) {
     case Program::HudVertex:
     case Program::HudFragment:
         return "hud";
+    case Program::ImGuiVertex:
+    case Program::ImGuiFragment:
+        return "imgui";
     }
     return "?";
 }
@@ -158,6 +168,9 @@ std::span<const SlotBinding> programBindings(Program p) {
     case Program::HudVertex:
     case Program::HudFragment:
         return kHud;
+    case Program::ImGuiVertex:
+    case Program::ImGuiFragment:
+        return kImGui;
     }
     return {};
 }
@@ -212,6 +225,8 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
     case Program::MeshFragment:
     case Program::HudVertex:
     case Program::HudFragment:
+    case Program::ImGuiVertex:
+    case Program::ImGuiFragment:
         throw Error(ErrorKind::Internal, "the surface pass and the panel are graphics pipelines");
     }
     auto pipeline = std::make_unique<gpu::ComputePipeline>(ctx_, std::string(shader->name), shader->code,

@@ -35,7 +35,7 @@ enum class Slot {
     Surfaces,    // storage image array: both eyes' surface colour and depth (mesh.h)
     MeshView,    // uniform MeshUniforms (the surface pass)
     MeshTexture, // sampler2D: a material's base colour (the surface pass)
-    HudPanel,    // sampler2D: the preview's control panel (present/hud.cpp)
+    HudPanel,    // sampler2D: the preview's control panel or ImGui's font atlas (present/hud.cpp)
 };
 vk::DescriptorType descriptorType(Slot slot);
 

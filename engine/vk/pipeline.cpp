@@ -84,8 +84,8 @@ GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, 
     using F = vk::BlendFactor;
     std::vector<vk::PipelineColorBlendAttachmentState> blends(
         d.colorFormats.size(),
-        {.blendEnable = d.premultipliedBlend,
-         .srcColorBlendFactor = F::eOne,
+        {.blendEnable = d.blend != Blend::None,
+         .srcColorBlendFactor = d.blend == Blend::Straight ? F::eSrcAlpha : F::eOne,
          .dstColorBlendFactor = F::eOneMinusSrcAlpha,
          .colorBlendOp = vk::BlendOp::eAdd,
          .srcAlphaBlendFactor = F::eOne,

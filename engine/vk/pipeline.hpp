@@ -53,6 +53,12 @@ class ComputePipeline {
 // Viewport and scissor are dynamic; culling off (surfaces are seen from both sides); with a depth
 // format, depth test LESS with writes. Each stage's bindings are checked by reflection against the
 // layout.
+enum class Blend {
+    None,          // written as is
+    Premultiplied, // colour = src + (1 - src.a) dst
+    Straight,      // colour = src.a src + (1 - src.a) dst, alpha as Premultiplied (premultiplied result)
+};
+
 struct GraphicsDesc {
     std::span<const std::uint32_t> vertexCode, fragmentCode;
     std::span<const vk::VertexInputAttributeDescription> attributes; // binding 0
@@ -60,7 +66,7 @@ struct GraphicsDesc {
     std::span<const vk::Format> colorFormats;
     vk::Format depthFormat = vk::Format::eUndefined; // undefined: no depth attachment, no test
     std::uint32_t viewMask = 0;
-    bool premultipliedBlend = false; // colour = src + (1 - src.a) dst, else written as is
+    Blend blend = Blend::None;
 };
 
 class GraphicsPipeline {
