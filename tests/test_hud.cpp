@@ -110,7 +110,27 @@ TEST(Panel, PlacementHasTheDepthsDisparity) {
             EXPECT_NEAR(p.disparity(), viveShift(z), 0.5 + 1e-9) << "width " << width << ", z " << z;
             EXPECT_EQ(p.leftOrigin.y, p.rightOrigin.y);
             EXPECT_GE(std::min(p.leftOrigin.x, p.rightOrigin.x), 0.0) << "a copy leaves its half";
+            EXPECT_LE(std::max(p.leftOrigin.x, p.rightOrigin.x) + 400, 1080.0) << "a copy leaves its half";
         }
+    }
+}
+
+TEST(Panel, DefaultDepthStaysFusable) {
+    auto profile = sc::stereo::loadHmdProfile("vive");
+    sc::stereo::RigOptions ro;
+    ro.width = 540, ro.height = 600;
+    sc::stereo::StereoRig base(profile, ro);
+    // Unzoomed, the front face of the cube inscribed in the radius-1 sphere at D = h + 1.
+    EXPECT_NEAR(sc::present::defaultPanelDepth(base, false),
+                0.95 * (base.nearPlane() + 1.0 - 1.0 / std::sqrt(3.0)), 1e-9);
+    for (double zoom : {0.53, 0.3}) { // the preview's wheel moves the rig (0.3: its limit)
+        ro.nearPlane = base.nearPlane(), ro.distance = base.distance() * zoom;
+        sc::stereo::StereoRig near(profile, ro);
+        EXPECT_GE(sc::present::defaultPanelDepth(near, false), 0.3) << "zoom " << zoom;
+        EXPECT_GE(sc::present::defaultPanelDepth(near, true), 0.3) << "zoom " << zoom;
+        auto p = sc::present::placePanel(near, {1080, 1200}, {400, 760},
+                                         sc::present::defaultPanelDepth(near, false));
+        EXPECT_LE(std::max(p.leftOrigin.x, p.rightOrigin.x) + 400, 1080.0) << "a copy leaves its half";
     }
 }
 
@@ -263,6 +283,14 @@ TEST(HudInput, PanelShowsInBothEyesAtItsDisparity) {
     EXPECT_EQ(left.y1 - left.y0 + 1, 760);
     EXPECT_EQ(left.y0, right.y0) << "the copies are not level";
     EXPECT_NEAR(double(left.x0 - right.x0), viveShift(0.6), 1.0) << "measured disparity";
+    // Where it is drawn is where the preview hit-tests the pointer (the corners it reports).
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(
+        s.log, m, std::regex(R"(left half \(([-0-9.]+), ([-0-9.]+)\), right half \(([-0-9.]+), )")))
+        << s.log;
+    EXPECT_EQ(left.x0, std::stoi(m[1]));
+    EXPECT_EQ(left.y0, std::stoi(m[2]));
+    EXPECT_EQ(right.x0, std::stoi(m[3]));
     // The same panel image in both: its opaque title bar matches row for row.
     for (int y = left.y0; y < left.y0 + 12; ++y)
         for (int x = 0; x < 400; ++x)
@@ -283,14 +311,18 @@ TEST(HudInput, RightDragSetsWindowAndLevel) {
         "sleep 0.5; xdotool mouseup 3; sleep 0.6\nshot 2\n"
         "xdotool mousemove $((X + 700)) $((Y + 700)) mousedown 3; sleep 0.5\n"
         "for d in 25 50 75 100; do xdotool mousemove $((X + 700 + d)) $((Y + 700)); sleep 0.15; done\n"
-        "sleep 0.5; xdotool mouseup 3; sleep 0.6\nshot 3";
+        "sleep 0.5; xdotool mouseup 3; sleep 0.6\nshot 3\n"
+        // Down 40 in one burst, faster than a frame: the press's own position counts.
+        "xdotool mousemove $((X + 700)) $((Y + 700)) mousedown 3 mousemove $((X + 700)) "
+        "$((Y + 720)) mousemove $((X + 700)) $((Y + 740)) mouseup 3; sleep 0.8";
     Session s = runSession("window", "", "shot 1\n" + drag);
     ASSERT_EQ(s.code, 0) << s.output << s.log;
     EXPECT_EQ(s.log.find("validation:"), std::string::npos) << s.log;
     FinalView v = finalView(s.log);
     // The phantom has no window: the drag starts from its whole range, level 0.5, width 1. Up 80:
-    // level + 80 x 0.25% of the width; right 100: width x e^(100/200).
-    EXPECT_NEAR(v.level, 0.5 + 80 * 0.0025, 1e-4);
+    // level + 80 x 0.25% of the width; right 100: width x e^(100/200); down 40: level - 40 x 0.25%
+    // of that width.
+    EXPECT_NEAR(v.level, 0.5 + 80 * 0.0025 - 40 * 0.0025 * std::exp(0.5), 1e-4);
     EXPECT_NEAR(v.width, std::exp(0.5), 1e-4);
     expectUnmoved(v);
     sc::ImageRGBA before = s.shot(1), raised = s.shot(2), widened = s.shot(3);
@@ -330,6 +362,31 @@ TEST(HudInput, DraggedTfPointMovesWhereTheDragSays) {
     sc::ImageRGBA before = s.shot(1), after = s.shot(2);
     double top0 = brightest(before, 1080 + 500, 2160), top1 = brightest(after, 1080 + 500, 2160);
     EXPECT_LT(top1, 0.95 * top0) << "brightest pixel before " << top0 << ", after " << top1;
+}
+
+// A right click while a point is held used to remove the held point and hand its index to the next
+// point, which then jumped to the pointer (or, on the last point, wrote past the end).
+TEST(HudInput, RightClickWhileDraggingKeepsTheHeldPoint) {
+    if (!haveX()) GTEST_SKIP() << "xvfb-run or xdotool is not installed (./test.sh installs them)";
+    // The phantom's point 5 (value 0.6, opacity 0.05): held, right-clicked, dragged up 36 pixels.
+    std::string drag = "panel\n"
+                       "px=$(awk \"BEGIN { printf \\\"%d\\\", $PX + $EX + 0.6 * $EW }\"); "
+                       "py=$(awk \"BEGIN { printf \\\"%d\\\", $PY + $EY + 0.95 * $EH }\")\n"
+                       "xdotool mousemove $px $py mousedown 1; sleep 0.5\n"
+                       "xdotool mousedown 3; sleep 0.4; xdotool mouseup 3; sleep 0.4\n"
+                       "for d in 12 24 36; do xdotool mousemove $px $((py - d)); sleep 0.15; done\n"
+                       "sleep 0.5; xdotool mouseup 1; sleep 0.6";
+    Session s = runSession("tf-right", "--hud --hud-depth 0.6", drag);
+    ASSERT_EQ(s.code, 0) << s.output << s.log;
+    FinalView v = finalView(s.log);
+    auto original = sc::TransferFunction::load("phantom").points();
+    ASSERT_EQ(v.points.size(), original.size()) << "a point was removed while held\n" << s.log;
+    for (std::size_t i = 0; i < original.size(); ++i) {
+        double alpha = i == 5 ? 0.05 + 36.0 / 120.0 : original[i].alpha;
+        EXPECT_NEAR(v.points[i].first, original[i].value, i == 5 ? 1.0 / 384 + 1e-4 : 1e-4) << "point " << i;
+        EXPECT_NEAR(v.points[i].second, alpha, i == 5 ? 1.0 / 120 + 1e-4 : 1e-4) << "point " << i;
+    }
+    expectUnmoved(v);
 }
 
 } // namespace

@@ -3,6 +3,7 @@
 #include "io/image_io.hpp"
 #include "support.hpp"
 #include <filesystem>
+#include <fstream>
 #include <gtest/gtest.h>
 
 namespace {
@@ -111,6 +112,30 @@ TEST(Preview, LostDeviceEndsWithAMessage) {
     EXPECT_EQ(s.output.find("terminate"), std::string::npos) << s.output;
 }
 
+// --frame-log: a header and one line per frame, the last included; a log that cannot be written is
+// an input error naming it, also when the disk fills only at the end (/dev/full).
+TEST(Preview, FrameLogHasEveryFrame) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
+    fs::path log = fs::temp_directory_path() / ("stereocast-frames-" + std::to_string(::getpid()) + ".csv");
+    Shot s = runPreview("--frames 3 --scale 0.1 --frame-log " + log.string());
+    ASSERT_EQ(s.code, 0) << s.output;
+    std::ifstream f(log);
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(f, line);)
+        lines.push_back(line);
+    ASSERT_EQ(lines.size(), 4u) << s.output;
+    EXPECT_EQ(lines[0], "frame,gpu_ms,wall_ms,scale,step_factor,moving,still");
+    for (int n = 0; n < 3; ++n)
+        EXPECT_EQ(lines[std::size_t(n) + 1].rfind(std::to_string(n) + ",", 0), 0u)
+            << lines[std::size_t(n) + 1];
+    fs::remove(log);
+    for (const char* bad : {"/nonexistent-dir/frames.csv", "/dev/full"}) {
+        Shot refused = runPreview(std::string("--frames 3 --scale 0.1 --frame-log ") + bad);
+        EXPECT_EQ(refused.code, 2) << bad << ": " << refused.output;
+        EXPECT_NE(refused.output.find("--frame-log"), std::string::npos) << refused.output;
+    }
+}
+
 TEST(Preview, TwoPassModeAndBadOptions) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed";
     Shot s = runPreview("--frames 2 --scale 0.1 --mode two-pass --shading phong --validation");
@@ -119,7 +144,8 @@ TEST(Preview, TwoPassModeAndBadOptions) {
     Shot bad = runPreview("--frames 1 --present sometimes");
     EXPECT_EQ(bad.code, 2) << bad.output;
     EXPECT_NE(bad.output.find("sometimes"), std::string::npos) << bad.output;
-    for (const char* option : {"--hud-depth -1", "--hud-depth nan", "--target-ms nan", "--target-ms -5"}) {
+    for (const char* option : {"--hud-depth -1", "--hud-depth nan", "--hud-depth 0.1", "--hud-depth 1e-320",
+                               "--target-ms nan", "--target-ms -5", "--keys ?"}) {
         Shot refused = runPreview(std::string("--frames 1 ") + option);
         EXPECT_EQ(refused.code, 2) << option << ": " << refused.output;
         EXPECT_NE(refused.output.find(std::string(option).substr(0, std::string(option).find(' '))),

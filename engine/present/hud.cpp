@@ -48,7 +48,9 @@ double defaultPanelDepth(const stereo::StereoRig& rig, bool framed) {
     // a CT or MR): where the volume's front is at the start view, not the sphere's pole, which can lie
     // at the near plane, too close to fuse.
     double radius = framed ? render::contentRadius(rig) : rig.radius();
-    return 0.95 * (rig.distance() - radius / std::sqrt(3.0));
+    // Zoomed in, the volume's front comes nearer than anyone can fuse: never nearer than
+    // kNearestPanel.
+    return std::max(kNearestPanel, 0.95 * (rig.distance() - radius / std::sqrt(3.0)));
 }
 
 Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
@@ -113,6 +115,7 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
 
     IMGUI_CHECKVERSION();
     imgui_ = ImGui::CreateContext();
+    ImGui::SetCurrentContext(imgui_);
     ImGuiIO& io = ImGui::GetIO();
     io.IniFilename = nullptr; // no imgui.ini in the user's folder
     io.LogFilename = nullptr;
@@ -138,7 +141,7 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
 
 Hud::~Hud() {
     ctx_.waitIdleNoThrow();
-    if (imgui_) ImGui::DestroyContext(imgui_);
+    if (imgui_) ImGui::DestroyContext(imgui_); // also clears it as the current context
 }
 
 bool Hud::toPanel(glm::dvec2 w, double halfWidth, glm::dvec2& panel) const {
@@ -148,19 +151,19 @@ bool Hud::toPanel(glm::dvec2 w, double halfWidth, glm::dvec2& panel) const {
     return panel.x >= 0 && panel.y >= 0 && panel.x < placement_.size.x && panel.y < placement_.size.y;
 }
 
-void Hud::mouse(glm::dvec2 panel, bool left, bool right, double wheel) {
+void Hud::mouse(glm::dvec2 panel, bool left, bool right, double wheel, double frameSeconds) {
+    ImGui::SetCurrentContext(imgui_);
     ImGuiIO& io = ImGui::GetIO();
+    // A double click is press, release, press: at least two frames apart here.
+    io.MouseDoubleClickTime = float(std::max(0.3, 2.5 * frameSeconds));
     io.MousePos = ImVec2(float(panel.x), float(panel.y));
     io.MouseDown[0] = left;
     io.MouseDown[1] = right;
     io.MouseWheel += float(wheel);
 }
 
-bool Hud::wantsMouse() const {
-    return ImGui::GetIO().WantCaptureMouse;
-}
-
 void Hud::newFrame(double dt) {
+    ImGui::SetCurrentContext(imgui_); // CreateContext makes a context current only if none is
     ImGuiIO& io = ImGui::GetIO();
     io.DisplaySize = ImVec2(float(size_.x), float(size_.y));
     io.DeltaTime = float(std::clamp(dt, 1e-4, 1.0));
@@ -168,6 +171,7 @@ void Hud::newFrame(double dt) {
 }
 
 void Hud::endFrame() {
+    ImGui::SetCurrentContext(imgui_);
     ImGui::Render();
 }
 
@@ -201,6 +205,7 @@ void Hud::upload(const ImDrawData& data) {
 }
 
 void Hud::record(vk::CommandBuffer cmd) {
+    ImGui::SetCurrentContext(imgui_);
     const ImDrawData& data = *ImGui::GetDrawData();
     upload(data);
     gpu::pipelineBarrier(cmd, {gpu::imageBarrier(panel_, vk::ImageLayout::eColorAttachmentOptimal,
@@ -260,6 +265,7 @@ void Hud::recordComposite(vk::CommandBuffer cmd, vk::ImageView target, vk::Exten
     cmd.bindPipeline(vk::PipelineBindPoint::eGraphics, pipeline_->handle());
     cmd.bindDescriptorSets(vk::PipelineBindPoint::eGraphics, layout_->handle(), 0, set_, {});
     std::uint32_t half = extent.width / 2;
+    if (half == 0 || extent.height == 0) return; // a window one pixel wide has no halves
     for (int eye = 0; eye < 2; ++eye) {
         // Each eye's half is its own viewport and scissor: a panel pushed past the edge by its
         // disparity is cut there, not drawn into the other eye.

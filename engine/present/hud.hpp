@@ -35,7 +35,12 @@ struct PanelPlacement {
 PanelPlacement placePanel(const stereo::StereoRig& rig, glm::dvec2 half, glm::dvec2 size, double depth,
                           glm::dvec2 anchor = {0.04, 0.06});
 
-// The default depth: just in front of the volume (framed: `content` is the framed content's box).
+// The nearest the panel comes (metres): nearer, eyes converge uncomfortably, and at the Vive's
+// size its disparity pushes a copy out of its half. --hud-depth is held to it too.
+inline constexpr double kNearestPanel = 0.3;
+
+// The default depth: just in front of the volume (framed: the first look framed its content), and
+// never nearer than kNearestPanel.
 double defaultPanelDepth(const stereo::StereoRig& rig, bool framed);
 
 class Hud {
@@ -53,8 +58,9 @@ class Hud {
     bool toPanel(glm::dvec2 window, double halfWidth, glm::dvec2& panel) const;
 
     // Input for the next frame, in panel pixels (off the panel: any position outside it).
-    void mouse(glm::dvec2 panel, bool left, bool right, double wheel);
-    bool wantsMouse() const; // ImGui holds the mouse (a widget is active or hovered)
+    // `frameSeconds`: the frame time, which stretches the double-click window (presses reach
+    // ImGui one per frame).
+    void mouse(glm::dvec2 panel, bool left, bool right, double wheel, double frameSeconds);
 
     void newFrame(double dtSeconds);    // ImGui::NewFrame at the panel's size
     void endFrame();                    // ImGui::Render

@@ -66,11 +66,12 @@ bool editTf(PanelState& s, PanelLayout& layout) {
     drawHistogram(draw, s, origin, size);
     ImVec2 m = ImGui::GetIO().MousePos;
     glm::dvec2 mouse(m.x, m.y);
-    static int dragging = -1;
+    int& dragging = s.dragging;
     bool changed = false;
     auto& P = s.points;
     if (ImGui::IsItemClicked(ImGuiMouseButton_Left)) dragging = nearestPoint(P, mouse, origin, size);
-    if (!ImGui::IsItemActive()) dragging = -1;
+    // The points may have been replaced since the press (a preset): a stale index is dropped.
+    if (!ImGui::IsItemActive() || dragging >= int(P.size())) dragging = -1;
     if (dragging >= 0 && ImGui::IsMouseDragging(ImGuiMouseButton_Left, 0.0f)) {
         auto i = std::size_t(dragging);
         float lo = i > 0 ? P[i - 1].value : 0.0f, hi = i + 1 < P.size() ? P[i + 1].value : 1.0f;
@@ -89,7 +90,8 @@ bool editTf(PanelState& s, PanelLayout& layout) {
                  TfPoint{value, color, std::clamp(float(1.0 - (mouse.y - origin.y) / size.y), 0.0f, 1.0f)});
         changed = true;
     }
-    if (ImGui::IsItemClicked(ImGuiMouseButton_Right) && P.size() > 2) {
+    // Not while a point is held: the held point could be the one removed.
+    if (ImGui::IsItemClicked(ImGuiMouseButton_Right) && dragging < 0 && P.size() > 2) {
         int i = nearestPoint(P, mouse, origin, size);
         if (i >= 0) P.erase(P.begin() + i), changed = true;
     }
@@ -133,7 +135,8 @@ Histogram volumeHistogram(const Volume& volume, std::uint32_t bins) {
     h.min = volume.valueMin;
     h.max = volume.valueMax;
     h.counts.assign(std::max(1u, bins), 0.0);
-    std::size_t n = volume.voxelCount(), stride = std::max<std::size_t>(1, n / (std::size_t(16) << 20));
+    const std::size_t most = std::size_t(16) << 20;
+    std::size_t n = volume.voxelCount(), stride = std::max<std::size_t>(1, (n + most - 1) / most);
     for (std::size_t i = 0; i < n; i += stride) {
         double t =
             volume.format == TexelFormat::R8 ? volume.texels8[i] / 255.0 : volume.texels16[i] / 65535.0;
@@ -179,7 +182,9 @@ PanelChanges drawPanel(PanelState& s, PanelLayout& layout) {
     if (s.window) {
         float level = float(s.window->x), width = float(s.window->y);
         float speed = std::max(0.1f, width * 0.002f);
-        bool l = ImGui::DragFloat("level", &level, speed), w = ImGui::DragFloat("width", &width, speed);
+        // Dragged, not typed: the panel gets no keyboard (keys are the viewer's shortcuts).
+        bool l = ImGui::DragFloat("level", &level, speed, 0.0f, 0.0f, "%.3f", ImGuiSliderFlags_NoInput);
+        bool w = ImGui::DragFloat("width", &width, speed, 0.0f, 0.0f, "%.3f", ImGuiSliderFlags_NoInput);
         if (l || w) s.window = glm::dvec2(level, std::max(1e-6f, width)), c.window = true;
         ImGui::TextDisabled("right drag: left/right width, up/down level");
     }
@@ -195,7 +200,9 @@ PanelChanges drawPanel(PanelState& s, PanelLayout& layout) {
     }
     ImGui::Separator();
     plotTimes(s);
-    ImGui::Text("V %.2f   L %u   h %.3f m", s.v, s.l, s.h);
+    ImGui::Text("V %.2f   L %u   h %.3f m   %.1f fps", s.v, s.l, s.h, s.fps);
+    if (s.recastShare >= 0) ImGui::Text("re-cast %.1f%% of the right eye's pixels", 100.0 * s.recastShare);
+    if (s.fusedSharedBytes > 0) ImGui::Text("fused: %u B of shared memory per workgroup", s.fusedSharedBytes);
     if (s.holes25 >= 0)
         ImGui::Text("right eye vs two-pass: DSSIM %.2f%%, holes %.2f%%", 100.0 * s.dssim, 100.0 * s.holes25);
     ImGui::TextWrapped("governor: %s", s.governor.c_str());

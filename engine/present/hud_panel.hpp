@@ -41,12 +41,15 @@ struct PanelState {
     bool hasCuts = false, cutsOn = false;
     float cutOffset = 0; // along the last plane's normal, physical units
     float cutRange = 1;  // the slider's half range (the volume's diagonal)
+    int dragging = -1;   // the TF editor's held point (-1: none); dropped when the points change
     // Shown.
     const Histogram* histogram = nullptr;
     std::deque<FrameTimes> times; // newest last
     double v = 0, dssim = -1, holes25 = -1;
     std::uint32_t l = 0;
     double h = 0, depth = 0;
+    double fps = 0, recastShare = -1;   // recastShare: the hybrid mode's re-cast pixels, else -1
+    std::uint32_t fusedSharedBytes = 0; // fused mode's shared memory per workgroup, else 0
     std::string device, governor, eyeSize;
 };
 

@@ -16,14 +16,15 @@ void installCallbacks(GLFWwindow* window, Input& input) {
         static_cast<Input*>(glfwGetWindowUserPointer(w))->resized = true;
     });
     glfwSetMouseButtonCallback(window, [](GLFWwindow* w, int button, int action, int) {
+        // The position the cursor callback tracked, not glfwGetCursorPos: that is where the pointer
+        // is now, which may be past events still queued (a press and a move in one burst).
         auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
-        glfwGetCursorPos(w, &in->lastX, &in->lastY);
         bool down = action == GLFW_PRESS;
         int panelButton = button == GLFW_MOUSE_BUTTON_LEFT ? 0 : button == GLFW_MOUSE_BUTTON_RIGHT ? 1 : -1;
         if (panelButton >= 0 &&
             (down ? in->overPanel && in->overPanel(in->lastX, in->lastY) : in->panelHeld[panelButton])) {
             in->panelHeld[panelButton] = down;
-            in->panelEvents.emplace_back(panelButton, down);
+            in->panelEvents.push_back({panelButton, down, in->lastX, in->lastY});
             return;
         }
         if (button == GLFW_MOUSE_BUTTON_LEFT) in->dragging = down;
@@ -118,13 +119,15 @@ Preview::Preview(const PreviewOptions& o)
         if (!frameLog_) inputError("--frame-log: cannot write " + o.frameLog.string());
         frameLog_ << "frame,gpu_ms,wall_ms,scale,step_factor,moving,still\n";
     }
-    // The panel: 400 pixels wide, at most 64% of the profile's height, drawn at the window's pixels.
+    // The panel: 400 pixels wide, 64% of the profile's height (at least 64, at most 760), drawn at
+    // the window's pixels.
     hud_ = std::make_unique<Hud>(ctx_, swapchain_->format(),
-                                 glm::uvec2(400, std::min(760u, profile_.height * 16 / 25)));
+                                 glm::uvec2(400, std::clamp(profile_.height * 16 / 25, 64u, 760u)));
     histogram_ = volumeHistogram(loaded_.volume);
     input_.overPanel = [this](double x, double y) {
         glm::dvec2 local;
-        return view_.hud && hud_->toPanel({x, y}, swapchain_->extent().width / 2.0, local);
+        return view_.hud &&
+               hud_->toPanel(toFramebuffer({x, y}), double(swapchain_->extent().width / 2), local);
     };
     rebuildTargets();
     pool_ =
@@ -322,10 +325,16 @@ bool Preview::frame(std::uint32_t n) {
     pendingMode_ = mode;
     pendingQuality_ = rendered_, pendingMoving_ = moving_, pendingFrame_ = n;
     bool presented = swapchain_->present(*index, *renderedSemaphores_[*index]);
-    if (shotRequested_)
-        saveScreenshot(nextShotPath()), shotRequested_ = false;
-    else if (lastShot)
-        saveScreenshot(o_.screenshot);
+    if (shotRequested_) {
+        // F12 in a live session: a failed write is reported, and the session goes on.
+        shotRequested_ = false;
+        try {
+            saveScreenshot(nextShotPath());
+        } catch (const Error& e) {
+            std::fprintf(stderr, "stereocast-preview: screenshot not saved: %s\n", e.what());
+        }
+    }
+    if (lastShot) saveScreenshot(o_.screenshot);
     return presented;
 }
 
@@ -413,6 +422,11 @@ std::uint32_t Preview::run() {
             std::fprintf(stderr, "\rstereocast-preview: frame %u/%u  %.1f fps", n + 1, o_.frames, times_.fps);
     }
     SC_VK(ctx_.device().waitIdle());
+    if (collectTimes()) logFrame(); // the last frame's line
+    if (frameLog_.is_open()) {
+        frameLog_.close();
+        if (!frameLog_) inputError("--frame-log: cannot write " + o_.frameLog.string());
+    }
     if (o_.frames >= 10) std::fprintf(stderr, "\n");
     std::fprintf(stderr, "stereocast-preview: %.2f frames per second (%ux%u per eye, %s)\n", times_.fps,
                  eyeW_, eyeH_, render::modeName(view_.mode));
@@ -450,8 +464,8 @@ double defaultTargetMs(vk::PhysicalDeviceType type, double refreshHz) {
 
 std::uint32_t runPreview(const PreviewOptions& o) {
     if (!(o.scale > 0.0 && o.scale <= 4.0)) inputError("--scale must lie in (0, 4]");
-    if (o.hudDepth && !(*o.hudDepth > 0.0 && *o.hudDepth < 1e6))
-        inputError("--hud-depth must be a positive depth in metres");
+    if (o.hudDepth && !(*o.hudDepth >= kNearestPanel && *o.hudDepth <= 1e3))
+        inputError("--hud-depth must lie in [" + std::to_string(kNearestPanel) + ", 1000] metres");
     if (o.targetMs && !(*o.targetMs >= 0.0 && *o.targetMs <= 1e5))
         inputError("--target-ms must lie in [0, 100000] (0: off)");
     for (char c : o.keys)

@@ -97,6 +97,7 @@ bool Preview::handleKeys() {
 // A preset (key T, the panel): its window replaces the dragged one, and the view reframes to it.
 void Preview::selectTf(std::size_t index) {
     view_.tfIndex = index;
+    panel_.dragging = -1; // a point held in the editor belonged to the old points
     SC_VK(ctx_.device().waitIdle());
     loaded_.tf = TransferFunction::load(tfs_[view_.tfIndex]);
     scene_.setTransferFunction(loaded_.tf);
@@ -111,7 +112,11 @@ void Preview::applyWindowDrag() {
     glm::dvec2 w = view_.window.value_or(glm::dvec2(0.5 * (loaded_.volume.valueMin + loaded_.volume.valueMax),
                                                     loaded_.volume.valueMax - loaded_.volume.valueMin));
     w.x -= input_.wlY * 0.0025 * w.y;
-    w.y *= std::exp(input_.wlX / 200.0);
+    // The width stays within 10^-4 .. 100 times the value range: an endless drag cannot reach 0 or
+    // infinity.
+    double range = std::max(1e-12, loaded_.volume.valueMax - loaded_.volume.valueMin);
+    w.y = std::clamp(w.y * std::exp(input_.wlX / 200.0), 1e-4 * range, 100.0 * range);
+    w.x = std::clamp(w.x, loaded_.volume.valueMin - 100.0 * range, loaded_.volume.valueMax + 100.0 * range);
     view_.window = w;
     input_.wlX = input_.wlY = 0;
     moving_ = true;
@@ -121,25 +126,37 @@ void Preview::placeHud() {
     vk::Extent2D ext = swapchain_->extent();
     double depth = o_.hudDepth.value_or(defaultPanelDepth(*rig_, content_.has_value()));
     hud_->place(
-        placePanel(*rig_, {ext.width / 2.0, double(ext.height)}, glm::dvec2(hud_->panelSize()), depth));
+        placePanel(*rig_, {double(ext.width / 2), double(ext.height)}, glm::dvec2(hud_->panelSize()), depth));
+}
+
+// Window coordinates (GLFW's cursor) -> swapchain pixels, which differ on scaled displays.
+glm::dvec2 Preview::toFramebuffer(glm::dvec2 p) const {
+    int w = 0, h = 0;
+    glfwGetWindowSize(window_, &w, &h);
+    vk::Extent2D ext = swapchain_->extent();
+    return w > 0 && h > 0 ? p * glm::dvec2(double(ext.width) / w, double(ext.height) / h) : p;
 }
 
 bool Preview::drawHud(double dt) {
     placeHud();
-    // Buttons: one queued press or release of each per frame (ImGui must see both).
-    bool held[2] = {false, false};
-    static bool state[2] = {false, false};
+    // Buttons: one queued press or release of each per frame (ImGui must see both), at the position
+    // where it happened; without one, the pointer's position now.
+    glm::dvec2 pointer(input_.lastX, input_.lastY);
+    bool placed = false;
     for (int b = 0; b < 2; ++b) {
         auto it = std::find_if(input_.panelEvents.begin(), input_.panelEvents.end(),
-                               [b](const auto& e) { return e.first == b; });
-        if (it != input_.panelEvents.end()) state[b] = it->second, input_.panelEvents.erase(it);
-        held[b] = state[b];
+                               [b](const auto& e) { return e.button == b; });
+        if (it == input_.panelEvents.end()) continue;
+        panelButtons_[b] = it->down;
+        if (!placed) pointer = {it->x, it->y}, placed = true;
+        input_.panelEvents.erase(it);
     }
-    vk::Extent2D ext = swapchain_->extent();
+    bool held[2] = {panelButtons_[0], panelButtons_[1]};
     glm::dvec2 local{-1e6};
-    if (!hud_->toPanel({input_.lastX, input_.lastY}, ext.width / 2.0, local) && !held[0] && !held[1])
+    if (!hud_->toPanel(toFramebuffer(pointer), double(swapchain_->extent().width / 2), local) && !held[0] &&
+        !held[1])
         local = glm::dvec2(-1e6);
-    hud_->mouse(local, held[0], held[1], input_.panelWheel);
+    hud_->mouse(local, held[0], held[1], input_.panelWheel, dt);
     input_.panelWheel = 0;
     PanelState& p = panel_;
     static const render::Mode kModes[] = {render::Mode::Hybrid, render::Mode::Layers, render::Mode::Fused,
@@ -168,6 +185,10 @@ bool Preview::drawHud(double dt) {
     p.dssim = t.dssim.value_or(-1), p.holes25 = t.holes25.value_or(-1);
     p.l = rig_->layers(), p.h = rig_->nearPlane(), p.depth = hud_->placement().depth;
     p.device = ctx_.deviceName();
+    p.fps = t.fps;
+    p.recastShare =
+        view_.mode == render::Mode::Hybrid ? t.recastPixels / (double(eyeW_) * double(eyeH_)) : -1.0;
+    p.fusedSharedBytes = view_.mode == render::Mode::Fused ? renderer_->fusedSharedBytes() : 0;
     p.governor = governor_.describe();
     p.eyeSize = std::to_string(eyeW_) + "x" + std::to_string(eyeH_);
     hud_->newFrame(dt);

@@ -40,8 +40,13 @@ struct Input {
     bool resized = false, dragging = false, tilting = false, windowing = false;
     double lastX = 0, lastY = 0, dx = 0, dy = 0, wheel = 0, tiltX = 0, tiltY = 0, wlX = 0, wlY = 0;
     double panelWheel = 0;
-    bool panelHeld[2] = {false, false};            // a press that began on the panel (left, right)
-    std::vector<std::pair<int, bool>> panelEvents; // (button, down), oldest first
+    bool panelHeld[2] = {false, false}; // a press that began on the panel (left, right)
+    struct PanelEvent {
+        int button; // 0 left, 1 right
+        bool down;
+        double x, y; // where it happened (window coordinates)
+    };
+    std::vector<PanelEvent> panelEvents;           // oldest first
     std::function<bool(double, double)> overPanel; // window position on the shown panel?
     std::vector<int> keys;
 };
@@ -106,6 +111,7 @@ class Preview {
     bool govern(); // true: the governor chose another scale (rebuild)
     void logFrame();
     void placeHud();
+    glm::dvec2 toFramebuffer(glm::dvec2 window) const;
     std::filesystem::path nextShotPath();
     void toggleCut();
     void moveCut(double steps);
@@ -158,6 +164,7 @@ class Preview {
     PanelLayout panelLayout_;
     Histogram histogram_;
     bool placementPrinted_ = false;
+    bool panelButtons_[2] = {false, false}; // as ImGui last saw them
     Governor governor_;
     Quality rendered_, pendingQuality_; // the quality of the frame being recorded, of the one in flight
     bool moving_ = true, pendingMoving_ = true;

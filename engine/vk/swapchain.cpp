@@ -51,7 +51,7 @@ void Swapchain::recreate(vk::Extent2D size) {
     auto usage = vk::ImageUsageFlagBits::eTransferDst | vk::ImageUsageFlagBits::eTransferSrc |
                  vk::ImageUsageFlagBits::eColorAttachment;
     if ((caps.supportedUsageFlags & usage) != usage)
-        deviceLimitError("the window's swapchain does not support transfer writes and reads on " +
+        deviceLimitError("the window's swapchain does not support transfer writes and reads and drawing on " +
                          ctx_.deviceName());
     vk::SwapchainCreateInfoKHR info{.surface = *surface_,
                                     .minImageCount = count,
