@@ -55,6 +55,23 @@ TEST(Governor, HoldsTheTargetWithoutOscillating) {
     EXPECT_GE(q.scale, 0.597 * std::exp2(-1.0 / 8.0) - 1e-9) << "more than one level below the best fit";
 }
 
+// A cost the governor does not model: a fixed 15 ms per frame (blits, presentation, the per-frame
+// set-up) beside the part that scales with the pixels and the samples.
+TEST(Governor, HoldsTheTargetUnderAFixedOverhead) {
+    Governor g({.targetMs = 30.0, .fullScale = 1.0, .panelWidth = 1080, .panelHeight = 1200});
+    std::mt19937 rng(11);
+    std::normal_distribution<double> noise(1.0, 0.05);
+    Quality q = g.quality();
+    std::vector<double> times;
+    for (int frame = 0; frame < 200; ++frame) {
+        double ms = (15.0 + 65.0 * q.scale * q.scale / q.stepFactor) * noise(rng);
+        if (frame >= 60) times.push_back(ms);
+        q = g.update(ms, q, true, frame * 0.03);
+    }
+    std::sort(times.begin(), times.end());
+    EXPECT_NEAR(times[times.size() / 2], 30.0, 0.2 * 30.0);
+}
+
 TEST(Governor, RefinesAStillViewAndResumesWhereItWas) {
     Governor g({.targetMs = 20.0, .fullScale = 0.5, .panelWidth = 1080, .panelHeight = 1200});
     std::mt19937 rng(3);
