@@ -244,6 +244,36 @@ FinalView finalView(const std::string& log) {
     return v;
 }
 
+// The phantom's TF points as the preview reports them: point `moved` at (value, alpha) within one
+// editor pixel (1/384 in value, 1/120 in opacity: the pointer lands on whole pixels), the others
+// where the preset has them.
+void expectPoints(const FinalView& v, std::size_t moved, double value, double alpha) {
+    auto original = sc::TransferFunction::load("phantom").points();
+    ASSERT_EQ(v.points.size(), original.size());
+    for (std::size_t i = 0; i < original.size(); ++i) {
+        bool m = i == moved;
+        EXPECT_NEAR(v.points[i].first, m ? value : original[i].value, m ? 1.0 / 384 + 1e-4 : 1e-4)
+            << "point " << i;
+        EXPECT_NEAR(v.points[i].second, m ? alpha : original[i].alpha, m ? 1.0 / 120 + 1e-4 : 1e-4)
+            << "point " << i;
+    }
+}
+
+// Session actions: the left button pressed on the TF editor at x = `x` (a shell expression in the
+// canvas's pixels, $EW its width) and opacity `alpha`; $px $py keep the position.
+std::string pressOnEditor(const std::string& x, double alpha) {
+    return "panel\npx=$(awk \"BEGIN { printf \\\"%d\\\", $PX + $EX + " + x +
+           " }\"); py=$(awk \"BEGIN { printf \\\"%d\\\", $PY + $EY + " + std::to_string(1.0 - alpha) +
+           " * $EH }\")\nxdotool mousemove $px $py mousedown 1; sleep 0.5\n";
+}
+
+// The session ended well (exit 0, not a validation message); the view it reports.
+FinalView endedWell(const Session& s) {
+    [&] { ASSERT_EQ(s.code, 0) << s.output << s.log; }();
+    EXPECT_EQ(s.log.find("validation:"), std::string::npos) << s.log;
+    return finalView(s.log);
+}
+
 void expectUnmoved(const FinalView& v) {
     EXPECT_EQ(v.angle, 0.0);
     EXPECT_EQ(v.pitch, 0.0);
@@ -333,9 +363,8 @@ TEST(HudInput, RightDragSetsWindowAndLevel) {
         "xdotool mousemove $((X + 700)) $((Y + 700)) mousedown 3 mousemove $((X + 700)) "
         "$((Y + 720)) mousemove $((X + 700)) $((Y + 740)) mouseup 3; sleep 0.8";
     Session s = runSession("window", "", "shot 1\n" + drag);
-    ASSERT_EQ(s.code, 0) << s.output << s.log;
-    EXPECT_EQ(s.log.find("validation:"), std::string::npos) << s.log;
-    FinalView v = finalView(s.log);
+    FinalView v = endedWell(s);
+    ASSERT_FALSE(HasFatalFailure());
     // The phantom has no window: the drag starts from its whole range, level 0.5, width 1. Up 80:
     // level + 80 x 0.25% of the width; right 100: width x e^(100/200); down 40: level - 40 x 0.25%
     // of that width.
@@ -353,26 +382,14 @@ TEST(HudInput, DraggedTfPointMovesWhereTheDragSays) {
     if (!haveX()) GTEST_SKIP() << "xvfb-run or xdotool is not installed (./test.sh installs them)";
     // The phantom's last point (value 1, opacity 0.5) taken one pixel inside the editor's right edge
     // and dragged down by 60 editor pixels: opacity 0.
-    std::string drag = "panel\n"
-                       "px=$(awk \"BEGIN { printf \\\"%d\\\", $PX + $EX + $EW - 1 }\"); "
-                       "py=$(awk \"BEGIN { printf \\\"%d\\\", $PY + $EY + 0.5 * $EH }\")\n"
-                       "xdotool mousemove $px $py mousedown 1; sleep 0.5\n"
+    std::string drag = pressOnEditor("$EW - 1", 0.5) +
                        "for d in 15 30 45 60; do xdotool mousemove $px $((py + d)); sleep 0.15; done\n"
                        "sleep 0.5; xdotool mouseup 1; sleep 0.6\nshot 2";
     Session s = runSession("tf", "--hud --hud-depth 0.6", "shot 1\n" + drag);
-    ASSERT_EQ(s.code, 0) << s.output << s.log;
-    EXPECT_EQ(s.log.find("validation:"), std::string::npos) << s.log;
-    FinalView v = finalView(s.log);
+    FinalView v = endedWell(s);
+    ASSERT_FALSE(HasFatalFailure());
     auto original = sc::TransferFunction::load("phantom").points();
-    ASSERT_EQ(v.points.size(), original.size()) << s.log;
-    const std::size_t moved = original.size() - 1;
-    for (std::size_t i = 0; i < original.size(); ++i) {
-        double alpha = i == moved ? original[i].alpha - 60.0 / 120.0 : original[i].alpha;
-        // One editor pixel: 1/384 in value, 1/120 in opacity (the pointer lands on whole pixels).
-        double value = i == moved ? 1.0 - 1.0 / 384 : original[i].value;
-        EXPECT_NEAR(v.points[i].first, value, i == moved ? 1.0 / 384 + 1e-4 : 1e-4) << "point " << i;
-        EXPECT_NEAR(v.points[i].second, alpha, i == moved ? 1.0 / 120 + 1e-4 : 1e-4) << "point " << i;
-    }
+    expectPoints(v, original.size() - 1, 1.0 - 1.0 / 384, original.back().alpha - 60.0 / 120.0);
     expectUnmoved(v);
     // The densest, whitest values fade: the brightest pixels of the right eye (the panel covers
     // none of its middle) are the dense spheres' cores, and they darken.
@@ -386,23 +403,14 @@ TEST(HudInput, DraggedTfPointMovesWhereTheDragSays) {
 TEST(HudInput, RightClickWhileDraggingKeepsTheHeldPoint) {
     if (!haveX()) GTEST_SKIP() << "xvfb-run or xdotool is not installed (./test.sh installs them)";
     // The phantom's point 5 (value 0.6, opacity 0.05): held, right-clicked, dragged up 36 pixels.
-    std::string drag = "panel\n"
-                       "px=$(awk \"BEGIN { printf \\\"%d\\\", $PX + $EX + 0.6 * $EW }\"); "
-                       "py=$(awk \"BEGIN { printf \\\"%d\\\", $PY + $EY + 0.95 * $EH }\")\n"
-                       "xdotool mousemove $px $py mousedown 1; sleep 0.5\n"
+    std::string drag = pressOnEditor("0.6 * $EW", 0.05) +
                        "xdotool mousedown 3; sleep 0.4; xdotool mouseup 3; sleep 0.4\n"
                        "for d in 12 24 36; do xdotool mousemove $px $((py - d)); sleep 0.15; done\n"
                        "sleep 0.5; xdotool mouseup 1; sleep 0.6";
     Session s = runSession("tf-right", "--hud --hud-depth 0.6", drag);
     ASSERT_EQ(s.code, 0) << s.output << s.log;
     FinalView v = finalView(s.log);
-    auto original = sc::TransferFunction::load("phantom").points();
-    ASSERT_EQ(v.points.size(), original.size()) << "a point was removed while held\n" << s.log;
-    for (std::size_t i = 0; i < original.size(); ++i) {
-        double alpha = i == 5 ? 0.05 + 36.0 / 120.0 : original[i].alpha;
-        EXPECT_NEAR(v.points[i].first, original[i].value, i == 5 ? 1.0 / 384 + 1e-4 : 1e-4) << "point " << i;
-        EXPECT_NEAR(v.points[i].second, alpha, i == 5 ? 1.0 / 120 + 1e-4 : 1e-4) << "point " << i;
-    }
+    expectPoints(v, 5, 0.6, 0.05 + 36.0 / 120.0); // all eight: none was removed while held
     expectUnmoved(v);
 }
 
