@@ -90,8 +90,7 @@ Preview::Preview(const PreviewOptions& o)
         deviceLimitError(ctx_.deviceName() + " cannot blit into the swapchain format " +
                          vk::to_string(swapchain_->format()));
     // Eye images at a fraction of the panel size; the blit scales them to the window.
-    eyeW_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.width)));
-    eyeH_ = std::max(16u, std::uint32_t(std::lround(o.scale * profile_.height)));
+    setEyeSize(o.scale);
     for (std::size_t i = 0; i < tfs_.size(); ++i)
         if (tfs_[i] == loaded_.tf.name() || tfs_[i] == o.tf) view_.tfIndex = i;
     reframe();

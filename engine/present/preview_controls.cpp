@@ -6,6 +6,13 @@
 #include <cstdio>
 
 namespace sc::present::detail {
+namespace {
+
+// The panel's mode list, in its order (hud_panel.cpp names them).
+constexpr render::Mode kPanelModes[] = {render::Mode::Hybrid, render::Mode::Layers, render::Mode::Fused,
+                                        render::Mode::TwoPass};
+
+} // namespace
 
 int keyForChar(char c) {
     if (c == '=' || c == '+') return GLFW_KEY_EQUAL;
@@ -159,9 +166,8 @@ bool Preview::drawHud(double dt) {
     hud_->mouse(local, held[0], held[1], input_.panelWheel, dt);
     input_.panelWheel = 0;
     PanelState& p = panel_;
-    static const render::Mode kModes[] = {render::Mode::Hybrid, render::Mode::Layers, render::Mode::Fused,
-                                          render::Mode::TwoPass};
-    p.mode = int(std::find(std::begin(kModes), std::end(kModes), view_.mode) - std::begin(kModes));
+    p.mode =
+        int(std::find(std::begin(kPanelModes), std::end(kPanelModes), view_.mode) - std::begin(kPanelModes));
     p.stereoErt = improvements_.stereoErt, p.subpixel = improvements_.subpixel;
     p.pathCorrection = improvements_.pathCorrection, p.swapEyes = view_.swapEyes;
     p.autoRotate = view_.autoRotate;
@@ -178,8 +184,7 @@ bool Preview::drawHud(double dt) {
     p.cutRange = float(glm::length(glm::dvec3(m * glm::dvec4(1, 1, 1, 1)) - glm::dvec3(m[3])));
     p.histogram = &histogram_;
     const Times& t = times_;
-    p.times.push_back({float(t.stereo > 0 ? t.stereo : t.left + t.right), float(t.cast), float(t.composite),
-                       float(t.recast)});
+    p.times.push_back({float(shownFrameMs()), float(t.cast), float(t.composite), float(t.recast)});
     if (p.times.size() > 120) p.times.pop_front();
     p.v = t.right > 0 && t.stereo > 0 ? render::speedup(t.stereo, t.left, t.right) : 0.0;
     p.dssim = t.dssim.value_or(-1), p.holes25 = t.holes25.value_or(-1);
@@ -211,9 +216,7 @@ bool Preview::drawHud(double dt) {
 
 bool Preview::applyPanel(const PanelChanges& c) {
     const PanelState& p = panel_;
-    static const render::Mode kModes[] = {render::Mode::Hybrid, render::Mode::Layers, render::Mode::Fused,
-                                          render::Mode::TwoPass};
-    if (c.mode) view_.mode = kModes[std::clamp(p.mode, 0, 3)];
+    if (c.mode) view_.mode = kPanelModes[std::clamp(p.mode, 0, 3)];
     improvements_.stereoErt = p.stereoErt, improvements_.subpixel = p.subpixel;
     improvements_.pathCorrection = p.pathCorrection;
     view_.swapEyes = p.swapEyes, view_.autoRotate = p.autoRotate;
@@ -239,25 +242,33 @@ bool Preview::applyPanel(const PanelChanges& c) {
     return true;
 }
 
+// Eyes at `scale` x the profile's size, at least 16 pixels a side.
+void Preview::setEyeSize(double scale) {
+    eyeW_ = std::max(16u, std::uint32_t(std::lround(scale * profile_.width)));
+    eyeH_ = std::max(16u, std::uint32_t(std::lround(scale * profile_.height)));
+}
+
+// The GPU time of the frame last shown: the stereo frame, or both eyes of a two-pass one.
+double Preview::shownFrameMs() const {
+    return times_.stereo > 0 && pendingMode_ != render::Mode::TwoPass ? times_.stereo
+                                                                      : times_.left + times_.right;
+}
+
 // After the last frame's times are in: the governor's next quality. A new scale rebuilds the targets.
 bool Preview::govern() {
     if (!governor_.enabled()) return false;
-    double ms = times_.stereo > 0 && pendingMode_ != render::Mode::TwoPass ? times_.stereo
-                                                                           : times_.left + times_.right;
     double now = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-    Quality q = governor_.update(ms, pendingQuality_, pendingMoving_, now);
+    Quality q = governor_.update(shownFrameMs(), pendingQuality_, pendingMoving_, now);
     bool rescale = q.scale != rendered_.scale;
     rendered_ = q;
     if (!rescale) return false;
-    eyeW_ = std::max(16u, std::uint32_t(std::lround(q.scale * profile_.width)));
-    eyeH_ = std::max(16u, std::uint32_t(std::lround(q.scale * profile_.height)));
+    setEyeSize(q.scale);
     return true;
 }
 
 void Preview::logFrame() {
     if (!frameLog_.is_open()) return;
-    const Times& t = times_;
-    double ms = t.stereo > 0 && pendingMode_ != render::Mode::TwoPass ? t.stereo : t.left + t.right;
+    double ms = shownFrameMs();
     char line[160];
     std::snprintf(line, sizeof line, "%u,%.3f,%.3f,%.4f,%.2f,%d,%d\n", pendingFrame_, ms, lastWallMs_,
                   pendingQuality_.scale, pendingQuality_.stepFactor, pendingMoving_ ? 1 : 0,

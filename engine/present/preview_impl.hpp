@@ -109,6 +109,8 @@ class Preview {
     void selectTf(std::size_t index);
     void applyWindowDrag();
     bool govern(); // true: the governor chose another scale (rebuild)
+    double shownFrameMs() const;
+    void setEyeSize(double scale);
     void logFrame();
     void placeHud();
     glm::dvec2 toFramebuffer(glm::dvec2 window) const;
