@@ -35,6 +35,14 @@ using test::expectInputError;
 
 // Peak memory allowed for a job refused at loading: a whole 32x32 render costs about 100 MB.
 constexpr long kSmallJobKiB = 256 * 1024;
+// Under AddressSanitizer (scripts/sanitize.sh) the DICOM reader's child runs without its
+// address-space cap, which ASan's reserved shadow memory rules out (volume/isolated.cpp): GDCM's
+// declared allocations are bounded only in the product's build.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAsan = true;
+#else
+constexpr bool kAsan = false;
+#endif
 
 struct Expect {
     const char* path;
@@ -375,7 +383,7 @@ TEST(Formats, ReproducersAreInputErrors) {
                                               e.path().string() + " --width 32 --height 32 --quiet --out " +
                                               (tempDir() / "repro").string());
             EXPECT_EQ(r.code, 2) << e.path() << "\n" << r.output;
-            EXPECT_LT(r.peakKiB, kSmallJobKiB) << e.path();
+            if (!(kAsan && std::string(sub) == "dicom")) EXPECT_LT(r.peakKiB, kSmallJobKiB) << e.path();
             EXPECT_NE(r.output.find(e.path().filename().string()), std::string::npos) << r.output;
             EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
             EXPECT_LT(r.output.size(), 600u) << "a message, not a dump: " << r.output;
