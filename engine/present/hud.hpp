@@ -52,6 +52,7 @@ class Hud {
     Hud& operator=(const Hud&) = delete;
 
     glm::uvec2 panelSize() const { return size_; }
+    vk::Format targetFormat() const { return targetFormat_; }
     void place(const PanelPlacement& p) { placement_ = p; }
     const PanelPlacement& placement() const { return placement_; }
     // A window position (pixels, both halves of width `halfWidth`) -> panel pixels, if on the panel.

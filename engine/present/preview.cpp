@@ -411,6 +411,9 @@ std::uint32_t Preview::run() {
             ctx_.waitFence(*fence_);
             input_.resized = false;
             swapchain_->recreate({std::uint32_t(fbw), std::uint32_t(fbh)});
+            // The composite's pipeline is built for the swapchain's format.
+            if (hud_->targetFormat() != swapchain_->format())
+                hud_ = std::make_unique<Hud>(ctx_, swapchain_->format(), hud_->panelSize());
             renderedSemaphores_.clear();
             for (std::uint32_t i = 0; i < swapchain_->imageCount(); ++i)
                 renderedSemaphores_.push_back(SC_VK(ctx_.device().createSemaphore({})));
