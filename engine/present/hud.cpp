@@ -21,6 +21,16 @@ constexpr gpu::Access kFragmentRead{vk::PipelineStageFlagBits2::eFragmentShader,
 constexpr gpu::Access kColorWrite{vk::PipelineStageFlagBits2::eColorAttachmentOutput,
                                   vk::AccessFlagBits2::eColorAttachmentWrite};
 
+vk::raii::Sampler clampedSampler(const gpu::Context& ctx, vk::Filter filter, const char* name) {
+    auto sampler = SC_VK(ctx.device().createSampler({.magFilter = filter,
+                                                     .minFilter = filter,
+                                                     .addressModeU = vk::SamplerAddressMode::eClampToEdge,
+                                                     .addressModeV = vk::SamplerAddressMode::eClampToEdge,
+                                                     .addressModeW = vk::SamplerAddressMode::eClampToEdge}));
+    ctx.name(*sampler, name);
+    return sampler;
+}
+
 std::vector<gpu::Binding> bindingsOf(shader::Program program) {
     std::vector<gpu::Binding> out;
     for (const auto& b : render::programBindings(program))
@@ -60,18 +70,8 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
         ctx,
         {.format = kPanelFormat, .extent = {size_.x, size_.y, 1}, .usage = U::eColorAttachment | U::eSampled},
         "hud-panel");
-    sampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eNearest,
-                                                 .minFilter = vk::Filter::eNearest,
-                                                 .addressModeU = vk::SamplerAddressMode::eClampToEdge,
-                                                 .addressModeV = vk::SamplerAddressMode::eClampToEdge,
-                                                 .addressModeW = vk::SamplerAddressMode::eClampToEdge}));
-    ctx.name(*sampler_, "hud-sampler");
-    fontSampler_ = SC_VK(ctx.device().createSampler({.magFilter = vk::Filter::eLinear,
-                                                     .minFilter = vk::Filter::eLinear,
-                                                     .addressModeU = vk::SamplerAddressMode::eClampToEdge,
-                                                     .addressModeV = vk::SamplerAddressMode::eClampToEdge,
-                                                     .addressModeW = vk::SamplerAddressMode::eClampToEdge}));
-    ctx.name(*fontSampler_, "hud-font-sampler");
+    sampler_ = clampedSampler(ctx, vk::Filter::eNearest, "hud-sampler");
+    fontSampler_ = clampedSampler(ctx, vk::Filter::eLinear, "hud-font-sampler");
 
     // The composite: a quad per eye sampling the panel texel for texel (nearest: the panel is drawn
     // at the window's pixel size, so text stays sharp).
