@@ -31,13 +31,6 @@ vk::raii::Sampler clampedSampler(const gpu::Context& ctx, vk::Filter filter, con
     return sampler;
 }
 
-std::vector<gpu::Binding> bindingsOf(shader::Program program) {
-    std::vector<gpu::Binding> out;
-    for (const auto& b : render::programBindings(program))
-        out.push_back({b.binding, render::descriptorType(b.slot)});
-    return out;
-}
-
 } // namespace
 
 PanelPlacement placePanel(const stereo::StereoRig& rig, glm::dvec2 half, glm::dvec2 size, double depth,
@@ -75,10 +68,7 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
 
     // The composite: a quad per eye sampling the panel texel for texel (nearest: the panel is drawn
     // at the window's pixel size, so text stays sharp).
-    auto bindings = bindingsOf(shader::Program::HudFragment);
-    layout_ = std::make_unique<gpu::PipelineLayout>(
-        ctx, "hud", bindings, std::uint32_t(sizeof(shader::HudPush)),
-        vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment);
+    layout_ = render::graphicsLayout(ctx, shader::Program::HudFragment);
     pipeline_ = std::make_unique<gpu::GraphicsPipeline>(
         ctx, "hud-composite",
         gpu::GraphicsDesc{.vertexCode = shader::findShader({shader::Program::HudVertex})->code,
@@ -89,10 +79,7 @@ Hud::Hud(const gpu::Context& ctx, vk::Format targetFormat, glm::uvec2 panelSize)
 
     // ImGui's draw lists: straight-alpha triangles over a transparent clear leave premultiplied
     // colour in the panel image, which the composite blends as such.
-    auto imguiBindings = bindingsOf(shader::Program::ImGuiFragment);
-    imguiLayout_ = std::make_unique<gpu::PipelineLayout>(
-        ctx, "imgui", imguiBindings, std::uint32_t(sizeof(shader::ImGuiPush)),
-        vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment);
+    imguiLayout_ = render::graphicsLayout(ctx, shader::Program::ImGuiFragment);
     using V = shader::ImGuiVertex;
     const vk::VertexInputAttributeDescription attributes[] = {
         {IMGUI_ATTRIBUTE_POSITION, 0, vk::Format::eR32G32Sfloat, offsetof(V, position)},

@@ -6,7 +6,6 @@
 namespace sc::present {
 namespace {
 
-const char* const kModes[] = {"hybrid", "layers", "fused", "two-pass"};
 constexpr float kEditorHeight = 120.0f;
 constexpr float kPickRadius = 8.0f;
 
@@ -110,6 +109,13 @@ bool editTf(PanelState& s, PanelLayout& layout) {
     return changed;
 }
 
+bool combo(const char* label, int& index, const std::vector<std::string>& items) {
+    std::vector<const char*> names;
+    for (const auto& n : items)
+        names.push_back(n.c_str());
+    return ImGui::Combo(label, &index, names.data(), int(names.size()));
+}
+
 void plotTimes(const PanelState& s) {
     if (s.times.empty()) return;
     std::vector<float> stereo, cast, composite, recast;
@@ -160,7 +166,7 @@ PanelChanges drawPanel(PanelState& s, PanelLayout& layout) {
                      ImGuiWindowFlags_NoSavedSettings);
     ImGui::TextUnformatted(s.device.c_str());
     ImGui::Text("%s per eye, panel at %.2f m", s.eyeSize.c_str(), s.depth);
-    c.mode = ImGui::Combo("mode", &s.mode, kModes, 4);
+    c.mode = combo("mode", s.mode, s.modeNames);
     c.improvements |= ImGui::Checkbox("stereo-aware ERT", &s.stereoErt);
     ImGui::SameLine();
     c.improvements |= ImGui::Checkbox("sub-pixel", &s.subpixel);
@@ -169,15 +175,9 @@ PanelChanges drawPanel(PanelState& s, PanelLayout& layout) {
     ImGui::Checkbox("swap eyes", &s.swapEyes);
     ImGui::SameLine();
     ImGui::Checkbox("rotate", &s.autoRotate);
-    std::vector<const char*> names;
-    for (const auto& n : s.shadingNames)
-        names.push_back(n.c_str());
-    c.shading = ImGui::Combo("shading", &s.shading, names.data(), int(names.size()));
+    c.shading = combo("shading", s.shading, s.shadingNames);
     ImGui::Separator();
-    names.clear();
-    for (const auto& n : s.tfNames)
-        names.push_back(n.c_str());
-    c.tfPreset = ImGui::Combo("transfer function", &s.tf, names.data(), int(names.size()));
+    c.tfPreset = combo("transfer function", s.tf, s.tfNames);
     c.tfPoints = editTf(s, layout);
     if (s.window) {
         float level = float(s.window->x), width = float(s.window->y);

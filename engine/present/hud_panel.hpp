@@ -27,7 +27,8 @@ struct FrameTimes {
 
 struct PanelState {
     // Edited.
-    int mode = 0; // hybrid, layers, fused, two-pass
+    int mode = 0; // index into modeNames
+    std::vector<std::string> modeNames;
     bool stereoErt = false, subpixel = false, pathCorrection = false, swapEyes = false, autoRotate = true;
     int shading = 0;
     std::vector<std::string> shadingNames;

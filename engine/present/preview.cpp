@@ -356,7 +356,7 @@ void Preview::updateTitle() {
     lastWallMs_ = dt * 1000.0;
     times_.fps = times_.fps == 0 ? 1.0 / dt : 0.9 * times_.fps + 0.1 / dt;
     const Times& t = times_;
-    double v = t.right > 0 && t.stereo > 0 ? render::speedup(t.stereo, t.left, t.right) : 0.0;
+    double v = t.speedup();
     const char* shading = render::shadingModelName(shading_.model);
     std::string device = ctx_.deviceName();
     char fidelity[96] = "";
@@ -369,9 +369,9 @@ void Preview::updateTitle() {
             title, sizeof title,
             "stereocast-preview | hybrid | cast %.1f ms, composite %.1f ms, recast %.1f ms (%.1f%%), stereo "
             "%.1f ms | left %.1f ms, right %.1f ms | V %.2f%s | L %u%s h %.3f m | %s | %s | %.1f fps",
-            t.cast, t.composite, t.recast, 100.0 * t.recastPixels / (double(eyeW_) * double(eyeH_)), t.stereo,
-            t.left, t.right, v, fidelity, rig_->layers(), view_.manualLayers ? " (manual)" : "",
-            rig_->nearPlane(), shading, device.c_str(), t.fps);
+            t.cast, t.composite, t.recast, 100.0 * recastShare(), t.stereo, t.left, t.right, v, fidelity,
+            rig_->layers(), view_.manualLayers ? " (manual)" : "", rig_->nearPlane(), shading, device.c_str(),
+            t.fps);
     else if (view_.mode == render::Mode::Layers)
         std::snprintf(
             title, sizeof title,

@@ -12,6 +12,11 @@ namespace {
 constexpr render::Mode kPanelModes[] = {render::Mode::Hybrid, render::Mode::Layers, render::Mode::Fused,
                                         render::Mode::TwoPass};
 
+std::size_t modeIndex(render::Mode m) {
+    return std::size_t(std::find(std::begin(kPanelModes), std::end(kPanelModes), m) -
+                       std::begin(kPanelModes));
+}
+
 } // namespace
 
 int keyForChar(char c) {
@@ -38,11 +43,8 @@ bool Preview::handleKeys() {
         case GLFW_KEY_SPACE:
             view_.autoRotate = !view_.autoRotate;
             break;
-        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid
-            view_.mode = view_.mode == render::Mode::Hybrid   ? render::Mode::Layers
-                         : view_.mode == render::Mode::Layers ? render::Mode::Fused
-                         : view_.mode == render::Mode::Fused  ? render::Mode::TwoPass
-                                                              : render::Mode::Hybrid;
+        case GLFW_KEY_M: // hybrid -> layers -> fused -> two-pass -> hybrid, the panel's order
+            view_.mode = kPanelModes[(modeIndex(view_.mode) + 1) % std::size(kPanelModes)];
             break;
         case GLFW_KEY_G:
             showMeshes_ = !showMeshes_;
@@ -166,33 +168,34 @@ bool Preview::drawHud(double dt) {
     hud_->mouse(local, held[0], held[1], input_.panelWheel, dt);
     input_.panelWheel = 0;
     PanelState& p = panel_;
-    p.mode =
-        int(std::find(std::begin(kPanelModes), std::end(kPanelModes), view_.mode) - std::begin(kPanelModes));
+    p.mode = int(modeIndex(view_.mode));
     p.stereoErt = improvements_.stereoErt, p.subpixel = improvements_.subpixel;
     p.pathCorrection = improvements_.pathCorrection, p.swapEyes = view_.swapEyes;
     p.autoRotate = view_.autoRotate;
     p.shading = int(view_.shadingIndex);
-    p.shadingNames.clear();
-    for (const auto& k : kShadings)
-        p.shadingNames.push_back(render::shadingModelName(k.model));
-    p.tf = int(view_.tfIndex), p.tfNames = tfs_, p.points = loaded_.tf.points(), p.window = view_.window;
+    if (p.modeNames.empty()) { // fixed lists: filled once
+        for (render::Mode m : kPanelModes)
+            p.modeNames.push_back(render::modeName(m));
+        for (const auto& k : kShadings)
+            p.shadingNames.push_back(render::shadingModelName(k.model));
+        p.tfNames = tfs_;
+    }
+    p.tf = int(view_.tfIndex), p.points = loaded_.tf.points(), p.window = view_.window;
     p.manualLayers = view_.manualLayers, p.layers = int(view_.layers);
     p.hasSurfaces = surfaces_.has_value(), p.showSurfaces = showMeshes_;
     p.hasCuts = !clip_.planes.empty() || clip_.box.has_value(), p.cutsOn = clip_.enabled;
     p.cutOffset = float(view_.cutOffset);
-    glm::dmat4 m = textureToPhysical(loaded_.volume);
-    p.cutRange = float(glm::length(glm::dvec3(m * glm::dvec4(1, 1, 1, 1)) - glm::dvec3(m[3])));
+    p.cutRange = float(volumeDiagonal());
     p.histogram = &histogram_;
     const Times& t = times_;
     p.times.push_back({float(shownFrameMs()), float(t.cast), float(t.composite), float(t.recast)});
     if (p.times.size() > 120) p.times.pop_front();
-    p.v = t.right > 0 && t.stereo > 0 ? render::speedup(t.stereo, t.left, t.right) : 0.0;
+    p.v = t.speedup();
     p.dssim = t.dssim.value_or(-1), p.holes25 = t.holes25.value_or(-1);
     p.l = rig_->layers(), p.h = rig_->nearPlane(), p.depth = hud_->placement().depth;
     p.device = ctx_.deviceName();
     p.fps = t.fps;
-    p.recastShare =
-        view_.mode == render::Mode::Hybrid ? t.recastPixels / (double(eyeW_) * double(eyeH_)) : -1.0;
+    p.recastShare = view_.mode == render::Mode::Hybrid ? recastShare() : -1.0;
     p.fusedSharedBytes = view_.mode == render::Mode::Fused ? renderer_->fusedSharedBytes() : 0;
     p.governor = governor_.describe();
     p.eyeSize = std::to_string(eyeW_) + "x" + std::to_string(eyeH_);
@@ -299,13 +302,15 @@ void Preview::toggleCut() {
     std::fprintf(stderr, "stereocast-preview: cuts %s\n", clip_.enabled ? "on" : "off");
 }
 
+double Preview::volumeDiagonal() const {
+    glm::dmat4 m = textureToPhysical(loaded_.volume);
+    return glm::length(glm::dvec3(m * glm::dvec4(1, 1, 1, 1)) - glm::dvec3(m * glm::dvec4(0, 0, 0, 1)));
+}
+
 // [ and ]: the active plane moves by 2% of the volume's diagonal along its normal.
 void Preview::moveCut(double steps) {
     if (clip_.planes.empty()) return;
-    glm::dmat4 m = textureToPhysical(loaded_.volume);
-    double diagonal =
-        glm::length(glm::dvec3(m * glm::dvec4(1, 1, 1, 1)) - glm::dvec3(m * glm::dvec4(0, 0, 0, 1)));
-    view_.cutOffset += 0.02 * diagonal * steps;
+    view_.cutOffset += 0.02 * volumeDiagonal() * steps;
     std::fprintf(stderr, "stereocast-preview: cut plane moved to %.1f along its normal\n", view_.cutOffset);
 }
 

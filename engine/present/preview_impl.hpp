@@ -71,6 +71,8 @@ struct Times {
     std::uint32_t recastPixels = 0;
     // Fidelity of the stereo right eye against the two-pass one, measured with the timing frame.
     std::optional<double> dssim, holes25;
+    // V (eq. 10), 0 until a stereo and a two-pass frame have been timed.
+    double speedup() const { return right > 0 && stereo > 0 ? render::speedup(stereo, left, right) : 0.0; }
 };
 
 inline const render::ShadingOptions kShadings[] = {{render::ShadingModel::None},
@@ -111,6 +113,8 @@ class Preview {
     bool govern(); // true: the governor chose another scale (rebuild)
     double shownFrameMs() const;
     void setEyeSize(double scale);
+    double recastShare() const { return times_.recastPixels / (double(eyeW_) * double(eyeH_)); }
+    double volumeDiagonal() const; // physical units
     void logFrame();
     void placeHud();
     glm::dvec2 toFramebuffer(glm::dvec2 window) const;

@@ -175,6 +175,19 @@ std::span<const SlotBinding> programBindings(Program p) {
     return {};
 }
 
+std::vector<gpu::Binding> layoutBindings(Program p) {
+    std::vector<gpu::Binding> out;
+    for (const auto& b : programBindings(p))
+        out.push_back({b.binding, descriptorType(b.slot)});
+    return out;
+}
+
+std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Program p) {
+    return std::make_unique<gpu::PipelineLayout>(ctx, programName(p), layoutBindings(p), pushBytes(p),
+                                                 vk::ShaderStageFlagBits::eVertex |
+                                                     vk::ShaderStageFlagBits::eFragment);
+}
+
 PipelineKey castKey(Program program, const CastVariant& v, int ring, bool halfSlots, bool workgroupSync) {
     return {.variant = {program, v.shading, v.skip},
             .directions = v.directions,
@@ -190,11 +203,8 @@ const gpu::PipelineLayout& PipelineCache::layout(Program program) {
     if (program == Program::FusedSubpixel) program = Program::Fused; // one binding list, one layout
     auto& slot = layouts_[std::size_t(program)];
     if (!slot) {
-        std::vector<gpu::Binding> bindings;
-        for (const auto& b : programBindings(program))
-            bindings.push_back({b.binding, descriptorType(b.slot)});
-        slot =
-            std::make_unique<gpu::PipelineLayout>(ctx_, programName(program), bindings, pushBytes(program));
+        slot = std::make_unique<gpu::PipelineLayout>(ctx_, programName(program), layoutBindings(program),
+                                                     pushBytes(program));
     }
     return *slot;
 }

@@ -46,6 +46,11 @@ struct SlotBinding {
 
 // The one binding list of each program: it builds the set layout and drives the descriptor writes.
 std::span<const SlotBinding> programBindings(Program program);
+// The set-layout bindings of that list.
+std::vector<gpu::Binding> layoutBindings(Program program);
+// The layout of a graphics program (the surface pass, the panel's composite and ImGui renderer):
+// its bindings and push constants seen by both the vertex and the fragment stage.
+std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Program program);
 
 struct PipelineKey {
     shader::Variant variant;

@@ -25,12 +25,7 @@ SurfaceScene::SurfaceScene(const gpu::Context& ctx, std::vector<mesh::Mesh> mesh
                                                  .addressModeV = vk::SamplerAddressMode::eRepeat,
                                                  .addressModeW = vk::SamplerAddressMode::eRepeat}));
     ctx.name(*sampler_, "mesh-sampler");
-    std::vector<gpu::Binding> bindings;
-    for (const auto& b : programBindings(shader::Program::MeshVertex))
-        bindings.push_back({b.binding, descriptorType(b.slot)});
-    layout_ = std::make_unique<gpu::PipelineLayout>(
-        ctx, "mesh", bindings, std::uint32_t(sizeof(shader::MeshPush)),
-        vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment);
+    layout_ = graphicsLayout(ctx, shader::Program::MeshVertex);
     const vk::VertexInputAttributeDescription attributes[] = {
         {MESH_ATTRIBUTE_POSITION, 0, vk::Format::eR32G32B32Sfloat, offsetof(mesh::Vertex, position)},
         {MESH_ATTRIBUTE_NORMAL, 0, vk::Format::eR32G32B32Sfloat, offsetof(mesh::Vertex, normal)},
