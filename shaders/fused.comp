@@ -35,7 +35,6 @@
 #include "fused.h"
 #include "mesh.h"
 
-layout(local_size_x = FUSED_WG_X) in;
 
 layout(std140, binding = FUSED_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
 layout(binding = FUSED_BINDING_VOLUME) uniform sampler3D volumeTex;
@@ -50,22 +49,32 @@ layout(push_constant) uniform PushBlock { FusedPush pc; };
 layout(constant_id = FUSED_SPEC_RING) const int kRing = 64;
 layout(constant_id = FUSED_SPEC_HALF_SLOTS) const int kHalfSlots = 0;
 layout(constant_id = FUSED_SPEC_WORKGROUP_SYNC) const bool kWorkgroupSync = false;
-// Accumulator of right column c at words [(c mod kRing) * stride, +stride): 4 floats, or 2 words of
-// packed halves where the floats would not fit the device's shared memory.
+layout(constant_id = FUSED_SPEC_INVOCATIONS) const int kInvocations = FUSED_WG_X;
+layout(local_size_x_id = FUSED_SPEC_INVOCATIONS) in;
+const int kRows = kInvocations / FUSED_WG_X;
+// Accumulator of right column c of the invocation's row at words [(c mod kRing) * stride, +stride) of
+// its row's ring: 4 floats, or where the floats would not fit the device's shared memory 2 words of
+// 16-bit unorm pairs. An accumulator is premultiplied and lies in [0, 1] (a shaded highlight above 1
+// saturates there, as on the display); unorm keeps 1/65535 everywhere, finer than a half's 1/2048
+// near 1. packHalf2x16 crashed LLVM 15 (SIGILL while compiling) on CPUs without F16C (notes §18).
 const int kStride = 4 >> kHalfSlots;
-shared uint ring[kRing * kStride];
+shared uint ring[kRows * kRing * kStride];
+
+int slotBase(int c) {
+    return (int(gl_LocalInvocationIndex / FUSED_WG_X) * kRing + (c & (kRing - 1))) * kStride;
+}
 
 vec4 loadSlot(int c) {
-    int base = (c & (kRing - 1)) * kStride;
-    if (kHalfSlots != 0) return vec4(unpackHalf2x16(ring[base]), unpackHalf2x16(ring[base + 1]));
+    int base = slotBase(c);
+    if (kHalfSlots != 0) return vec4(unpackUnorm2x16(ring[base]), unpackUnorm2x16(ring[base + 1]));
     return uintBitsToFloat(uvec4(ring[base], ring[base + 1], ring[base + 2], ring[base + 3]));
 }
 
 void storeSlot(int c, vec4 v) {
-    int base = (c & (kRing - 1)) * kStride;
+    int base = slotBase(c);
     if (kHalfSlots != 0) {
-        ring[base] = packHalf2x16(v.xy);
-        ring[base + 1] = packHalf2x16(v.zw);
+        ring[base] = packUnorm2x16(v.xy);
+        ring[base + 1] = packUnorm2x16(v.zw);
     } else {
         uvec4 u = floatBitsToUint(v);
         ring[base] = u.x;
@@ -101,9 +110,9 @@ int segmentEnd(int r, float dt) {
 // workgroup spans several subgroups (kWorkgroupSync, a specialization constant: the branch folds away)
 // they go through shared memory between workgroup barriers; every call is in workgroup-uniform
 // control flow, as the subgroup version already requires of the subgroup. The loops over lanes have
-// a fixed trip count and are unrolled (llvmpipe's loop limit).
-shared int gReduce[FUSED_WG_X];
-shared vec4 gExchange[FUSED_WG_X];
+// a fixed trip count once kRows is specialized and are unrolled (llvmpipe's loop limit).
+shared int gReduce[kInvocations];
+shared vec4 gExchange[kInvocations];
 
 void syncRing() {
     if (kWorkgroupSync) {
@@ -118,39 +127,44 @@ void syncRing() {
 int groupMin(int x) {
     if (!kWorkgroupSync) return subgroupMin(x);
     barrier(); // the previous reduction's reads are done
-    gReduce[gl_LocalInvocationID.x] = x;
+    gReduce[gl_LocalInvocationIndex] = x;
     barrier();
     int m = gReduce[0];
-    [[unroll]] for (int l = 1; l < FUSED_WG_X; ++l) m = min(m, gReduce[l]);
+    [[unroll]] for (int l = 1; l < kInvocations; ++l) m = min(m, gReduce[l]);
     return m;
 }
 
 int groupMax(int x) {
     if (!kWorkgroupSync) return subgroupMax(x);
     barrier();
-    gReduce[gl_LocalInvocationID.x] = x;
+    gReduce[gl_LocalInvocationIndex] = x;
     barrier();
     int m = gReduce[0];
-    [[unroll]] for (int l = 1; l < FUSED_WG_X; ++l) m = max(m, gReduce[l]);
+    [[unroll]] for (int l = 1; l < kInvocations; ++l) m = max(m, gReduce[l]);
     return m;
 }
 
 bool groupAny(bool b) { return kWorkgroupSync ? groupMax(b ? 1 : 0) != 0 : subgroupAny(b); }
 
 #if SC_SUBPIXEL
-// The next lane's value (the last lane's own: it is a helper whose neighbour is never used).
+// The value of the lane to the right in this row. Lane 7 gets the next row's first lane (the last
+// invocation its own): it is a helper whose neighbour is never used. Subgroup invocations follow the
+// local invocation index, as the host requires full subgroups of one size (fusedRingFor).
 vec4 groupShuffleDown1(vec4 v) {
     if (!kWorkgroupSync) return subgroupShuffleDown(v, 1);
     barrier();
-    gExchange[gl_LocalInvocationID.x] = v;
+    gExchange[gl_LocalInvocationIndex] = v;
     barrier();
-    return gExchange[min(int(gl_LocalInvocationID.x) + 1, FUSED_WG_X - 1)];
+    return gExchange[min(int(gl_LocalInvocationIndex) + 1, kInvocations - 1)];
 }
 #endif
 
 void main() {
-    int lane = int(gl_LocalInvocationID.x);
-    int j = int(gl_WorkGroupID.y);
+    int lane = int(gl_LocalInvocationIndex % FUSED_WG_X);
+    // The workgroup's rows lie in one 8-row tile (kRows divides 8). A row past the image takes part in
+    // the collectives with nothing to march or write.
+    int j = int(gl_WorkGroupID.y) * kRows + int(gl_LocalInvocationIndex / FUSED_WG_X);
+    bool rowInImage = j < frame.size.y;
     // Lavapipe inlines uniform values that control loops and recompiles the shader when they change:
     // the window changes every frame, and each frame paid a compile. Adding a value it cannot know
     // (the dispatch has one workgroup in z) keeps the loop bounds out of its reach (notes §11).
@@ -189,8 +203,8 @@ void main() {
         ray.kEnd = max(kLeft, lastBefore(rightNeed, ray.dt, ray.kEnd));
 #endif
         float columnSurface = SC_NO_SURFACE; // the right surface of the segment's column
-        bool own = !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
-        bool live = !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;
+        bool own = rowInImage && !helper && i >= max(s0, 0) && i < s1; // a left pixel of this workgroup
+        bool live = rowInImage && !helper && i >= rayLo && i <= rayHi && ray.kBegin <= ray.kEnd;
         // The left accumulator runs for own rays; without stereo-aware ERT every ray runs it and
         // stops when it is opaque (the layers mode's rule), which ends its right segments too.
         bool accActive = own || !stereoErt;
@@ -290,7 +304,7 @@ void main() {
         // a chunk whose reach ends past the span's top has nothing new to write (and columns >= s1
         // belong to the next span, or lie past the image edge).
         int newTop = b - 1 < rayLo ? s0 : min(max(b + hi, s0), top);
-        for (int c = newTop + lane; c < top; c += FUSED_WG_X) {
+        for (int c = newTop + lane; rowInImage && c < top; c += FUSED_WG_X) {
             vec4 a = loadSlot(c);
             vec4 rightSurface = surfaceAt(1, c, j);
             if (rightSurface.a < SC_NO_SURFACE) blendUnder(a, vec4(rightSurface.rgb, 1.0));

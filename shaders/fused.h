@@ -5,12 +5,16 @@
 #include "frame.h"
 #include "shading.h"
 
-// A workgroup of 8 invocations walks one row span from right to left, 8 rays (a chunk) at a time. A
-// chunk is the columns of an 8x8 depth-grid tile (ray.glsl), so its rays cross right-pixel boundaries
-// at the same sample indices. The device must run the 8 invocations as one subgroup (checked on the
-// host: subgroupSize >= 8), so subgroup-uniform control flow is workgroup-uniform; on narrower
-// subgroups the collective operations go through shared memory (FUSED_SPEC_WORKGROUP_SYNC).
+// A workgroup row of 8 invocations walks one row span from right to left, 8 rays (a chunk) at a time.
+// A chunk is the columns of an 8x8 depth-grid tile (ray.glsl), so its rays cross right-pixel
+// boundaries at the same sample indices. A workgroup holds 1, 2, 4 or 8 such rows (FUSED_SPEC_INVOCATIONS),
+// neighbouring image rows of one tile: they share the depth grid too, so all its invocations march in
+// step, each row with its own ring of accumulators. The host picks the rows so that the workgroup is
+// one subgroup of the size it requires (subgroup size control, Vulkan 1.3), and subgroup-uniform
+// control flow is workgroup-uniform; where it cannot guarantee that, the collective operations go
+// through shared memory (FUSED_SPEC_WORKGROUP_SYNC).
 #define FUSED_WG_X 8
+#define FUSED_MAX_ROWS 8
 
 #define FUSED_BINDING_FRAME 0    // uniform FrameUniforms
 #define FUSED_BINDING_VOLUME 1   // sampler3D
@@ -22,14 +26,17 @@
 #define FUSED_BINDING_SURFACES 7 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
 
 // Specialization constants (after shading.glsl's 0 and 1).
-#define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup, a power of two
-#define FUSED_SPEC_HALF_SLOTS 3 // 1: accumulators as packed halves (8 bytes), 0: floats (16 bytes)
+#define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup row, a power of two
+#define FUSED_SPEC_HALF_SLOTS 3 // 1: accumulators as packed 16-bit pairs (8 bytes), 0: floats (16 bytes)
 // 1: the workgroup's rounds, votes and shuffles go through shared memory and workgroup barriers, for
 // devices whose subgroups are narrower than the workgroup (lavapipe at 4 lanes); 0: subgroup
 // operations (the workgroup is one subgroup).
 #define FUSED_SPEC_WORKGROUP_SYNC 4
-// Shared memory of those collectives (an int and a vec4 per invocation), beside the ring.
-#define FUSED_COLLECTIVE_BYTES (FUSED_WG_X * (4 + 16))
+// Invocations per workgroup (local_size_x): FUSED_WG_X per image row, rows of 8 lanes one after
+// the other, so that a workgroup of one subgroup can require full subgroups (x a multiple of it).
+#define FUSED_SPEC_INVOCATIONS 5
+// Shared memory of those collectives per invocation (an int and a vec4), beside the rings.
+#define FUSED_COLLECTIVE_BYTES_PER_INVOCATION (4 + 16)
 
 // FusedPush.flags
 #define FUSED_FLAG_STEREO_ERT 1      // a ray stops when its pixel and the right pixels it feeds are opaque

@@ -18,6 +18,7 @@ stereocast_test(test_volume test_volume.cpp)
 stereocast_test(test_dssim test_dssim.cpp)
 stereocast_test(test_layers test_layers.cpp)
 stereocast_test(test_fused test_fused.cpp)
+stereocast_test(test_fused_workgroup test_fused_workgroup.cpp)
 stereocast_test(test_hybrid test_hybrid.cpp)
 stereocast_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
@@ -48,17 +49,30 @@ target_link_libraries(test_mesh PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_clipping stereocast-render)
 
 # Subgroups of 4 and 16 lanes (lavapipe's LP_NATIVE_VECTOR_WIDTH=128 and 512; 256 gives the 8 of the
-# runs above): the GPU tests again, whole binaries, one test each.
+# runs above): the GPU tests again, whole binaries, one test each. 4 lanes is llvmpipe's width on
+# CPUs without AVX, so those runs take no AVX2 or AVX-512 code (GALLIUM_OVERRIDE_CPU_CAPS=avx):
+# 128-bit vectors with AVX-512 code, a mix no CPU runs by default, corrupt LLVM 15's heap in the
+# rasterizer on an AVX-512 Zen 5 (6 of 6 runs of the surface tests; 0 of 6 with AVX or SSE4.1 code,
+# notes §18).
+set(lanes4 "LP_NATIVE_VECTOR_WIDTH=128;GALLIUM_OVERRIDE_CPU_CAPS=avx;LP_NUM_THREADS=2")
+set(lanes16 "LP_NATIVE_VECTOR_WIDTH=512;LP_NUM_THREADS=2")
 foreach(width 128 512)
-  foreach(binary test_layers test_fused test_hybrid test_oracle test_pipelines test_clipping test_surfaces)
+  if(width EQUAL 128)
+    set(env "${lanes4}")
+  else()
+    set(env "${lanes16}")
+  endif()
+  foreach(binary test_layers test_fused test_fused_workgroup test_hybrid test_oracle test_pipelines test_clipping test_surfaces)
     add_test(NAME subgroups${width}.${binary} COMMAND ${binary})
-    set_tests_properties(subgroups${width}.${binary} PROPERTIES
-                         ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=${width};LP_NUM_THREADS=2")
+    set_tests_properties(subgroups${width}.${binary} PROPERTIES ENVIRONMENT "${env}")
   endforeach()
 endforeach()
 # The panel's draws at 4-lane vectors, lavapipe's width on CPUs without AVX (ImGui's own Vulkan
 # backend crashed llvmpipe there, notes §17). At 512 bits LLVM 15 crashes in the preview's blit,
 # with or without the panel: not tested.
+# A CPU without F16C: fused mode's packed slots crashed LLVM 15 there (SIGILL while compiling
+# packHalf2x16, notes §18).
+add_test(NAME sse41.FusedPackedSlots COMMAND test_fused --gtest_filter=FusedTest.SharedMemoryLimitPicksTheSlotFormat)
+set_tests_properties(sse41.FusedPackedSlots PROPERTIES ENVIRONMENT "GALLIUM_OVERRIDE_CPU_CAPS=sse4.1;LP_NUM_THREADS=2")
 add_test(NAME subgroups128.test_hud COMMAND test_hud)
-set_tests_properties(subgroups128.test_hud PROPERTIES RESOURCE_LOCK xvfb
-                     ENVIRONMENT "LP_NATIVE_VECTOR_WIDTH=128;LP_NUM_THREADS=2")
+set_tests_properties(subgroups128.test_hud PROPERTIES RESOURCE_LOCK xvfb ENVIRONMENT "${lanes4}")

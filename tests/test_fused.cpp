@@ -15,7 +15,7 @@ namespace {
 struct Frames {
     ImageRGBA left, right, reference, layersLeft, layersRight;
     ImageRGBA oracleLeft, oracleRight; // filled by withOracle
-    std::uint32_t sharedBytes = 0, ring = 0, span = 0;
+    std::uint32_t sharedBytes = 0, ring = 0, span = 0, rows = 0;
     std::uint64_t extraBytes = 0;
 };
 
@@ -35,6 +35,7 @@ Frames renderFused(const Scene& s, bool withOracle = false) {
     f.right = r.readRight(render::Mode::Fused);
     f.sharedBytes = r.fusedSharedBytes();
     f.ring = r.fusedRing();
+    f.rows = r.fusedWorkgroup().rows;
     f.span = r.fusedSpanUsed();
     if (withOracle) {
         f.oracleLeft = render::castEyeCpu(setup.frame, 0, setup.volume, setup.tf);
@@ -57,6 +58,7 @@ TEST_F(GpuTest, NarrowSubgroupsTakeTheWorkgroupCollectives) {
     SceneSetup setup = setUp(s);
     auto tr = makeRenderer(s, setup, true);
     EXPECT_EQ(render::fusedRingFor(context(), 40).workgroupSync, subgroupSize() < FUSED_WG_X);
+    EXPECT_EQ(tr->renderer.fusedWorkgroup().workgroupSync, subgroupSize() < FUSED_WG_X);
     tr->renderer.render(render::Mode::Fused, setup.frame);
     tr->renderer.render(render::Mode::Layers, setup.frame);
     EXPECT_LT(
@@ -250,10 +252,15 @@ TEST_F(FusedTest, SharedMemoryLimitPicksTheSlotFormat) {
     s.size = 64;
     s.angle = 20.0;
     Frames floats = renderFused(s);
-    EXPECT_EQ(floats.sharedBytes, floats.ring * 16u + FUSED_COLLECTIVE_BYTES);
+    // Rows of 8 lanes, each with its ring (test_fused_workgroup.cpp checks the rows).
+    std::uint32_t rows = floats.rows;
+    EXPECT_EQ(floats.sharedBytes,
+              rows * (floats.ring * 16u + FUSED_WG_X * FUSED_COLLECTIVE_BYTES_PER_INVOCATION));
     s.maxWindow = limit / 16 - 32; // ring = limit / 16 slots: floats do not fit beside the collectives
     Frames halves = renderFused(s);
-    EXPECT_EQ(halves.sharedBytes, halves.ring * 8u + FUSED_COLLECTIVE_BYTES);
+    // Even one row of floats does not fit: one row of halves.
+    EXPECT_EQ(halves.rows, 1u);
+    EXPECT_EQ(halves.sharedBytes, halves.ring * 8u + FUSED_WG_X * FUSED_COLLECTIVE_BYTES_PER_INVOCATION);
     EXPECT_LE(halves.sharedBytes, limit);
     EXPECT_LT(dssim(halves.right, floats.right), 0.001);
     s.maxWindow = limit; // ring = 2 * limit slots of 8 bytes: too big

@@ -41,6 +41,14 @@ inline unsigned failSubmitFromEnv() {
     return v ? unsigned(std::strtoul(v, nullptr, 10)) : 0u;
 }
 
+// STEREOCAST_FUSED_ROWS=R (1, 2, 4 or 8): fused workgroups of R image rows that synchronise through
+// shared memory whatever the subgroups (render/stereo_targets.cpp), to test the row layouts a wider
+// GPU subgroup would pick on a device that has none that wide. 0 or unset: the device decides.
+inline unsigned fusedRowsFromEnv() {
+    const char* v = std::getenv("STEREOCAST_FUSED_ROWS");
+    return v ? unsigned(std::strtoul(v, nullptr, 10)) : 0u;
+}
+
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
 inline bool verboseFromEnv() {
     return envFlag("STEREOCAST_VERBOSE");

@@ -188,13 +188,11 @@ std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Pro
                                                      vk::ShaderStageFlagBits::eFragment);
 }
 
-PipelineKey castKey(Program program, const CastVariant& v, int ring, bool halfSlots, bool workgroupSync) {
+PipelineKey castKey(Program program, const CastVariant& v, const FusedSpec& fused) {
     return {.variant = {program, v.shading, v.skip},
             .directions = v.directions,
             .steps = v.steps,
-            .ring = ring,
-            .halfSlots = halfSlots ? 1 : 0,
-            .workgroupSync = workgroupSync ? 1 : 0};
+            .fused = fused};
 }
 
 PipelineCache::PipelineCache(const gpu::Context& ctx) : ctx_(ctx) {}
@@ -218,6 +216,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
                     std::string("no embedded SPIR-V for ") + programName(key.variant.program) + " shading " +
                         std::to_string(key.variant.shading) + (key.variant.skip ? " with skipping" : ""));
     std::vector<std::int32_t> spec;
+    gpu::SubgroupRequest subgroups;
     switch (key.variant.program) {
     case Program::Raycast:
     case Program::RaycastLayers:
@@ -226,7 +225,10 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         break;
     case Program::Fused:
     case Program::FusedSubpixel:
-        spec = {key.directions, key.steps, key.ring, key.halfSlots, key.workgroupSync};
+        spec = {key.directions,       key.steps, key.fused.ring, key.fused.halfSlots, key.fused.workgroupSync,
+                key.fused.invocations};
+        subgroups = {.size = std::uint32_t(key.fused.subgroupSize),
+                     .fullSubgroups = key.fused.fullSubgroups != 0};
         break;
     case Program::Composite:
     case Program::CompositeHybrid:
@@ -240,7 +242,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         throw Error(ErrorKind::Internal, "the surface pass and the panel are graphics pipelines");
     }
     auto pipeline = std::make_unique<gpu::ComputePipeline>(ctx_, std::string(shader->name), shader->code,
-                                                           layout(key.variant.program), spec);
+                                                           layout(key.variant.program), spec, subgroups);
     return *pipelines_.emplace(key, std::move(pipeline)).first->second;
 }
 

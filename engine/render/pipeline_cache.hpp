@@ -52,17 +52,25 @@ std::vector<gpu::Binding> layoutBindings(Program program);
 // its bindings and push constants seen by both the vertex and the fragment stage.
 std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Program program);
 
+// A fused pipeline's workgroup: its specialization constants (fused.h) and the subgroup size it
+// requires (render/stereo_targets.hpp, fusedRingFor, chooses them for the device).
+struct FusedSpec {
+    int ring = 0, halfSlots = 0; // FUSED_SPEC_RING, FUSED_SPEC_HALF_SLOTS
+    int workgroupSync = 0;       // FUSED_SPEC_WORKGROUP_SYNC
+    int invocations = 0;         // FUSED_SPEC_INVOCATIONS
+    int subgroupSize = 0, fullSubgroups = 0;
+    auto operator<=>(const FusedSpec&) const = default;
+};
+
 struct PipelineKey {
     shader::Variant variant;
     int directions = 1, steps = 0; // random shading: shading.glsl constant_id 0 and 1
-    int ring = 0, halfSlots = 0;   // fused: FUSED_SPEC_RING, FUSED_SPEC_HALF_SLOTS
-    int workgroupSync = 0;         // fused: FUSED_SPEC_WORKGROUP_SYNC
+    FusedSpec fused;
     auto operator<=>(const PipelineKey&) const = default;
 };
 
-// The key of a ray-cast program for a frame's variant; fused programs add their ring format.
-PipelineKey castKey(Program program, const CastVariant& variant, int ring = 0, bool halfSlots = false,
-                    bool workgroupSync = false);
+// The key of a ray-cast program for a frame's variant; fused programs add their workgroup.
+PipelineKey castKey(Program program, const CastVariant& variant, const FusedSpec& fused = {});
 
 class PipelineCache {
   public:

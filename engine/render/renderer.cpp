@@ -167,8 +167,7 @@ void Renderer::preparePipelines(Mode mode, const CastVariant& variant) {
                              " lacks subgroup shuffle-relative operations, which sub-pixel "
                              "re-projection (--subpixel) needs");
         pipelines_.pipeline(castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
-                                    int(targets_->ring.slots), targets_->ring.halfSlots,
-                                    targets_->ring.workgroupSync));
+                                    targets_->ring.spec()));
         break;
     }
 }
@@ -445,10 +444,17 @@ void Renderer::checkLoopBudget(const FrameSetup& setup) const {
 std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
     std::uint32_t width = targets_->options().width;
     std::uint32_t requested = improvements_.fusedSpan ? std::min(improvements_.fusedSpan, width) : width;
-    if (!loopLimited_) return requested;
+    std::int64_t window = setup.uniforms.window.y - setup.uniforms.window.x + 2;
+    if (!loopLimited_) {
+        // A CPU device runs a few workgroups at a time (its threads): whole rows cast no halo.
+        bool gpu = ctx_.properties().deviceType != vk::PhysicalDeviceType::eCpu;
+        return improvements_.fusedSpan || !gpu
+                   ? requested
+                   : fusedOccupancySpan(width, targets_->options().height, targets_->ring.rows,
+                                        std::uint32_t(window));
+    }
     // A fused invocation marches one chunk after another: per chunk the samples of its longest ray
     // (probe loops are unrolled there) plus a few iterations per round.
-    std::int64_t window = setup.uniforms.window.y - setup.uniforms.window.x + 2;
     // With empty-space skipping every sample may also cost a pass of skipEmpty's loop.
     std::int64_t perSample = setup.variant.skip ? 2 : 1;
     // With surfaces each ray also scans its window for the farthest right surface (ray.glsl).
@@ -479,10 +485,10 @@ void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
     // The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) is created only when
     // a frame asks for it (the cache creates every pipeline on first use).
     Program program = improvements_.subpixel ? Program::FusedSubpixel : Program::Fused;
-    const auto& fused = pipelines_.pipeline(
-        castKey(program, variant, int(t.ring.slots), t.ring.halfSlots, t.ring.workgroupSync));
+    const auto& fused = pipelines_.pipeline(castKey(program, variant, t.ring.spec()));
     bindAndPush(cmd, fused, t.setFused, &push, sizeof(push));
-    cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)), t.options().height, 1);
+    cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)),
+                 std::uint32_t(groups(int(t.options().height), int(t.ring.rows))), 1);
 }
 
 gpu::Image& Renderer::rightImage(Mode mode) {

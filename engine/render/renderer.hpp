@@ -124,6 +124,8 @@ class Renderer {
     // Fused mode: shared memory per workgroup (no device memory beyond the eye images).
     std::uint32_t fusedSharedBytes() const { return targets_->ring.bytes(); }
     std::uint32_t fusedRing() const { return targets_->ring.slots; }
+    // Fused mode: the workgroup this device gets (rows of 8 lanes, required subgroup size, sync path).
+    const FusedRing& fusedWorkgroup() const { return targets_->ring; }
     // Right columns per fused workgroup in the last fused frame (llvmpipe may lower the request).
     std::uint32_t fusedSpanUsed() const { return fusedSpanUsed_; }
     const RendererOptions& options() const { return targets_->options(); }

@@ -1,9 +1,11 @@
 #include "render/stereo_targets.hpp"
+#include "core/debug.hpp"
 #include "core/error.hpp"
 #include "shaders/frame.h"
 #include "shaders/fused.h"
 #include "shaders/recast.h"
 #include "stereo/rig.hpp"
+#include <algorithm>
 
 namespace sc::render {
 namespace {
@@ -77,20 +79,52 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
 } // namespace
 
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow) {
-    // fused.comp's rounds are workgroup-uniform when its 8 invocations form one subgroup; narrower
-    // subgroups (lavapipe at 4 lanes) take the shared-memory collectives instead.
-    bool workgroupSync = ctx.subgroups().subgroupSize < FUSED_WG_X;
-    FusedRing ring{.slots = 16, .workgroupSync = workgroupSync};
+    FusedRing ring{.slots = 16};
     while (ring.slots < maxWindow + 2 * FUSED_WG_X)
         ring.slots *= 2;
+    // fused.comp's rounds are workgroup-uniform when the workgroup is one subgroup. The widest
+    // subgroup up to 64 lanes the pipeline can require sets the rows: 8 lanes each.
+    const gpu::SubgroupSizeControl& size = ctx.subgroupSizeControl();
+    std::uint32_t subgroup = 0;
+    for (std::uint32_t s = 64; size.enabled && s >= FUSED_WG_X && !subgroup; s /= 2)
+        if (s >= size.minSize && s <= size.maxSize) subgroup = s;
+    unsigned forced = debug::fusedRowsFromEnv();
+    if (forced && forced != 1 && forced != 2 && forced != 4 && forced != FUSED_MAX_ROWS)
+        throw Error(ErrorKind::Input,
+                    "STEREOCAST_FUSED_ROWS=" + std::to_string(forced) + ": use 1, 2, 4 or 8");
+    ring.rows = forced ? forced : std::max(subgroup / FUSED_WG_X, 1u);
+    // Fewer rows before packed slots: rows only cost occupancy, 16 bits cost precision.
     std::uint32_t limit = ctx.limits().maxComputeSharedMemorySize;
-    ring.halfSlots = ring.slots * 16u + FUSED_COLLECTIVE_BYTES > limit;
+    while (ring.rows > 1 && ring.bytes() > limit)
+        ring.rows /= 2;
+    ring.halfSlots = ring.bytes() > limit;
     if (ring.bytes() > limit)
         deviceLimitError("fused mode needs " + std::to_string(ring.bytes()) +
                          " bytes of shared memory for a " + std::to_string(maxWindow) +
                          "-column re-projection window but " + ctx.deviceName() + " allows " +
                          std::to_string(limit) + " (maxComputeSharedMemorySize); use fewer layers");
+    if (forced) {
+        ring.workgroupSync = true;
+    } else if (subgroup && ring.invocations() <= subgroup) {
+        // The required size makes the workgroup one subgroup (a partial one with fewer rows), and a
+        // full one keeps the lanes in the local invocation order that the sub-pixel shuffle uses.
+        ring.subgroups = {.size = subgroup,
+                          .fullSubgroups = size.fullSubgroups && ring.invocations() == subgroup};
+    } else {
+        // Nothing to require: a subgroup may be as narrow as the device's smallest (lavapipe at 4).
+        std::uint32_t smallest = size.minSize ? size.minSize : ctx.subgroups().subgroupSize;
+        ring.workgroupSync = smallest < ring.invocations();
+    }
     return ring;
+}
+
+std::uint32_t fusedOccupancySpan(std::uint32_t width, std::uint32_t height, std::uint32_t rows,
+                                 std::uint32_t window) {
+    std::uint64_t perSpan = std::uint64_t((height + rows - 1) / rows) * FUSED_WG_X * rows;
+    std::uint64_t spans = std::max<std::uint64_t>((kFusedTargetInvocations + perSpan - 1) / perSpan, 1);
+    std::uint64_t span = (width + spans - 1) / spans;
+    span = std::max<std::uint64_t>({span, 4ull * window, FUSED_WG_X});
+    return std::uint32_t(std::min<std::uint64_t>(span, width));
 }
 
 StereoTargets::StereoTargets(const gpu::Context& ctx, PipelineCache& pipelines, const VolumeScene& scene,

@@ -31,16 +31,39 @@ struct RendererOptions {
 };
 
 // Shared-memory accumulators of a fused workgroup for a window of `maxWindow` columns: ring slots
-// (a power of two) and their format, checked against the device's limit, and how the workgroup's
-// invocations synchronise on this device.
+// (a power of two) per image row and their format, checked against the device's limit; how many
+// image rows a workgroup holds, and how its invocations synchronise on this device.
 struct FusedRing {
     std::uint32_t slots = 0;
-    bool halfSlots = false;     // packed halves (8 bytes) instead of floats (16 bytes)
-    bool workgroupSync = false; // subgroups narrower than the workgroup: shared-memory collectives
-    // Shared memory per workgroup: the ring and the collectives' scratch (fused.h).
-    std::uint32_t bytes() const { return slots * (halfSlots ? 8u : 16u) + FUSED_COLLECTIVE_BYTES; }
+    bool halfSlots = false;         // packed 16-bit pairs (8 bytes) instead of floats (16 bytes)
+    std::uint32_t rows = 1;         // image rows per workgroup (FUSED_SPEC_ROWS): 8 x rows invocations
+    bool workgroupSync = false;     // the workgroup may span several subgroups: shared-memory collectives
+    gpu::SubgroupRequest subgroups; // the subgroup size the pipeline requires (0: none)
+    std::uint32_t invocations() const { return FUSED_WG_X * rows; }
+    FusedSpec spec() const {
+        return {.ring = int(slots),
+                .halfSlots = halfSlots ? 1 : 0,
+                .workgroupSync = workgroupSync ? 1 : 0,
+                .invocations = int(invocations()),
+                .subgroupSize = int(subgroups.size),
+                .fullSubgroups = subgroups.fullSubgroups ? 1 : 0};
+    }
+    // Shared memory per workgroup: the rows' rings and the collectives' scratch (fused.h).
+    std::uint32_t bytes() const {
+        return rows * slots * (halfSlots ? 8u : 16u) + invocations() * FUSED_COLLECTIVE_BYTES_PER_INVOCATION;
+    }
 };
 FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow);
+
+// Invocations a fused dispatch should have in flight on a GPU ("tens of thousands").
+inline constexpr std::uint32_t kFusedTargetInvocations = 65536;
+// Right columns per fused workgroup on a GPU. Whole rows make height / rows workgroups (1200 at the
+// Vive size, 300 with 4 rows), far too few for a large GPU. Spans of S columns make ceil(width / S)
+// times as many, and each casts the rays that reach its columns from outside too, about `window`
+// more. The widest span that reaches kFusedTargetInvocations, but never under 4 windows (at most a
+// quarter more rays) nor wider than the row.
+std::uint32_t fusedOccupancySpan(std::uint32_t width, std::uint32_t height, std::uint32_t rows,
+                                 std::uint32_t window);
 
 class StereoTargets {
   public:

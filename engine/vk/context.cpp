@@ -125,10 +125,23 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
     properties_ = physical_.getProperties();
     memory_ = physical_.getMemoryProperties();
     auto props2 = physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties,
-                                           vk::PhysicalDeviceSubgroupProperties>();
+                                           vk::PhysicalDeviceSubgroupProperties,
+                                           vk::PhysicalDeviceSubgroupSizeControlProperties>();
     const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
     subgroups_ = props2.get<vk::PhysicalDeviceSubgroupProperties>();
     subgroups_.pNext = nullptr; // it pointed into props2
+    if (properties_.apiVersion >= VK_API_VERSION_1_3) {
+        const auto& size = props2.get<vk::PhysicalDeviceSubgroupSizeControlProperties>();
+        auto features =
+            physical_.getFeatures2<vk::PhysicalDeviceFeatures2, vk::PhysicalDeviceVulkan13Features>();
+        const auto& f13 = features.get<vk::PhysicalDeviceVulkan13Features>();
+        sizeControl_ = {.enabled = f13.subgroupSizeControl &&
+                                   bool(size.requiredSubgroupSizeStages & vk::ShaderStageFlagBits::eCompute),
+                        .fullSubgroups = bool(f13.computeFullSubgroups),
+                        .minSize = size.minSubgroupSize,
+                        .maxSize = size.maxSubgroupSize,
+                        .maxWorkgroupSubgroups = size.maxComputeWorkgroupSubgroups};
+    }
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
     driverId_ = drv.driverID;
 }
@@ -150,8 +163,12 @@ void Context::createDevice(const ContextOptions& options) {
         .queueFamilyIndex = queueFamily_, .queueCount = 1, .pQueuePriorities = &priority};
     // maintenance4: glslang's SPIR-V 1.6 declares workgroup sizes with LocalSizeId.
     // dynamicRendering (1.3) and multiview (1.1) are required by those versions: the surface pass.
-    vk::PhysicalDeviceVulkan13Features f13{
-        .synchronization2 = VK_TRUE, .dynamicRendering = VK_TRUE, .maintenance4 = VK_TRUE};
+    // Subgroup size control where offered: fused mode requires its workgroup to be one subgroup.
+    vk::PhysicalDeviceVulkan13Features f13{.subgroupSizeControl = sizeControl_.enabled,
+                                           .computeFullSubgroups = sizeControl_.fullSubgroups,
+                                           .synchronization2 = VK_TRUE,
+                                           .dynamicRendering = VK_TRUE,
+                                           .maintenance4 = VK_TRUE};
     vk::PhysicalDeviceVulkan12Features f12{.pNext = &f13, .hostQueryReset = VK_TRUE};
     vk::PhysicalDeviceVulkan11Features f11{.pNext = &f12, .multiview = VK_TRUE};
     vk::PhysicalDeviceFeatures2 f2{.pNext = &f11};

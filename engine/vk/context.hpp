@@ -9,6 +9,14 @@
 
 namespace sc::gpu {
 
+// Subgroup size control (Vulkan 1.3 core, optional features): what a compute pipeline can require.
+struct SubgroupSizeControl {
+    bool enabled = false;       // subgroupSizeControl, with compute among the required-size stages
+    bool fullSubgroups = false; // computeFullSubgroups
+    std::uint32_t minSize = 0, maxSize = 0; // the sizes a shader may run with (or require)
+    std::uint32_t maxWorkgroupSubgroups = 0;
+};
+
 struct ContextOptions {
     bool validation = false; // VK_LAYER_KHRONOS_validation + synchronization validation
     std::string device;      // substring of the device name to pick; empty: prefer a discrete GPU
@@ -34,6 +42,7 @@ class Context {
     const vk::PhysicalDeviceProperties& properties() const { return properties_; }
     const vk::PhysicalDeviceLimits& limits() const { return properties_.limits; }
     const vk::PhysicalDeviceSubgroupProperties& subgroups() const { return subgroups_; }
+    const SubgroupSizeControl& subgroupSizeControl() const { return sizeControl_; }
     std::string deviceName() const { return properties_.deviceName.data(); }
     std::string driverInfo() const { return driverInfo_; }
     vk::DriverId driverId() const { return driverId_; }
@@ -78,6 +87,7 @@ class Context {
     vk::raii::Instance instance_{nullptr};
     vk::raii::DebugUtilsMessengerEXT messenger_{nullptr};
     vk::raii::PhysicalDevice physical_{nullptr};
+    SubgroupSizeControl sizeControl_;
     vk::PhysicalDeviceProperties properties_{};
     vk::PhysicalDeviceSubgroupProperties subgroups_{};
     vk::PhysicalDeviceMemoryProperties memory_{};

@@ -119,7 +119,7 @@ GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, 
 
 ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name,
                                  std::span<const std::uint32_t> code, const PipelineLayout& layout,
-                                 std::span<const std::int32_t> specialization)
+                                 std::span<const std::int32_t> specialization, SubgroupRequest subgroups)
     : layout_(layout) {
     checkAgainstLayout(code, name, layout);
     vk::raii::ShaderModule module =
@@ -131,8 +131,13 @@ ComputePipeline::ComputePipeline(const Context& ctx, const std::string& name,
                                 .pMapEntries = entries.data(),
                                 .dataSize = specialization.size_bytes(),
                                 .pData = specialization.data()};
+    vk::PipelineShaderStageRequiredSubgroupSizeCreateInfo required{.requiredSubgroupSize = subgroups.size};
+    vk::PipelineShaderStageCreateFlags stageFlags;
+    if (subgroups.fullSubgroups) stageFlags |= vk::PipelineShaderStageCreateFlagBits::eRequireFullSubgroups;
     vk::ComputePipelineCreateInfo info{
-        .stage = {.stage = vk::ShaderStageFlagBits::eCompute,
+        .stage = {.pNext = subgroups.size ? &required : nullptr,
+                  .flags = stageFlags,
+                  .stage = vk::ShaderStageFlagBits::eCompute,
                   .module = *module,
                   .pName = "main",
                   .pSpecializationInfo = specialization.empty() ? nullptr : &spec},

@@ -34,12 +34,21 @@ class PipelineLayout {
     vk::raii::PipelineLayout layout_{nullptr};
 };
 
+// How the compute stage's invocations form subgroups (subgroup size control, Vulkan 1.3): 0 leaves
+// the size to the device; fullSubgroups also asks that every subgroup be full (the workgroup's x
+// size a multiple of the size).
+struct SubgroupRequest {
+    std::uint32_t size = 0;
+    bool fullSubgroups = false;
+};
+
 class ComputePipeline {
   public:
     // specialization: values of constant_id 0, 1, ... (32-bit ints). A binding that `code` declares
     // and `layout` lacks, or declares with another type, is an internal error.
     ComputePipeline(const Context& ctx, const std::string& name, std::span<const std::uint32_t> code,
-                    const PipelineLayout& layout, std::span<const std::int32_t> specialization = {});
+                    const PipelineLayout& layout, std::span<const std::int32_t> specialization = {},
+                    SubgroupRequest subgroups = {});
     vk::Pipeline handle() const { return *pipeline_; }
     const PipelineLayout& layout() const { return layout_; }
 
