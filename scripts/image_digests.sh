@@ -23,6 +23,10 @@ configs=(
   "sphere --mode layers --shading random --shading-samples 0"
   "phantom --mode layers --hmd vive --frames 3"
   "marschner-lobb --mode fused --hmd vive --shading phong --angle 70"
+  "phantom --mode hybrid --angle 30"
+  "phantom --mode hybrid --hmd vive --skip-empty --angle 50"
+  "marschner-lobb --mode hybrid --shading phong --angle 15"
+  "box --mode hybrid --shading shadow --recast-tolerance 0.02"
 )
 i=0
 for c in "${configs[@]}"; do

@@ -50,17 +50,18 @@ uint spanOf(int i, uint rowBase) {
 }
 int spanLast(uint span) { return int((span >> 16) & SC_SPAN_LAST_MASK); }
 
-vec4 segmentOf(int i, int column, int row, uint span) {
+// Ray i's segment at `column`; `layer` is ray i's (layerOf, carried along by the callers).
+vec4 segmentOf(int layer, int column, int row, uint span) {
     if (column < int(span & 0xFFFFu) || column > spanLast(span)) return vec4(0.0);
-    return imageLoad(layers, ivec3(column, row, layerOf(i, frame.size.z, frame.window.z)));
+    return imageLoad(layers, ivec3(column, row, layer));
 }
 
 #if SC_HYBRID
 // Largest channel difference between segment s (ray i) and ray n's segment at `column`, the same
 // depth interval one pixel aside; 0 where the neighbour lies outside the cast rays or the image.
-float lateral(int n, int column, int row, uint rowBase, vec4 s) {
+float lateral(int n, int layer, int column, int row, uint rowBase, vec4 s) {
     if (n < frame.window.z || n >= frame.window.w || column < 0 || column >= frame.size.x) return 0.0;
-    vec4 d = abs(segmentOf(n, column, row, spanOf(n, rowBase)) - s);
+    vec4 d = abs(segmentOf(layer, column, row, spanOf(n, rowBase)) - s);
     return max(max(d.r, d.g), max(d.b, d.a));
 }
 #endif
@@ -85,16 +86,18 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
     int last = max(p.x - frame.window.y, frame.window.z);
     uint rowBase = uint(p.y) * uint(frame.window.w - frame.window.z) - uint(frame.window.z);
     vec4 acc = vec4(0.0);
+    int L = frame.size.z;
+    int layer = layerOf(first, L, frame.window.z);
 #if SC_HYBRID
     float bound = 0.0;    // on |blend - the right ray's own composite|, per channel
     bool settled = false; // the bound can no longer pass the tolerance
 #endif
-    for (int i = first; i >= last; --i) {
+    for (int i = first; i >= last; --i, layer = layerBelow(layer, L)) {
         float near = segmentNear(i, p.x), far = segmentFar(i, p.x);
         if (near >= surfaceDepth) break; // this segment and every one behind lie past the surface
         bool cutBySurface = surfaceDepth < far;
         uint span = spanOf(i, rowBase);
-        vec4 s = segmentOf(i, p.x, p.y, span);
+        vec4 s = segmentOf(layer, p.x, p.y, span);
 #if SC_HYBRID
         // Whatever lies behind changes the blend by at most the transmittance `open`: once the bound
         // plus that stays within the tolerance, nothing behind can make the pixel doubtful.
@@ -107,8 +110,8 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
         bool cut = terminated && p.x == spanLast(span);
         if (!settled)
             bound += stopped ? open
-                             : open * max(lateral(i + 1, p.x + 1, p.y, rowBase, s),
-                                          lateral(i - 1, p.x - 1, p.y, rowBase, s)) +
+                             : open * max(lateral(i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s),
+                                          lateral(i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s)) +
                                    (cut ? open * (1.0 - s.a) : 0.0);
         if (bound > pc.tolerance) {
             depth = near; // the re-cast continues from where this segment begins

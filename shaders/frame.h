@@ -54,6 +54,15 @@ int layerOf(int i, int L, int firstRay) {
     int bias = L * ((max(-firstRay, 0) + L - 1) / L);
     return (i + bias) % L;
 }
+
+// The layers of rays i - 1 and i + 1 from ray i's: a CPU device has no vector integer division, and
+// the loops that visit ray after ray call layerOf once.
+int layerBelow(int layer, int L) {
+    return layer == 0 ? L - 1 : layer - 1;
+}
+int layerAbove(int layer, int L) {
+    return layer == L - 1 ? 0 : layer + 1;
+}
 #endif
 
 #ifdef __cplusplus

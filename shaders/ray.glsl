@@ -4,6 +4,11 @@
 #define SC_RAY_GLSL
 #include "shading.glsl"
 
+// Whether frames draw meshes; a shader may make it a constant (raycast.comp: its pipeline's flags).
+#ifndef SC_SURFACES_ON
+#define SC_SURFACES_ON (frame.surfaces.x != 0)
+#endif
+
 struct Ray {
     vec3 origin;         // texture space, at t = 0 (the eye)
     vec3 direction;      // texture space per unit eye depth
@@ -145,7 +150,7 @@ int columnEnd(int i, int c, float dt, int limit) {
 // The eye's surface at pixel (i, j) (mesh.h): rgb its colour, a its depth, SC_NO_SURFACE for none.
 // Requires `surfaceImage` (image2DArray rgba32f) and mesh.h.
 vec4 surfaceAt(int eye, int i, int j) {
-    if (frame.surfaces.x == 0 || i < 0 || i >= frame.size.x) return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
+    if (!SC_SURFACES_ON || i < 0 || i >= frame.size.x) return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
     return imageLoad(surfaceImage, ivec3(i, j, eye));
 }
 
@@ -159,7 +164,7 @@ int lastBefore(float z, float dt, int kEnd) {
 // c(zLeft) on (columns grow with depth; one column of slack) up to c1, and each column whose surface
 // lies past where the ray enters it needs them up to that surface or to where the ray leaves it.
 float rightSurfaceNeed(int i, int j, float zLeft, int c0, int c1) {
-    if (frame.surfaces.x == 0 || zLeft >= SC_NO_SURFACE) return SC_NO_SURFACE;
+    if (!SC_SURFACES_ON || zLeft >= SC_NO_SURFACE) return SC_NO_SURFACE;
     int cLeft = int(floor(float(i) + 0.5 - (frame.reproject.x / zLeft + frame.reproject.y))) - 1;
     float need = 0.0;
     for (int c = max(max(c0, cLeft), 0); c <= min(c1, frame.size.x - 1); ++c) {

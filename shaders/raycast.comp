@@ -43,6 +43,9 @@ layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
 #endif
 layout(binding = RAYCAST_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
+layout(constant_id = RAYCAST_SPEC_FLAGS) const int kFlags = 0;
+const bool kSurfaces = (kFlags & RAYCAST_FLAG_SURFACES) != 0;
+#define SC_SURFACES_ON kSurfaces
 
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
 // a loop runs while any active lane needs it): march iterations plus the shading probes' (ray.glsl).
@@ -60,21 +63,21 @@ void countProbes() {
 }
 
 void reportLoops() {
-    if ((pc.flags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
+    if ((kFlags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
         atomicOr(status, SC_STATUS_LOOP_LIMIT);
 }
 
 #if SC_REPROJECT
 int gI, gRow;              // this invocation's left column and row
+int gLayer;                // and its layer (i mod L)
 int gLast = -1;               // last right column written (any texel)
 int gFirst = -1, gDataLast = -1; // first and last right columns with a non-empty segment
 
 void storeTexel(int column, vec4 value) {
     if (column < 0 || column >= frame.size.x) return;
-    int L = frame.size.z;
-    int layer = layerOf(gI, L, frame.window.z);
+    int layer = gLayer;
     imageStore(layers, ivec3(column, gRow, layer), value);
-    if ((pc.flags & RAYCAST_FLAG_COUNT_OVERLAP) != 0) {
+    if ((kFlags & RAYCAST_FLAG_COUNT_OVERLAP) != 0) {
         uint texel = (uint(layer) * uint(frame.size.y) + uint(gRow)) * uint(frame.size.x) + uint(column);
         uint id = uint(gI - frame.window.z + 1);
         uint previous = atomicExchange(owner[texel], id);
@@ -89,13 +92,13 @@ void fillZeros(int from, int to) {
 
 void storeSegment(int column, vec4 segment, int windowBegin) {
     bool empty = segment.a <= 0.0;
-    if (!empty && (pc.flags & RAYCAST_FLAG_PATH_CORRECTION) != 0)
+    if (!empty && (kFlags & RAYCAST_FLAG_PATH_CORRECTION) != 0)
         segment = pathCorrected(segment, gI, column, gRow);
-    if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0) {
+    if ((kFlags & RAYCAST_FLAG_FULL_WRITE) != 0) {
         fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, column);
     } else {
         if (empty) return;
-        if ((pc.flags & RAYCAST_FLAG_SPANS) != 0 && gLast >= 0) fillZeros(gLast + 1, column);
+        if ((kFlags & RAYCAST_FLAG_SPANS) != 0 && gLast >= 0) fillZeros(gLast + 1, column);
     }
     storeTexel(column, segment);
     gLast = column;
@@ -114,6 +117,7 @@ void main() {
     if (i < frame.window.z || i >= frame.window.w || j >= frame.size.y) return;
     gI = i;
     gRow = j;
+    gLayer = layerOf(i, frame.size.z, frame.window.z);
     int windowBegin = i + frame.window.x;
     int windowLast = i + frame.window.y;
 #elif SC_RECAST
@@ -163,8 +167,8 @@ void main() {
     float columnSurface = SC_NO_SURFACE;
     // A segment is acc's growth over it: (acc - before) / (1 - before.a), one blend per sample. Past
     // an ERT threshold of 0.99 before.a can near 1 and that quotient loses its digits, so the segment
-    // is then blended on its own as well (uniform: the whole dispatch takes one path).
-    bool directSegments = frame.march.z > 0.99;
+    // is then blended on its own as well (the pipeline's flag: the whole dispatch takes one path).
+    const bool directSegments = (kFlags & RAYCAST_FLAG_DIRECT_SEGMENTS) != 0;
     while (subgroupAny(live)) {
 #if SC_SKIP
         if (live) {
@@ -191,9 +195,11 @@ void main() {
             if (live && !terminated && kk >= k) {
                 vec4 s = classify(ray, float(kk) * ray.dt);
                 blendUnder(acc, s);
-                if (kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
-                bool inFront = float(kk) * ray.dt < columnSurface;
-                if (inFront) accCut = acc;
+                // Without surfaces the left eye and every segment take all samples: leftAcc and accCut
+                // would equal acc, and the code is left out.
+                bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;
+                if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
+                if (kSurfaces && inFront) accCut = acc;
                 if (directSegments && inFront) blendUnder(seg, s);
                 terminated = acc.a >= frame.march.z; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
@@ -209,7 +215,8 @@ void main() {
         if (live && (terminated || k >= kStop || k > ray.kEnd)) {
             // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
             // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
-            storeSegment(column, directSegments ? seg : (accCut - before) / (1.0 - before.a), windowBegin);
+            vec4 cut = kSurfaces ? accCut : acc;
+            storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
             startSegment = true;
             live = !terminated && k <= ray.kEnd;
         }
@@ -223,19 +230,19 @@ void main() {
     }
 #endif
 #if SC_REPROJECT
-    if ((pc.flags & RAYCAST_FLAG_FULL_WRITE) != 0)
+    if ((kFlags & RAYCAST_FLAG_FULL_WRITE) != 0)
         fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, windowLast + 1);
     // Clamped to the image: the composite only asks about columns inside it.
     int dataFirst = max(gFirst, 0), dataLast = min(gDataLast, frame.size.x - 1);
     bool hasData = gFirst >= 0 && dataFirst <= dataLast;
-    if ((pc.flags & RAYCAST_FLAG_SPANS) != 0) {
+    if ((kFlags & RAYCAST_FLAG_SPANS) != 0) {
         // The span covers every texel written in [first, last]; zeros in it are real writes.
         uint record = hasData ? uint(dataFirst) | (uint(dataLast) << 16) : SC_EMPTY_SPAN;
         // Stopped early: the terminating segment is the last one stored (it is never empty), so the
         // columns past gDataLast up to the window's end lack this ray's samples; none when they all
         // lie past the image.
         int missingFirst = max(gDataLast + 1, 0), missingLast = min(windowLast, frame.size.x - 1);
-        bool marks = (pc.flags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated &&
+        bool marks = (kFlags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated &&
                      missingFirst <= missingLast;
         if (marks) record |= SC_SPAN_TERMINATED;
         spans[uint(j) * uint(frame.window.w - frame.window.z) + uint(i - frame.window.z)] = record;
@@ -250,7 +257,7 @@ void main() {
     }
     reportLoops();
     if (i < 0 || i >= frame.size.x) return; // guard-band rays feed the right eye only
-    acc = leftAcc;
+    if (kSurfaces) acc = leftAcc;
 #else
     reportLoops();
 #endif

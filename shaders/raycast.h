@@ -25,8 +25,11 @@
 #define RAYCAST_BINDING_RECAST 11   // buffer: RecastHeader + pixels (recast variant, recast.h)
 #define RAYCAST_BINDING_SURFACES 12 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
 
-// RaycastPush.flags: how texels without a segment are handled, and debug. With neither FULL_WRITE
-// nor SPANS the array was cleared: rays write non-empty segments only.
+// The pipeline's flags, a specialization constant (RAYCAST_SPEC_FLAGS: llvmpipe runs both sides of
+// every branch, so a feature a frame does not use must not be in its code; notes §19): how texels
+// without a segment are handled, the frame's features, and debug. With neither FULL_WRITE nor SPANS
+// the array was cleared: rays write non-empty segments only.
+#define RAYCAST_SPEC_FLAGS 2         // after shading.glsl's 0 and 1
 #define RAYCAST_FLAG_FULL_WRITE 2    // write every texel of the ray's window, zeros where no segment
 #define RAYCAST_FLAG_SPANS 4         // write [first, last] non-empty columns, record the span per ray
 #define RAYCAST_FLAG_COUNT_OVERLAP 8 // count texels written by two rays (needs the owner buffer)
@@ -36,6 +39,10 @@
 // Hybrid mode: a ray that stops early (ERT) marks its span SC_SPAN_TERMINATED and widens its row's
 // range to the columns it would still have reached, so the composite sees what is missing there.
 #define RAYCAST_FLAG_MARK_TERMINATION 64
+#define RAYCAST_FLAG_SURFACES 128 // frames draw meshes (FrameUniforms::surfaces.x != 0, mesh.h)
+// Segments blended on their own beside the accumulator: past an ERT threshold of 0.99 the difference
+// (acc - before) / (1 - before.a) loses its digits (raycast.comp).
+#define RAYCAST_FLAG_DIRECT_SEGMENTS 256
 
 // Status bits (RAYCAST_BINDING_STATUS), zeroed before each pass.
 #define SC_STATUS_LOOP_LIMIT 1u // a ray's loops (march and shading probes) passed SC_LOOP_BUDGET
@@ -60,8 +67,7 @@ SC_SHADER_NAMESPACE_BEGIN
 struct RaycastPush {
     int eye;         // 0 left, 1 right (which EyeUniforms to use)
     int firstColumn; // column of invocation x = 0 (negative with a left guard band)
-    int flags;       // RAYCAST_FLAG_*
-    int pad;
+    int pad0, pad1;
 };
 SC_SHADER_NAMESPACE_END
 

@@ -188,10 +188,11 @@ std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Pro
                                                      vk::ShaderStageFlagBits::eFragment);
 }
 
-PipelineKey castKey(Program program, const CastVariant& v, const FusedSpec& fused) {
+PipelineKey castKey(Program program, const CastVariant& v, int castFlags, const FusedSpec& fused) {
     return {.variant = {program, v.shading, v.skip},
             .directions = v.directions,
             .steps = v.steps,
+            .castFlags = castFlags,
             .fused = fused};
 }
 
@@ -221,7 +222,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
     case Program::Raycast:
     case Program::RaycastLayers:
     case Program::RaycastRecast:
-        spec = {key.directions, key.steps};
+        spec = {key.directions, key.steps, key.castFlags};
         break;
     case Program::Fused:
     case Program::FusedSubpixel:

@@ -65,12 +65,15 @@ struct FusedSpec {
 struct PipelineKey {
     shader::Variant variant;
     int directions = 1, steps = 0; // random shading: shading.glsl constant_id 0 and 1
+    int castFlags = 0;             // ray casts: RAYCAST_SPEC_FLAGS (RAYCAST_FLAG_*)
     FusedSpec fused;
     auto operator<=>(const PipelineKey&) const = default;
 };
 
-// The key of a ray-cast program for a frame's variant; fused programs add their workgroup.
-PipelineKey castKey(Program program, const CastVariant& variant, const FusedSpec& fused = {});
+// The key of a ray-cast program for a frame's variant: the ray casts add their flags, fused programs
+// their workgroup.
+PipelineKey castKey(Program program, const CastVariant& variant, int castFlags = 0,
+                    const FusedSpec& fused = {});
 
 class PipelineCache {
   public:

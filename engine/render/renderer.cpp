@@ -147,19 +147,20 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
 }
 
 // The pipelines of a mode, created (or found) before anything of the frame is written or recorded.
-void Renderer::preparePipelines(Mode mode, const CastVariant& variant) {
+void Renderer::preparePipelines(Mode mode, const FrameSetup& setup) {
+    const CastVariant& variant = setup.variant;
     switch (mode) {
     case Mode::TwoPass:
-        pipelines_.pipeline(castKey(Program::Raycast, variant));
+        pipelines_.pipeline(castKeyFor(Program::Raycast, setup, false));
         break;
     case Mode::Layers:
-        pipelines_.pipeline(castKey(Program::RaycastLayers, variant));
+        pipelines_.pipeline(castKeyFor(Program::RaycastLayers, setup, false));
         pipelines_.pipeline({.variant = {Program::Composite}});
         break;
     case Mode::Hybrid:
-        pipelines_.pipeline(castKey(Program::RaycastLayers, variant));
+        pipelines_.pipeline(castKeyFor(Program::RaycastLayers, setup, true));
         pipelines_.pipeline({.variant = {Program::CompositeHybrid}});
-        pipelines_.pipeline(castKey(Program::RaycastRecast, variant));
+        pipelines_.pipeline(castKeyFor(Program::RaycastRecast, setup, true));
         break;
     case Mode::Fused:
         if (improvements_.subpixel && !subgroupShuffleRelative())
@@ -167,14 +168,14 @@ void Renderer::preparePipelines(Mode mode, const CastVariant& variant) {
                              " lacks subgroup shuffle-relative operations, which sub-pixel "
                              "re-projection (--subpixel) needs");
         pipelines_.pipeline(castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
-                                    targets_->ring.spec()));
+                                    0, targets_->ring.spec()));
         break;
     }
 }
 
 void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup) {
     checkFrame(mode, setup);
-    preparePipelines(mode, setup.variant);
+    preparePipelines(mode, setup);
     if (setup.variant.skip) scene_.prepareCells(glm::vec2(setup.uniforms.classifyMap));
     targets_->frame.write(&setup.uniforms, sizeof(setup.uniforms));
     targets_->shading.write(&setup.shading, sizeof(setup.shading));
@@ -187,7 +188,7 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     recordSurfaces(cmd, setup);
     switch (mode) {
     case Mode::TwoPass:
-        recordTwoPass(cmd, setup.variant);
+        recordTwoPass(cmd, setup);
         break;
     case Mode::Layers:
     case Mode::Hybrid:
@@ -283,21 +284,46 @@ void Renderer::resetStatus(vk::CommandBuffer cmd) {
         cmd, {}, {gpu::bufferBarrier(targets_->status, gpu::access::transferWrite, computeReadWrite)});
 }
 
-int Renderer::castFlags() const {
-    return loopLimited_ ? RAYCAST_FLAG_LOOP_LIMIT : 0;
+// The flags a ray-cast program is specialized for in this frame (raycast.h): the code of every
+// feature the frame does not use is left out of the pipeline.
+int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) const {
+    int flags = loopLimited_ ? RAYCAST_FLAG_LOOP_LIMIT : 0;
+    if (setup.uniforms.surfaces.x != 0) flags |= RAYCAST_FLAG_SURFACES;
+    if (program != Program::RaycastLayers) return flags;
+    const RendererOptions& o = targets_->options();
+    if (o.countOverlap) flags |= RAYCAST_FLAG_COUNT_OVERLAP;
+    switch (o.layerInit) {
+    case LayerInit::Clear:
+        break; // non-empty segments only, into a cleared array
+    case LayerInit::FullWrite:
+        flags |= RAYCAST_FLAG_FULL_WRITE;
+        break;
+    case LayerInit::Spans:
+        flags |= RAYCAST_FLAG_SPANS;
+        break;
+    }
+    if (improvements_.pathCorrection) flags |= RAYCAST_FLAG_PATH_CORRECTION;
+    // The hybrid composite reads spans whatever the initialisation, and where rays stopped.
+    if (hybrid) flags |= RAYCAST_FLAG_SPANS | RAYCAST_FLAG_MARK_TERMINATION;
+    if (setup.uniforms.march.z > 0.99f) flags |= RAYCAST_FLAG_DIRECT_SEGMENTS;
+    return flags;
 }
 
-void Renderer::recordTwoPass(vk::CommandBuffer cmd, const CastVariant& variant) {
+PipelineKey Renderer::castKeyFor(Program program, const FrameSetup& setup, bool hybrid) const {
+    return castKey(program, setup.variant, castFlags(program, setup, hybrid));
+}
+
+void Renderer::recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup) {
     StereoTargets& t = *targets_;
     resetStatus(cmd);
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
               gpu::imageBarrier(t.reference, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
-    const auto& raycast = pipelines_.pipeline(castKey(Program::Raycast, variant));
+    const auto& raycast = pipelines_.pipeline(castKeyFor(Program::Raycast, setup, false));
     const std::pair<Pass, vk::DescriptorSet> eyes[] = {{Pass::Left, t.setLeft}, {Pass::Right, t.setRight}};
     for (int eye = 0; eye < 2; ++eye) {
         auto scope = timer_.scope(cmd, eyes[eye].first);
-        shader::RaycastPush push{.eye = eye, .firstColumn = 0, .flags = castFlags(), .pad = 0};
+        shader::RaycastPush push{.eye = eye, .firstColumn = 0, .pad0 = 0, .pad1 = 0};
         bindAndPush(cmd, raycast, eyes[eye].second, &push, sizeof(push));
         cmd.dispatch(groups(int(t.options().width), RAYCAST_WG_X),
                      groups(int(t.options().height), RAYCAST_WG_Y), 1);
@@ -341,27 +367,13 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
         }
         {
             auto scope = timer_.scope(cmd, Pass::CastLayers);
-            int flags = castFlags() | (o.countOverlap ? RAYCAST_FLAG_COUNT_OVERLAP : 0);
-            switch (o.layerInit) {
-            case LayerInit::Clear:
-                break; // non-empty segments only, into a cleared array
-            case LayerInit::FullWrite:
-                flags |= RAYCAST_FLAG_FULL_WRITE;
-                break;
-            case LayerInit::Spans:
-                flags |= RAYCAST_FLAG_SPANS;
-                break;
-            }
-            if (improvements_.pathCorrection) flags |= RAYCAST_FLAG_PATH_CORRECTION;
-            // The hybrid composite reads spans whatever the initialisation, and where rays stopped.
-            if (hybrid) flags |= RAYCAST_FLAG_SPANS | RAYCAST_FLAG_MARK_TERMINATION;
             // Workgroups start on a multiple of 8 so that they coincide with the 8x8 tiles whose rays
             // share a depth grid (ray.glsl); columns before window.z return at once.
             const auto& window = setup.uniforms.window;
             int first = window.z & ~7;
-            shader::RaycastPush push{.eye = 0, .firstColumn = first, .flags = flags, .pad = 0};
-            bindAndPush(cmd, pipelines_.pipeline(castKey(Program::RaycastLayers, setup.variant)), t.setLayers,
-                        &push, sizeof(push));
+            shader::RaycastPush push{.eye = 0, .firstColumn = first, .pad0 = 0, .pad1 = 0};
+            bindAndPush(cmd, pipelines_.pipeline(castKeyFor(Program::RaycastLayers, setup, hybrid)),
+                        t.setLayers, &push, sizeof(push));
             cmd.dispatch(groups(window.w - first, RAYCAST_WG_X), groups(int(o.height), RAYCAST_WG_Y), 1);
         }
         gpu::pipelineBarrier(
@@ -369,7 +381,7 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
             {gpu::bufferBarrier(t.spans, computeWrite, computeRead),
              gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
         recordComposite(cmd, hybrid);
-        if (hybrid) recordRecast(cmd, setup.variant);
+        if (hybrid) recordRecast(cmd, setup);
     }
     if (o.countOverlap)
         gpu::pipelineBarrier(cmd, {},
@@ -405,16 +417,16 @@ void Renderer::resetRecast(vk::CommandBuffer cmd) {
 
 // The doubtful pixels, ray cast for the right eye by the two-pass code over the composite's
 // values; the list's count, capacity and overflow flag go to status[1..3] for times().
-void Renderer::recordRecast(vk::CommandBuffer cmd, const CastVariant& variant) {
+void Renderer::recordRecast(vk::CommandBuffer cmd, const FrameSetup& setup) {
     StereoTargets& t = *targets_;
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.hybridRight, vk::ImageLayout::eGeneral, computeWrite, computeReadWrite)},
         {gpu::bufferBarrier(t.recast, computeReadWrite, computeRead | gpu::access::indirectRead)});
     {
         auto scope = timer_.scope(cmd, Pass::Recast);
-        shader::RaycastPush push{.eye = 1, .firstColumn = 0, .flags = castFlags(), .pad = 0};
-        bindAndPush(cmd, pipelines_.pipeline(castKey(Program::RaycastRecast, variant)), t.setRecast, &push,
-                    sizeof(push));
+        shader::RaycastPush push{.eye = 1, .firstColumn = 0, .pad0 = 0, .pad1 = 0};
+        bindAndPush(cmd, pipelines_.pipeline(castKeyFor(Program::RaycastRecast, setup, true)), t.setRecast,
+                    &push, sizeof(push));
         cmd.dispatchIndirect(t.recast.handle(), 0);
     }
     gpu::pipelineBarrier(cmd, {},
@@ -485,7 +497,7 @@ void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
     // The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) is created only when
     // a frame asks for it (the cache creates every pipeline on first use).
     Program program = improvements_.subpixel ? Program::FusedSubpixel : Program::Fused;
-    const auto& fused = pipelines_.pipeline(castKey(program, variant, t.ring.spec()));
+    const auto& fused = pipelines_.pipeline(castKey(program, variant, 0, t.ring.spec()));
     bindAndPush(cmd, fused, t.setFused, &push, sizeof(push));
     cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)),
                  std::uint32_t(groups(int(t.options().height), int(t.ring.rows))), 1);
