@@ -22,6 +22,8 @@ nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv > "$out/gp
 timeout 60 .gpu/bin/stereocast-render --hmd paper --width 768 --height 768 --out "$out/render" 2>&1 | tee "$out/render.log"
 timeout 30 .gpu/bin/stereocast-render --mode fused --subpixel --hmd paper --width 768 --height 768 \
   --out "$out/fused" 2>&1 | tee "$out/fused.log"
+# The rows, the required subgroup size and the span the device got (fused_workgroup, fused_span).
+cp "$out/fused/summary.json" "$out/fused_summary.json" 2>/dev/null
 timeout 240 .gpu/bin/stereocast-profile paper --out "$out/paper" 2>&1 | tail -40 | tee "$out/profile.log"
 rc=${PIPESTATUS[0]}
 # The fidelity sweep (issue 11): Vive profile at 540x600 and 1080x1200, every shared CT and MRI with
