@@ -60,9 +60,10 @@ const int kRows = kInvocations / FUSED_WG_X;
 const int kStride = 4 >> kHalfSlots;
 shared uint ring[kRows * kRing * kStride];
 
-int slotBase(int c) {
-    return (int(gl_LocalInvocationIndex / FUSED_WG_X) * kRing + (c & (kRing - 1))) * kStride;
-}
+// This invocation's place in the workgroup: row gPlace / 8, lane gPlace % 8 (main).
+int gPlace;
+
+int slotBase(int c) { return ((gPlace / FUSED_WG_X) * kRing + (c & (kRing - 1))) * kStride; }
 
 vec4 loadSlot(int c) {
     int base = slotBase(c);
@@ -148,8 +149,9 @@ bool groupAny(bool b) { return kWorkgroupSync ? groupMax(b ? 1 : 0) != 0 : subgr
 
 #if SC_SUBPIXEL
 // The value of the lane to the right in this row. Lane 7 gets the next row's first lane (the last
-// invocation its own): it is a helper whose neighbour is never used. Subgroup invocations follow the
-// local invocation index, as the host requires full subgroups of one size (fusedRingFor).
+// invocation its own): it is a helper whose neighbour is never used. Lanes are numbered by
+// subgroup invocation where the workgroup is one full subgroup (main), so the shuffle's neighbour is
+// the row's next lane whatever order the device gives the invocations.
 vec4 groupShuffleDown1(vec4 v) {
     if (!kWorkgroupSync) return subgroupShuffleDown(v, 1);
     barrier();
@@ -160,10 +162,15 @@ vec4 groupShuffleDown1(vec4 v) {
 #endif
 
 void main() {
-    int lane = int(gl_LocalInvocationIndex % FUSED_WG_X);
+    // Rows and lanes by subgroup invocation where the workgroup is one full subgroup: Vulkan does not
+    // tie gl_SubgroupInvocationID to gl_LocalInvocationIndex, and the sub-pixel shuffle needs the
+    // next lane of the row. Otherwise (shared-memory collectives, a partial subgroup) by local index.
+    bool oneSubgroup = !kWorkgroupSync && gl_NumSubgroups == 1u && gl_SubgroupSize == uint(kInvocations);
+    gPlace = int(oneSubgroup ? gl_SubgroupInvocationID : gl_LocalInvocationIndex);
+    int lane = gPlace % FUSED_WG_X;
     // The workgroup's rows lie in one 8-row tile (kRows divides 8). A row past the image takes part in
     // the collectives with nothing to march or write.
-    int j = int(gl_WorkGroupID.y) * kRows + int(gl_LocalInvocationIndex / FUSED_WG_X);
+    int j = int(gl_WorkGroupID.y) * kRows + gPlace / FUSED_WG_X;
     bool rowInImage = j < frame.size.y;
     // Lavapipe inlines uniform values that control loops and recompiles the shader when they change:
     // the window changes every frame, and each frame paid a compile. Adding a value it cannot know
@@ -181,7 +188,13 @@ void main() {
     int rayHi = min(max(s1 - 1, s1 - 1 - lo), window.w - 1);
     int top = s1;     // columns >= top are written out
     int zeroed = s1;  // columns >= zeroed have an accumulator
-    int first = kHalf > 0.0 ? rayHi - (FUSED_STRIDE - 1) : rayHi & ~7;
+    // Chunks on one grid for every span: multiples of 8, or (sub-pixel, stride 7) the whole row's
+    // chunks from its last ray. A ray then belongs to the same chunk, and takes its tile's depth grid,
+    // whatever the span, and spans give whole rows' samples.
+    int rowHi = min(max(width - 1, width - 1 - lo), window.w - 1); // a whole row's rayHi
+    int anchor = rowHi - (FUSED_STRIDE - 1);
+    int first = kHalf > 0.0 ? anchor - FUSED_STRIDE * ((anchor - (rayHi - (FUSED_STRIDE - 1))) / FUSED_STRIDE)
+                            : rayHi & ~7;
     for (int b = first; b + FUSED_STRIDE - 1 >= rayLo; b -= FUSED_STRIDE) {
         int i = b + lane;
         bool helper = lane >= FUSED_STRIDE; // sub-pixel: ray i feeds its left neighbour only

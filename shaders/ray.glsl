@@ -150,7 +150,9 @@ int columnEnd(int i, int c, float dt, int limit) {
 // The eye's surface at pixel (i, j) (mesh.h): rgb its colour, a its depth, SC_NO_SURFACE for none.
 // Requires `surfaceImage` (image2DArray rgba32f) and mesh.h.
 vec4 surfaceAt(int eye, int i, int j) {
-    if (!SC_SURFACES_ON || i < 0 || i >= frame.size.x) return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
+    // Fused workgroups hold rows past the image's last (fused.comp): they see no surface.
+    if (!SC_SURFACES_ON || i < 0 || i >= frame.size.x || j >= frame.size.y)
+        return vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
     return imageLoad(surfaceImage, ivec3(i, j, eye));
 }
 

@@ -214,18 +214,22 @@ TEST_F(FusedTest, StereoAwareTerminationFillsHoles) {
 }
 
 // Spans of right columns per workgroup with halo rays: the paper's termination rule makes halo rays
-// behave as in whole rows, so the image is the same bit for bit; with stereo ERT a halo segment may
-// stop once its right pixel is opaque, a change below visibility.
+// behave as in whole rows, so the image is the same bit for bit, sub-pixel too (its chunks of 7 stay
+// on the whole row's grid: before, a span's chunks began at its own last ray, and their depth grids
+// moved with the span); with stereo ERT a halo segment may stop once its right pixel is opaque, a
+// change below visibility.
 TEST_F(FusedTest, HaloSpansMatchWholeRows) {
     Scene s;
     s.angle = 50.0;
-    s.improvements = with(false, false);
-    Frames rows = renderFused(s);
-    for (std::uint32_t span : {16u, 40u}) {
-        s.improvements.fusedSpan = span;
-        Frames spans = renderFused(s);
-        EXPECT_IMAGE_NEAR(rows.right, spans.right, 0.0) << "span " << span;
-        EXPECT_IMAGE_NEAR(rows.left, spans.left, 0.0) << "span " << span;
+    for (bool subpixel : {false, true}) {
+        s.improvements = with(false, subpixel);
+        Frames rows = renderFused(s);
+        for (std::uint32_t span : {16u, 40u}) {
+            s.improvements.fusedSpan = span;
+            Frames spans = renderFused(s);
+            EXPECT_IMAGE_NEAR(rows.right, spans.right, 0.0) << "span " << span << ", sub-pixel " << subpixel;
+            EXPECT_IMAGE_NEAR(rows.left, spans.left, 0.0) << "span " << span << ", sub-pixel " << subpixel;
+        }
     }
     s.improvements = with(true, false);
     Frames awareRows = renderFused(s);

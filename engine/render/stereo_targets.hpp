@@ -36,7 +36,7 @@ struct RendererOptions {
 struct FusedRing {
     std::uint32_t slots = 0;
     bool halfSlots = false;         // packed 16-bit pairs (8 bytes) instead of floats (16 bytes)
-    std::uint32_t rows = 1;         // image rows per workgroup (FUSED_SPEC_ROWS): 8 x rows invocations
+    std::uint32_t rows = 1;         // image rows per workgroup: 8 x rows invocations (FUSED_SPEC_INVOCATIONS)
     bool workgroupSync = false;     // the workgroup may span several subgroups: shared-memory collectives
     gpu::SubgroupRequest subgroups; // the subgroup size the pipeline requires (0: none)
     std::uint32_t invocations() const { return FUSED_WG_X * rows; }
