@@ -35,7 +35,6 @@
 #include "fused.h"
 #include "mesh.h"
 
-
 layout(std140, binding = FUSED_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
 layout(binding = FUSED_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = FUSED_BINDING_TF) uniform sampler1D tfTex;

@@ -106,8 +106,8 @@ FusedRing fusedRingFor(const gpu::Context& ctx, std::uint32_t maxWindow) {
     if (forced) {
         ring.workgroupSync = true;
     } else if (subgroup && ring.invocations() <= subgroup) {
-        // The required size makes the workgroup one subgroup (a partial one with fewer rows), and a
-        // full one keeps the lanes in the local invocation order that the sub-pixel shuffle uses.
+        // The required size makes the workgroup one subgroup (a partial one with fewer rows); in a
+        // full one the shader numbers its lanes by subgroup invocation (fused.comp).
         ring.subgroups = {.size = subgroup,
                           .fullSubgroups = size.fullSubgroups && ring.invocations() == subgroup};
     } else {

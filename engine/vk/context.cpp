@@ -139,8 +139,7 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
                                    bool(size.requiredSubgroupSizeStages & vk::ShaderStageFlagBits::eCompute),
                         .fullSubgroups = bool(f13.computeFullSubgroups),
                         .minSize = size.minSubgroupSize,
-                        .maxSize = size.maxSubgroupSize,
-                        .maxWorkgroupSubgroups = size.maxComputeWorkgroupSubgroups};
+                        .maxSize = size.maxSubgroupSize};
     }
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
     driverId_ = drv.driverID;

@@ -14,7 +14,6 @@ struct SubgroupSizeControl {
     bool enabled = false;       // subgroupSizeControl, with compute among the required-size stages
     bool fullSubgroups = false; // computeFullSubgroups
     std::uint32_t minSize = 0, maxSize = 0; // the sizes a shader may run with (or require)
-    std::uint32_t maxWorkgroupSubgroups = 0;
 };
 
 struct ContextOptions {
