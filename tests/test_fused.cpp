@@ -18,7 +18,7 @@ namespace {
 struct Frames {
     ImageRGBA left, right, reference, layersLeft, layersRight;
     ImageRGBA oracleLeft, oracleRight; // filled by withOracle
-    std::uint32_t sharedBytes = 0, ring = 0, span = 0, rows = 0;
+    std::uint32_t sharedBytes = 0, ring = 0, span = 0;
     render::FusedRing workgroup;
     std::uint64_t extraBytes = 0;
 };
@@ -39,7 +39,6 @@ Frames renderFused(const Scene& s, bool withOracle = false) {
     f.right = r.readRight(render::Mode::Fused);
     f.sharedBytes = r.fusedSharedBytes();
     f.ring = r.fusedRing();
-    f.rows = r.fusedWorkgroup().rows;
     f.workgroup = r.fusedWorkgroup();
     f.span = r.fusedSpanUsed();
     if (withOracle) {
@@ -296,13 +295,13 @@ TEST_F(FusedTest, SharedMemoryLimitPicksTheSlotFormat) {
     s.angle = 20.0;
     Frames floats = renderFused(s);
     // Rows of 8 lanes, each with its ring (FusedWorkgroup.RowsFollowTheSubgroupSize checks the rows).
-    std::uint32_t rows = floats.rows;
+    std::uint32_t rows = floats.workgroup.rows;
     EXPECT_EQ(floats.sharedBytes,
               rows * (floats.ring * 16u + FUSED_WG_X * FUSED_COLLECTIVE_BYTES_PER_INVOCATION));
     s.maxWindow = limit / 16 - 32; // ring = limit / 16 slots: floats do not fit beside the collectives
     Frames halves = renderFused(s);
     // Even one row of floats does not fit: one row of halves.
-    EXPECT_EQ(halves.rows, 1u);
+    EXPECT_EQ(halves.workgroup.rows, 1u);
     EXPECT_EQ(halves.sharedBytes, halves.ring * 8u + FUSED_WG_X * FUSED_COLLECTIVE_BYTES_PER_INVOCATION);
     EXPECT_LE(halves.sharedBytes, limit);
     EXPECT_LT(dssim(halves.right, floats.right), 0.001);

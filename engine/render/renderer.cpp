@@ -167,8 +167,7 @@ void Renderer::preparePipelines(Mode mode, const FrameSetup& setup) {
             deviceLimitError(ctx_.deviceName() +
                              " lacks subgroup shuffle-relative operations, which sub-pixel "
                              "re-projection (--subpixel) needs");
-        pipelines_.pipeline(castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
-                                    0, targets_->ring.spec()));
+        pipelines_.pipeline(fusedKey(variant));
         break;
     }
 }
@@ -311,6 +310,13 @@ int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) c
 
 PipelineKey Renderer::castKeyFor(Program program, const FrameSetup& setup, bool hybrid) const {
     return castKey(program, setup.variant, castFlags(program, setup, hybrid));
+}
+
+// The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) is created only when a
+// frame asks for it (the cache creates every pipeline on first use).
+PipelineKey Renderer::fusedKey(const CastVariant& variant) const {
+    return castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant, 0,
+                   targets_->ring.spec());
 }
 
 void Renderer::recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup) {
@@ -494,10 +500,7 @@ void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
     int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
                 (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
     shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};
-    // The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) is created only when
-    // a frame asks for it (the cache creates every pipeline on first use).
-    Program program = improvements_.subpixel ? Program::FusedSubpixel : Program::Fused;
-    const auto& fused = pipelines_.pipeline(castKey(program, variant, 0, t.ring.spec()));
+    const auto& fused = pipelines_.pipeline(fusedKey(variant));
     bindAndPush(cmd, fused, t.setFused, &push, sizeof(push));
     cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)),
                  std::uint32_t(groups(int(t.options().height), int(t.ring.rows))), 1);

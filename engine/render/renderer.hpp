@@ -138,6 +138,7 @@ class Renderer {
     void resetStatus(vk::CommandBuffer cmd);
     int castFlags(Program program, const FrameSetup& setup, bool hybrid) const;
     PipelineKey castKeyFor(Program program, const FrameSetup& setup, bool hybrid) const;
+    PipelineKey fusedKey(const CastVariant& variant) const;
     void recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup);
     void recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool hybrid);
     void recordComposite(vk::CommandBuffer cmd, bool hybrid);
