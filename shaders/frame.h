@@ -9,6 +9,14 @@
 // Cuts (render/clipping.hpp): a clip box's six faces and up to six clip planes.
 #define SC_MAX_CLIP_PLANES 12
 
+// llvmpipe ends an invocation's loops after 65535 passes in all (LP_MAX_TGSI_LOOP_ITERATIONS,
+// gallivm's loop limiter: every pass of every loop), silently. The ray casts count their passes and
+// keep every invocation below this budget, which leaves a margin for what the counts bound loosely.
+#define SC_LOOP_LIMIT 65535
+#define SC_LOOP_BUDGET 60000
+// Status bit: an invocation's loops (march, rounds and shading probes) passed SC_LOOP_BUDGET.
+#define SC_STATUS_LOOP_LIMIT 1u
+
 SC_SHADER_NAMESPACE_BEGIN
 
 // Eye space: metres, x right, y down, z forward (view direction). A pixel (i, j) of an eye image

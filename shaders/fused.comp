@@ -43,12 +43,14 @@ layout(binding = FUSED_BINDING_CELLS) uniform usampler3D cellsTex;
 layout(binding = FUSED_BINDING_LEFT, rgba16f) uniform writeonly image2D leftImage;
 layout(binding = FUSED_BINDING_RIGHT, rgba16f) uniform writeonly image2D rightImage;
 layout(binding = FUSED_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
+layout(binding = FUSED_BINDING_STATUS, std430) buffer StatusBlock { FusedStatus loopStatus; };
 layout(push_constant) uniform PushBlock { FusedPush pc; };
 
 layout(constant_id = FUSED_SPEC_RING) const int kRing = 64;
 layout(constant_id = FUSED_SPEC_HALF_SLOTS) const int kHalfSlots = 0;
 layout(constant_id = FUSED_SPEC_WORKGROUP_SYNC) const bool kWorkgroupSync = false;
 layout(constant_id = FUSED_SPEC_INVOCATIONS) const int kInvocations = FUSED_WG_X;
+layout(constant_id = FUSED_SPEC_COUNT_LOOPS) const bool kCountLoops = false;
 layout(local_size_x_id = FUSED_SPEC_INVOCATIONS) in;
 const int kRows = kInvocations / FUSED_WG_X;
 // Accumulator of right column c of the invocation's row at words [(c mod kRing) * stride, +stride) of
@@ -84,8 +86,35 @@ void storeSlot(int c, vec4 v) {
     }
 }
 
-#define SC_UNROLL_PROBES
+// llvmpipe's loop limit (kCountLoops; docs/notes.md §13, §20): an invocation marches many rays, and
+// gallivm ends all its loops, silently, after 65535 passes in all. The shader counts the passes as
+// gallivm does, per subgroup (its SIMD vector): every pass of every loop, the one that leaves it
+// included, and one pass of a loop that no lane enters. gLoops: this lane's passes of divergent loops
+// since the last fold (ray.glsl adds skipEmpty's); gPasses: the subgroup's total, uniform.
+int gLoops = 0;
+bool gShadedStep = false; // classify() shaded a sample since the last foldProbes()
+int gPasses = 0;
+#define SC_COUNT_PROBE_LOOPS
+#define SC_PROBE_BLOCKS
 #include "ray.glsl"
+
+// Where the subgroup is converged, after skipEmpty's call: its loop runs while any lane needs it, the
+// busiest lane's passes, and once where no lane called it.
+void foldSkipLoops() {
+    if (!kCountLoops) return;
+    gPasses += max(subgroupMax(gLoops), 1);
+    gLoops = 0;
+}
+
+// The probe loops of one classify() site, once per pass of the loop around it.
+void foldProbes() {
+    if (!kCountLoops || kProbeLoopPasses == 0) return;
+    gPasses += subgroupAny(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
+    gShadedStep = false;
+}
+
+// Passes of a loop over columns [from, to) in steps of FUSED_WG_X, one column per lane.
+int stridedPasses(int from, int to) { return (max(to - from, 0) + FUSED_WG_X - 1) / FUSED_WG_X + 1; }
 
 #if SC_SUBPIXEL
 #define FUSED_STRIDE (FUSED_WG_X - 1)
@@ -194,12 +223,19 @@ void main() {
     int anchor = rowHi - (FUSED_STRIDE - 1);
     int first = kHalf > 0.0 ? anchor - FUSED_STRIDE * ((anchor - (rayHi - (FUSED_STRIDE - 1))) / FUSED_STRIDE)
                             : rayHi & ~7;
+    int chunkPassesMax = 0;
     for (int b = first; b + FUSED_STRIDE - 1 >= rayLo; b -= FUSED_STRIDE) {
+        int chunkStart = gPasses;
         int i = b + lane;
         bool helper = lane >= FUSED_STRIDE; // sub-pixel: ray i feeds its left neighbour only
         // Accumulators for the columns this chunk is the first to reach.
         int newLow = max(b + lo, s0);
         for (int c = newLow + lane; c < zeroed; c += FUSED_WG_X) storeSlot(c, vec4(0.0));
+        // The chunk loop's pass, this loop's, the ray's cut planes' and (not sub-pixel) the right
+        // surfaces' scan (rightSurfaceNeed, window columns where there are meshes).
+        if (kCountLoops)
+            gPasses += 1 + stridedPasses(newLow, zeroed) + frame.size.w + 1 +
+                       (kHalf > 0.0 ? 0 : SC_SURFACES_ON ? hi - lo + 2 : 1);
         zeroed = min(zeroed, newLow);
         syncRing();
 
@@ -225,6 +261,7 @@ void main() {
         float segLimit = 2.0; // stereo ERT: the segment's opacity at which its right pixel is opaque
         vec4 acc = vec4(0.0), seg = vec4(0.0), leftAcc = vec4(0.0);
         while (groupAny(live)) {
+            int guardPasses = 0; // this lane's passes of the loop below, with the table loops' in each
             if (live && startSegment) {
                 k = skipEmpty(ray, k);
                 // The next right column this ray has to sample for (without stereo ERT: the next one).
@@ -234,8 +271,13 @@ void main() {
                     // min(max()) rather than clamp(): r + 1 exceeds hi once r reached hi, and clamp
                     // with min > max is undefined in GLSL.
                     int rr = min(max(int(floor(0.5 + kHalf - shift)), r + 1), hi);
-                    while (rr > r + 1 && segmentEnd(rr - 1, ray.dt) > k) --rr;
-                    while (rr < hi && segmentEnd(rr, ray.dt) <= k) ++rr;
+                    int settle = 0;
+                    while (rr > r + 1 && segmentEnd(rr - 1, ray.dt) > k) --rr, ++settle;
+                    int down = settle;
+                    while (rr < hi && segmentEnd(rr, ray.dt) <= k) ++rr, ++settle;
+                    // Every lane still in this loop is in this pass: the busiest lane's count is the
+                    // subgroup's, each of the two loops at most the larger one's passes.
+                    if (kCountLoops) guardPasses += 1 + 2 * subgroupMax(max(down, settle - down) + 1);
                     r = rr;
                     column = i + r;
                     kStop = r == hi ? kInf : segmentEnd(r, ray.dt);
@@ -249,11 +291,17 @@ void main() {
                     if (column >= s1) { k = ray.kEnd + 1; break; } // columns only grow with depth
                     k = kStop;
                 }
+                guardPasses += 1; // the pass that leaves by the loop's condition
                 sampling = (feeds || accActive) && k <= ray.kEnd;
                 live = sampling;
                 seg = vec4(0.0);
                 startSegment = false;
             }
+            // The round's pass; the guard and table loops once each where no lane entered the block.
+            if (kCountLoops) gPasses += 1 + subgroupMax(guardPasses) + 3;
+#if SC_SKIP
+            foldSkipLoops();
+#endif
             int kFrom = groupMin(live ? k : 0x7fffffff);
             int kTo = min(groupMin(live ? kStop : 0x7fffffff), groupMax(live ? ray.kEnd + 1 : 0));
             for (int kk = kFrom; kk < kTo;) {
@@ -287,12 +335,17 @@ void main() {
                         sampling = k <= ray.kEnd;
                     }
                 }
+                // This pass, the probe loops of its sample, skipEmpty's.
+                if (kCountLoops) gPasses += 1;
+                foldProbes();
 #if SC_SKIP
+                foldSkipLoops();
                 kk = max(kk + 1, groupMin(sampling && k < kTo ? k : kTo));
 #else
                 ++kk;
 #endif
             }
+            if (kCountLoops) gPasses += 1; // the pass that leaves the samples
             bool ending = live && (!sampling || k >= kStop);
             bool blend = ending && feeds && seg.a > 0.0;
             if (blend && (pc.flags & FUSED_FLAG_PATH_CORRECTION) != 0) seg = pathCorrected(seg, i, column, j);
@@ -316,6 +369,7 @@ void main() {
         // a chunk whose reach ends past the span's top has nothing new to write (and columns >= s1
         // belong to the next span, or lie past the image edge).
         int newTop = b - 1 < rayLo ? s0 : min(max(b + hi, s0), top);
+        if (kCountLoops) gPasses += stridedPasses(newTop, top) + 1; // and the rounds' leaving pass
         for (int c = newTop + lane; rowInImage && c < top; c += FUSED_WG_X) {
             vec4 a = loadSlot(c);
             vec4 rightSurface = surfaceAt(1, c, j);
@@ -324,5 +378,13 @@ void main() {
         }
         top = newTop;
         syncRing();
+        chunkPassesMax = max(chunkPassesMax, gPasses - chunkStart);
+    }
+    if (kCountLoops) {
+        gPasses += 1; // the pass that leaves the chunks
+        if (subgroupElect()) {
+            atomicMax(loopStatus.chunkPasses, uint(chunkPassesMax));
+            atomicMax(loopStatus.invocationPasses, uint(gPasses));
+        }
     }
 }

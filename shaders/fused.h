@@ -24,6 +24,7 @@
 #define FUSED_BINDING_CELLS 5    // usampler3D: macro-cell occupancy (empty-space skipping)
 #define FUSED_BINDING_RIGHT 6    // image2D rgba16f: the right eye
 #define FUSED_BINDING_SURFACES 7 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
+#define FUSED_BINDING_STATUS 8   // buffer FusedStatus: llvmpipe's loop counts (FUSED_SPEC_COUNT_LOOPS)
 
 // Specialization constants (after shading.glsl's 0 and 1).
 #define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup row, a power of two
@@ -35,6 +36,8 @@
 // Invocations per workgroup (local_size_x): FUSED_WG_X per image row, rows of 8 lanes one after
 // the other, so that a workgroup of one subgroup can require full subgroups (x a multiple of it).
 #define FUSED_SPEC_INVOCATIONS 5
+// 1 on llvmpipe: count the loop passes as its loop limiter does and report them (FusedStatus).
+#define FUSED_SPEC_COUNT_LOOPS 6
 // Shared memory of those collectives per invocation (an int and a vec4), beside the rings.
 #define FUSED_COLLECTIVE_BYTES_PER_INVOCATION (4 + 16)
 
@@ -48,9 +51,18 @@ struct FusedPush {
     int flags; // FUSED_FLAG_*
     int pad0, pad1;
 };
+// The status buffer as a fused dispatch writes it (zeroed before it): the largest loop-pass counts
+// of one chunk of 8 rays and of one invocation over the dispatch. An invocation past SC_LOOP_BUDGET
+// may have been cut short; the host casts the frame again with narrower spans (Renderer::render).
+struct FusedStatus {
+    uint chunkPasses;      // the most loop passes one chunk took in any invocation
+    uint invocationPasses; // the most loop passes of one invocation
+    uint pad0, pad1;
+};
 SC_SHADER_NAMESPACE_END
 
 #ifdef __cplusplus
+static_assert(sizeof(sc::shader::FusedStatus) == 16);
 static_assert(sizeof(sc::shader::FusedPush) <= SC_MAX_PUSH_CONSTANT_BYTES);
 #endif
 

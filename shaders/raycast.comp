@@ -55,10 +55,10 @@ bool gShadedStep = false; // classify() shaded a sample since the last countProb
 #include "ray.glsl"
 
 // The probe loops of the step just taken: llvmpipe runs them for the whole subgroup when any of its
-// lanes shaded. Called where the subgroup's lanes are in step (after the divergent sampling branch),
-// so lanes that did not sample count the passes they sat through too.
+// lanes shaded, and once when none did. Called where the subgroup's lanes are in step (after the
+// divergent sampling branch), so lanes that did not sample count the passes they sat through too.
 void countProbes() {
-    if (kProbeLoopIterations > 0 && subgroupAny(gShadedStep)) gLoops += kProbeLoopIterations;
+    if (kProbeLoopPasses > 0) gLoops += subgroupAny(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
     gShadedStep = false;
 }
 
@@ -190,7 +190,8 @@ void main() {
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-        gLoops += 1 + max(kTo - kFrom, 0); // the round and its samples (an upper bound with skipping)
+        // The round, its samples and the pass that leaves them (an upper bound with skipping).
+        gLoops += 2 + max(kTo - kFrom, 0);
         for (int kk = kFrom; kk < kTo;) {
             if (live && !terminated && kk >= k) {
                 vec4 s = classify(ray, float(kk) * ray.dt);

@@ -44,14 +44,7 @@
 // (acc - before) / (1 - before.a) loses its digits (raycast.comp).
 #define RAYCAST_FLAG_DIRECT_SEGMENTS 256
 
-// Status bits (RAYCAST_BINDING_STATUS), zeroed before each pass.
-#define SC_STATUS_LOOP_LIMIT 1u // a ray's loops (march and shading probes) passed SC_LOOP_BUDGET
-
-// llvmpipe ends an invocation's loops after 65535 iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS),
-// silently. The engine keeps every ray below this budget, which leaves a margin for the small loops
-// the counts leave out.
-#define SC_LOOP_LIMIT 65535
-#define SC_LOOP_BUDGET 60000
+// Status bits (RAYCAST_BINDING_STATUS, zeroed before each pass): SC_STATUS_LOOP_LIMIT (frame.h).
 
 // A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.
 // With RAYCAST_FLAG_MARK_TERMINATION bit 31 says the ray stopped early (ERT) at column `last`: the

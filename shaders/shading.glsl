@@ -9,24 +9,24 @@ layout(constant_id = 0) const int kRandomDirections = 1;
 layout(constant_id = 1) const int kRandomSteps = 0;
 #endif
 
-// Probe loops stay loops (llvmpipe compiles them faster) unless the including shader must keep its
-// loop iterations low: llvmpipe ends any invocation's loops after 65535 iterations in all, and
-// fused.comp's invocations march many rays (docs/notes.md §13).
-#ifdef SC_UNROLL_PROBES
-#define SC_PROBE_LOOP [[unroll]]
-#else
+// Probe loops stay loops: llvmpipe compiles and runs them faster than unrolled code, which it
+// executes for every sample whether or not a lane shades it (docs/notes.md §13, §20). A shader whose
+// invocations march many rays defines SC_PROBE_BLOCKS: each pass of a probe loop then takes a few
+// probes (shading.h), in the same order, so a shaded sample costs fewer of llvmpipe's loop passes.
 #define SC_PROBE_LOOP [[dont_unroll]]
+#ifdef SC_PROBE_BLOCKS
+const bool kProbeBlocks = true;
+#else
+const bool kProbeBlocks = false;
 #endif
 
-// Loop iterations one shaded sample's probes cost (when they stay loops).
-#if SC_SHADING == SHADING_SHADOW
-const int kProbeLoopIterations = SHADING_SHADOW_SAMPLES;
-#elif SC_SHADING == SHADING_AO
-const int kProbeLoopIterations = SHADING_AO_SAMPLES;
-#elif SC_SHADING == SHADING_RANDOM
-const int kProbeLoopIterations = kRandomSteps == 0 ? 0 : kRandomDirections * (kRandomSteps + 1);
+// Loop passes of one classify() call on llvmpipe (shading.h).
+#if SC_SHADING == SHADING_RANDOM
+const int kProbeLoopPasses = SC_PROBE_PASSES(SC_SHADING, kRandomDirections, kRandomSteps, kProbeBlocks);
+const int kProbeIdlePasses = SC_PROBE_IDLE_PASSES(SC_SHADING, kRandomSteps, kProbeBlocks);
 #else
-const int kProbeLoopIterations = 0;
+const int kProbeLoopPasses = SC_PROBE_PASSES(SC_SHADING, 1, 0, kProbeBlocks);
+const int kProbeIdlePasses = SC_PROBE_IDLE_PASSES(SC_SHADING, 0, kProbeBlocks);
 #endif
 
 // Opacity of a probe sample, corrected for the probe's step length.
@@ -55,15 +55,28 @@ vec3 shade(vec3 p, vec3 rgb) {
 #elif SC_SHADING == SHADING_SHADOW
     {
         float transmittance = 1.0;
+#ifdef SC_PROBE_BLOCKS
+        // Constant bounds inside, so that the compiler knows the trip count and unrolls it.
+        SC_PROBE_LOOP for (int b = 0; b < SHADING_SHADOW_SAMPLES; b += SC_SHADOW_BLOCK)
+            [[unroll]] for (int q = 1; q <= SC_SHADOW_BLOCK; ++q)
+                transmittance *= 1.0 - probeOpacity(p + float(b + q) * shading.light.xyz);
+#else
         SC_PROBE_LOOP for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
             transmittance *= 1.0 - probeOpacity(p + float(m) * shading.light.xyz);
+#endif
         return rgb * transmittance;
     }
 #elif SC_SHADING == SHADING_AO
     {
         float occlusion = 0.0;
+#ifdef SC_PROBE_BLOCKS
+        SC_PROBE_LOOP for (int b = 0; b < SHADING_AO_SAMPLES; b += SC_AO_BLOCK)
+            [[unroll]] for (int q = 0; q < SC_AO_BLOCK; ++q)
+                occlusion += probeOpacity(p + shading.offsets[b + q].xyz);
+#else
         SC_PROBE_LOOP for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
             occlusion += probeOpacity(p + shading.offsets[m].xyz);
+#endif
         return rgb * (1.0 - occlusion / float(SHADING_AO_SAMPLES));
     }
 #elif SC_SHADING == SHADING_RANDOM
@@ -71,12 +84,14 @@ vec3 shade(vec3 p, vec3 rgb) {
         vec3 light = vec3(0.0);
         const int directions = kRandomDirections, steps = kRandomSteps;
         if (steps == 0) return rgb * shading.colors[0].rgb; // 0 samples: one unoccluded light
-#ifdef SC_UNROLL_PROBES
-        [[unroll]]
-#endif
-        for (int d = 0; d < directions; ++d) {
+        SC_PROBE_LOOP for (int d = 0; d < directions; ++d) {
             float transmittance = 1.0;
-            SC_PROBE_LOOP for (int m = 1; m <= steps; ++m)
+#ifdef SC_PROBE_BLOCKS
+            [[unroll]]
+#else
+            SC_PROBE_LOOP
+#endif
+            for (int m = 1; m <= steps; ++m)
                 transmittance *= 1.0 - probeOpacity(p + float(m) * shading.offsets[d].xyz);
             light += shading.colors[d].rgb * transmittance;
         }

@@ -19,6 +19,31 @@
 #define SHADING_SHADOW_SAMPLES 24
 #define SHADING_AO_SAMPLES 14
 
+// Probes per pass of a blocked probe loop (fused.comp's SC_PROBE_BLOCKS, shading.glsl): a shadow
+// ray's 24 steps as 6 passes of 4, AO's 14 offsets as 7 of 2, a random direction's steps in one.
+#define SC_SHADOW_BLOCK 4
+#define SC_AO_BLOCK 2
+#ifdef __cplusplus
+static_assert(SHADING_SHADOW_SAMPLES % SC_SHADOW_BLOCK == 0 && SHADING_AO_SAMPLES % SC_AO_BLOCK == 0,
+              "blocked probe loops (and their pass counts) take whole blocks");
+#endif
+
+// Loop passes one shaded sample's probe loops cost llvmpipe, whose loop limiter counts every pass of
+// every loop, the one that leaves it included, and runs a loop once even when no lane enters it
+// (docs/notes.md §13, §20): SC_PROBE_PASSES where some lane of the subgroup shades the sample,
+// SC_PROBE_IDLE_PASSES where none does. Random directions: the direction loop's passes and, unless
+// blocked, in each the step loop's, one in the pass that leaves. `model` is the pipeline variant's.
+#define SC_PROBE_PASSES(model, directions, steps, blocked)                                                   \
+    ((model) == SHADING_SHADOW ? SHADING_SHADOW_SAMPLES / ((blocked) ? SC_SHADOW_BLOCK : 1) + 1              \
+     : (model) == SHADING_AO   ? SHADING_AO_SAMPLES / ((blocked) ? SC_AO_BLOCK : 1) + 1                      \
+     : (model) == SHADING_RANDOM && (steps) > 0                                                              \
+         ? ((blocked) ? (directions) + 1 : (directions) * ((steps) + 2) + 2)                                 \
+         : 0)
+#define SC_PROBE_IDLE_PASSES(model, steps, blocked)                                                          \
+    ((model) == SHADING_SHADOW || (model) == SHADING_AO ? 1                                                  \
+     : (model) == SHADING_RANDOM && (steps) > 0         ? ((blocked) ? 1 : 2)                                \
+                                                        : 0)
+
 SC_SHADER_NAMESPACE_BEGIN
 struct ShadingUniforms {
     ivec4 model;         // x: SHADING_*, y: direction count, z: steps per direction, w: unused

@@ -216,6 +216,23 @@ TEST(FrameSetup, StepIsHalfTheSmallestVoxel) {
 namespace sc::test {
 namespace {
 
+// On llvmpipe: `s` at step factor `fine` is refused in two-pass and layers mode before its rays are
+// cut short, and at `coarse` its left eye (cast in `mode`) matches the oracle.
+void expectRefusedFineAndExactCoarse(Scene s, double fine, double coarse, render::Mode mode) {
+    s.stepFactor = fine;
+    SceneSetup fineSetup = setUp(s);
+    auto tr = makeRenderer(s, fineSetup, false);
+    for (auto m : {render::Mode::TwoPass, render::Mode::Layers})
+        expectError(ErrorKind::DeviceLimit, [&] { tr->renderer.render(m, fineSetup.frame); },
+                    {"loop passes", "65535", "--step-factor"});
+    s.stepFactor = coarse;
+    SceneSetup coarseSetup = setUp(s);
+    auto ok = makeRenderer(s, coarseSetup, false);
+    ok->renderer.render(mode, coarseSetup.frame);
+    ImageRGBA cpu = render::castEyeCpu(coarseSetup.frame, 0, coarseSetup.volume, coarseSetup.tf);
+    EXPECT_IMAGE_NEAR(ok->renderer.readLeft(), cpu, 0.02);
+}
+
 // Review defect (issue 11): llvmpipe ends an invocation's loops after 65535 iterations, and the
 // shading probes' loops were not counted: a faint TF with shadows and a fine step cut rays short
 // (left maximum 0.625 where the oracle has 0.755), exit 0. The casters now count their iterations
@@ -230,18 +247,29 @@ TEST_F(GpuTest, ProbeLoopsPastLlvmpipesLimitAreRefused) {
     s.tf = tfPath.string();
     s.size = 24;
     s.shading.model = render::ShadingModel::Shadow;
-    s.stepFactor = 0.04;
-    SceneSetup fine = setUp(s);
-    auto tr = makeRenderer(s, fine, false);
-    for (auto mode : {render::Mode::TwoPass, render::Mode::Layers})
-        expectError(ErrorKind::DeviceLimit, [&] { tr->renderer.render(mode, fine.frame); },
-                    {"loop iterations", "65535", "--step-factor"});
-    s.stepFactor = 0.5;
-    SceneSetup coarse = setUp(s);
-    auto ok = makeRenderer(s, coarse, false);
-    ok->renderer.render(render::Mode::Layers, coarse.frame);
-    ImageRGBA cpu = render::castEyeCpu(coarse.frame, 0, coarse.volume, coarse.tf);
-    EXPECT_IMAGE_NEAR(ok->renderer.readLeft(), cpu, 0.02);
+    expectRefusedFineAndExactCoarse(s, 0.04, 0.5, render::Mode::Layers);
+}
+
+// Review defect (issue 11, found with fused mode's count, docs/notes.md §20): llvmpipe runs a probe
+// loop once for a sample no lane shades, and those passes were not counted. Transparent samples in
+// front of a slab, random directions (two idle passes each): the count said 1 per sample, llvmpipe ran
+// 3, and part of the slab vanished, exit 0 (the commit before: a third of the image's brightness gone
+// at step factor 0.0055). Now the worst case before the dispatch counts them and refuses the frame
+// (the count during the frame counts them too), and a coarser one matches the oracle.
+TEST_F(GpuTest, IdleProbeLoopPassesCountTowardsLlvmpipesLimit) {
+    if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's loop limit only";
+    Scene s;
+    s.custom = occluderScene();
+    s.tf = "ct-bone";
+    s.size = 24;
+    s.shading.model = render::ShadingModel::Random;
+    s.shading.samples = 64;
+    s.stepFactor = 0.0055; // rays of tens of thousands of samples, nearly all transparent
+    // A bound the old count let through (a pass per sample), with a third of it past the limit.
+    std::uint32_t bound = setUp(s).frame.maxSamplesPerRay;
+    ASSERT_LT(bound, 60000u);
+    ASSERT_GT(bound, 3 * 65535u / 4);
+    expectRefusedFineAndExactCoarse(s, 0.0055, 0.03, render::Mode::TwoPass);
 }
 
 } // namespace

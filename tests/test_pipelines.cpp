@@ -31,7 +31,7 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
     case Program::FusedSubpixel:
         return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},  {4, D::eUniformBuffer},        {5, D::eCombinedImageSampler},
-                {6, D::eStorageImage},  {7, D::eStorageImage}};
+                {6, D::eStorageImage},  {7, D::eStorageImage},         {8, D::eStorageBuffer}};
     case Program::Composite:
         return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage},
                 {3, D::eStorageBuffer}, {4, D::eStorageBuffer}, {6, D::eStorageImage}};

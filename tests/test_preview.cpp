@@ -2,6 +2,8 @@
 // 2160x1200, both halves rendered, not identical, and the right eye's view shifted left (disparity).
 #include "io/image_io.hpp"
 #include "support.hpp"
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
@@ -80,6 +82,40 @@ TEST(Preview, ScreenshotUnderXvfb) {
 TEST(Preview, FusedModeScreenshot) {
     if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed (./test.sh installs it)";
     checkScreenshot("--mode fused --subpixel", "fused");
+}
+
+// Fused mode past llvmpipe's loop limit (heavy shading, a faint TF): the first frame's span is a guess
+// without probe counts and runs past the budget; the renderer casts it again before it is shown, so
+// even a one-frame session shows the left eye that two-pass shows (docs/notes.md §20).
+TEST(Preview, FusedFramePastTheLoopBudgetIsCastAgainBeforeItIsShown) {
+    if (!haveXvfb()) GTEST_SKIP() << "xvfb-run is not installed (./test.sh installs it)";
+    fs::path dir = sc::test::tempDir("preview-fused-loops");
+    std::ofstream(dir / "faint.json")
+        << R"({"name": "faint", "points": [{"value": 0, "color": [1, 1, 1], "alpha": 0.01},
+                                  {"value": 1, "color": [1, 1, 1], "alpha": 0.01}]})";
+    auto shot = [&](const std::string& mode) {
+        fs::path png = dir / (mode + ".png");
+        Shot s = runPreview("--frames 1 --scale 0.6 --no-rotate --volume box --tf " +
+                            (dir / "faint.json").string() +
+                            " --shading random --shading-samples 64 --validation --mode " + mode +
+                            " --screenshot " + png.string());
+        EXPECT_EQ(s.code, 0) << s.output;
+        EXPECT_EQ(s.output.find("validation:"), std::string::npos) << s.output;
+        return sc::io::readPng(png);
+    };
+    sc::ImageRGBA fused = shot("fused"), twoPass = shot("two-pass");
+    ASSERT_EQ(fused.width, 2160u);
+    ASSERT_EQ(twoPass.width, 2160u);
+    double maxDiff = 0, mass = 0;
+    for (std::uint32_t y = 0; y < fused.height; ++y)
+        for (std::uint32_t x = 0; x < 1080; ++x) {
+            const auto &a = fused.at(x, y), &b = twoPass.at(x, y);
+            maxDiff = std::max({maxDiff, double(std::abs(a.r - b.r)), double(std::abs(a.g - b.g)),
+                                double(std::abs(a.b - b.b))});
+            mass += b.r + b.g + b.b;
+        }
+    EXPECT_GT(mass, 1000.0) << "the left eye is empty";
+    EXPECT_LE(maxDiff, 1.0 / 255.0) << "the fused left eye differs from the two-pass one: rays cut short?";
 }
 
 // +, -, + change L three times: new stereo targets each time, the volume uploaded once.

@@ -49,6 +49,13 @@ inline unsigned fusedRowsFromEnv() {
     return v ? unsigned(std::strtoul(v, nullptr, 10)) : 0u;
 }
 
+// STEREOCAST_FUSED_UNBOUNDED=1: on llvmpipe, fused spans are not bounded by the loop budget and a frame
+// past it is not cast again (its counts are still reported), to test the count against llvmpipe's
+// own loop limit (tests/test_fused_loops.cpp).
+inline bool fusedUnboundedFromEnv() {
+    return envFlag("STEREOCAST_FUSED_UNBOUNDED");
+}
+
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
 inline bool verboseFromEnv() {
     return envFlag("STEREOCAST_VERBOSE");

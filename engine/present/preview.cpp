@@ -168,7 +168,8 @@ void Preview::rebuildTargets() {
 
 bool Preview::collectTimes() {
     if (!pending_) return false;
-    auto t = renderer_->times(pendingMode_);
+    auto t = syncTimes_ ? *syncTimes_ : renderer_->times(pendingMode_);
+    syncTimes_.reset();
     if (pendingMode_ == render::Mode::TwoPass)
         times_.left = t.leftMs, times_.right = t.rightMs;
     else {
@@ -305,7 +306,12 @@ bool Preview::frame(std::uint32_t n) {
     vk::CommandBuffer cmd = *cmds_[0];
     cmd.reset();
     cmd.begin({.flags = vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
-    renderer_->record(cmd, mode, setup);
+    // Where the renderer may have to cast a frame again (fused mode at llvmpipe's loop limit), it
+    // renders on its own first and this command buffer only presents.
+    if (renderer_->rendersAgainWhenCut(mode))
+        syncTimes_ = renderer_->render(mode, setup);
+    else
+        renderer_->record(cmd, mode, setup);
     recordPresent(cmd, mode, *index, takeShot);
     cmd.end();
     ctx_.device().resetFences(*fence_);

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <fstream>
 #include <functional>
+#include <optional>
 
 namespace sc::present::detail {
 
@@ -163,6 +164,7 @@ class Preview {
     Times times_;
     bool pending_ = false;
     render::Mode pendingMode_;
+    std::optional<render::FrameTimes> syncTimes_; // the pending frame's, where render() drew it
     std::chrono::steady_clock::time_point frameStart_ = std::chrono::steady_clock::now();
     const std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
     std::unique_ptr<Hud> hud_;

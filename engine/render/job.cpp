@@ -3,6 +3,7 @@
 #include "io/image_io.hpp"
 #include "metrics/dssim.hpp"
 #include "metrics/holes.hpp"
+#include "shaders/frame.h"
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -305,6 +306,12 @@ nlohmann::json summaryJson(const Job& job, const gpu::Context& ctx, const Render
         {"subpixel", o.improvements.subpixel},
         {"fused_span", o.mode == Mode::Fused ? renderer.fusedSpanUsed() : 0u},
         {"fused_shared_bytes", renderer.fusedSharedBytes()},
+        // llvmpipe: fused.comp's count of its loop passes against the budget (docs/notes.md §20).
+        {"fused_loops",
+         {{"budget", SC_LOOP_BUDGET},
+          {"chunk_passes_max", renderer.fusedLoopStats().chunkPassesMax},
+          {"invocation_passes_max", renderer.fusedLoopStats().invocationPassesMax},
+          {"frames_cast_again", renderer.fusedLoopStats().retries}}},
         {"fused_workgroup",
          {{"rows", renderer.fusedWorkgroup().rows},
           {"invocations", renderer.fusedWorkgroup().invocations()},

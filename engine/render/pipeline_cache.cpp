@@ -28,6 +28,7 @@ constexpr SlotBinding kFused[] = {
     {FUSED_BINDING_TF, Slot::Tf},           {FUSED_BINDING_LEFT, Slot::Eye},
     {FUSED_BINDING_SHADING, Slot::Shading}, {FUSED_BINDING_CELLS, Slot::Cells},
     {FUSED_BINDING_RIGHT, Slot::Right},     {FUSED_BINDING_SURFACES, Slot::Surfaces},
+    {FUSED_BINDING_STATUS, Slot::Status},
 };
 constexpr SlotBinding kComposite[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
@@ -226,8 +227,10 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         break;
     case Program::Fused:
     case Program::FusedSubpixel:
-        spec = {key.directions,       key.steps, key.fused.ring, key.fused.halfSlots, key.fused.workgroupSync,
-                key.fused.invocations};
+        // castFlags: 1 where the fused program counts its loops (llvmpipe).
+        spec = {
+            key.directions,        key.steps,    key.fused.ring, key.fused.halfSlots, key.fused.workgroupSync,
+            key.fused.invocations, key.castFlags};
         subgroups = {.size = std::uint32_t(key.fused.subgroupSize),
                      .fullSubgroups = key.fused.fullSubgroups != 0};
         break;

@@ -30,7 +30,7 @@ enum class Slot {
     Overlap,     // storage buffer: overlapping-write counter
     Spans,       // storage buffer: span records
     Rows,        // storage buffer: row records
-    Status,      // storage buffer: SC_STATUS_* bits of a pass (raycast.h)
+    Status,      // storage buffer: SC_STATUS_* bits of a pass (frame.h), fused loop counts (fused.h)
     Recast,      // storage buffer: the hybrid mode's re-cast list (recast.h), also its indirect dispatch
     Surfaces,    // storage image array: both eyes' surface colour and depth (mesh.h)
     MeshView,    // uniform MeshUniforms (the surface pass)
@@ -65,7 +65,7 @@ struct FusedSpec {
 struct PipelineKey {
     shader::Variant variant;
     int directions = 1, steps = 0; // random shading: shading.glsl constant_id 0 and 1
-    int castFlags = 0;             // ray casts: RAYCAST_SPEC_FLAGS (RAYCAST_FLAG_*)
+    int castFlags = 0; // ray casts: RAYCAST_SPEC_FLAGS (RAYCAST_FLAG_*); fused: FUSED_SPEC_COUNT_LOOPS
     FusedSpec fused;
     auto operator<=>(const PipelineKey&) const = default;
 };

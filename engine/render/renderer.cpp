@@ -1,4 +1,5 @@
 #include "render/renderer.hpp"
+#include "core/debug.hpp"
 #include "core/names.hpp"
 #include "shaders/composite.h"
 #include "shaders/fused.h"
@@ -179,9 +180,11 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     targets_->frame.write(&setup.uniforms, sizeof(setup.uniforms));
     targets_->shading.write(&setup.shading, sizeof(setup.shading));
     // Before anything is recorded: a frame past the device's limits throws here.
-    if (mode == Mode::Fused)
+    if (mode == Mode::Fused) {
         fusedSpanUsed_ = fusedSpanFor(setup);
-    else if (loopLimited_)
+        lastFusedKey_ = fusedMeasureKey(setup.variant);
+        lastFusedSamples_ = setup.maxSamplesPerRay;
+    } else if (loopLimited_)
         checkLoopBudget(setup);
     timer_.reset(cmd);
     recordSurfaces(cmd, setup);
@@ -217,6 +220,19 @@ FrameTimes Renderer::times(Mode mode) {
         std::memcpy(&out.overlappingWrites, targets_->overlap.mapped(), sizeof(std::uint32_t));
     std::uint32_t status[4] = {};
     if (mode != Mode::Fused) std::memcpy(status, targets_->status.mapped(), sizeof(status));
+    if (mode == Mode::Fused && loopLimited_) {
+        shader::FusedStatus fused;
+        std::memcpy(&fused, targets_->status.mapped(), sizeof(fused));
+        out.fusedChunkPasses = fused.chunkPasses;
+        out.fusedInvocationPasses = fused.invocationPasses;
+        out.loopLimitCut = fused.invocationPasses > kLoopBudget && !debug::fusedUnboundedFromEnv();
+        fusedChunkPasses_ = fused.chunkPasses;
+        fusedMeasuredKey_ = lastFusedKey_;
+        fusedMeasuredSamples_ = lastFusedSamples_;
+        fusedLoopStats_.chunkPassesMax = std::max(fusedLoopStats_.chunkPassesMax, fused.chunkPasses);
+        fusedLoopStats_.invocationPassesMax =
+            std::max(fusedLoopStats_.invocationPassesMax, fused.invocationPasses);
+    }
     if (mode == Mode::Hybrid) out.recastPixels = status[1]; // copied from the list's count
     if (mode == Mode::Hybrid && status[3] != 0)
         deviceLimitError("the hybrid mode doubted " + std::to_string(status[1]) + " right pixels but " +
@@ -224,13 +240,12 @@ FrameTimes Renderer::times(Mode mode) {
                          " (maxStorageBufferRange); use --mode layers, a larger --recast-tolerance or a "
                          "smaller size");
     if (status[0] & SC_STATUS_LOOP_LIMIT)
-        deviceLimitError(
-            "a ray of this frame needed more than " + std::to_string(SC_LOOP_BUDGET) +
-            " loop iterations (its samples and shading probes): llvmpipe ends an invocation's loops "
-            "after " +
-            std::to_string(SC_LOOP_LIMIT) +
-            " and the image would be cut short; use a "
-            "larger --step-factor, a shading model with fewer samples, or a GPU");
+        deviceLimitError("a ray of this frame needed more than " + std::to_string(SC_LOOP_BUDGET) +
+                         " loop passes (its samples and shading probes): llvmpipe ends an invocation's loops "
+                         "after " +
+                         std::to_string(SC_LOOP_LIMIT) +
+                         " and the image would be cut short; use a "
+                         "larger --step-factor, a shading model with fewer samples, or a GPU");
     return out;
 }
 
@@ -251,8 +266,22 @@ double Renderer::submitAndWait(const std::function<void(vk::CommandBuffer)>& rec
 }
 
 FrameTimes Renderer::render(Mode mode, const FrameSetup& setup) {
-    submitAndWait([&](vk::CommandBuffer cmd) { record(cmd, mode, setup); });
-    return times(mode);
+    std::uint32_t retries = 0;
+    fusedSpanCap_ = 0; // a cap left by a frame whose retries threw stays out of this one
+    for (;;) {
+        submitAndWait([&](vk::CommandBuffer cmd) { record(cmd, mode, setup); });
+        FrameTimes t = times(mode);
+        if (!t.loopLimitCut) {
+            fusedSpanCap_ = 0;
+            t.fusedRetries = retries;
+            return t;
+        }
+        // Cut short: again with this frame's count (fusedSpanFor), at most half the span, so that the
+        // retries end (fusedSpanFor refuses a span under one chunk).
+        fusedSpanCap_ = std::max(fusedSpanUsed_ / 2, 1u);
+        ++retries;
+        ++fusedLoopStats_.retries;
+    }
 }
 
 double Renderer::surfacePassWallMs(const FrameSetup& setup) {
@@ -312,11 +341,17 @@ PipelineKey Renderer::castKeyFor(Program program, const FrameSetup& setup, bool 
     return castKey(program, setup.variant, castFlags(program, setup, hybrid));
 }
 
-// The sub-pixel variant (8/7 of the rays, unrolled probes: slow to compile) is created only when a
-// frame asks for it (the cache creates every pipeline on first use).
+// The sub-pixel variant (8/7 of the rays) is created only when a frame asks for it (the cache creates
+// every pipeline on first use). On llvmpipe the pipelines count their loop passes (fused.h).
 PipelineKey Renderer::fusedKey(const CastVariant& variant) const {
-    return castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant, 0,
-                   targets_->ring.spec());
+    return castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
+                   loopLimited_ ? 1 : 0, targets_->ring.spec());
+}
+
+// What a fused frame's loop count depends on beyond its samples per ray: the pipeline and the
+// switches that change how far rays march (stereo ERT) or what a segment costs (path correction).
+Renderer::FusedMeasureKey Renderer::fusedMeasureKey(const CastVariant& variant) const {
+    return {fusedKey(variant), improvements_.stereoErt, improvements_.pathCorrection};
 }
 
 void Renderer::recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup) {
@@ -446,24 +481,25 @@ void Renderer::recordRecast(vk::CommandBuffer cmd, const FrameSetup& setup) {
 }
 
 void Renderer::checkLoopBudget(const FrameSetup& setup) const {
-    // One ray per invocation: its samples and rounds. The probe loops of shaded samples come on top;
-    // they depend on the data (transparent samples are not shaded, opaque ones end the ray) and stay
-    // far below the limit on the datasets measured (docs/notes.md §13).
+    // One ray per invocation: its samples and rounds, and per sample the probe loops' passes where no
+    // lane shades it. The probe loops of shaded samples come on top; they depend on the data
+    // (transparent samples are not shaded, opaque ones end the ray): the shaders count them and a ray
+    // past the budget is refused after the frame (times).
     std::uint64_t window = std::uint64_t(setup.uniforms.window.y - setup.uniforms.window.x + 1);
-    std::uint64_t perRay = std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
+    std::uint64_t perSample = 1 + SC_PROBE_IDLE_PASSES(setup.variant.shading, setup.variant.steps, false);
+    std::uint64_t perRay = perSample * std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
     if (perRay > kLoopBudget)
-        deviceLimitError("a ray of up to " + std::to_string(setup.maxSamplesPerRay) +
-                         " samples needs about " + std::to_string(perRay) +
-                         " loop iterations, past llvmpipe's limit of " + std::to_string(kLoopLimit) +
-                         " per invocation (it would end the loops silently); use a " +
-                         "larger --step-factor or a GPU");
+        deviceLimitError(
+            "a ray of up to " + std::to_string(setup.maxSamplesPerRay) + " samples needs about " +
+            std::to_string(perRay) + " loop passes, past llvmpipe's limit of " + std::to_string(kLoopLimit) +
+            " per invocation (it would end the loops silently); use a " + "larger --step-factor or a GPU");
 }
 
 std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
     std::uint32_t width = targets_->options().width;
     std::uint32_t requested = improvements_.fusedSpan ? std::min(improvements_.fusedSpan, width) : width;
     std::int64_t window = setup.uniforms.window.y - setup.uniforms.window.x + 2;
-    if (!loopLimited_) {
+    if (!loopLimited_ || debug::fusedUnboundedFromEnv()) {
         // A CPU device runs a few workgroups at a time (its threads): whole rows cast no halo.
         bool gpu = ctx_.properties().deviceType != vk::PhysicalDeviceType::eCpu;
         return improvements_.fusedSpan || !gpu
@@ -471,39 +507,60 @@ std::uint32_t Renderer::fusedSpanFor(const FrameSetup& setup) const {
                    : fusedOccupancySpan(width, targets_->options().height, targets_->ring.rows,
                                         std::uint32_t(window));
     }
-    // A fused invocation marches one chunk after another: per chunk the samples of its longest ray
-    // (probe loops are unrolled there) plus a few iterations per round.
-    // With empty-space skipping every sample may also cost a pass of skipEmpty's loop.
-    std::int64_t perSample = setup.variant.skip ? 2 : 1;
-    // With surfaces each ray also scans its window for the farthest right surface (ray.glsl).
+    // A fused invocation marches one chunk after another, and fused.comp counts its loop passes as
+    // llvmpipe does (notes §20). Per chunk: a pass per sample of its longest ray, with its shading
+    // probes' idle passes and skipEmpty's (with skipping), and a few per round (segment); with surfaces
+    // each ray also scans its window for the farthest right surface (ray.glsl).
+    const CastVariant& v = setup.variant;
+    std::int64_t perSample = 1 + SC_PROBE_IDLE_PASSES(v.shading, v.steps, true) + (v.skip ? 2 : 0);
     std::int64_t perChunk = perSample * std::int64_t(setup.maxSamplesPerRay) + 2 * window + 8 +
                             (setup.uniforms.surfaces.x != 0 ? window : 0);
+    // Shaded samples add their probe loops, as many as the data shades: the last frame of this
+    // pipeline measured them, scaled to this frame's samples per ray, with a margin for the next
+    // view. The measurement also corrects the worst case where that fell short: a frame cut short
+    // is cast again (render), and the frames after it take the measured span.
+    if (fusedChunkPasses_ > 0 && fusedMeasuredKey_ == fusedMeasureKey(v) && fusedMeasuredSamples_ > 0) {
+        std::int64_t measured = std::int64_t(fusedChunkPasses_) * 5 / 4 *
+                                    std::int64_t(setup.maxSamplesPerRay) /
+                                    std::int64_t(fusedMeasuredSamples_) +
+                                8;
+        bool probes = SC_PROBE_PASSES(v.shading, v.directions, v.steps, true) > 0;
+        perChunk = probes ? measured : std::max(perChunk, measured);
+    }
     std::int64_t stride = improvements_.subpixel ? FUSED_WG_X - 1 : FUSED_WG_X;
     std::int64_t chunks = std::int64_t(kLoopBudget) / perChunk;
     std::int64_t span = (chunks - 2) * stride - window;
+    if (fusedSpanCap_ > 0) span = std::min<std::int64_t>(span, fusedSpanCap_);
     if (span < stride)
         deviceLimitError("fused mode: rays of up to " + std::to_string(setup.maxSamplesPerRay) +
                          " samples leave no span of " + "right columns within llvmpipe's limit of " +
                          std::to_string(kLoopLimit) +
-                         " loop iterations per invocation; use --mode layers or a larger --step-factor");
+                         " loop passes per invocation; use --mode layers, a larger --step-factor or a "
+                         "shading model with fewer samples");
     return std::uint32_t(std::min<std::int64_t>(requested, span));
 }
 
 void Renderer::recordFused(vk::CommandBuffer cmd, const CastVariant& variant) {
     StereoTargets& t = *targets_;
+    if (loopLimited_) resetStatus(cmd); // the loop counts (fused.h, FusedStatus)
     gpu::pipelineBarrier(
         cmd, {gpu::imageBarrier(t.left, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite),
               gpu::imageBarrier(t.fusedRight, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
-    auto stereo = timer_.scope(cmd, Pass::Stereo);
-    auto scope = timer_.scope(cmd, Pass::Fused);
-    int span = int(fusedSpanUsed_);
-    int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
-                (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
-    shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};
-    const auto& fused = pipelines_.pipeline(fusedKey(variant));
-    bindAndPush(cmd, fused, t.setFused, &push, sizeof(push));
-    cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)),
-                 std::uint32_t(groups(int(t.options().height), int(t.ring.rows))), 1);
+    {
+        auto stereo = timer_.scope(cmd, Pass::Stereo);
+        auto scope = timer_.scope(cmd, Pass::Fused);
+        int span = int(fusedSpanUsed_);
+        int flags = (improvements_.stereoErt ? FUSED_FLAG_STEREO_ERT : 0) |
+                    (improvements_.pathCorrection ? FUSED_FLAG_PATH_CORRECTION : 0);
+        shader::FusedPush push{.span = span, .flags = flags, .pad0 = 0, .pad1 = 0};
+        const auto& fused = pipelines_.pipeline(fusedKey(variant));
+        bindAndPush(cmd, fused, t.setFused, &push, sizeof(push));
+        cmd.dispatch(std::uint32_t(groups(int(t.options().width), span)),
+                     std::uint32_t(groups(int(t.options().height), int(t.ring.rows))), 1);
+    }
+    if (loopLimited_)
+        gpu::pipelineBarrier(cmd, {},
+                             {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
 }
 
 gpu::Image& Renderer::rightImage(Mode mode) {

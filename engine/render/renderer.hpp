@@ -70,6 +70,14 @@ struct FrameTimes {
     std::uint32_t recastPixels = 0; // hybrid: right pixels ray cast
     double meshMs = 0;              // the surface pass (both eyes, every mode), outside the times above
     std::uint32_t overlappingWrites = 0;
+    // Fused on llvmpipe (loop-limited): the most loop passes one chunk of 8 rays and one invocation
+    // took, as the shader counted them, and how often render() cast the frame again with narrower
+    // spans because an invocation passed the budget.
+    std::uint32_t fusedChunkPasses = 0, fusedInvocationPasses = 0, fusedRetries = 0;
+    // The frame's rays were cut short by llvmpipe's loop limit. render() casts such a frame again; a
+    // caller of record() and times() gets narrower spans from the next record() on, but must cast
+    // this frame again itself (the preview renders through render() where rendersAgainWhenCut).
+    bool loopLimitCut = false;
     std::vector<gpu::GpuTimer::Section> sections; // for traces
 };
 
@@ -97,7 +105,8 @@ class Renderer {
     // targets must have been built with RendererOptions::surfaces. Not owned.
     void setSurfaces(SurfaceScene* surfaces) { surfaces_ = surfaces; }
     const Improvements& improvements() const { return improvements_; }
-    // Records, submits and waits; returns the frame's GPU times.
+    // Records, submits and waits; returns the frame's GPU times. A fused frame that llvmpipe's loop
+    // limit cut short is cast again with narrower spans (FrameTimes::fusedRetries).
     FrameTimes render(Mode mode, const FrameSetup& frame);
     // For callers that submit themselves (the preview): writes the frame's uniforms and records the
     // passes into `cmd`; the previous frame must have completed. After completion, times() reads the
@@ -126,6 +135,15 @@ class Renderer {
     std::uint32_t fusedRing() const { return targets_->ring.slots; }
     // Fused mode: the workgroup this device gets (rows of 8 lanes, required subgroup size, sync path).
     const FusedRing& fusedWorkgroup() const { return targets_->ring; }
+    // Whether render() is the way to draw `mode` here: it casts a fused frame again when llvmpipe's
+    // loop limit cut it, which a caller recording its own command buffer cannot.
+    bool rendersAgainWhenCut(Mode mode) const { return mode == Mode::Fused && loopLimited_; }
+    // Fused on llvmpipe, over the renderer's frames: the most loop passes of a chunk and of an
+    // invocation, and the frames cast again with narrower spans.
+    struct FusedLoopStats {
+        std::uint32_t chunkPassesMax = 0, invocationPassesMax = 0, retries = 0;
+    };
+    const FusedLoopStats& fusedLoopStats() const { return fusedLoopStats_; }
     // Right columns per fused workgroup in the last fused frame (llvmpipe may lower the request).
     std::uint32_t fusedSpanUsed() const { return fusedSpanUsed_; }
     const RendererOptions& options() const { return targets_->options(); }
@@ -161,6 +179,19 @@ class Renderer {
     Improvements improvements_;
     std::uint32_t fusedSpanUsed_ = 0;
     bool loopLimited_ = false; // llvmpipe
+    // Fused on llvmpipe: the chunk passes the last frame measured, with its key and samples per ray
+    // (the span of the next frame with probe shading follows from them), the same of the frame
+    // record() last recorded, and a cap on the span while a frame is cast again after a cut (0: none).
+    struct FusedMeasureKey {
+        PipelineKey pipeline;
+        bool stereoErt = false, pathCorrection = false;
+        auto operator<=>(const FusedMeasureKey&) const = default;
+    };
+    FusedMeasureKey fusedMeasureKey(const CastVariant& variant) const;
+    std::uint32_t fusedChunkPasses_ = 0, fusedSpanCap_ = 0;
+    FusedMeasureKey fusedMeasuredKey_, lastFusedKey_;
+    std::uint32_t fusedMeasuredSamples_ = 0, lastFusedSamples_ = 0;
+    FusedLoopStats fusedLoopStats_;
     gpu::GpuTimer timer_;
     vk::raii::CommandPool cmdPool_{nullptr}; // before cmds_: destroyed after them
     vk::raii::CommandBuffers cmds_{nullptr};
