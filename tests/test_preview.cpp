@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 using Shot = sc::test::CommandResult;
 
-Shot runPreview(const std::string& args, const std::string& env = "") {
+Shot runPreviewOnce(const std::string& args, const std::string& env) {
     // xvfb-run starts a private X server (-a: a free display number) for the command. Its own exit
     // status can mask the preview's: it exits 5 when it cannot clean up its temporary folder, which
     // happened once in a while under ctest -j2. The preview's status is echoed and taken from there.
@@ -27,6 +27,14 @@ Shot runPreview(const std::string& args, const std::string& env = "") {
         s.code = std::atoi(s.output.c_str() + at + 16);
         s.output.erase(at, s.output.find('\n', at) - at);
     }
+    return s;
+}
+
+// The private X server itself failed now and then under a loaded machine (the preview found no
+// display): that is the harness, not the preview, so such a run is repeated once.
+Shot runPreview(const std::string& args, const std::string& env = "") {
+    Shot s = runPreviewOnce(args, env);
+    if (s.output.find("cannot open a window: no display") != std::string::npos) s = runPreviewOnce(args, env);
     return s;
 }
 
