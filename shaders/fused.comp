@@ -106,11 +106,9 @@ void foldSkipLoops() {
     gLoops = 0;
 }
 
-// The probe loops of one classify() site, once per pass of the loop around it.
+// The probe loops of one classify() site, once per pass of the loop around it (ray.glsl).
 void foldProbes() {
-    if (!kCountLoops || kProbeLoopPasses == 0) return;
-    gPasses += subgroupAny(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
-    gShadedStep = false;
+    if (kCountLoops) gPasses += probeLoopPasses();
 }
 
 // Passes of a loop over columns [from, to) in steps of FUSED_WG_X, one column per lane.

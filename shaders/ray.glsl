@@ -90,11 +90,24 @@ vec4 classify(Ray r, float t) {
 #endif
     vec3 rgb = shaded ? shade(p, c.rgb) : c.rgb;
 #ifdef SC_COUNT_PROBE_LOOPS
-    gShadedStep = gShadedStep || shaded; // raycast.comp's countProbes() adds the probe loop's passes
+    gShadedStep = gShadedStep || shaded; // probeLoopPasses() counts the probe loops' passes
 #endif
     return vec4(rgb * a, a);
 #endif
 }
+
+#ifdef SC_COUNT_PROBE_LOOPS
+// The passes of the probe loops of the classify() call just made, as llvmpipe runs them for the
+// whole subgroup: in full when any of its lanes shaded, once when none did. Called where the
+// subgroup's lanes are in step (after the divergent sampling branch), so that lanes that did not
+// sample count the passes they sat through too. The including shader declares gShadedStep.
+int probeLoopPasses() {
+    if (kProbeLoopPasses == 0) return 0;
+    int passes = subgroupAny(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
+    gShadedStep = false;
+    return passes;
+}
+#endif
 
 // A segment composited along left ray (i, j) holds the opacity of the left ray's path through its
 // depth interval; right ray (c, j) crosses the same interval on a path |d_right| / |d_left| as long.

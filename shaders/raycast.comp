@@ -54,13 +54,8 @@ bool gShadedStep = false; // classify() shaded a sample since the last countProb
 #define SC_COUNT_PROBE_LOOPS
 #include "ray.glsl"
 
-// The probe loops of the step just taken: llvmpipe runs them for the whole subgroup when any of its
-// lanes shaded, and once when none did. Called where the subgroup's lanes are in step (after the
-// divergent sampling branch), so lanes that did not sample count the passes they sat through too.
-void countProbes() {
-    if (kProbeLoopPasses > 0) gLoops += subgroupAny(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
-    gShadedStep = false;
-}
+// The probe loops of the step just taken (ray.glsl).
+void countProbes() { gLoops += probeLoopPasses(); }
 
 void reportLoops() {
     if ((kFlags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
