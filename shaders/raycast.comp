@@ -128,6 +128,7 @@ void main() {
 #endif
 
     Ray ray = setupRay(pc.eye, i, j);
+    float threshold = frame.march.z; // ERT, read once (ray.glsl's Ray)
     vec4 acc = vec4(0.0);
     int kFirst = ray.kBegin;
     vec4 surface = surfaceAt(pc.eye, i, j); // the eye's own surface: the ray's samples end there
@@ -197,7 +198,7 @@ void main() {
                 if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
                 if (kSurfaces && inFront) accCut = acc;
                 if (directSegments && inFront) blendUnder(seg, s);
-                terminated = acc.a >= frame.march.z; // ERT ends the right segments too
+                terminated = acc.a >= threshold; // ERT ends the right segments too
                 k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
             }
             countProbes();
@@ -222,7 +223,7 @@ void main() {
         ++gLoops;
         blendUnder(acc, classify(ray, float(k) * ray.dt));
         countProbes();
-        if (acc.a >= frame.march.z) break; // early ray termination
+        if (acc.a >= threshold) break; // early ray termination
     }
 #endif
 #if SC_REPROJECT

@@ -16,9 +16,14 @@ layout(constant_id = 1) const int kRandomSteps = 0;
 #define SC_PROBE_LOOP [[dont_unroll]]
 #ifdef SC_PROBE_BLOCKS
 const bool kProbeBlocks = true;
+#define SC_PROBE_BLOCK_LOOP [[unroll]] // a block's probes: constant bounds, so unrolled
 #else
 const bool kProbeBlocks = false;
+#define SC_PROBE_BLOCK_LOOP SC_PROBE_LOOP // random directions: the steps are a loop of their own
 #endif
+// Probes per pass of the shadow and AO loops; one, a plain loop, unless blocked.
+const int kShadowBlock = kProbeBlocks ? SC_SHADOW_BLOCK : 1;
+const int kAoBlock = kProbeBlocks ? SC_AO_BLOCK : 1;
 
 // Loop passes of one classify() call on llvmpipe (shading.h).
 #if SC_SHADING == SHADING_RANDOM
@@ -29,15 +34,18 @@ const int kProbeLoopPasses = SC_PROBE_PASSES(SC_SHADING, 1, 0, kProbeBlocks);
 const int kProbeIdlePasses = SC_PROBE_IDLE_PASSES(SC_SHADING, 0, kProbeBlocks);
 #endif
 
-// Opacity of a probe sample, corrected for the probe's step length.
-float probeOpacity(vec3 p) {
-    float a = texture(tfTex, frame.classifyMap.x * texture(volumeTex, p).r + frame.classifyMap.y).a;
-    return 1.0 - pow(max(1.0 - a, 0.0), shading.probe.x);
+// Opacity of a probe sample, corrected for the probe's step length. `map`: the ray's classifyMap
+// (ray.glsl): the TF coordinate's scale and offset, and the probe step's correction exponent.
+float probeOpacity(vec3 p, vec3 map) {
+    float a = texture(tfTex, map.x * texture(volumeTex, p).r + map.y).a;
+    return 1.0 - pow(max(1.0 - a, 0.0), map.z);
 }
 
 // SC_SHADING selects the model at compile time: one pipeline per model keeps the unshaded march free
 // of the probe loops (with them merely present, llvmpipe ran the layers variant 7x slower).
-vec3 shade(vec3 p, vec3 rgb) {
+// `map` and `light0`: the ray's classifyMap and light (ray.glsl). A uniform read inside a probe loop
+// is read again on every pass; each is read once before its loop.
+vec3 shade(vec3 p, vec3 rgb, vec3 map, vec3 light0) {
 #if SC_SHADING == SHADING_PHONG
     {
         vec3 d = shading.gradientDelta.xyz;
@@ -55,50 +63,37 @@ vec3 shade(vec3 p, vec3 rgb) {
 #elif SC_SHADING == SHADING_SHADOW
     {
         float transmittance = 1.0;
-#ifdef SC_PROBE_BLOCKS
+        vec3 towardsLight = shading.light.xyz;
         // Constant bounds inside, so that the compiler knows the trip count and unrolls it.
-        SC_PROBE_LOOP for (int b = 0; b < SHADING_SHADOW_SAMPLES; b += SC_SHADOW_BLOCK)
-            [[unroll]] for (int q = 1; q <= SC_SHADOW_BLOCK; ++q)
-                transmittance *= 1.0 - probeOpacity(p + float(b + q) * shading.light.xyz);
-#else
-        SC_PROBE_LOOP for (int m = 1; m <= SHADING_SHADOW_SAMPLES; ++m)
-            transmittance *= 1.0 - probeOpacity(p + float(m) * shading.light.xyz);
-#endif
+        SC_PROBE_LOOP for (int b = 0; b < SHADING_SHADOW_SAMPLES; b += kShadowBlock)
+            [[unroll]] for (int q = 1; q <= kShadowBlock; ++q)
+                transmittance *= 1.0 - probeOpacity(p + float(b + q) * towardsLight, map);
         return rgb * transmittance;
     }
 #elif SC_SHADING == SHADING_AO
     {
         float occlusion = 0.0;
-#ifdef SC_PROBE_BLOCKS
-        SC_PROBE_LOOP for (int b = 0; b < SHADING_AO_SAMPLES; b += SC_AO_BLOCK)
-            [[unroll]] for (int q = 0; q < SC_AO_BLOCK; ++q)
-                occlusion += probeOpacity(p + shading.offsets[b + q].xyz);
-#else
-        SC_PROBE_LOOP for (int m = 0; m < SHADING_AO_SAMPLES; ++m)
-            occlusion += probeOpacity(p + shading.offsets[m].xyz);
-#endif
+        SC_PROBE_LOOP for (int b = 0; b < SHADING_AO_SAMPLES; b += kAoBlock)
+            [[unroll]] for (int q = 0; q < kAoBlock; ++q)
+                occlusion += probeOpacity(p + shading.offsets[b + q].xyz, map);
         return rgb * (1.0 - occlusion / float(SHADING_AO_SAMPLES));
     }
 #elif SC_SHADING == SHADING_RANDOM
     {
         vec3 light = vec3(0.0);
         const int directions = kRandomDirections, steps = kRandomSteps;
-        if (steps == 0) return rgb * shading.colors[0].rgb; // 0 samples: one unoccluded light
+        if (steps == 0) return rgb * light0; // 0 samples: one unoccluded light
         SC_PROBE_LOOP for (int d = 0; d < directions; ++d) {
             float transmittance = 1.0;
-#ifdef SC_PROBE_BLOCKS
-            [[unroll]]
-#else
-            SC_PROBE_LOOP
-#endif
-            for (int m = 1; m <= steps; ++m)
-                transmittance *= 1.0 - probeOpacity(p + float(m) * shading.offsets[d].xyz);
+            vec3 direction = shading.offsets[d].xyz;
+            SC_PROBE_BLOCK_LOOP for (int m = 1; m <= steps; ++m)
+                transmittance *= 1.0 - probeOpacity(p + float(m) * direction, map);
             light += shading.colors[d].rgb * transmittance;
         }
         return rgb * light / float(directions);
     }
 #elif SC_SHADING == SHADING_RANDOM_UNOCCLUDED
-    return rgb * shading.colors[0].rgb;
+    return rgb * light0;
 #else
     return rgb;
 #endif
