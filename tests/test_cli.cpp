@@ -109,6 +109,25 @@ TEST(Cli, ExplainPrintsTheEstimate) {
     EXPECT_NE(r.output.find("d^p"), std::string::npos);
 }
 
+// The first line names the shading the frames use: the first look's choice, or the one asked for
+// (it once said "Phong shading" for every shaded job).
+TEST(Cli, FirstLookNamesTheShadingInUse) {
+    struct Case {
+        std::string args, says;
+    };
+    for (const Case& c :
+         {Case{"", "unshaded"}, Case{"--shading phong", "Phong shading (--shading)"},
+          Case{"--shading random --shading-samples 16", "random shading with 16 samples (--shading)"},
+          Case{"--shading ao", "ao shading (--shading)"}}) {
+        CommandResult r = run("box --width 24 --height 24 --mode two-pass " + c.args + " --out " +
+                              temp("first-look").string());
+        ASSERT_EQ(r.code, 0) << c.args << "\n" << r.output;
+        std::string first = r.output.substr(0, r.output.find('\n'));
+        EXPECT_NE(first.find(", " + c.says), std::string::npos) << c.args << "\n" << first;
+        if (c.says != "Phong shading (--shading)") EXPECT_EQ(first.find("Phong"), std::string::npos) << first;
+    }
+}
+
 TEST(Cli, HelpDocumentsTheInterface) {
     CommandResult r = run("--help");
     EXPECT_EQ(r.code, 0);

@@ -100,7 +100,7 @@ Preview::Preview(const PreviewOptions& o)
     if (!o.shadingGiven)
         shading_.model = loaded_.look.shade ? render::ShadingModel::Phong : render::ShadingModel::None;
     std::fprintf(stderr, "stereocast-preview: %s\n",
-                 render::describeFirstLook(loaded_, shading_.model != render::ShadingModel::None).c_str());
+                 render::describeFirstLook(loaded_, shading_, o.shadingGiven).c_str());
     for (std::size_t i = 0; i < std::size(kShadings); ++i)
         if (kShadings[i].model == shading_.model) view_.shadingIndex = i;
     if (o.layers) view_.manualLayers = true, view_.layers = *o.layers;

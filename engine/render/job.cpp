@@ -420,8 +420,7 @@ Job prepareJob(const JobOptions& o, std::ostream& log) {
     frame.window = scene.window;
     if (!o.shadingGiven) frame.shading.model = scene.look.shade ? ShadingModel::Phong : ShadingModel::None;
     if (o.frameContent) frame.content = visibleBounds(scene.volume, scene.tf, scene.window);
-    if (!o.quiet)
-        log << "stereocast: " << describeFirstLook(scene, frame.shading.model != ShadingModel::None) << "\n";
+    if (!o.quiet) log << "stereocast: " << describeFirstLook(scene, frame.shading, o.shadingGiven) << "\n";
     std::vector<mesh::Mesh> meshes;
     for (const auto& file : o.meshes) {
         meshes.push_back(mesh::loadGltf(file, o.meshUnits));

@@ -65,12 +65,17 @@ LoadedScene loadScene(const SceneRequest& r) {
     return s;
 }
 
-std::string describeFirstLook(const LoadedScene& s, bool shaded) {
+std::string describeFirstLook(const LoadedScene& s, const ShadingOptions& shading, bool shadingGiven) {
     const FirstLook& look = s.look;
+    std::string lit = shading.model == ShadingModel::None ? "unshaded"
+                      : shading.model == ShadingModel::Phong
+                          ? "Phong shading"
+                          : std::string(shadingModelName(shading.model)) + " shading";
+    if (shading.model == ShadingModel::Random) lit += " with " + std::to_string(shading.samples) + " samples";
     std::string out = std::string(modalityName(look.modality.modality)) + " (" + look.modality.reason +
                       "): transfer function " + s.tf.name() + (look.tfChosen ? "" : " (--tf)") + ", window " +
                       (s.window ? windowText(*s.window) : std::string("none")) + " from " +
-                      look.windowSource + ", " + (shaded ? "Phong shading" : "unshaded");
+                      look.windowSource + ", " + lit + (shadingGiven ? " (--shading)" : "");
     return out;
 }
 

@@ -3,6 +3,7 @@
 // window (the given one, else the TF's, else the file's). The first look: a CT opens with the bone
 // preset in Hounsfield units, an MR with the mri preset over its tissue's value range, both lit.
 #pragma once
+#include "render/shading.hpp"
 #include "volume/load.hpp"
 #include "volume/modality.hpp"
 #include "volume/transfer_function.hpp"
@@ -38,7 +39,7 @@ struct LoadedScene {
 LoadedScene loadScene(const SceneRequest& request);
 
 // One line: the modality and why, the TF, the window and the shading the scene opens with.
-std::string describeFirstLook(const LoadedScene& scene, bool shaded);
+std::string describeFirstLook(const LoadedScene& scene, const ShadingOptions& shading, bool shadingGiven);
 
 // The volume of a job: loaded (with progress for long loads) and downsampled to maxDim.
 Volume loadJobVolume(VolumeSource source, std::uint32_t maxDim, bool quiet);
