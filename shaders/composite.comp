@@ -36,17 +36,39 @@ layout(std430, binding = COMPOSITE_BINDING_RECAST) buffer RecastBlock {
 layout(binding = COMPOSITE_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { CompositePush pc; };
 
+// The uniforms and push constants the blend reads at every visited layer, loaded once per pixel:
+// llvmpipe loads a uniform per lane, with a bounds check, at every read in a loop (docs/notes.md §24).
+struct Constants {
+    vec2 reproject;  // frame.reproject.xy
+    ivec4 window;    // frame.window
+    int width, L;    // frame.size.x, frame.size.z
+    float threshold; // frame.march.z (ERT)
+    bool useSpans;   // pc.useSpans != 0
+    float tolerance; // pc.tolerance
+};
+
+Constants loadConstants() {
+    return Constants(frame.reproject.xy, frame.window, frame.size.x, frame.size.z, frame.march.z,
+                     pc.useSpans != 0, pc.tolerance);
+}
+
 // Depth at which left ray i's samples begin to fall into right column c: floor(i + 0.5 - shift(t))
 // reaches c from t = reproject.x / (i + 0.5 - c - reproject.y) on (ray.glsl, columnEnd); 0 when
 // every depth does.
-float segmentNear(int i, int c) {
-    float d = float(i) + 0.5 - float(c) - frame.reproject.y;
-    return d > 0.0 ? frame.reproject.x / d : 0.0;
+float segmentNear(Constants k, int i, int c) {
+    float d = float(i) + 0.5 - float(c) - k.reproject.y;
+    return d > 0.0 ? k.reproject.x / d : 0.0;
+}
+
+// Depth at which they leave it again: where ray i - 1's begin (no limit when none do).
+float segmentFar(Constants k, int i, int c) {
+    float d = float(i) - 0.5 - float(c) - k.reproject.y;
+    return d > 0.0 ? k.reproject.x / d : SC_NO_SURFACE;
 }
 
 // Spans: texels outside the span of a ray hold stale data from earlier frames and read as empty.
-uint spanOf(int i, uint rowBase) {
-    return pc.useSpans != 0 ? spans[rowBase + uint(i)] : (SC_SPAN_LAST_MASK << 16);
+uint spanOf(Constants k, int i, uint rowBase) {
+    return k.useSpans ? spans[rowBase + uint(i)] : (SC_SPAN_LAST_MASK << 16);
 }
 int spanLast(uint span) { return int((span >> 16) & SC_SPAN_LAST_MASK); }
 
@@ -59,50 +81,44 @@ vec4 segmentOf(int layer, int column, int row, uint span) {
 #if SC_HYBRID
 // Largest channel difference between segment s (ray i) and ray n's segment at `column`, the same
 // depth interval one pixel aside; 0 where the neighbour lies outside the cast rays or the image.
-float lateral(int n, int layer, int column, int row, uint rowBase, vec4 s) {
-    if (n < frame.window.z || n >= frame.window.w || column < 0 || column >= frame.size.x) return 0.0;
-    vec4 d = abs(segmentOf(layer, column, row, spanOf(n, rowBase)) - s);
+float lateral(Constants k, int n, int layer, int column, int row, uint rowBase, vec4 s) {
+    if (n < k.window.z || n >= k.window.w || column < 0 || column >= k.width) return 0.0;
+    vec4 d = abs(segmentOf(layer, column, row, spanOf(k, n, rowBase)) - s);
     return max(max(d.r, d.g), max(d.b, d.a));
 }
 #endif
 
 // The blend of pixel p's layers; `doubtful` when (hybrid) its error bound passed the tolerance,
 // and then the blend in front of `depth`, where the doubtful segment (ray i at column p) begins.
-// Depth at which they leave it again: where ray i - 1's begin (no limit when none do).
-float segmentFar(int i, int c) {
-    float d = float(i) - 0.5 - float(c) - frame.reproject.y;
-    return d > 0.0 ? frame.reproject.x / d : SC_NO_SURFACE;
-}
-
 // With a surface at `surfaceDepth` (mesh.h), the blend ends at it: a segment the surface cuts through
 // holds only the samples in front of it (the left rays cut it there, raycast.comp), and the segments
 // behind are left out.
-vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
+vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
-    int rowBegin = frame.size.x - int(rows[2 * p.y]);
+    int rowBegin = k.width - int(rows[2 * p.y]);
     int rowEnd = int(rows[2 * p.y + 1]);
     if (p.x < rowBegin || p.x >= rowEnd) return vec4(0.0);
-    int first = min(p.x - frame.window.x, frame.window.w - 1); // front-most ray that was cast
-    int last = max(p.x - frame.window.y, frame.window.z);
-    uint rowBase = uint(p.y) * uint(frame.window.w - frame.window.z) - uint(frame.window.z);
+    int first = min(p.x - k.window.x, k.window.w - 1); // front-most ray that was cast
+    int last = max(p.x - k.window.y, k.window.z);
+    uint rowBase = uint(p.y) * uint(k.window.w - k.window.z) - uint(k.window.z);
     vec4 acc = vec4(0.0);
-    int L = frame.size.z;
-    int layer = layerOf(first, L, frame.window.z);
+    int L = k.L;
+    int layer = layerOf(first, L, k.window.z);
 #if SC_HYBRID
     float bound = 0.0;    // on |blend - the right ray's own composite|, per channel
     bool settled = false; // the bound can no longer pass the tolerance
 #endif
     for (int i = first; i >= last; --i, layer = layerBelow(layer, L)) {
-        float near = segmentNear(i, p.x), far = segmentFar(i, p.x);
+        float near = segmentNear(k, i, p.x), far = segmentFar(k, i, p.x);
         if (near >= surfaceDepth) break; // this segment and every one behind lie past the surface
         bool cutBySurface = surfaceDepth < far;
-        uint span = spanOf(i, rowBase);
+        uint span = spanOf(k, i, rowBase);
         vec4 s = segmentOf(layer, p.x, p.y, span);
 #if SC_HYBRID
         // Whatever lies behind changes the blend by at most the transmittance `open`: once the bound
         // plus that stays within the tolerance, nothing behind can make the pixel doubtful.
         float open = 1.0 - acc.a;
-        if (!settled && bound + open <= pc.tolerance) settled = true;
+        if (!settled && bound + open <= k.tolerance) settled = true;
         // Ray i stopped early: past its last column its samples are missing; in that column its
         // segment ends at the terminating sample, so what lies behind it there is missing too.
         bool terminated = (span & SC_SPAN_TERMINATED) != 0u;
@@ -110,17 +126,17 @@ vec4 blend(ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) 
         bool cut = terminated && p.x == spanLast(span);
         if (!settled)
             bound += stopped ? open
-                             : open * max(lateral(i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s),
-                                          lateral(i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s)) +
+                             : open * max(lateral(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s),
+                                          lateral(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s)) +
                                    (cut ? open * (1.0 - s.a) : 0.0);
-        if (bound > pc.tolerance) {
+        if (bound > k.tolerance) {
             depth = near; // the re-cast continues from where this segment begins
             doubtful = true;
             break;
         }
 #endif
         acc += (1.0 - acc.a) * s;
-        if (acc.a >= frame.march.z || cutBySurface) break;
+        if (acc.a >= k.threshold || cutBySurface) break;
     }
     return acc;
 }
@@ -155,7 +171,7 @@ void main() {
     if (p.x < frame.size.x && p.y < frame.size.y) {
         vec4 surface = frame.surfaces.x != 0 ? imageLoad(surfaceImage, ivec3(p, 1))
                                               : vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
-        vec4 acc = blend(p, surface.a, doubtful, depth);
+        vec4 acc = blend(loadConstants(), p, surface.a, doubtful, depth);
         // A doubtful pixel keeps the bare blend for the ray caster to continue (recast.h), which
         // also composites the surface.
         if (!doubtful && surface.a < SC_NO_SURFACE) acc += (1.0 - acc.a) * vec4(surface.rgb, 1.0);

@@ -239,5 +239,45 @@ TEST_F(GpuTest, LayerMemoryIsTheRealAllocation) {
     EXPECT_LT(double(p.layerBytes), 1.25 * double(formula));
 }
 
+// The layer array read back (Renderer::readLayers, one image per layer, as `--dump-layers` writes
+// it) blended on the CPU, front to back from each pixel's entry layer (paper §3.3), is the right eye
+// the composite wrote. It fails where the read-back and the shaders disagree on where a pixel's
+// layers lie.
+TEST_F(GpuTest, ReadBackLayersComposeToTheRightEye) {
+    for (double angle : {0.0, 40.0}) {
+        Scene s; // the phantom, layers cleared: every texel no segment reached reads 0
+        s.angle = angle;
+        s.size = 100;
+        SceneSetup setup = setUp(s);
+        auto tr = makeRenderer(s, setup, false);
+        render::Renderer& r = tr->renderer;
+        r.render(render::Mode::Layers, setup.frame);
+        ImageRGBA right = r.readRight(render::Mode::Layers);
+        std::vector<ImageRGBA> layers = r.readLayers();
+        const auto& u = setup.frame.uniforms;
+        int L = int(layers.size());
+        ASSERT_EQ(L, u.size.z);
+        ASSERT_GT(L, 1);
+        std::uint32_t lit = 0, wrong = 0;
+        for (std::uint32_t y = 0; y < right.height; ++y)
+            for (int c = 0; c < int(right.width); ++c) {
+                glm::vec4 acc(0.0f);
+                int first = std::min(c - u.window.x, u.window.w - 1), last = std::max(c - u.window.y, u.window.z);
+                for (int i = first; i >= last; --i) {
+                    glm::vec4 t = layers[std::size_t(((i % L) + L) % L)].pixels[y * right.width + std::uint32_t(c)];
+                    acc += (1.0f - acc.a) * t;
+                    if (acc.a >= u.march.z) break;
+                }
+                glm::vec4 want(glm::vec3(acc) + (1.0f - acc.a) * glm::vec3(u.background), acc.a);
+                glm::vec4 got = right.pixels[y * right.width + std::uint32_t(c)];
+                lit += acc.a > 1e-4f;
+                glm::vec4 d = glm::abs(got - want);
+                wrong += std::max(std::max(d.r, d.g), std::max(d.b, d.a)) > 2e-3f;
+            }
+        EXPECT_GT(lit, 200u) << angle << " deg: the phantom must be in view";
+        EXPECT_EQ(wrong, 0u) << angle << " deg";
+    }
+}
+
 } // namespace
 } // namespace sc::test
