@@ -15,7 +15,10 @@ struct Ray {
     int kBegin, kEnd;    // samples at depths t = k * dt for k in [kBegin, kEnd]; empty when the ray misses
     float dt;            // depth increment per step
     float alphaExponent; // opacity correction for this ray's step
-    ShadeConstants constants; // the uniforms every sample reads, loaded once (shading.glsl)
+    // Uniforms every sample reads, loaded once per ray: llvmpipe loads a uniform per lane, with a
+    // bounds check, each time the code reads it (docs/notes.md §24).
+    vec3 classifyMap;    // xy: frame.classifyMap (value -> TF coordinate), z: shading.probe.x
+    vec3 light;          // shading.colors[0].rgb: the unoccluded light of random-direction shading
 };
 
 // Eye-space direction of column i (may lie outside [0, width) for guard-band rays) and row j.
@@ -61,7 +64,8 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
     float longest = max(max(length(eyeDirection(eye, i0, j0)), length(eyeDirection(eye, i0 + 7, j0))),
                         max(length(eyeDirection(eye, i0, j0 + 7)),
                             length(eyeDirection(eye, i0 + 7, j0 + 7))));
-    r.constants = loadShadeConstants();
+    r.classifyMap = vec3(frame.classifyMap.xy, shading.probe.x);
+    r.light = shading.colors[0].rgb;
     r.dt = frame.march.y / longest;
     r.alphaExponent = frame.march.w * length(d) / longest;
     r.kBegin = 1;
@@ -78,7 +82,7 @@ Ray setupRay(int eye, int i, int j) { return setupRayTile(eye, i, j, i & ~7); }
 // Classified sample at depth t: TF colour with opacity corrected for the step, premultiplied.
 vec4 classify(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
-    vec4 c = texture(tfTex, r.constants.map.x * texture(volumeTex, p).r + r.constants.map.y);
+    vec4 c = texture(tfTex, r.classifyMap.x * texture(volumeTex, p).r + r.classifyMap.y);
     float a = 1.0 - pow(max(1.0 - c.a, 0.0), r.alphaExponent);
 #if SC_SHADING == SHADING_NONE
     return vec4(c.rgb * a, a);
@@ -90,7 +94,7 @@ vec4 classify(Ray r, float t) {
 #else
     bool shaded = a > 0.0;
 #endif
-    vec3 rgb = shaded ? shade(p, c.rgb, r.constants) : c.rgb;
+    vec3 rgb = shaded ? shade(p, c.rgb, r.classifyMap, r.light) : c.rgb;
 #ifdef SC_COUNT_PROBE_LOOPS
     gShadedStep = gShadedStep || shaded; // probeLoopPasses() counts the probe loops' passes
 #endif

@@ -34,35 +34,8 @@ const int kProbeLoopPasses = SC_PROBE_PASSES(SC_SHADING, 1, 0, kProbeBlocks);
 const int kProbeIdlePasses = SC_PROBE_IDLE_PASSES(SC_SHADING, 0, kProbeBlocks);
 #endif
 
-// The uniforms classify() and shade() read at every sample, loaded once per ray (setupRay in
-// ray.glsl): llvmpipe loads a uniform per lane, with a bounds check, at every read inside a loop,
-// and cannot hoist it past the texture functions the loop calls (docs/notes.md §24).
-struct ShadeConstants {
-    vec3 map;   // xy: frame.classifyMap (value -> TF coordinate), z: the probe step's exponent
-    vec3 light; // the unoccluded light of random-direction shading
-#if SC_SHADING == SHADING_PHONG
-    vec3 gradientDelta;
-    mat4 gradientToHead; // as in the block: the same arithmetic, bit for bit
-    vec3 lightHead, halfHead;
-    vec4 phong;
-#endif
-};
-
-ShadeConstants loadShadeConstants() {
-    ShadeConstants k;
-    k.map = vec3(frame.classifyMap.xy, shading.probe.x);
-    k.light = shading.colors[0].rgb;
-#if SC_SHADING == SHADING_PHONG
-    k.gradientDelta = shading.gradientDelta.xyz;
-    k.gradientToHead = shading.gradientToHead;
-    k.lightHead = shading.lightHead.xyz;
-    k.halfHead = shading.halfHead.xyz;
-    k.phong = shading.phong;
-#endif
-    return k;
-}
-
-// Opacity of a probe sample, corrected for the probe's step length. `map`: ShadeConstants.map.
+// Opacity of a probe sample, corrected for the probe's step length. `map`: the ray's classifyMap
+// (ray.glsl): the TF coordinate's scale and offset, and the probe step's correction exponent.
 float probeOpacity(vec3 p, vec3 map) {
     float a = texture(tfTex, map.x * texture(volumeTex, p).r + map.y).a;
     return 1.0 - pow(max(1.0 - a, 0.0), map.z);
@@ -70,23 +43,22 @@ float probeOpacity(vec3 p, vec3 map) {
 
 // SC_SHADING selects the model at compile time: one pipeline per model keeps the unshaded march free
 // of the probe loops (with them merely present, llvmpipe ran the layers variant 7x slower).
-// `k`: the ray's ShadeConstants. A uniform read inside a probe loop would be read again on every
-// pass; each is read once before its loop.
-vec3 shade(vec3 p, vec3 rgb, ShadeConstants k) {
-    vec3 map = k.map;
+// `map` and `light0`: the ray's classifyMap and light (ray.glsl). A uniform read inside a probe loop
+// is read again on every pass; each is read once before its loop.
+vec3 shade(vec3 p, vec3 rgb, vec3 map, vec3 light0) {
 #if SC_SHADING == SHADING_PHONG
     {
-        vec3 d = k.gradientDelta;
+        vec3 d = shading.gradientDelta.xyz;
         vec3 g = vec3(texture(volumeTex, p + vec3(d.x, 0, 0)).r - texture(volumeTex, p - vec3(d.x, 0, 0)).r,
                       texture(volumeTex, p + vec3(0, d.y, 0)).r - texture(volumeTex, p - vec3(0, d.y, 0)).r,
                       texture(volumeTex, p + vec3(0, 0, d.z)).r - texture(volumeTex, p - vec3(0, 0, d.z)).r);
-        vec3 n = (k.gradientToHead * vec4(g, 0.0)).xyz;
+        vec3 n = (shading.gradientToHead * vec4(g, 0.0)).xyz;
         float len = length(n);
-        if (len <= 1e-6) return rgb * k.phong.x;
+        if (len <= 1e-6) return rgb * shading.phong.x;
         n /= len;
-        float diffuse = abs(dot(n, k.lightHead));
-        float specular = pow(abs(dot(n, k.halfHead)), k.phong.w);
-        return rgb * (k.phong.x + k.phong.y * diffuse) + vec3(k.phong.z * specular);
+        float diffuse = abs(dot(n, shading.lightHead.xyz));
+        float specular = pow(abs(dot(n, shading.halfHead.xyz)), shading.phong.w);
+        return rgb * (shading.phong.x + shading.phong.y * diffuse) + vec3(shading.phong.z * specular);
     }
 #elif SC_SHADING == SHADING_SHADOW
     {
@@ -110,7 +82,7 @@ vec3 shade(vec3 p, vec3 rgb, ShadeConstants k) {
     {
         vec3 light = vec3(0.0);
         const int directions = kRandomDirections, steps = kRandomSteps;
-        if (steps == 0) return rgb * k.light; // 0 samples: one unoccluded light
+        if (steps == 0) return rgb * light0; // 0 samples: one unoccluded light
         SC_PROBE_LOOP for (int d = 0; d < directions; ++d) {
             float transmittance = 1.0;
             vec3 direction = shading.offsets[d].xyz;
@@ -121,7 +93,7 @@ vec3 shade(vec3 p, vec3 rgb, ShadeConstants k) {
         return rgb * light / float(directions);
     }
 #elif SC_SHADING == SHADING_RANDOM_UNOCCLUDED
-    return rgb * k.light;
+    return rgb * light0;
 #else
     return rgb;
 #endif
