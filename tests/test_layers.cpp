@@ -262,9 +262,11 @@ TEST_F(GpuTest, ReadBackLayersComposeToTheRightEye) {
         for (std::uint32_t y = 0; y < right.height; ++y)
             for (int c = 0; c < int(right.width); ++c) {
                 glm::vec4 acc(0.0f);
-                int first = std::min(c - u.window.x, u.window.w - 1), last = std::max(c - u.window.y, u.window.z);
+                int first = std::min(c - u.window.x, u.window.w - 1),
+                    last = std::max(c - u.window.y, u.window.z);
                 for (int i = first; i >= last; --i) {
-                    glm::vec4 t = layers[std::size_t(((i % L) + L) % L)].pixels[y * right.width + std::uint32_t(c)];
+                    glm::vec4 t =
+                        layers[std::size_t(((i % L) + L) % L)].pixels[y * right.width + std::uint32_t(c)];
                     acc += (1.0f - acc.a) * t;
                     if (acc.a >= u.march.z) break;
                 }
