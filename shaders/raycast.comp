@@ -128,7 +128,7 @@ void main() {
 #endif
 
     Ray ray = setupRay(pc.eye, i, j);
-    float threshold = frame.march.z; // ERT, read once (ray.glsl's Ray)
+    float threshold = frame.march.z; // ERT: a uniform read in the loops is loaded again each pass
     vec4 acc = vec4(0.0);
     int kFirst = ray.kBegin;
     vec4 surface = surfaceAt(pc.eye, i, j); // the eye's own surface: the ray's samples end there
