@@ -124,7 +124,9 @@ TEST(Cli, FirstLookNamesTheShadingInUse) {
         ASSERT_EQ(r.code, 0) << c.args << "\n" << r.output;
         std::string first = r.output.substr(0, r.output.find('\n'));
         EXPECT_NE(first.find(", " + c.says), std::string::npos) << c.args << "\n" << first;
-        if (c.says != "Phong shading (--shading)") EXPECT_EQ(first.find("Phong"), std::string::npos) << first;
+        if (c.says != "Phong shading (--shading)") {
+            EXPECT_EQ(first.find("Phong"), std::string::npos) << first;
+        }
     }
 }
 

@@ -383,7 +383,9 @@ TEST(Formats, ReproducersAreInputErrors) {
                                               e.path().string() + " --width 32 --height 32 --quiet --out " +
                                               (tempDir() / "repro").string());
             EXPECT_EQ(r.code, 2) << e.path() << "\n" << r.output;
-            if (!(kAsan && std::string(sub) == "dicom")) EXPECT_LT(r.peakKiB, kSmallJobKiB) << e.path();
+            if (!(kAsan && std::string(sub) == "dicom")) {
+                EXPECT_LT(r.peakKiB, kSmallJobKiB) << e.path();
+            }
             EXPECT_NE(r.output.find(e.path().filename().string()), std::string::npos) << r.output;
             EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
             EXPECT_LT(r.output.size(), 600u) << "a message, not a dump: " << r.output;

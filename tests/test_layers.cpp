@@ -92,8 +92,9 @@ void expectDisparity(const std::string& hmd, double z) {
     double c = prof.eyes[1].left - prof.eyes[0].left;
     double R = 0.2 / std::sqrt(3.0); // built-in sphere: 0.2 of the half-box, box diagonal scaled to 2 m
     double expected = k * (0.065 * z / (z * z - R * R) + c);
-    if (hmd == "paper")
+    if (hmd == "paper") {
         EXPECT_NEAR(k * 0.065 / z, 0.065 * 128 / (2 * z * std::tan(55.0 * M_PI / 180.0)), 1e-9);
+    }
     double xl = alphaCentroidX(p.left), xr = alphaCentroidX(p.reference), xs = alphaCentroidX(p.right);
     ASSERT_GT(xl, 0);
     EXPECT_NEAR(xl - xr, expected, 0.5) << "two-pass right eye";

@@ -144,7 +144,9 @@ TEST(Profile, VariantsAndSkippingSweep) {
             EXPECT_GE(r["extra_memory_bytes"].get<std::uint64_t>(), 64u * 64u * 8u * 8u)
                 << "the layer array at least";
         }
-        if (r["variant"] == "fused-sub") EXPECT_FALSE(r["skip_empty"].get<bool>());
+        if (r["variant"] == "fused-sub") {
+            EXPECT_FALSE(r["skip_empty"].get<bool>());
+        }
     }
     auto trace = nlohmann::json::parse(std::ifstream(out / "trace.json"));
     std::set<std::string> names;
