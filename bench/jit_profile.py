@@ -108,8 +108,9 @@ def main():
         need(tool)
     args = a.args[1:] if a.args[:1] == ["--"] else a.args
     os.makedirs(a.out, exist_ok=True)
-    # Enough frames to outlast warm-up and sampling; the process is stopped afterwards.
-    cmd = [a.render, *args, "--frames", "50", "--repeat", "50", "--out", f"{a.out}/render"]
+    # Enough frames to outlast warm-up and sampling (unless given); the process is stopped afterwards.
+    extra = [x for opt, value in (("--frames", "50"), ("--repeat", "50")) if opt not in args for x in (opt, value)]
+    cmd = [a.render, *args, *extra, "--out", f"{a.out}/render"]
     log = open(f"{a.out}/render.log", "w")
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
     try:
