@@ -66,6 +66,10 @@ double litRowShare(const ImageRGBA& image, std::uint32_t x0, std::uint32_t x1) {
     return image.height ? double(lit) / double(image.height) : 0.0;
 }
 
+bool xServerFailed(const std::string& previewOutput) {
+    return previewOutput.find("cannot open a window: no display") != std::string::npos;
+}
+
 CommandResult runCommand(const std::string& command) {
     CommandResult r;
     FILE* p = popen((command + " 2>&1").c_str(), "r");

@@ -60,6 +60,10 @@ struct MeasuredCommand : CommandResult {
 };
 MeasuredCommand runCommandMeasured(const std::string& command);
 
+// Whether a preview's output says it found no display: under a loaded machine xvfb-run's private X
+// server failed now and then. That is the harness, not the preview, and the callers run it once more.
+bool xServerFailed(const std::string& previewOutput);
+
 // A per-process scratch folder under the system's temporary directory.
 std::filesystem::path tempDir(const std::string& name);
 

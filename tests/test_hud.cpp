@@ -221,9 +221,7 @@ Session runSession(const std::string& tag, const std::string& args, const std::s
     auto r = run();
     std::ifstream firstLog(s.dir / "log");
     std::string first(std::istreambuf_iterator<char>(firstLog), {});
-    // The private X server itself failed now and then under a loaded machine (the preview found no
-    // display, twice in one day of runs): that is the harness, not the preview, so once more.
-    if (first.find("cannot open a window: no display") != std::string::npos) r = run();
+    if (sc::test::xServerFailed(first)) r = run();
     s.output = r.output;
     std::size_t at = r.output.rfind("stereocast-exit=");
     s.code = at == std::string::npos ? -1 : std::atoi(r.output.c_str() + at + 16);

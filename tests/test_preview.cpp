@@ -30,11 +30,10 @@ Shot runPreviewOnce(const std::string& args, const std::string& env) {
     return s;
 }
 
-// The private X server itself failed now and then under a loaded machine (the preview found no
-// display): that is the harness, not the preview, so such a run is repeated once.
+// A run whose X server failed (sc::test::xServerFailed) is repeated once.
 Shot runPreview(const std::string& args, const std::string& env = "") {
     Shot s = runPreviewOnce(args, env);
-    if (s.output.find("cannot open a window: no display") != std::string::npos) s = runPreviewOnce(args, env);
+    if (sc::test::xServerFailed(s.output)) s = runPreviewOnce(args, env);
     return s;
 }
 
