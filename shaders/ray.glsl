@@ -83,7 +83,7 @@ Ray setupRay(int eye, int i, int j) { return setupRayTile(eye, i, j, i & ~7); }
 vec4 classify(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
     vec4 c = texture(tfTex, r.classifyMap.x * texture(volumeTex, p).r + r.classifyMap.y);
-    float a = 1.0 - pow(max(1.0 - c.a, 0.0), r.alphaExponent);
+    float a = opacityForStep(c.a, r.alphaExponent);
 #if SC_SHADING == SHADING_NONE
     return vec4(c.rgb * a, a);
 #else

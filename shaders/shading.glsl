@@ -34,11 +34,17 @@ const int kProbeLoopPasses = SC_PROBE_PASSES(SC_SHADING, 1, 0, kProbeBlocks);
 const int kProbeIdlePasses = SC_PROBE_IDLE_PASSES(SC_SHADING, 0, kProbeBlocks);
 #endif
 
+// Opacity over `steps` reference steps of a TF entry's log2 transmittance per reference step (the
+// alpha that tfTex holds, TransferFunction::gpuTable): 1 - (1 - alpha)^steps, one exp2 where pow
+// would be a log2 and an exp2 (docs/notes.md §26). Transparent samples stay exactly 0.
+float opacityForStep(float log2Transmittance, float steps) {
+    return log2Transmittance < 0.0 ? 1.0 - exp2(steps * log2Transmittance) : 0.0;
+}
+
 // Opacity of a probe sample, corrected for the probe's step length. `map`: the ray's classifyMap
 // (ray.glsl): the TF coordinate's scale and offset, and the probe step's correction exponent.
 float probeOpacity(vec3 p, vec3 map) {
-    float a = texture(tfTex, map.x * texture(volumeTex, p).r + map.y).a;
-    return 1.0 - pow(max(1.0 - a, 0.0), map.z);
+    return opacityForStep(texture(tfTex, map.x * texture(volumeTex, p).r + map.y).a, map.z);
 }
 
 // SC_SHADING selects the model at compile time: one pipeline per model keeps the unshaded march free

@@ -26,6 +26,7 @@ struct OracleCase {
     std::optional<double> distance; // volume centre depth; nullopt: sphere touching the near plane
     std::uint32_t size;
     render::ShadingOptions shading = {};
+    std::string tfJson = {}; // when set, the TF itself (and `tf` names it)
 };
 
 void PrintTo(const OracleCase& c, std::ostream* os) {
@@ -40,7 +41,8 @@ struct Rendered {
 
 Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
     Volume volume = makeBuiltinVolume(c.volume, c.volume == "phantom" ? 64 : 0);
-    TransferFunction tf = TransferFunction::load(c.tf);
+    TransferFunction tf =
+        c.tfJson.empty() ? TransferFunction::load(c.tf) : TransferFunction::fromJson(c.tfJson, c.tf);
     stereo::RigOptions ro;
     ro.width = c.size;
     ro.height = c.size;
@@ -64,8 +66,7 @@ Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f))
 
 class OracleTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
 
-TEST_P(OracleTest, GpuMatchesCpu) {
-    Rendered r = renderBoth(GetParam());
+void expectGpuMatchesCpu(const Rendered& r) {
     for (int eye = 0; eye < 2; ++eye) {
         const auto& g = eye ? r.gpuRight : r.gpuLeft;
         const auto& c = eye ? r.cpuRight : r.cpuLeft;
@@ -79,6 +80,24 @@ TEST_P(OracleTest, GpuMatchesCpu) {
             coverage += p.a > 0.01f;
         EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
     }
+}
+
+TEST_P(OracleTest, GpuMatchesCpu) {
+    expectGpuMatchesCpu(renderBoth(GetParam()));
+}
+
+// Opacity from 0 to 1 between two neighbouring table entries (127 and 128): there the TF texture's
+// filter of log2 transmittance (TransferFunction::gpuTable) and a filter of opacity differ most.
+// Interpolated between log2(1) = 0 and an opaque entry, a sample is opaque past the first 1/1000 of
+// the texel: interpolating opacity would give 1/1000 there, and an image far from the oracle's.
+TEST_F(GpuTest, OpacityStepBetweenTableEntriesMatchesCpu) {
+    const std::string step =
+        R"({"points":[{"value":0.4985,"color":[1,0.8,0.6],"alpha":0},{"value":0.5005,"color":[1,0.8,0.6],"alpha":1}]})";
+    TransferFunction tf = TransferFunction::fromJson(step, "step.json");
+    ASSERT_EQ(tf.table()[127].a, 0.0f);
+    ASSERT_EQ(tf.table()[128].a, 1.0f);
+    for (auto shading : {render::ShadingOptions{}, render::ShadingOptions{render::ShadingModel::Random, 16}})
+        expectGpuMatchesCpu(renderBoth({"marschner-lobb", "step", 30.0, 1.3, 64, shading, step}));
 }
 
 using render::ShadingModel;

@@ -162,6 +162,44 @@ TEST(TransferFunction, TableInterpolatesControlPoints) {
     EXPECT_GE(TransferFunction::presetNames().size(), 4u);
 }
 
+// The GPU's table holds log2(1 - opacity) per entry (the opacity correction is then one exp2):
+// exactly 0 where transparent, the finite opaque value where opaque, the half-rounded log elsewhere.
+TEST(TransferFunction, GpuTableHoldsLog2Transmittance) {
+    auto tf = TransferFunction::fromJson(
+        R"({"points":[{"value":0.25,"color":[0.2,0.4,0.6],"alpha":0},{"value":0.5,"color":[1,1,1],"alpha":0.5},)"
+        R"({"value":0.75,"color":[1,1,1],"alpha":1}]})",
+        "ramp.json");
+    const auto& t = tf.table();
+    const auto& g = tf.gpuTable();
+    ASSERT_EQ(g.size(), t.size());
+    int transparent = 0, opaque = 0, between = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        EXPECT_EQ(glm::vec3(g[i]), glm::vec3(t[i])) << i;
+        if (t[i].a == 0.0f) {
+            EXPECT_EQ(g[i].a, 0.0f) << i;
+            ++transparent;
+        } else if (t[i].a == 1.0f) {
+            EXPECT_EQ(g[i].a, TransferFunction::kOpaqueLog2Transmittance) << i;
+            ++opaque;
+        } else {
+            // 1 - 2^log recovers the opacity to the log's half precision (2^-11 relative).
+            double log2T = std::log2(1.0 - double(t[i].a));
+            EXPECT_NEAR(g[i].a, log2T, std::abs(log2T) * 1e-3 + 1e-7) << i;
+            EXPECT_LT(g[i].a, 0.0f) << i;
+            ++between;
+        }
+    }
+    EXPECT_GT(transparent, 50);
+    EXPECT_GT(opaque, 50);
+    EXPECT_GT(between, 100);
+    // The smallest half opacity still has a nonzero log: nothing visible is made transparent.
+    auto faint = TransferFunction::fromJson(
+        R"({"points":[{"value":0,"color":[1,1,1],"alpha":6e-8},{"value":1,"color":[1,1,1],"alpha":6e-8}]})",
+        "faint.json");
+    EXPECT_GT(faint.table()[0].a, 0.0f);
+    EXPECT_LT(faint.gpuTable()[0].a, 0.0f);
+}
+
 TEST(TransferFunction, BadFilesAreClearErrors) {
     auto bad = [](const std::string& text, std::initializer_list<std::string> needles) {
         expectInputError([&] { TransferFunction::fromJson(text, "my_tf.json"); }, needles);

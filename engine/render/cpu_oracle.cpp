@@ -32,8 +32,9 @@ float sampleVolume(const Volume& v, glm::vec3 p) {
     return lerp(lerp(c00, c10, ty.w), lerp(c01, c11, ty.w), tz.w);
 }
 
+// The GPU's TF texel filter: colour and log2 transmittance (TransferFunction::gpuTable).
 glm::vec4 sampleTf(const TransferFunction& tf, float s) {
-    const auto& table = tf.table();
+    const auto& table = tf.gpuTable();
     Tap t = tap(s, std::uint32_t(table.size()));
     return table[t.i0] + (table[t.i1] - table[t.i0]) * t.w;
 }
@@ -46,9 +47,13 @@ struct Classifier {
     glm::vec4 at(glm::vec3 p) const { return sampleTf(tf, map.x * sampleVolume(v, p) + map.y); }
 };
 
+// Opacity over `steps` reference steps from a filtered log2 transmittance (shading.glsl).
+float opacityForStep(float log2Transmittance, float steps) {
+    return log2Transmittance < 0.0f ? 1.0f - std::exp2(steps * log2Transmittance) : 0.0f;
+}
+
 float probeOpacity(const shader::ShadingUniforms& sh, const Classifier& c, glm::vec3 p) {
-    float a = c.at(p).a;
-    return 1.0f - std::pow(std::max(1.0f - a, 0.0f), sh.probe.x);
+    return opacityForStep(c.at(p).a, sh.probe.x);
 }
 
 glm::vec3 shade(const shader::ShadingUniforms& sh, const Classifier& cl, glm::vec3 p, glm::vec3 rgb) {
@@ -218,7 +223,7 @@ glm::vec4 castPixel(const FrameSetup& setup, int eye, int i, int j, const Classi
             glm::vec3 p = origin + t * dir;
             if (cutAway(f.clipPlanes, f.size.w, p)) continue; // per sample; the GPU clips the interval
             glm::vec4 c = cl.at(p);
-            float a = 1.0f - std::pow(std::max(1.0f - c.a, 0.0f), exponent);
+            float a = opacityForStep(c.a, exponent);
             glm::vec3 rgb = a > 0.0f ? shade(setup.shading, cl, p, glm::vec3(c)) : glm::vec3(c);
             glm::vec4 s(rgb * a, a);
             acc += (1.0f - acc.a) * s;

@@ -114,12 +114,20 @@ void TransferFunction::buildTable() {
         }
         table_[i] = glm::unpackHalf4x16(glm::packHalf4x16(c));
     }
+    // Opacity 0 gives exactly 0 (transparent entries stay transparent: skipping relies on it), and
+    // any other half opacity a a nonzero half: |log2(1 - a)| > a >= 2^-24, the smallest half.
+    gpuTable_.resize(kTableSize);
+    for (std::uint32_t i = 0; i < kTableSize; ++i) {
+        float a = table_[i].a;
+        float log2T = a >= 1.0f ? kOpaqueLog2Transmittance : std::log2(1.0f - a);
+        gpuTable_[i] = glm::unpackHalf4x16(glm::packHalf4x16(glm::vec4(glm::vec3(table_[i]), log2T)));
+    }
 }
 
 std::vector<std::uint16_t> TransferFunction::halfTable() const {
     std::vector<std::uint16_t> out;
     out.reserve(table_.size() * 4);
-    for (const auto& c : table_)
+    for (const auto& c : gpuTable_)
         for (int k = 0; k < 4; ++k)
             out.push_back(glm::packHalf1x16(c[k]));
     return out;

@@ -1,5 +1,7 @@
-// 1D transfer function: JSON control points -> a 256-entry RGBA table (half floats, as the GPU
-// stores it). Opacity is per reference step (half the smallest voxel extent).
+// 1D transfer function: JSON control points -> a 256-entry RGBA table (half floats). Opacity is per
+// reference step (half the smallest voxel extent). The GPU holds each entry's opacity as its log2
+// transmittance, so that a sample's opacity correction for its step is one exp2 (docs/method.md,
+// "Opacity correction").
 #pragma once
 #include <cstdint>
 #include <filesystem>
@@ -36,16 +38,23 @@ class TransferFunction {
     const std::vector<TfPoint>& points() const { return points_; }
     // A TF made for data units (HU for CT presets) names the window its [0,1] domain spans.
     const std::optional<glm::dvec2>& window() const { return window_; }
-    // Table entries exactly as the GPU holds them (already rounded to half precision).
+    // Colour and opacity per entry, rounded to half precision.
     const std::vector<glm::vec4>& table() const { return table_; }
-    std::vector<std::uint16_t> halfTable() const;
+    // The entries exactly as the GPU holds them: table()'s colour, and in alpha log2(1 - opacity),
+    // rounded to half precision; an opaque entry holds kOpaqueLog2Transmittance.
+    const std::vector<glm::vec4>& gpuTable() const { return gpuTable_; }
+    std::vector<std::uint16_t> halfTable() const; // gpuTable() packed
+    // log2 transmittance per reference step of opacity 1: finite, so that the texture filter never
+    // meets an infinity (0 * inf), and small enough that a step of 1/1000 reference steps still
+    // reaches opacity 1 - 2^-65.
+    static constexpr float kOpaqueLog2Transmittance = -65504.0f; // the largest half magnitude
 
   private:
     static TransferFunction fromParsed(const nlohmann::json& j, const std::string& source);
     void buildTable(); // points_ -> table_
     std::string name_;
     std::vector<TfPoint> points_;
-    std::vector<glm::vec4> table_;
+    std::vector<glm::vec4> table_, gpuTable_;
     std::optional<glm::dvec2> window_;
 };
 
