@@ -53,7 +53,9 @@ add_dependencies(test_clipping stereocast-render)
 # CPUs without AVX, so those runs take no AVX2 or AVX-512 code (GALLIUM_OVERRIDE_CPU_CAPS=avx):
 # 128-bit vectors with AVX-512 code, a mix no CPU runs by default, corrupt LLVM 15's heap in the
 # rasterizer on an AVX-512 Zen 5 (6 of 6 runs of the surface tests; 0 of 6 with AVX or SSE4.1 code,
-# notes §18).
+# notes §18). Each width compiles its own code: gpu::Context gives llvmpipe's disk cache a folder per
+# LP_NATIVE_VECTOR_WIDTH, whose key ignores it (notes §26). At 512 bits LLVM 15 crashes compiling any
+# draw: the surface tests skip there (Context::requireDrawing).
 set(lanes4 "LP_NATIVE_VECTOR_WIDTH=128;GALLIUM_OVERRIDE_CPU_CAPS=avx;LP_NUM_THREADS=2")
 set(lanes16 "LP_NATIVE_VECTOR_WIDTH=512;LP_NUM_THREADS=2")
 foreach(width 128 512)

@@ -173,6 +173,33 @@ TEST(Cli, BadInputExitsWithTwo) {
     expectBadInput("--width 4 --height 4", {"--width", "8"});
 }
 
+// llvmpipe with LLVM 15 crashes inside LLVM compiling a draw at 512-bit vectors (notes §26): a job
+// with a surface there ends with exit 2 and the reason (it crashed with SIGSEGV, exit 139). Where
+// the driver draws at that width (another LLVM), the job succeeds. Either way no signal.
+TEST(Cli, DrawingWhereLlvmpipeCrashesIsRefused) {
+    fs::path mesh = temp("triangle.gltf");
+    {
+        // One triangle, its buffer inline: enough to need the surface pass and its pipeline.
+        std::ofstream f(mesh);
+        f << R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+             R"("meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)"
+             R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+             R"("min":[10,10,10],"max":[50,50,10]}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
+             R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)"
+             R"(AAAgQQAAIEEAACBBAABIQgAAIEEAACBBAAAgQQAASEIAACBB"}]})";
+    }
+    CommandResult r = sc::test::runCommand(
+        "LP_NATIVE_VECTOR_WIDTH=512 " + std::string(STEREOCAST_BIN_DIR) + "/stereocast-render --mesh " +
+        mesh.string() + " --mesh-units mm --width 32 --height 32 --quiet --out " + temp("wide").string());
+    if (r.output.find("llvmpipe (LLVM 15") != std::string::npos || r.code == 2) {
+        EXPECT_EQ(r.code, 2) << r.output;
+        EXPECT_NE(r.output.find("LP_NATIVE_VECTOR_WIDTH"), std::string::npos) << r.output;
+        EXPECT_NE(r.output.find("pipeline"), std::string::npos) << r.output;
+    } else {
+        EXPECT_EQ(r.code, 0) << r.output;
+    }
+}
+
 // Review defect (issue 11): at the Vive size the overlap counter's buffer (4 B per layer texel,
 // 165,888,004 B) is above lavapipe's 128 MiB maxStorageBufferRange; it used to be bound anyway.
 TEST(Cli, OverlapCounterPastTheBufferRangeIsRefused) {

@@ -4,8 +4,11 @@
 // and renders what a new renderer renders. Also the image expectation's failure output.
 #include "scene.hpp"
 #include "vk/spirv_reflect.hpp"
+#include <cstdlib>
+#include <filesystem>
 #include <gtest/gtest-spi.h>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace sc::test {
@@ -170,6 +173,54 @@ TEST(ImageExpectation, FailureNamesTheLineAndKeepsTheImages) {
             e.path().filename().string().find("-diff.png") != std::string::npos;
     EXPECT_TRUE(found) << "no diff image in " << dir;
     EXPECT_IMAGE_NEAR(a, a, 0.0);
+}
+
+// llvmpipe's disk cache ignores LP_NATIVE_VECTOR_WIDTH (notes §26): each width gets a folder of its
+// own, below the cache folder the environment names; a child process that inherits the result stays
+// in it, and one without a width returns to the shared folder; the width reads as llvmpipe reads it.
+TEST(ShaderCache, EachVectorWidthHasAFolderOfItsOwn) {
+    struct SavedEnv {
+        std::string name;
+        std::optional<std::string> value;
+        explicit SavedEnv(std::string n) : name(std::move(n)) {
+            if (const char* v = std::getenv(name.c_str())) value = v;
+        }
+        ~SavedEnv() {
+            if (value)
+                ::setenv(name.c_str(), value->c_str(), 1);
+            else
+                ::unsetenv(name.c_str());
+        }
+    } width("LP_NATIVE_VECTOR_WIDTH"), cache("MESA_SHADER_CACHE_DIR");
+    auto base = tempDir("shader-cache").lexically_normal();
+    if (!base.has_filename()) base = base.parent_path();
+    auto cacheDir = [] { return std::string(std::getenv("MESA_SHADER_CACHE_DIR")); };
+    auto folder = [&](const char* name) { return (base / name).string(); };
+    ::setenv("MESA_SHADER_CACHE_DIR", (base.string() + "/").c_str(), 1);
+    ::setenv("LP_NATIVE_VECTOR_WIDTH", "512", 1);
+    std::string wide = gpu::separateShaderCacheByVectorWidth();
+    EXPECT_EQ(wide, folder("stereocast-lp512"));
+    EXPECT_EQ(cacheDir(), wide);
+    EXPECT_TRUE(std::filesystem::is_directory(wide));
+    EXPECT_EQ(gpu::separateShaderCacheByVectorWidth(), wide)
+        << "a second call (a child process) nests no deeper";
+    ::setenv("LP_NATIVE_VECTOR_WIDTH", "0x80", 1); // llvmpipe reads it with strtol, base 0
+    EXPECT_EQ(gpu::separateShaderCacheByVectorWidth(), folder("stereocast-lp128"))
+        << "a child at another width leaves its parent's folder";
+    for (const char* none : {"", "wide", "-512"}) {
+        ::setenv("MESA_SHADER_CACHE_DIR", wide.c_str(), 1);
+        ::setenv("LP_NATIVE_VECTOR_WIDTH", none, 1);
+        EXPECT_EQ(gpu::separateShaderCacheByVectorWidth(), base.string()) << "'" << none << "'";
+        EXPECT_EQ(cacheDir(), base.string()) << "a child without a width shares the cache again";
+    }
+    ::unsetenv("LP_NATIVE_VECTOR_WIDTH");
+    EXPECT_EQ(gpu::separateShaderCacheByVectorWidth(), "") << "nothing to separate";
+    EXPECT_EQ(cacheDir(), base.string());
+    // A folder of the user's own that merely begins with the prefix is a base, not a width folder.
+    ::setenv("MESA_SHADER_CACHE_DIR", folder("stereocast-lp-mine").c_str(), 1);
+    ::setenv("LP_NATIVE_VECTOR_WIDTH", "256", 1);
+    EXPECT_EQ(gpu::separateShaderCacheByVectorWidth(),
+              (base / "stereocast-lp-mine" / "stereocast-lp256").string());
 }
 
 } // namespace

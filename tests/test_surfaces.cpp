@@ -67,6 +67,21 @@ SurfaceFrames renderWithMeshes(Scene s, const std::vector<mesh::Mesh>& meshes, b
     return f;
 }
 
+// Where the driver would crash drawing (llvmpipe, LLVM 15, 512-bit vectors), the reason to skip.
+std::optional<std::string> drawingRefused() {
+    try {
+        context().requireDrawing("the surface tests");
+    } catch (const Error& e) {
+        return std::string(e.what());
+    }
+    return std::nullopt;
+}
+
+#define SKIP_WHERE_DRAWING_CRASHES()                                                                         \
+    do {                                                                                                     \
+        if (auto why = drawingRefused()) GTEST_SKIP() << *why;                                               \
+    } while (false)
+
 double opaqueShare(const ImageRGBA& image) {
     return alphaShare(image, 0.999f);
 }
@@ -75,6 +90,7 @@ double opaqueShare(const ImageRGBA& image) {
 // --clip-meshes: both eyes of the two-pass frame agree with the oracle, up to the pixels on a
 // silhouette, where rasterization and the oracle's exact intersection may take either side.
 TEST_F(GpuTest, SurfacesMatchTheCpuOracle) {
+    SKIP_WHERE_DRAWING_CRASHES();
     std::vector<mesh::Mesh> meshes = {sphereMesh({24, 30, -6}, 8, {0.9f, 0.5f, 0.3f, 1}),
                                       sphereMesh({38, 34, 32}, 14, {0.3f, 0.7f, 0.9f, 1})};
     for (int variant = 0; variant < 3; ++variant) {
@@ -102,6 +118,7 @@ TEST_F(GpuTest, SurfacesMatchTheCpuOracle) {
 // with the same mesh in front of, inside and behind the volume, the default path keeps its fidelity,
 // and the layers and fused modes theirs; the fused left eye is the two-pass left eye.
 TEST_F(GpuTest, SynthesizedEyeStopsAtItsOwnSurface) {
+    SKIP_WHERE_DRAWING_CRASHES();
     const glm::vec3 centres[] = {{30, 32, -8}, {36, 30, 30}, {32, 32, 76}};
     for (const auto& c : centres) {
         Scene s;
@@ -125,6 +142,7 @@ TEST_F(GpuTest, SynthesizedEyeStopsAtItsOwnSurface) {
 // A sphere alone (a transparent volume): its centre's column in each eye, measured as the centroid of
 // its opaque pixels, is where the rig's geometry puts it (eye position, tangents), within half a pixel.
 TEST_F(GpuTest, SphereDisparityIsTheClosedForm) {
+    SKIP_WHERE_DRAWING_CRASHES();
     Scene s;
     s.size = 128;
     s.custom = makeBuiltinVolume("phantom", 64);

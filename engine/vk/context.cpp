@@ -1,9 +1,16 @@
 #include "vk/context.hpp"
 #include "core/debug.hpp"
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <dlfcn.h>
+#include <filesystem>
+#include <optional>
+#include <pwd.h>
+#include <unistd.h>
 
 namespace sc::gpu {
 namespace {
@@ -49,10 +56,69 @@ void pinDriversForLeakChecks() {
 #endif
 }
 
+constexpr const char* kCachePrefix = "stereocast-lp";
+
 } // namespace
+
+namespace {
+
+// LP_NATIVE_VECTOR_WIDTH as llvmpipe reads it (strtol with base 0, trailing text ignored).
+std::optional<long> vectorWidthFromEnv() {
+    const char* s = std::getenv("LP_NATIVE_VECTOR_WIDTH");
+    if (!s) return std::nullopt;
+    char* end = nullptr;
+    errno = 0;
+    long v = std::strtol(s, &end, 0);
+    if (end == s || errno != 0 || v <= 0 || v > 65536) return std::nullopt;
+    return v;
+}
+
+// One of the folders below: the prefix and a width's digits.
+bool isWidthFolder(const std::filesystem::path& p) {
+    std::string name = p.filename().string(), prefix = kCachePrefix;
+    return name.size() > prefix.size() && name.rfind(prefix, 0) == 0 &&
+           std::all_of(name.begin() + std::ptrdiff_t(prefix.size()), name.end(),
+                       [](unsigned char c) { return std::isdigit(c) != 0; });
+}
+
+// The folder Mesa would put its cache below, as Mesa 22.3 looks for it; `inherited`: the
+// environment names one of our width folders (a parent process set it), whose parent is returned.
+std::filesystem::path cacheBase(bool& inherited) {
+    namespace fs = std::filesystem;
+    inherited = false;
+    for (const char* name : {"MESA_SHADER_CACHE_DIR", "MESA_GLSL_CACHE_DIR"})
+        if (const char* dir = std::getenv(name); dir && *dir) {
+            fs::path base = fs::path(dir).lexically_normal();
+            if (!base.has_filename()) base = base.parent_path(); // a trailing separator
+            inherited = isWidthFolder(base);
+            return inherited ? base.parent_path() : base;
+        }
+    if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return xdg;
+    if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache";
+    if (const passwd* pw = ::getpwuid(::getuid()); pw && pw->pw_dir) return fs::path(pw->pw_dir) / ".cache";
+    return {}; // Mesa finds no cache folder either
+}
+
+} // namespace
+
+std::string separateShaderCacheByVectorWidth() {
+    bool inherited = false;
+    std::filesystem::path base = cacheBase(inherited);
+    if (base.empty()) return {};
+    std::optional<long> width = vectorWidthFromEnv();
+    // Without a width of its own, a child of a process that set one returns to the shared cache.
+    std::filesystem::path dir = width ? base / (kCachePrefix + std::to_string(*width)) : base;
+    if (!width && !inherited) return {};
+    std::error_code ignored; // a folder that cannot be made leaves Mesa without a cache, not broken
+    std::filesystem::create_directories(dir, ignored);
+    const char* current = std::getenv("MESA_SHADER_CACHE_DIR");
+    if (!current || dir.string() != current) ::setenv("MESA_SHADER_CACHE_DIR", dir.c_str(), 1);
+    return dir.string();
+}
 
 Context::Context(ContextOptions options) {
     pinDriversForLeakChecks();
+    separateShaderCacheByVectorWidth();
     validation_ = options.validation || debug::validationFromEnv();
     createInstance(options);
     pickPhysicalDevice(options.device.empty() ? debug::deviceFromEnv() : options.device);
@@ -143,6 +209,18 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
     }
     driverInfo_ = std::string(drv.driverName.data()) + " " + drv.driverInfo.data();
     driverId_ = drv.driverID;
+}
+
+void Context::requireDrawing(const std::string& what) const {
+    if (driverId_ != vk::DriverId::eMesaLlvmpipe) return;
+    int llvm = 0, bits = 0; // the device name reads "llvmpipe (LLVM 15.0.6, 512 bits)"
+    if (std::sscanf(deviceName().c_str(), "llvmpipe (LLVM %d.%*[^,], %d bits)", &llvm, &bits) != 2) return;
+    // Seen with LLVM 15 (Mesa 22.3, Debian 12); refused for the older ones too rather than risk it.
+    if (llvm > 0 && llvm <= 15 && bits >= 512)
+        deviceLimitError(what + ": on " + deviceName() +
+                         ", LLVM 15 is known to crash compiling the shaders of a draw or a blit at " +
+                         std::to_string(bits) + "-bit vectors (older LLVM is refused too); unset " +
+                         "LP_NATIVE_VECTOR_WIDTH (or set 256) or use a GPU");
 }
 
 void Context::createDevice(const ContextOptions& options) {

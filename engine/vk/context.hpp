@@ -16,6 +16,16 @@ struct SubgroupSizeControl {
     std::uint32_t minSize = 0, maxSize = 0; // the sizes a shader may run with (or require)
 };
 
+// llvmpipe (Mesa 22.3) keys its on-disk shader cache by its build, GALLIVM_PERF and the CPU's
+// features, but not by LP_NATIVE_VECTOR_WIDTH: code compiled at one width is served at every other
+// and then runs with a SIMD width other than the subgroup size the device reports (docs/notes.md §26).
+// When LP_NATIVE_VECTOR_WIDTH is set, this points MESA_SHADER_CACHE_DIR at a folder of that width's
+// own, `stereocast-lp<width>` beside the cache Mesa would use (below MESA_SHADER_CACHE_DIR when that
+// is set); a child process that inherits the result keeps it, and one without a width of its own
+// returns to the shared folder. Context calls it before the driver loads. Returns the folder
+// MESA_SHADER_CACHE_DIR then names, or an empty string where it was left alone.
+std::string separateShaderCacheByVectorWidth();
+
 struct ContextOptions {
     bool validation = false; // VK_LAYER_KHRONOS_validation + synchronization validation
     std::string device;      // substring of the device name to pick; empty: prefer a discrete GPU
@@ -46,6 +56,10 @@ class Context {
     std::string driverInfo() const { return driverInfo_; }
     vk::DriverId driverId() const { return driverId_; }
     bool validationEnabled() const { return validation_; }
+    // Refuses (device limit, naming `what`) to draw or blit where the driver is known to crash doing
+    // so: llvmpipe with LLVM 15 at 512-bit vectors (LP_NATIVE_VECTOR_WIDTH=512) crashes inside LLVM
+    // when it compiles a draw's or a blit's shaders (docs/notes.md §26). Compute work runs there.
+    void requireDrawing(const std::string& what) const;
 
     // Number of validation-layer warnings and errors seen so far (tests require zero).
     std::uint32_t validationMessages() const { return validationMessages_.load(); }

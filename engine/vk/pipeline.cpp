@@ -58,6 +58,7 @@ void checkAgainstLayout(std::span<const std::uint32_t> code, const std::string& 
 GraphicsPipeline::GraphicsPipeline(const Context& ctx, const std::string& name, const GraphicsDesc& d,
                                    const PipelineLayout& layout)
     : layout_(layout) {
+    ctx.requireDrawing("the " + name + " pipeline");
     checkAgainstLayout(d.vertexCode, name + " (vertex)", layout);
     checkAgainstLayout(d.fragmentCode, name + " (fragment)", layout);
     auto module = [&](std::span<const std::uint32_t> code) {

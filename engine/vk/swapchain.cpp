@@ -17,6 +17,7 @@ vk::PresentModeKHR parsePresentMode(const std::string& t) {
 Swapchain::Swapchain(const Context& ctx, vk::raii::SurfaceKHR surface, vk::PresentModeKHR preferred,
                      vk::Extent2D size)
     : ctx_(ctx), surface_(std::move(surface)), preferred_(preferred) {
+    ctx.requireDrawing("the window's swapchain (its frames are blitted)");
     if (!ctx.physicalDevice().getSurfaceSupportKHR(ctx.queueFamily(), *surface_))
         deviceLimitError(ctx.deviceName() + " cannot present to this window from its compute queue");
     recreate(size);
