@@ -58,10 +58,6 @@ void pinDriversForLeakChecks() {
 
 constexpr const char* kCachePrefix = "stereocast-lp";
 
-} // namespace
-
-namespace {
-
 // LP_NATIVE_VECTOR_WIDTH as llvmpipe reads it (strtol with base 0, trailing text ignored).
 std::optional<long> vectorWidthFromEnv() {
     const char* s = std::getenv("LP_NATIVE_VECTOR_WIDTH");

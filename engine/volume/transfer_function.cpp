@@ -115,7 +115,7 @@ void TransferFunction::buildTable() {
         table_[i] = glm::unpackHalf4x16(glm::packHalf4x16(c));
     }
     // Opacity 0 gives exactly 0 (transparent entries stay transparent: skipping relies on it), and
-    // any other half opacity a a nonzero half: |log2(1 - a)| > a >= 2^-24, the smallest half.
+    // any other half opacity a gives a nonzero half: |log2(1 - a)| > a >= 2^-24, the smallest half.
     gpuTable_.resize(kTableSize);
     for (std::uint32_t i = 0; i < kTableSize; ++i) {
         float a = table_[i].a;

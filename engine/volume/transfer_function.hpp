@@ -1,7 +1,7 @@
 // 1D transfer function: JSON control points -> a 256-entry RGBA table (half floats). Opacity is per
 // reference step (half the smallest voxel extent). The GPU holds each entry's opacity as its log2
 // transmittance, so that a sample's opacity correction for its step is one exp2 (docs/method.md,
-// "Opacity correction").
+// "Segments").
 #pragma once
 #include <cstdint>
 #include <filesystem>
