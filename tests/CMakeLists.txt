@@ -70,8 +70,8 @@ foreach(width 128 512)
   endforeach()
 endforeach()
 # The panel's draws at 4-lane vectors, lavapipe's width on CPUs without AVX (ImGui's own Vulkan
-# backend crashed llvmpipe there, notes §17). At 512 bits LLVM 15 crashes in the preview's blit,
-# with or without the panel: not tested.
+# backend crashed llvmpipe there, notes §17). At 512 bits LLVM 15 crashed in the preview's blit,
+# with or without the panel; the preview now refuses it (exit 2, notes §26): not tested.
 # A CPU without F16C: fused mode's packed slots crashed LLVM 15 there (SIGILL while compiling
 # packHalf2x16, notes §18).
 add_test(NAME sse41.FusedPackedSlots COMMAND test_fused --gtest_filter=FusedTest.SharedMemoryLimitPicksTheSlotFormat)
