@@ -12,7 +12,7 @@
 // - ray i stopped early (ERT) before this column: everything behind is missing (weight 1);
 // - the segment differs from the neighbouring left rays' segments over the same depth interval
 //   (ray i +- 1 at column c +- 1, see ray.glsl's column rule): the right ray passes up to half a
-//   pixel beside ray i, so at an edge its own samples are not ray i's (weight: the difference).
+//   pixel beside ray i, so at an edge its own samples are not ray i's (weight: lateralBound).
 #include "composite.h"
 #include "mesh.h"
 #include "raycast.h"
@@ -79,11 +79,20 @@ vec4 segmentOf(int layer, int column, int row, uint span) {
 }
 
 #if SC_HYBRID
-// Largest channel difference between segment s (ray i) and ray n's segment at `column`, the same
-// depth interval one pixel aside; 0 where the neighbour lies outside the cast rays or the image.
-float lateral(Constants k, int n, int layer, int column, int row, uint rowBase, vec4 s) {
-    if (n < k.window.z || n >= k.window.w || column < 0 || column >= k.width) return 0.0;
-    vec4 d = abs(segmentOf(layer, column, row, spanOf(k, n, rowBase)) - s);
+// Ray n's segment at `column`, the same depth interval one pixel aside, less segment s (ray i); 0
+// where the neighbour lies outside the cast rays or the image.
+vec4 lateral(Constants k, int n, int layer, int column, int row, uint rowBase, vec4 s) {
+    if (n < k.window.z || n >= k.window.w || column < 0 || column >= k.width) return vec4(0.0);
+    return segmentOf(layer, column, row, spanOf(k, n, rowBase)) - s;
+}
+
+// How far the right ray's segment can be off ray i's, from the differences to its neighbours `up`
+// and `down`. The right ray passes at most half a pixel beside ray i, towards one neighbour over
+// one part of the segment and the other over the rest. Where the field is monotone across the three
+// rays, its samples lie within half the larger difference; where ray i is an extremum (a feature as
+// thin as a ray, both differences of one sign), within half their sum.
+float lateralBound(vec4 up, vec4 down) {
+    vec4 d = 0.5 * max(abs(up + down), max(abs(up), abs(down)));
     return max(max(d.r, d.g), max(d.b, d.a));
 }
 #endif
@@ -124,11 +133,13 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
         bool terminated = (span & SC_SPAN_TERMINATED) != 0u;
         bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
         bool cut = terminated && p.x == spanLast(span);
-        if (!settled)
-            bound += stopped ? open
-                             : open * max(lateral(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s),
-                                          lateral(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s)) +
-                                   (cut ? open * (1.0 - s.a) : 0.0);
+        if (!settled && stopped) {
+            bound += open;
+        } else if (!settled) {
+            vec4 up = lateral(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s);
+            vec4 down = lateral(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s);
+            bound += open * lateralBound(up, down) + (cut ? open * (1.0 - s.a) : 0.0);
+        }
         if (bound > k.tolerance) {
             depth = near; // the re-cast continues from where this segment begins
             doubtful = true;
