@@ -6,13 +6,13 @@
 // i in [c - window.y, c - window.x]; the right-most of them holds its front-most segment, so the
 // entry layer is (c - window.x) mod L and the blend walks i downwards, layer index modulo L.
 //
-// SC_HYBRID: the blend also bounds its own error, and lists the pixels whose bound passes the
-// tolerance for the right-eye ray caster (recast.h). Per segment two things can make the blend
-// differ from the right ray's own composite, both weighted by the transmittance in front:
-// - ray i stopped early (ERT) before this column: everything behind is missing (weight 1);
-// - the segment differs from the neighbouring left rays' segments over the same depth interval
-//   (ray i +- 1 at column c +- 1, see ray.glsl's column rule): the right ray passes up to half a
-//   pixel beside ray i, so at an edge its own samples are not ray i's (weight: lateralBound).
+// SC_HYBRID: the blend also estimates its own error, and lists the pixels whose estimate ends past
+// the tolerance for the right-eye ray caster (recast.h). Two things can make the blend differ from
+// the right ray's own composite, both weighted by the transmittance in front:
+// - a left ray stopped early (ERT) before this column: its samples are missing;
+// - the neighbouring left rays see something else over the same depth intervals (ray i +- 1 at
+//   column c +- 1, see ray.glsl's column rule): the right ray passes up to half a pixel beside the
+//   rays it takes its segments from (lateralBound, blend).
 #include "composite.h"
 #include "mesh.h"
 #include "raycast.h"
@@ -79,29 +79,41 @@ vec4 segmentOf(int layer, int column, int row, uint span) {
 }
 
 #if SC_HYBRID
-// Ray n's segment at `column`, the same depth interval one pixel aside, less segment s (ray i); 0
-// where the neighbour lies outside the cast rays or the image.
-vec4 lateral(Constants k, int n, int layer, int column, int row, uint rowBase, vec4 s) {
-    if (n < k.window.z || n >= k.window.w || column < 0 || column >= k.width) return vec4(0.0);
-    return segmentOf(layer, column, row, spanOf(k, n, rowBase)) - s;
+// Ray n's segment at `column`, the same depth interval one pixel aside; segment s (ray i's) where
+// the neighbour lies outside the cast rays or the image, so that it adds no difference.
+vec4 neighbourSegment(Constants k, int n, int layer, int column, int row, uint rowBase, vec4 s) {
+    if (n < k.window.z || n >= k.window.w || column < 0 || column >= k.width) return s;
+    return segmentOf(layer, column, row, spanOf(k, n, rowBase));
 }
 
-// How far the right ray's segment can be off ray i's, from the differences to its neighbours `up`
-// and `down`. The right ray passes at most half a pixel beside ray i, towards one neighbour over
-// one part of the segment and the other over the rest. Where the field is monotone across the three
-// rays, its samples lie within half the larger difference; where ray i is an extremum (a feature as
-// thin as a ray, both differences of one sign), within half their sum.
+// How far the right ray's blend can be off the layers' blend, from the differences `up` and `down`
+// to the blends of the neighbouring left rays over the same depth intervals (see blend). The right
+// ray passes at most half a pixel beside the rays it takes its segments from, towards one neighbour
+// over one part of each interval and towards the other over the rest. Where the field is monotone
+// across the three (differences of opposite signs, or one of them 0) its samples lie within half
+// the larger difference; where the middle one is an extremum (a feature as thin as a ray, both
+// differences of one sign), within half their sum.
 float lateralBound(vec4 up, vec4 down) {
     vec4 d = 0.5 * max(abs(up + down), max(abs(up), abs(down)));
     return max(max(d.r, d.g), max(d.b, d.a));
 }
 #endif
 
-// The blend of pixel p's layers; `doubtful` when (hybrid) its error bound passed the tolerance,
-// and then the blend in front of `depth`, where the doubtful segment (ray i at column p) begins.
-// With a surface at `surfaceDepth` (mesh.h), the blend ends at it: a segment the surface cuts through
-// holds only the samples in front of it (the left rays cut it there, raycast.comp), and the segments
-// behind are left out.
+// The blend of pixel p's layers; `doubtful` when (hybrid) its error estimate ends past the
+// tolerance, and then the blend in front of `depth`, where the segment begins from which on the
+// estimate stayed past it. With a surface at `surfaceDepth` (mesh.h), the blend ends at it: a
+// segment the surface cuts through holds only the samples in front of it (the left rays cut it
+// there, raycast.comp), and the segments behind are left out.
+//
+// Hybrid (docs/method.md, "Hybrid mode"): beside its own blend (rays i at column p.x), the walk
+// blends the segments of rays i + 1 at p.x + 1 and i - 1 at p.x - 1 over the same depth intervals
+// (ray.glsl's column rule): the layers blends of the neighbouring pixels. Whole blends compared, a
+// thin shell that neighbouring rays meet in different intervals counts once, as the right ray meets
+// it once. Differences that cancel over depth still count at kSegmentWeight of their sum segment
+// by segment: ripples finer than the rays (the Marschner-Lobb phantom) cancel in the blends but not
+// in what the right ray sees.
+const float kSegmentWeight = 0.5;
+
 vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
     int rowBegin = k.width - int(rows[2 * p.y]);
@@ -114,8 +126,13 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
     int L = k.L;
     int layer = layerOf(first, L, k.window.z);
 #if SC_HYBRID
-    float bound = 0.0;    // on |blend - the right ray's own composite|, per channel
-    bool settled = false; // the bound can no longer pass the tolerance
+    vec4 accUp = vec4(0.0), accDown = vec4(0.0); // the neighbours' blends
+    float missing = 0.0;     // samples of left rays that stopped early, weighted as they enter
+    bool settled = false;    // the estimate can no longer pass the tolerance
+    bool over = false;       // the estimate is past the tolerance
+    float segments = 0.0;    // the lateral differences segment by segment, weighted as they enter
+    vec4 accAtDoubt = vec4(0.0);
+    float depthAtDoubt = 0.0;
 #endif
     for (int i = first; i >= last; --i, layer = layerBelow(layer, L)) {
         float near = segmentNear(k, i, p.x), far = segmentFar(k, i, p.x);
@@ -123,32 +140,44 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
         bool cutBySurface = surfaceDepth < far;
         uint span = spanOf(k, i, rowBase);
         vec4 s = segmentOf(layer, p.x, p.y, span);
+        vec4 accNext = acc + (1.0 - acc.a) * s;
 #if SC_HYBRID
-        // Whatever lies behind changes the blend by at most the transmittance `open`: once the bound
-        // plus that stays within the tolerance, nothing behind can make the pixel doubtful.
-        float open = 1.0 - acc.a;
-        if (!settled && bound + open <= k.tolerance) settled = true;
-        // Ray i stopped early: past its last column its samples are missing; in that column its
-        // segment ends at the terminating sample, so what lies behind it there is missing too.
-        bool terminated = (span & SC_SPAN_TERMINATED) != 0u;
-        bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
-        bool cut = terminated && p.x == spanLast(span);
-        if (!settled && stopped) {
-            bound += open;
-        } else if (!settled) {
-            vec4 up = lateral(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s);
-            vec4 down = lateral(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s);
-            bound += open * lateralBound(up, down) + (cut ? open * (1.0 - s.a) : 0.0);
-        }
-        if (bound > k.tolerance) {
-            depth = near; // the re-cast continues from where this segment begins
-            doubtful = true;
-            break;
+        if (!settled) {
+            float open = 1.0 - acc.a;
+            // Ray i stopped early: past its last column its samples are missing; in that column its
+            // segment ends at the terminating sample, so what lies behind it there is missing too.
+            bool terminated = (span & SC_SPAN_TERMINATED) != 0u;
+            bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
+            bool cut = terminated && p.x == spanLast(span);
+            missing += stopped ? open : (cut ? open * (1.0 - s.a) : 0.0);
+            vec4 up = neighbourSegment(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s);
+            vec4 down = neighbourSegment(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s);
+            segments += open * lateralBound(up - s, down - s);
+            accUp += (1.0 - accUp.a) * up;
+            accDown += (1.0 - accDown.a) * down;
+            float lateral = max(lateralBound(accUp - accNext, accDown - accNext), kSegmentWeight * segments);
+            // No channel can be off by more than 1, so a tolerance of 1 re-casts nothing.
+            float estimate = min(lateral + missing, 1.0);
+            if (estimate > k.tolerance && !over) {
+                accAtDoubt = acc; // the re-cast continues from where this segment begins
+                depthAtDoubt = near;
+            }
+            over = estimate > k.tolerance;
+            // Behind, each blend moves by at most its transmittance: the estimate by at most this.
+            float drift = (1.0 - accNext.a) + max(1.0 - accUp.a, 1.0 - accDown.a);
+            settled = estimate + drift <= k.tolerance;
         }
 #endif
-        acc += (1.0 - acc.a) * s;
+        acc = accNext;
         if (acc.a >= k.threshold || cutBySurface) break;
     }
+#if SC_HYBRID
+    if (over) {
+        doubtful = true;
+        depth = depthAtDoubt;
+        return accAtDoubt;
+    }
+#endif
     return acc;
 }
 

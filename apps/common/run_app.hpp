@@ -70,7 +70,7 @@ inline void addImprovementOptions(CLI::App& cli, render::Improvements& im) {
            "fused: right columns per workgroup, rays reaching them from outside cast as halo (0: whole rows)")
         ->capture_default_str();
     cli.add_option("--recast-tolerance", im.recastTolerance,
-                   "hybrid: ray cast a right pixel when the bound on its re-projection error passes this "
+                   "hybrid: ray cast a right pixel when the estimate of its re-projection error passes this "
                    "(0: every doubtful pixel, 1: none)")
         ->capture_default_str()
         ->check(CLI::Range(0.0f, 1.0f));

@@ -41,8 +41,8 @@ struct Improvements {
     bool pathCorrection = false;
     std::uint32_t fusedSpan = 0; // fused: right columns per workgroup (0: the whole row, no halo rays)
     bool subpixel = false;       // fused: right samples interpolated between neighbouring left rays
-    // hybrid: a right pixel is re-cast once the bound on its blend's error passes this (in colour and
-    // opacity units, 0..1; composite.comp). 0 re-casts every pixel with any doubt, > 1 none.
+    // hybrid: a right pixel is re-cast once the estimate of its blend's error passes this (in colour and
+    // opacity units, 0..1; composite.comp). 0 re-casts every pixel with any doubt, 1 none.
     float recastTolerance = 0.1f;
 };
 
