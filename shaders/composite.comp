@@ -110,8 +110,8 @@ float lateralBound(vec4 up, vec4 down) {
 // (ray.glsl's column rule): the layers blends of the neighbouring pixels. Whole blends compared, a
 // thin shell that neighbouring rays meet in different intervals counts once, as the right ray meets
 // it once. Differences that cancel over depth still count at kSegmentWeight of their sum segment
-// by segment: ripples finer than the rays (the Marschner-Lobb phantom) cancel in the blends but not
-// in what the right ray sees.
+// by segment: ripples (the Marschner-Lobb phantom) can cancel in the blends but not in what the
+// right ray sees.
 const float kSegmentWeight = 0.5;
 
 vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
@@ -128,7 +128,7 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
 #if SC_HYBRID
     vec4 accUp = vec4(0.0), accDown = vec4(0.0); // the neighbours' blends
     float missing = 0.0;     // samples of left rays that stopped early, weighted as they enter
-    bool settled = false;    // the estimate can no longer pass the tolerance
+    bool settled = false;    // the checks stop (see drift)
     bool over = false;       // the estimate is past the tolerance
     float segments = 0.0;    // the lateral differences segment by segment, weighted as they enter
     vec4 accAtDoubt = vec4(0.0);
@@ -156,14 +156,16 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
             accUp += (1.0 - accUp.a) * up;
             accDown += (1.0 - accDown.a) * down;
             float lateral = max(lateralBound(accUp - accNext, accDown - accNext), kSegmentWeight * segments);
-            // No channel can be off by more than 1, so a tolerance of 1 re-casts nothing.
+            // Capped at 1, so that a tolerance of 1 re-casts nothing (the layers mode).
             float estimate = min(lateral + missing, 1.0);
             if (estimate > k.tolerance && !over) {
                 accAtDoubt = acc; // the re-cast continues from where this segment begins
                 depthAtDoubt = near;
             }
             over = estimate > k.tolerance;
-            // Behind, each blend moves by at most its transmittance: the estimate by at most this.
+            // Behind, each blend moves by about its transmittance at most, and the whole-blend term
+            // with them. A heuristic early-out, as before: the missing and segment terms could still
+            // grow, and Phong's specular term exceeds a sample's opacity (docs/method.md).
             float drift = (1.0 - accNext.a) + max(1.0 - accUp.a, 1.0 - accDown.a);
             settled = estimate + drift <= k.tolerance;
         }
