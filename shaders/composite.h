@@ -20,7 +20,7 @@
 SC_SHADER_NAMESPACE_BEGIN
 struct CompositePush {
     int useSpans; // 1: skip layers whose ray did not write this column (span records)
-    // Hybrid: a pixel is re-cast once the bound on its error (composite.comp) passes this.
+    // Hybrid: a pixel is re-cast once the estimate of its error (composite.comp) passes this.
     float tolerance;
     int pad1, pad2;
 };
