@@ -130,6 +130,10 @@ vec4 pathCorrected(vec4 segment, int i, int c, int j) {
 // least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
 // every skipped sample would have had opacity exactly 0: the image is unchanged.
 #if SC_SKIP
+// Samples between two skipEmpty() calls in the plain cast (raycast.comp).
+#ifndef SC_SKIP_CHUNK
+#define SC_SKIP_CHUNK 4
+#endif
 int skipEmpty(Ray ray, int k) {
     ivec3 cellCount = textureSize(cellsTex, 0);
     vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);

@@ -218,8 +218,25 @@ void main() {
             live = !terminated && k <= ray.kEnd;
         }
     }
+#elif SC_SKIP
+    // Skipping checks a cell every SC_SKIP_CHUNK samples, not every sample. llvmpipe runs the first
+    // pass of a loop even when no lane needs it, so each skipEmpty() call costs a cell fetch; once per
+    // sample that ate what the leaps saved (notes-2 §29). The chunk's samples between checks may lie
+    // in an empty cell: their opacity is exactly 0, so they leave acc as it is.
+    bool marching = true;
+    for (int k = skipEmpty(ray, kFirst); marching && k <= ray.kEnd; k = skipEmpty(ray, k)) {
+        [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q) {
+            if (marching && k <= ray.kEnd) {
+                ++gLoops;
+                blendUnder(acc, classify(ray, float(k) * ray.dt));
+                ++k;
+                marching = acc.a < threshold; // early ray termination
+            }
+            countProbes();
+        }
+    }
 #else
-    for (int k = skipEmpty(ray, kFirst); k <= ray.kEnd; k = skipEmpty(ray, k + 1)) {
+    for (int k = kFirst; k <= ray.kEnd; ++k) {
         ++gLoops;
         blendUnder(acc, classify(ray, float(k) * ray.dt));
         countProbes();
