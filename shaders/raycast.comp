@@ -189,6 +189,12 @@ void main() {
         // The round, its samples and the pass that leaves them (an upper bound with skipping).
         gLoops += 2 + max(kTo - kFrom, 0);
         for (int kk = kFrom; kk < kTo;) {
+#if SC_SKIP
+            // skipEmpty() once per SC_SKIP_CHUNK indices, not after every sample, as in the plain
+            // cast below (notes-2 §31). The indices are uniform, so the chunk ends with the round.
+            [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q, ++kk) {
+                if (kk >= kTo) break;
+#endif
             if (live && !terminated && kk >= k) {
                 vec4 s = classify(ray, float(kk) * ray.dt);
                 blendUnder(acc, s);
@@ -199,12 +205,14 @@ void main() {
                 if (kSurfaces && inFront) accCut = acc;
                 if (directSegments && inFront) blendUnder(seg, s);
                 terminated = acc.a >= threshold; // ERT ends the right segments too
-                k = terminated ? kk + 1 : skipEmpty(ray, kk + 1);
+                k = kk + 1;
             }
             countProbes();
 #if SC_SKIP
+            }
+            if (live && !terminated) k = skipEmpty(ray, k);
             // The round leaps together to the next index any lane still needs.
-            kk = max(kk + 1, subgroupMin(live && !terminated && k < kTo ? k : kTo));
+            kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
 #else
             ++kk;
 #endif
