@@ -130,9 +130,13 @@ vec4 pathCorrected(vec4 segment, int i, int c, int j) {
 // least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
 // every skipped sample would have had opacity exactly 0: the image is unchanged.
 #if SC_SKIP
-// Samples between two skipEmpty() calls in the plain cast (raycast.comp).
+// Samples between two skipEmpty() calls in raycast.comp's casts (the plain march and the layers
+// rounds; notes-2 §29, §31).
 #ifndef SC_SKIP_CHUNK
 #define SC_SKIP_CHUNK 4
+#endif
+#if SC_SKIP_CHUNK < 1
+#error "SC_SKIP_CHUNK must be at least 1: the casts advance by a chunk per pass"
 #endif
 int skipEmpty(Ray ray, int k) {
     ivec3 cellCount = textureSize(cellsTex, 0);

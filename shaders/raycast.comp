@@ -57,6 +57,24 @@ bool gShadedStep = false; // classify() shaded a sample since the last countProb
 // The probe loops of the step just taken (ray.glsl).
 void countProbes() { gLoops += probeLoopPasses(); }
 
+#if SC_SKIP
+// skipEmpty() (ray.glsl), called where the subgroup is converged. Its loop runs the busiest lane's
+// passes for every lane, the one that leaves it included, so each lane counts the subgroup's
+// maximum. A lane that needs no skipping starts it past its ray's end: it takes no leap.
+int skipConverged(Ray ray, int k, bool needs) {
+    int mark = gLoops;
+    int next = skipEmpty(ray, needs ? k : ray.kEnd + 1);
+    gLoops = mark + subgroupMax(gLoops - mark);
+    return needs ? next : k;
+}
+
+// Passes that a chunk of SC_SKIP_CHUNK samples costs beyond its samples where the compiler keeps it
+// a loop (Mesa does not unroll a loop with a loop inside, and classify()'s probe loops are loops):
+// the pass that leaves it, with the idle passes of its probe loops, and the pass of the loop around
+// it. Unrolled (unshaded), they are counted though they do not run: an upper bound still.
+const int kChunkPasses = 2 + kProbeIdlePasses;
+#endif
+
 void reportLoops() {
     if ((kFlags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
         atomicOr(status, SC_STATUS_LOOP_LIMIT);
@@ -167,10 +185,8 @@ void main() {
     const bool directSegments = (kFlags & RAYCAST_FLAG_DIRECT_SEGMENTS) != 0;
     while (subgroupAny(live)) {
 #if SC_SKIP
-        if (live) {
-            k = skipEmpty(ray, k);
-            if (k > ray.kEnd && startSegment) live = false; // only empty cells remain, nothing to store
-        }
+        k = skipConverged(ray, k, live);
+        if (live && k > ray.kEnd && startSegment) live = false; // only empty cells remain, nothing to store
 #endif
         if (live && startSegment) {
             float t = float(k) * ray.dt;
@@ -186,7 +202,8 @@ void main() {
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-        // The round, its samples and the pass that leaves them (an upper bound with skipping).
+        // The round, its samples and the pass that leaves them (with skipping an upper bound, with
+        // kChunkPasses and skipConverged's count).
         gLoops += 2 + max(kTo - kFrom, 0);
         for (int kk = kFrom; kk < kTo;) {
 #if SC_SKIP
@@ -210,7 +227,8 @@ void main() {
             countProbes();
 #if SC_SKIP
             }
-            if (live && !terminated) k = skipEmpty(ray, k);
+            gLoops += kChunkPasses;
+            k = skipConverged(ray, k, live && !terminated);
             // The round leaps together to the next index any lane still needs.
             kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
 #else
@@ -231,17 +249,22 @@ void main() {
     // pass of a loop even when no lane needs it, so each skipEmpty() call costs a cell fetch; once per
     // sample that ate what the leaps saved (notes-2 §29). The chunk's samples between checks may lie
     // in an empty cell: their opacity is exactly 0, so they leave acc as it is.
+    // The loop is uniform, so that skipConverged() and the count see the whole subgroup.
     bool marching = true;
-    for (int k = skipEmpty(ray, kFirst); marching && k <= ray.kEnd; k = skipEmpty(ray, k)) {
+    int k = skipConverged(ray, kFirst, true);
+    ++gLoops; // the pass that leaves the loop
+    while (subgroupAny(marching && k <= ray.kEnd)) {
+        gLoops += kChunkPasses;
         [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q) {
+            ++gLoops;
             if (marching && k <= ray.kEnd) {
-                ++gLoops;
                 blendUnder(acc, classify(ray, float(k) * ray.dt));
                 ++k;
                 marching = acc.a < threshold; // early ray termination
             }
             countProbes();
         }
+        k = skipConverged(ray, k, marching);
     }
 #else
     for (int k = kFirst; k <= ray.kEnd; ++k) {

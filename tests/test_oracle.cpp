@@ -291,5 +291,79 @@ TEST_F(GpuTest, IdleProbeLoopPassesCountTowardsLlvmpipesLimit) {
     expectRefusedFineAndExactCoarse(s, 0.0055, 0.03, render::Mode::TwoPass);
 }
 
+// Noise whose macro cells are all occupied (a voxel at 0 in nearly every one, under a TF that shows
+// only values near 0) while nearly every sample is transparent, and an opaque slab at the back.
+Volume speckledNoise() {
+    Volume v;
+    v.name = "speckled";
+    v.dims = glm::uvec3(48);
+    v.texels8.resize(v.voxelCount());
+    std::uint32_t state = 12345u;
+    for (auto& t : v.texels8) {
+        state = state * 1664525u + 1013904223u; // a fixed LCG: the same volume on every host
+        std::uint32_t r = state >> 8;
+        t = r % 200u == 0u ? 0 : std::uint8_t(100u + r % 155u);
+    }
+    for (std::uint32_t y = 0; y < 48; ++y)
+        for (std::uint32_t x = 0; x < 48; ++x)
+            v.texels8[v.index(x, y, 44)] = 0;
+    return v;
+}
+
+// Review defect (issue 11, notes-2 §31): with skipping, the casts take their samples in chunks
+// (SC_SKIP_CHUNK), and Mesa keeps a chunk a loop where classify() has probe loops inside. The count
+// left out each chunk's leaving pass with its idle probe loops, and counted each lane's own
+// skipEmpty() passes where llvmpipe runs the busiest lane's. Through the speckled noise, AO at step
+// factor 0.004 cut the rays short: both eyes black, exit 0, where the cast without skipping was
+// intact. With skipping, a frame must now be refused or be the frame without skipping.
+TEST_F(GpuTest, SkippingCountsItsChunksTowardsLlvmpipesLimit) {
+    if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's loop limit only";
+    auto tfPath = tempDir("speckled") / "speckled.json";
+    std::ofstream(tfPath)
+        << R"({"name": "speckled", "points": [{"value": 0, "color": [1, 0.8, 0.6], "alpha": 0.9},
+                                  {"value": 0.006, "color": [1, 1, 1], "alpha": 0}, {"value": 1, "color": [1, 1, 1], "alpha": 0}]})";
+    // A narrow frustum: the rays cross the whole volume, and their worst case stays under the limit.
+    auto hmdPath = tempDir("speckled") / "narrow.json";
+    std::ofstream(hmdPath) << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
+                                  "eye_distance_m": 0.065, "fov_deg": 20})";
+    struct Case {
+        render::ShadingModel model;
+        render::Mode mode;
+        double stepFactor;
+    };
+    for (Case c : {Case{render::ShadingModel::AmbientOcclusion, render::Mode::TwoPass, 0.004},
+                   Case{render::ShadingModel::Shadow, render::Mode::Layers, 0.0046}}) {
+        SCOPED_TRACE(std::string(render::shadingModelName(c.model)) + ", step factor " +
+                     std::to_string(c.stepFactor));
+        Scene s;
+        s.custom = speckledNoise();
+        s.tf = tfPath.string();
+        s.hmd = hmdPath.string();
+        s.size = 32;
+        s.nearPlane.reset();
+        s.shading.model = c.model;
+        s.stepFactor = c.stepFactor;
+        SceneSetup plainSetup = setUp(s);
+        auto plain = makeRenderer(s, plainSetup, false);
+        plain->renderer.render(c.mode, plainSetup.frame); // within the limit without skipping
+        ImageRGBA left = plain->renderer.readLeft();
+        ASSERT_GT(compareImages(left, ImageRGBA(left.width, left.height), 0.0).maxAbs, 0.05)
+            << "the slab shows";
+        s.skipEmpty = true;
+        SceneSetup skipSetup = setUp(s);
+        auto skipping = makeRenderer(s, skipSetup, false);
+        bool refused = false;
+        try {
+            skipping->renderer.render(c.mode, skipSetup.frame);
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
+            refused = true;
+        }
+        if (!refused) {
+            EXPECT_IMAGE_NEAR(skipping->renderer.readLeft(), left, 0.0);
+        }
+    }
+}
+
 } // namespace
 } // namespace sc::test
