@@ -183,11 +183,13 @@ void main() {
     // an ERT threshold of 0.99 before.a can near 1 and that quotient loses its digits, so the segment
     // is then blended on its own as well (the pipeline's flag: the whole dispatch takes one path).
     const bool directSegments = (kFlags & RAYCAST_FLAG_DIRECT_SEGMENTS) != 0;
-    while (subgroupAny(live)) {
 #if SC_SKIP
-        k = skipConverged(ray, k, live);
-        if (live && k > ray.kEnd && startSegment) live = false; // only empty cells remain, nothing to store
+    // The first sample that may be occupied. After it, the end of each chunk skips (below), so a
+    // round begins at an occupied sample or past the ray's end.
+    k = skipConverged(ray, k, live);
+    if (live && k > ray.kEnd) live = false; // only empty cells, nothing to store
 #endif
+    while (subgroupAny(live)) {
         if (live && startSegment) {
             float t = float(k) * ray.dt;
             int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
