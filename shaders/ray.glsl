@@ -79,28 +79,42 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
 
 Ray setupRay(int eye, int i, int j) { return setupRayTile(eye, i, j, i & ~7); }
 
-// Classified sample at depth t: TF colour with opacity corrected for the step, premultiplied.
-vec4 classify(Ray r, float t) {
+// A sample before shading: its position (texture space), TF colour and step-corrected opacity.
+struct Sample {
+    vec3 p;
+    vec3 rgb;
+    float a;
+};
+
+Sample fetchSample(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
     vec4 c = texture(tfTex, r.classifyMap.x * texture(volumeTex, p).r + r.classifyMap.y);
-    float a = opacityForStep(c.a, r.alphaExponent);
+    return Sample(p, c.rgb, opacityForStep(c.a, r.alphaExponent));
+}
+
+// The sample shaded, premultiplied. fetchSample and shadeSample are classify() in two steps, for a
+// march that fetches ahead of its shading (raycast.comp's re-cast).
+vec4 shadeSample(Ray r, Sample s) {
 #if SC_SHADING == SHADING_NONE
-    return vec4(c.rgb * a, a);
+    return vec4(s.rgb * s.a, s.a);
 #else
     // Transparent samples are not shaded: they contribute nothing either way. One unoccluded light
     // is a single multiply, cheaper than the branch.
 #if SC_SHADING == SHADING_RANDOM_UNOCCLUDED
     bool shaded = true;
 #else
-    bool shaded = a > 0.0;
+    bool shaded = s.a > 0.0;
 #endif
-    vec3 rgb = shaded ? shade(p, c.rgb, r.classifyMap, r.light) : c.rgb;
+    vec3 rgb = shaded ? shade(s.p, s.rgb, r.classifyMap, r.light) : s.rgb;
 #ifdef SC_COUNT_PROBE_LOOPS
     gShadedStep = gShadedStep || shaded; // probeLoopPasses() counts the probe loops' passes
 #endif
-    return vec4(rgb * a, a);
+    return vec4(rgb * s.a, s.a);
 #endif
 }
+
+// Classified sample at depth t: TF colour with opacity corrected for the step, shaded, premultiplied.
+vec4 classify(Ray r, float t) { return shadeSample(r, fetchSample(r, t)); }
 
 #ifdef SC_COUNT_PROBE_LOOPS
 // The passes of the probe loops of the classify() call just made, as llvmpipe runs them for the

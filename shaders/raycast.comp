@@ -12,6 +12,14 @@
 #ifndef SC_RECAST
 #define SC_RECAST 0
 #endif
+// The casts without skipping defer the shading of the costly models to a pass the subgroup shares
+// (main, below; notes-2 §33). Unshaded there is nothing to defer.
+#if !SC_SKIP && (SC_SHADING == SHADING_PHONG || SC_SHADING == SHADING_SHADOW ||                        \
+                 SC_SHADING == SHADING_AO || SC_SHADING == SHADING_RANDOM)
+#define SC_DEFER_SHADING 1
+#else
+#define SC_DEFER_SHADING 0
+#endif
 
 layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 
@@ -45,6 +53,9 @@ layout(binding = RAYCAST_BINDING_SURFACES, rgba32f) uniform readonly image2DArra
 layout(push_constant) uniform PushBlock { RaycastPush pc; };
 layout(constant_id = RAYCAST_SPEC_FLAGS) const int kFlags = 0;
 const bool kSurfaces = (kFlags & RAYCAST_FLAG_SURFACES) != 0;
+#if SC_DEFER_SHADING // only here: Mesa 22.3 failed to create pipelines with `0 != 0 && kFlags...`
+const bool kDeferShading = (kFlags & RAYCAST_FLAG_SHADE_IN_STEP) == 0;
+#endif
 #define SC_SURFACES_ON kSurfaces
 
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
@@ -121,6 +132,22 @@ void storeSegment(int column, vec4 segment, int windowBegin) {
     }
 }
 
+// The segment of right column `column` that sample k begins: its column (each segment takes the
+// next column at least; a ray ends at windowLast), the index that ends it and the blend before it.
+void beginSegment(int k, Ray ray, inout int column, out int kStop, out vec4 before, out vec4 accCut,
+                  out vec4 seg, out float columnSurface, vec4 acc) {
+    float t = float(k) * ray.dt;
+    int c = int(floor(float(gI) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
+    int windowLast = gI + frame.window.y;
+    column = min(max(c, column + 1), windowLast); // a ray ends at windowLast: column + 1 fits
+    kStop = column == windowLast ? ray.kEnd + 1 : columnEnd(gI, column, ray.dt, ray.kEnd + 1);
+    before = acc;
+    accCut = acc;
+    seg = vec4(0.0);
+    // The column's own surface cuts the segment: it keeps the samples in front (mesh.h).
+    columnSurface = surfaceAt(1, column, gRow).a;
+}
+
 #endif
 
 void main() {
@@ -189,17 +216,67 @@ void main() {
     k = skipConverged(ray, k, live);
     if (live && k > ray.kEnd) live = false; // only empty cells, nothing to store
 #endif
+#if SC_DEFER_SHADING
+    if (kDeferShading) {
+        // With a costly shading model the lanes do not march in rounds but each on its own, with the
+        // shading deferred as in the plain march below: in each pass a lane fetches on, unshaded, to its
+        // next visible sample, passing over the segments that hold none, and the subgroup then shades
+        // once, every lane at its own sample. A lane stores a segment in the pass its last visible sample
+        // ends it. In rounds a lane could only shade with the others at the same index, and a round is
+        // one right pixel deep (notes-2 §33). Each lane takes the same samples in the same order as in
+        // the rounds; a segment without a visible sample is exactly empty, which storeSegment() would
+        // not have stored (spans, clear) or whose zeros the next store or the end fills (full write).
+        bool dirty = false; // the segment holds a visible sample
+        if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+        ++gLoops; // the pass that leaves the loop
+        while (subgroupAny(live)) {
+            Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
+            bool found = false;
+            int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
+            bool seeking = live;
+            while (seeking) {
+                ++passes;
+                if (k >= kStop) {
+                    // The segment ends: one with a sample in it is stored below; an empty one is passed.
+                    seeking = false;
+                    if (!dirty && k > ray.kEnd) live = false;
+                    if (!dirty && k <= ray.kEnd) {
+                        beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+                        seeking = true;
+                    }
+                } else {
+                    visible = fetchSample(ray, float(k) * ray.dt);
+                    found = visible.a > 0.0;
+                    seeking = !found;
+                    if (!found) ++k;
+                }
+            }
+            gLoops += 1 + subgroupMax(passes);
+            if (found) {
+                vec4 s = shadeSample(ray, visible);
+                blendUnder(acc, s);
+                bool inFront = !kSurfaces || float(k) * ray.dt < columnSurface;
+                if (kSurfaces && k <= kLeft) leftAcc = acc;
+                if (kSurfaces && inFront) accCut = acc;
+                if (directSegments && inFront) blendUnder(seg, s);
+                terminated = acc.a >= threshold;
+                dirty = true;
+                ++k;
+            }
+            countProbes();
+            if (live && dirty && (terminated || k >= kStop)) {
+                vec4 cut = kSurfaces ? accCut : acc;
+                storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
+                dirty = false;
+                live = !terminated && k <= ray.kEnd;
+                if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+            }
+        }
+    } else
+#endif
     while (subgroupAny(live)) {
         if (live && startSegment) {
-            float t = float(k) * ray.dt;
-            int c = int(floor(float(i) + 0.5 - (frame.reproject.x / t + frame.reproject.y)));
-            column = min(max(c, column + 1), windowLast); // a ray ends at windowLast: column + 1 fits
-            kStop = column == windowLast ? ray.kEnd + 1 : columnEnd(i, column, ray.dt, ray.kEnd + 1);
-            before = acc;
-            accCut = acc;
-            seg = vec4(0.0);
-            // The column's own surface cuts the segment: it keeps the samples in front (mesh.h).
-            columnSurface = surfaceAt(1, column, j).a;
+            beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
             startSegment = false;
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
@@ -269,6 +346,42 @@ void main() {
         k = skipConverged(ray, k, marching);
     }
 #else
+#if SC_DEFER_SHADING
+    if (kDeferShading) {
+        // A plain march shades a sample in the pass that fetches it, and llvmpipe (like a GPU's
+        // SIMD unit) runs a pass's shading for every lane when any lane has a visible sample: a
+        // subgroup paid for the union of its lanes' visible samples. Here each lane fetches on,
+        // unshaded, to its next visible sample, and then the subgroup shades once, every lane at
+        // its own: it pays for the most that one lane has (notes-2 §33). The same samples are
+        // blended in the same order; the transparent ones passed over would have added exactly 0.
+        int k = kFirst;
+        bool marching = k <= ray.kEnd;
+        ++gLoops; // the pass that leaves the loop
+        while (subgroupAny(marching)) {
+            Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
+            int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
+            bool seeking = marching;
+            while (seeking) {
+                ++passes;
+                visible = fetchSample(ray, float(k) * ray.dt);
+                if (visible.a > 0.0) {
+                    seeking = false;
+                } else {
+                    ++k;
+                    seeking = k <= ray.kEnd;
+                }
+            }
+            marching = marching && k <= ray.kEnd;
+            gLoops += 1 + subgroupMax(passes);
+            if (marching) {
+                blendUnder(acc, shadeSample(ray, visible));
+                ++k;
+                marching = acc.a < threshold && k <= ray.kEnd; // early ray termination
+            }
+            countProbes();
+        }
+    } else
+#endif
     for (int k = kFirst; k <= ray.kEnd; ++k) {
         ++gLoops;
         blendUnder(acc, classify(ray, float(k) * ray.dt));

@@ -43,6 +43,9 @@
 // Segments blended on their own beside the accumulator: past an ERT threshold of 0.99 the difference
 // (acc - before) / (1 - before.a) loses its digits (raycast.comp).
 #define RAYCAST_FLAG_DIRECT_SEGMENTS 256
+// Debug (STEREOCAST_SHADE_IN_STEP): the casts shade in step, every lane at the same pass, as before
+// they deferred the shading (raycast.comp, notes-2 §33): the same images, to compare and to time.
+#define RAYCAST_FLAG_SHADE_IN_STEP 512
 
 // Status bits (RAYCAST_BINDING_STATUS, zeroed before each pass): SC_STATUS_LOOP_LIMIT (frame.h).
 

@@ -8,6 +8,7 @@
 #include "render/renderer.hpp"
 #include "scene.hpp"
 #include "support.hpp"
+#include <cstdlib>
 
 namespace sc::test {
 namespace {
@@ -152,6 +153,43 @@ TEST_F(GpuTest, HybridWithShadingAndSkipping) {
             Scene all = withTolerance(s, -1.0f);
             EXPECT_IMAGE_NEAR(renderHybrid(all).hybrid, f.reference, 0.0);
         }
+}
+
+// The casts defer the shading of costly models to a pass the subgroup shares, lanes fetching ahead
+// to their next visible sample (shaders/raycast.comp): every mode's image must be the one of the
+// casts that shade in step (STEREOCAST_SHADE_IN_STEP), bit for bit: the two-pass eye (the plain
+// cast), the layers (the free-running layers cast) and the hybrid frame (the re-cast). The
+// Marschner-Lobb ripples under the phantom TF leave most samples transparent and rays of one
+// subgroup visible at different samples, which is where the two ways differ.
+TEST_F(GpuTest, DeferredShadingChangesNothing) {
+    struct InStep {
+        InStep() { setenv("STEREOCAST_SHADE_IN_STEP", "1", 1); }
+        ~InStep() { unsetenv("STEREOCAST_SHADE_IN_STEP"); }
+    };
+    using render::ShadingModel;
+    for (render::ShadingOptions shading :
+         {render::ShadingOptions{ShadingModel::Phong}, render::ShadingOptions{ShadingModel::Shadow},
+          render::ShadingOptions{ShadingModel::AmbientOcclusion},
+          render::ShadingOptions{ShadingModel::Random, 16}}) {
+        Scene s;
+        s.volume = "marschner-lobb";
+        s.angle = 35.0;
+        s.size = 96;
+        s.shading = shading;
+        s.init = render::LayerInit::Spans;
+        HybridFrames deferred = renderHybrid(s);
+        HybridFrames inStep;
+        {
+            InStep guard;
+            inStep = renderHybrid(s);
+        }
+        const char* name = render::shadingModelName(shading.model);
+        EXPECT_GT(deferred.recastPixels, 0u) << name << ": the re-cast must run";
+        EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
+        EXPECT_IMAGE_NEAR(deferred.reference, inStep.reference, 0.0) << name << ", two-pass";
+        EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
+        EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
+    }
 }
 
 // The Vive profile's asymmetric frusta and a guard band: the same guarantees.

@@ -56,6 +56,13 @@ inline bool fusedUnboundedFromEnv() {
     return envFlag("STEREOCAST_FUSED_UNBOUNDED");
 }
 
+// STEREOCAST_SHADE_IN_STEP=1: the ray casts shade every sample in the pass that fetches it instead
+// of deferring the shading to a pass the subgroup shares (shaders/raycast.comp): the same images,
+// for tests and timings.
+inline bool shadeInStepFromEnv() {
+    return envFlag("STEREOCAST_SHADE_IN_STEP");
+}
+
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
 inline bool verboseFromEnv() {
     return envFlag("STEREOCAST_VERBOSE");

@@ -317,6 +317,7 @@ void Renderer::resetStatus(vk::CommandBuffer cmd) {
 int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) const {
     int flags = loopLimited_ ? RAYCAST_FLAG_LOOP_LIMIT : 0;
     if (setup.uniforms.surfaces.x != 0) flags |= RAYCAST_FLAG_SURFACES;
+    if (debug::shadeInStepFromEnv()) flags |= RAYCAST_FLAG_SHADE_IN_STEP;
     if (program != Program::RaycastLayers) return flags;
     const RendererOptions& o = targets_->options();
     if (o.countOverlap) flags |= RAYCAST_FLAG_COUNT_OVERLAP;
