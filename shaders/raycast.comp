@@ -12,10 +12,10 @@
 #ifndef SC_RECAST
 #define SC_RECAST 0
 #endif
-// The casts without skipping defer the shading of the costly models to a pass the subgroup shares
-// (main, below; notes-2 §33). Unshaded there is nothing to defer.
-#if !SC_SKIP && (SC_SHADING == SHADING_PHONG || SC_SHADING == SHADING_SHADOW ||                        \
-                 SC_SHADING == SHADING_AO || SC_SHADING == SHADING_RANDOM)
+// The casts defer the shading of the costly models to a pass the subgroup shares (main, below;
+// notes-2 §33). Unshaded there is nothing to defer.
+#if SC_SHADING == SHADING_PHONG || SC_SHADING == SHADING_SHADOW || SC_SHADING == SHADING_AO ||          \
+    SC_SHADING == SHADING_RANDOM
 #define SC_DEFER_SHADING 1
 #else
 #define SC_DEFER_SHADING 0
@@ -84,6 +84,18 @@ int skipConverged(Ray ray, int k, bool needs) {
 // the pass that leaves it, with the idle passes of its probe loops, and the pass of the loop around
 // it. Unrolled (unshaded), they are counted though they do not run: an upper bound still.
 const int kChunkPasses = 2 + kProbeIdlePasses;
+
+// skipEmpty() in a fetch loop of the deferred casts (main), where the lanes are not converged: the
+// loop's pass runs the skip loop's passes of the busiest lane still in it, at least the two that
+// run when no lane needs any, and `passes` (a count the lane still fetching longest holds whole)
+// takes them. A lane that needs no skipping starts it past its ray's end: it takes no leap.
+int skipSeeking(Ray ray, int k, bool needs, inout int passes) {
+    int mark = gLoops;
+    int next = skipEmpty(ray, needs ? k : ray.kEnd + 1);
+    passes += max(2, subgroupMax(gLoops - mark));
+    gLoops = mark;
+    return needs ? next : k;
+}
 #endif
 
 void reportLoops() {
@@ -236,20 +248,34 @@ void main() {
             bool seeking = live;
             while (seeking) {
                 ++passes;
-                if (k >= kStop) {
-                    // The segment ends: one with a sample in it is stored below; an empty one is passed.
-                    seeking = false;
-                    if (!dirty && k > ray.kEnd) live = false;
-                    if (!dirty && k <= ray.kEnd) {
-                        beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
-                        seeking = true;
+#if SC_SKIP
+                // A chunk of samples, then a leap over empty cells, as in the rounds (notes-2 §31).
+                // A leap may pass segment ends: the segments in between are empty, and a segment
+                // with a sample ends as it would have, at transparent samples.
+                // Should the chunk stay a loop, its passes are counted too.
+                passes += SC_SKIP_CHUNK + 1;
+                [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q)
+                    if (seeking)
+#endif
+                {
+                    if (k >= kStop) {
+                        // The segment ends: one with a sample is stored below; an empty one is passed.
+                        seeking = false;
+                        if (!dirty && k > ray.kEnd) live = false;
+                        if (!dirty && k <= ray.kEnd) {
+                            beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+                            seeking = true;
+                        }
+                    } else {
+                        visible = fetchSample(ray, float(k) * ray.dt);
+                        found = visible.a > 0.0;
+                        seeking = !found;
+                        if (!found) ++k;
                     }
-                } else {
-                    visible = fetchSample(ray, float(k) * ray.dt);
-                    found = visible.a > 0.0;
-                    seeking = !found;
-                    if (!found) ++k;
                 }
+#if SC_SKIP
+                k = skipSeeking(ray, k, seeking && k < kStop, passes);
+#endif
             }
             gLoops += 1 + subgroupMax(passes);
             if (found) {
@@ -323,28 +349,6 @@ void main() {
             live = !terminated && k <= ray.kEnd;
         }
     }
-#elif SC_SKIP
-    // Skipping checks a cell every SC_SKIP_CHUNK samples, not every sample. llvmpipe runs the first
-    // pass of a loop even when no lane needs it, so each skipEmpty() call costs a cell fetch; once per
-    // sample that ate what the leaps saved (notes-2 §29). The chunk's samples between checks may lie
-    // in an empty cell: their opacity is exactly 0, so they leave acc as it is.
-    // The loop is uniform, so that skipConverged() and the count see the whole subgroup.
-    bool marching = true;
-    int k = skipConverged(ray, kFirst, true);
-    ++gLoops; // the pass that leaves the loop
-    while (subgroupAny(marching && k <= ray.kEnd)) {
-        gLoops += kChunkPasses;
-        [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q) {
-            ++gLoops;
-            if (marching && k <= ray.kEnd) {
-                blendUnder(acc, classify(ray, float(k) * ray.dt));
-                ++k;
-                marching = acc.a < threshold; // early ray termination
-            }
-            countProbes();
-        }
-        k = skipConverged(ray, k, marching);
-    }
 #else
 #if SC_DEFER_SHADING
     if (kDeferShading) {
@@ -354,7 +358,11 @@ void main() {
         // unshaded, to its next visible sample, and then the subgroup shades once, every lane at
         // its own: it pays for the most that one lane has (notes-2 §33). The same samples are
         // blended in the same order; the transparent ones passed over would have added exactly 0.
+#if SC_SKIP
+        int k = skipConverged(ray, kFirst, true);
+#else
         int k = kFirst;
+#endif
         bool marching = k <= ray.kEnd;
         ++gLoops; // the pass that leaves the loop
         while (subgroupAny(marching)) {
@@ -363,13 +371,25 @@ void main() {
             bool seeking = marching;
             while (seeking) {
                 ++passes;
-                visible = fetchSample(ray, float(k) * ray.dt);
-                if (visible.a > 0.0) {
-                    seeking = false;
-                } else {
-                    ++k;
-                    seeking = k <= ray.kEnd;
+#if SC_SKIP
+                // A chunk of samples, then a leap over empty cells (notes-2 §29).
+                passes += SC_SKIP_CHUNK + 1; // should the chunk stay a loop
+                [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q)
+                    if (seeking)
+#endif
+                {
+                    visible = fetchSample(ray, float(k) * ray.dt);
+                    if (visible.a > 0.0) {
+                        seeking = false;
+                    } else {
+                        ++k;
+                        seeking = k <= ray.kEnd;
+                    }
                 }
+#if SC_SKIP
+                k = skipSeeking(ray, k, seeking, passes);
+                seeking = seeking && k <= ray.kEnd;
+#endif
             }
             marching = marching && k <= ray.kEnd;
             gLoops += 1 + subgroupMax(passes);
@@ -382,11 +402,37 @@ void main() {
         }
     } else
 #endif
-    for (int k = kFirst; k <= ray.kEnd; ++k) {
-        ++gLoops;
-        blendUnder(acc, classify(ray, float(k) * ray.dt));
-        countProbes();
-        if (acc.a >= threshold) break; // early ray termination
+    {
+#if SC_SKIP
+        // Skipping checks a cell every SC_SKIP_CHUNK samples, not every sample. llvmpipe runs the first
+        // pass of a loop even when no lane needs it, so each skipEmpty() call costs a cell fetch; once per
+        // sample that ate what the leaps saved (notes-2 §29). The chunk's samples between checks may lie
+        // in an empty cell: their opacity is exactly 0, so they leave acc as it is.
+        // The loop is uniform, so that skipConverged() and the count see the whole subgroup.
+        bool marching = true;
+        int k = skipConverged(ray, kFirst, true);
+        ++gLoops; // the pass that leaves the loop
+        while (subgroupAny(marching && k <= ray.kEnd)) {
+            gLoops += kChunkPasses;
+            [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q) {
+                ++gLoops;
+                if (marching && k <= ray.kEnd) {
+                    blendUnder(acc, classify(ray, float(k) * ray.dt));
+                    ++k;
+                    marching = acc.a < threshold; // early ray termination
+                }
+                countProbes();
+            }
+            k = skipConverged(ray, k, marching);
+        }
+#else
+        for (int k = kFirst; k <= ray.kEnd; ++k) {
+            ++gLoops;
+            blendUnder(acc, classify(ray, float(k) * ray.dt));
+            countProbes();
+            if (acc.a >= threshold) break; // early ray termination
+        }
+#endif
     }
 #endif
 #if SC_REPROJECT

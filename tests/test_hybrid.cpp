@@ -160,7 +160,8 @@ TEST_F(GpuTest, HybridWithShadingAndSkipping) {
 // casts that shade in step (STEREOCAST_SHADE_IN_STEP), bit for bit: the two-pass eye (the plain
 // cast), the layers (the free-running layers cast) and the hybrid frame (the re-cast). The
 // Marschner-Lobb ripples under the phantom TF leave most samples transparent and rays of one
-// subgroup visible at different samples, which is where the two ways differ.
+// subgroup visible at different samples, which is where the two ways differ. With skipping the
+// fetch loops leap over empty cells, past segment ends in the layers cast.
 TEST_F(GpuTest, DeferredShadingChangesNothing) {
     struct InStep {
         InStep() { setenv("STEREOCAST_SHADE_IN_STEP", "1", 1); }
@@ -171,24 +172,28 @@ TEST_F(GpuTest, DeferredShadingChangesNothing) {
          {render::ShadingOptions{ShadingModel::Phong}, render::ShadingOptions{ShadingModel::Shadow},
           render::ShadingOptions{ShadingModel::AmbientOcclusion},
           render::ShadingOptions{ShadingModel::Random, 16}}) {
-        Scene s;
-        s.volume = "marschner-lobb";
-        s.angle = 35.0;
-        s.size = 96;
-        s.shading = shading;
-        s.init = render::LayerInit::Spans;
-        HybridFrames deferred = renderHybrid(s);
-        HybridFrames inStep;
-        {
-            InStep guard;
-            inStep = renderHybrid(s);
+        for (bool skip : {false, true}) {
+            Scene s;
+            s.volume = "marschner-lobb";
+            s.angle = 35.0;
+            s.size = 96;
+            s.shading = shading;
+            s.init = render::LayerInit::Spans;
+            s.skipEmpty = skip;
+            HybridFrames deferred = renderHybrid(s);
+            HybridFrames inStep;
+            {
+                InStep guard;
+                inStep = renderHybrid(s);
+            }
+            std::string name =
+                std::string(render::shadingModelName(shading.model)) + (skip ? " with skipping" : "");
+            EXPECT_GT(deferred.recastPixels, 0u) << name << ": the re-cast must run";
+            EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
+            EXPECT_IMAGE_NEAR(deferred.reference, inStep.reference, 0.0) << name << ", two-pass";
+            EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
+            EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
         }
-        const char* name = render::shadingModelName(shading.model);
-        EXPECT_GT(deferred.recastPixels, 0u) << name << ": the re-cast must run";
-        EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
-        EXPECT_IMAGE_NEAR(deferred.reference, inStep.reference, 0.0) << name << ", two-pass";
-        EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
-        EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
     }
 }
 
