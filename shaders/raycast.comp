@@ -85,6 +85,13 @@ int skipConverged(Ray ray, int k, bool needs) {
 // it. Unrolled (unshaded), they are counted though they do not run: an upper bound still.
 const int kChunkPasses = 2 + kProbeIdlePasses;
 
+// A chunk of the deferred casts' fetch loops, unrolled by hand: a loop left in it would run passes
+// that the count does not see, and the loop count must stay an upper bound.
+#if SC_SKIP_CHUNK != 4
+#error "the deferred casts unroll their chunks of SC_SKIP_CHUNK samples by hand: 4"
+#endif
+#define SC_SKIP_CHUNK_OF(step) step step step step
+
 // skipEmpty() in a fetch loop of the deferred casts (main), where the lanes are not converged: the
 // loop's pass runs the skip loop's passes of the busiest lane still in it, at least the two that
 // run when no lane needs any, and `passes` (a count the lane still fetching longest holds whole)
@@ -124,6 +131,15 @@ void storeTexel(int column, vec4 value) {
 // Zeros for the columns in [from, to) that no segment reached.
 void fillZeros(int from, int to) {
     for (int column = from; column < to; ++column) storeTexel(column, vec4(0.0));
+}
+
+// Passes of storeSegment()'s fill loop for the subgroup, counted where the store sits in uniform
+// flow: llvmpipe runs the loop's first pass even when no lane stores, and the busiest lane's passes
+// for all. Without FULL_WRITE or SPANS the pipeline has no fill loop.
+int fillPasses(bool storing, int column, int windowBegin) {
+    if ((kFlags & (RAYCAST_FLAG_FULL_WRITE | RAYCAST_FLAG_SPANS)) == 0) return 0;
+    int from = gLast >= 0 ? gLast + 1 : ((kFlags & RAYCAST_FLAG_FULL_WRITE) != 0 ? windowBegin : column);
+    return 1 + subgroupMax(storing ? max(column - from, 0) : 0);
 }
 
 void storeSegment(int column, vec4 segment, int windowBegin) {
@@ -205,6 +221,9 @@ void main() {
     // the ones it could vouch for.
     acc = imageLoad(eyeImage, ivec2(i, j));
     kFirst = max(kFirst, int(min(ceil(entry.depth / ray.dt), float(ray.kEnd + 1))));
+    // The composite stopped short of the ERT threshold in float32, but the image holds float16, which
+    // can round up to it. The ray has then terminated and takes no sample, however it marches.
+    if (acc.a >= threshold) ray.kEnd = kFirst - 1;
 #endif
 #if SC_REPROJECT
     // Segments, one per right column, marched in rounds that keep the subgroup's lanes in step: each
@@ -246,35 +265,34 @@ void main() {
             bool found = false;
             int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
             bool seeking = live;
+            // One step of the fetch loop. A segment end: one with a sample is stored below, an
+            // empty one is passed.
+#define SC_SEEK_LAYERS_STEP                                                                            \
+    if (seeking) {                                                                                     \
+        if (k >= kStop) {                                                                              \
+            seeking = false;                                                                           \
+            if (!dirty && k > ray.kEnd) live = false;                                                  \
+            if (!dirty && k <= ray.kEnd) {                                                             \
+                beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);          \
+                seeking = true;                                                                        \
+            }                                                                                          \
+        } else {                                                                                       \
+            visible = fetchSample(ray, float(k) * ray.dt);                                             \
+            found = visible.a > 0.0;                                                                   \
+            seeking = !found;                                                                          \
+            if (!found) ++k;                                                                           \
+        }                                                                                              \
+    }
             while (seeking) {
                 ++passes;
 #if SC_SKIP
                 // A chunk of samples, then a leap over empty cells, as in the rounds (notes-2 §31).
                 // A leap may pass segment ends: the segments in between are empty, and a segment
                 // with a sample ends as it would have, at transparent samples.
-                // Should the chunk stay a loop, its passes are counted too.
-                passes += SC_SKIP_CHUNK + 1;
-                [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q)
-                    if (seeking)
-#endif
-                {
-                    if (k >= kStop) {
-                        // The segment ends: one with a sample is stored below; an empty one is passed.
-                        seeking = false;
-                        if (!dirty && k > ray.kEnd) live = false;
-                        if (!dirty && k <= ray.kEnd) {
-                            beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
-                            seeking = true;
-                        }
-                    } else {
-                        visible = fetchSample(ray, float(k) * ray.dt);
-                        found = visible.a > 0.0;
-                        seeking = !found;
-                        if (!found) ++k;
-                    }
-                }
-#if SC_SKIP
+                SC_SKIP_CHUNK_OF(SC_SEEK_LAYERS_STEP)
                 k = skipSeeking(ray, k, seeking && k < kStop, passes);
+#else
+                SC_SEEK_LAYERS_STEP
 #endif
             }
             gLoops += 1 + subgroupMax(passes);
@@ -290,7 +308,9 @@ void main() {
                 ++k;
             }
             countProbes();
-            if (live && dirty && (terminated || k >= kStop)) {
+            bool ends = live && dirty && (terminated || k >= kStop);
+            gLoops += fillPasses(ends, column, windowBegin);
+            if (ends) {
                 vec4 cut = kSurfaces ? accCut : acc;
                 storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
                 dirty = false;
@@ -340,7 +360,9 @@ void main() {
             ++kk;
 #endif
         }
-        if (live && (terminated || k >= kStop || k > ray.kEnd)) {
+        bool ends = live && (terminated || k >= kStop || k > ray.kEnd);
+        gLoops += fillPasses(ends, column, windowBegin);
+        if (ends) {
             // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
             // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
             vec4 cut = kSurfaces ? accCut : acc;
@@ -369,26 +391,25 @@ void main() {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
             int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
             bool seeking = marching;
+#define SC_SEEK_PLAIN_STEP                                                                             \
+    if (seeking) {                                                                                     \
+        visible = fetchSample(ray, float(k) * ray.dt);                                                 \
+        if (visible.a > 0.0) {                                                                         \
+            seeking = false;                                                                           \
+        } else {                                                                                       \
+            ++k;                                                                                       \
+            seeking = k <= ray.kEnd;                                                                   \
+        }                                                                                              \
+    }
             while (seeking) {
                 ++passes;
 #if SC_SKIP
                 // A chunk of samples, then a leap over empty cells (notes-2 §29).
-                passes += SC_SKIP_CHUNK + 1; // should the chunk stay a loop
-                [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q)
-                    if (seeking)
-#endif
-                {
-                    visible = fetchSample(ray, float(k) * ray.dt);
-                    if (visible.a > 0.0) {
-                        seeking = false;
-                    } else {
-                        ++k;
-                        seeking = k <= ray.kEnd;
-                    }
-                }
-#if SC_SKIP
+                SC_SKIP_CHUNK_OF(SC_SEEK_PLAIN_STEP)
                 k = skipSeeking(ray, k, seeking, passes);
                 seeking = seeking && k <= ray.kEnd;
+#else
+                SC_SEEK_PLAIN_STEP
 #endif
             }
             marching = marching && k <= ray.kEnd;
@@ -436,8 +457,10 @@ void main() {
     }
 #endif
 #if SC_REPROJECT
-    if ((kFlags & RAYCAST_FLAG_FULL_WRITE) != 0)
+    if ((kFlags & RAYCAST_FLAG_FULL_WRITE) != 0) {
+        gLoops += fillPasses(true, windowLast + 1, windowBegin);
         fillZeros(gLast >= 0 ? gLast + 1 : windowBegin, windowLast + 1);
+    }
     // Clamped to the image: the composite only asks about columns inside it.
     int dataFirst = max(gFirst, 0), dataLast = min(gDataLast, frame.size.x - 1);
     bool hasData = gFirst >= 0 && dataFirst <= dataLast;

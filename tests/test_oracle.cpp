@@ -9,6 +9,7 @@
 #include "render/renderer.hpp"
 #include "scene.hpp"
 #include "support.hpp"
+#include <cstdlib>
 #include <fstream>
 
 namespace sc::test {
@@ -362,6 +363,58 @@ TEST_F(GpuTest, SkippingCountsItsChunksTowardsLlvmpipesLimit) {
         if (!refused) {
             EXPECT_IMAGE_NEAR(skipping->renderer.readLeft(), left, 0.0);
         }
+    }
+}
+
+// The deferred casts spend more loop passes on a visible sample than the casts in step, and the
+// layers cast's fill loop runs in every pass (notes-2 §33). Near llvmpipe's limit a frame must then
+// either shade in step or be counted in full: wherever the casts in step render, the default ones
+// render the same image, and never an image that llvmpipe cut short. A faint TF that every sample
+// shows, Phong, no ERT: every sample of the box is visible and shaded.
+TEST_F(GpuTest, DeferredShadingNearLlvmpipesLimitIsTheImageInStep) {
+    if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's loop limit only";
+    auto tfPath = tempDir("faint") / "faint.json";
+    std::ofstream(tfPath)
+        << R"({"name": "faint", "points": [{"value": 0, "color": [1, 0.8, 0.6], "alpha": 0.01},
+                                  {"value": 1, "color": [1, 1, 1], "alpha": 0.01}]})";
+    auto hmdPath = tempDir("faint") / "narrow.json";
+    std::ofstream(hmdPath) << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
+                                  "eye_distance_m": 0.065, "fov_deg": 20})";
+    struct Case {
+        render::Mode mode;
+        bool skip;
+        double stepFactor;
+    };
+    for (Case c : {Case{render::Mode::Layers, false, 0.007}, Case{render::Mode::Layers, false, 0.008},
+                   Case{render::Mode::TwoPass, false, 0.0065}, Case{render::Mode::TwoPass, true, 0.02},
+                   Case{render::Mode::Layers, true, 0.02}}) {
+        SCOPED_TRACE(std::string(c.mode == render::Mode::Layers ? "layers" : "two-pass") +
+                     (c.skip ? " with skipping" : "") + ", step factor " + std::to_string(c.stepFactor));
+        Scene s;
+        s.volume = "box";
+        s.tf = tfPath.string();
+        s.hmd = hmdPath.string();
+        s.size = 32;
+        s.nearPlane.reset();
+        s.shading.model = render::ShadingModel::Phong;
+        s.termination = 1.0f;
+        s.init = render::LayerInit::Spans;
+        s.skipEmpty = c.skip;
+        s.stepFactor = c.stepFactor;
+        SceneSetup setup = setUp(s);
+        ImageRGBA left, right;
+        {
+            setenv("STEREOCAST_SHADE_IN_STEP", "1", 1);
+            auto inStep = makeRenderer(s, setup, false);
+            inStep->renderer.render(c.mode, setup.frame); // the old casts render it
+            unsetenv("STEREOCAST_SHADE_IN_STEP");
+            left = inStep->renderer.readLeft();
+            right = inStep->renderer.readRight(c.mode);
+        }
+        auto deferred = makeRenderer(s, setup, false);
+        deferred->renderer.render(c.mode, setup.frame);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readLeft(), left, 0.0);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readRight(c.mode), right, 0.0);
     }
 }
 

@@ -317,7 +317,8 @@ void Renderer::resetStatus(vk::CommandBuffer cmd) {
 int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) const {
     int flags = loopLimited_ ? RAYCAST_FLAG_LOOP_LIMIT : 0;
     if (setup.uniforms.surfaces.x != 0) flags |= RAYCAST_FLAG_SURFACES;
-    if (debug::shadeInStepFromEnv()) flags |= RAYCAST_FLAG_SHADE_IN_STEP;
+    if (debug::shadeInStepFromEnv() || (loopLimited_ && !deferredShadingFits(program, setup)))
+        flags |= RAYCAST_FLAG_SHADE_IN_STEP;
     if (program != Program::RaycastLayers) return flags;
     const RendererOptions& o = targets_->options();
     if (o.countOverlap) flags |= RAYCAST_FLAG_COUNT_OVERLAP;
@@ -481,14 +482,32 @@ void Renderer::recordRecast(vk::CommandBuffer cmd, const FrameSetup& setup) {
                          {gpu::bufferBarrier(t.status, gpu::access::transferWrite, gpu::access::hostRead)});
 }
 
-void Renderer::checkLoopBudget(const FrameSetup& setup) const {
-    // One ray per invocation: its samples and rounds, and per sample the probe loops' passes where no
-    // lane shades it. The probe loops of shaded samples come on top; they depend on the data
-    // (transparent samples are not shaded, opaque ones end the ray): the shaders count them and a ray
-    // past the budget is refused after the frame (times).
+// One ray per invocation: its samples and rounds, and per sample the probe loops' passes where no
+// lane shades it, plus `extraPerSample`. The probe loops of shaded samples come on top; they depend
+// on the data (transparent samples are not shaded, opaque ones end the ray): the shaders count them
+// and a ray past the budget is refused after the frame (times).
+std::uint64_t Renderer::loopPassesPerRay(const FrameSetup& setup, std::uint64_t extraPerSample) const {
     std::uint64_t window = std::uint64_t(setup.uniforms.window.y - setup.uniforms.window.x + 1);
-    std::uint64_t perSample = 1 + SC_PROBE_IDLE_PASSES(setup.variant.shading, setup.variant.steps, false);
-    std::uint64_t perRay = perSample * std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
+    std::uint64_t perSample =
+        1 + extraPerSample + SC_PROBE_IDLE_PASSES(setup.variant.shading, setup.variant.steps, false);
+    return perSample * std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
+}
+
+// The casts that defer the shading (shaders/raycast.comp, costly models) spend up to two more loop
+// passes on a visible sample (the pass and its fetch loop's), four with skipping, and the layers cast
+// one more for its fill loop (notes-2 §33). Where that would pass llvmpipe's budget, the frame
+// shades in step, which gives the same image: it is refused only where the old casts were.
+bool Renderer::deferredShadingFits(Program program, const FrameSetup& setup) const {
+    int model = setup.variant.shading;
+    bool defers =
+        model == SHADING_PHONG || model == SHADING_SHADOW || model == SHADING_AO || model == SHADING_RANDOM;
+    if (!defers) return true;
+    std::uint64_t extra = (setup.variant.skip ? 4 : 2) + (program == Program::RaycastLayers ? 1 : 0);
+    return loopPassesPerRay(setup, extra) <= kLoopBudget;
+}
+
+void Renderer::checkLoopBudget(const FrameSetup& setup) const {
+    std::uint64_t perRay = loopPassesPerRay(setup, 0);
     if (perRay > kLoopBudget)
         deviceLimitError(
             "a ray of up to " + std::to_string(setup.maxSamplesPerRay) + " samples needs about " +

@@ -168,6 +168,8 @@ class Renderer {
     // llvmpipe ends an invocation's loops after 65535 iterations in all: refuse frames whose rays
     // could exceed it (two-pass, layers) and size fused spans to stay below it (throws when none fits).
     void checkLoopBudget(const FrameSetup& setup) const;
+    std::uint64_t loopPassesPerRay(const FrameSetup& setup, std::uint64_t extraPerSample) const;
+    bool deferredShadingFits(Program program, const FrameSetup& setup) const;
     std::uint32_t fusedSpanFor(const FrameSetup& setup) const;
     ImageRGBA read(gpu::Image& image);
 
