@@ -4,8 +4,8 @@
 # 1512^2 x 96 layers) through Vulkan on the NVIDIA driver, within a time limit, and leaves the
 # results in $OUT (or out/gpu), then, when the shared data was carried, a shortened fidelity sweep
 # (config/bench/fidelity.json), the default path's speed sweep (config/bench/speed.json: hybrid
-# against layers) and the skull surface over the head CT with and without the mesh. Budget: under
-# 9 minutes.
+# against layers), the skull surface over the head CT with and without the mesh, and deferred shading
+# against the casts in step. Budget: under 9 minutes.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 out="${OUT:-out/gpu}"
@@ -44,6 +44,17 @@ if [ -d .gpu/shared/data ]; then
     timeout 60 .gpu/bin/stereocast-render "$ct" --tf ct-soft-tissue-hu $extra --frames 5 --repeat 3 \
       --quiet --out "$out/skull_$variant" 2>&1 | tee "$out/skull_$variant.log"
     cp "$out/skull_$variant/summary.json" "$out/skull_${variant}_summary.json" 2>/dev/null
+  done
+  # Deferred shading against the casts in step (docs/notes-2.md §33), alternating, same image: does
+  # a GPU's SIMD gain from it as llvmpipe's does?
+  for run in 1 2; do
+    for variant in deferred instep; do
+      flag=0; [ "$variant" = instep ] && flag=1
+      STEREOCAST_SHADE_IN_STEP=$flag timeout 30 .gpu/bin/stereocast-render "$ct" --tf ct-bone-hu \
+        --hmd paper --width 512 --height 512 --shading random --shading-samples 16 --angle 30 --repeat 3 \
+        --quiet --out "$out/shade_${variant}_$run" 2>&1 | tee "$out/shade_${variant}_$run.log"
+      cp "$out/shade_${variant}_$run/summary.json" "$out/shade_${variant}_${run}_summary.json" 2>/dev/null
+    done
   done
 fi
 # Only files two levels down come back: flatten the sweep's outputs.
