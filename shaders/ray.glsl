@@ -92,8 +92,8 @@ Sample fetchSample(Ray r, float t) {
     return Sample(p, c.rgb, opacityForStep(c.a, r.alphaExponent));
 }
 
-// The sample shaded, premultiplied. fetchSample and shadeSample are classify() in two steps, for a
-// march that fetches ahead of its shading (raycast.comp's re-cast).
+// The sample shaded, premultiplied. fetchSample and shadeSample are classify() in two steps, for the
+// casts that fetch ahead of their shading (raycast.comp, notes-2 §33).
 vec4 shadeSample(Ray r, Sample s) {
 #if SC_SHADING == SHADING_NONE
     return vec4(s.rgb * s.a, s.a);
@@ -144,8 +144,8 @@ vec4 pathCorrected(vec4 segment, int i, int c, int j) {
 // least one step). Cells carry a one-voxel apron and a one-entry TF margin (render/cells.cpp), so
 // every skipped sample would have had opacity exactly 0: the image is unchanged.
 #if SC_SKIP
-// Samples between two skipEmpty() calls in raycast.comp's casts (the plain march and the layers
-// rounds; notes-2 §29, §31).
+// Samples between two skipEmpty() calls in raycast.comp's casts (the plain march, the layers rounds
+// and the deferred casts' fetch loops; notes-2 §29, §31, §33).
 #ifndef SC_SKIP_CHUNK
 #define SC_SKIP_CHUNK 4
 #endif

@@ -14,8 +14,7 @@
 #endif
 // The casts defer the shading of the costly models to a pass the subgroup shares (main, below;
 // notes-2 §33). Unshaded there is nothing to defer.
-#if SC_SHADING == SHADING_PHONG || SC_SHADING == SHADING_SHADOW || SC_SHADING == SHADING_AO ||          \
-    SC_SHADING == SHADING_RANDOM
+#if SC_DEFERS_SHADING(SC_SHADING)
 #define SC_DEFER_SHADING 1
 #else
 #define SC_DEFER_SHADING 0

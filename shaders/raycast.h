@@ -47,6 +47,15 @@
 // they deferred the shading (raycast.comp, notes-2 §33): the same images, to compare and to time.
 #define RAYCAST_FLAG_SHADE_IN_STEP 512
 
+// The shading models whose casts defer the shading (raycast.comp; unshaded there is nothing to
+// defer), and the loop passes the deferred casts may spend beyond a cast in step on one sample: the
+// pass and its fetch loop's, with skipping the skip loop's two, and the layers cast's fill loop
+// (notes-2 §33). The renderer shades a frame in step where they would pass llvmpipe's budget.
+#define SC_DEFERS_SHADING(model)                                                                             \
+    ((model) == SHADING_PHONG || (model) == SHADING_SHADOW || (model) == SHADING_AO ||                       \
+     (model) == SHADING_RANDOM)
+#define SC_DEFERRED_EXTRA_PASSES(skip, layers) (((skip) ? 4 : 2) + ((layers) ? 1 : 0))
+
 // Status bits (RAYCAST_BINDING_STATUS, zeroed before each pass): SC_STATUS_LOOP_LIMIT (frame.h).
 
 // A ray's span record: first | last << 16 (right columns); SC_EMPTY_SPAN when it wrote nothing.

@@ -493,16 +493,12 @@ std::uint64_t Renderer::loopPassesPerRay(const FrameSetup& setup, std::uint64_t 
     return perSample * std::uint64_t(setup.maxSamplesPerRay) + 2 * window + 16;
 }
 
-// The casts that defer the shading (shaders/raycast.comp, costly models) spend up to two more loop
-// passes on a visible sample (the pass and its fetch loop's), four with skipping, and the layers cast
-// one more for its fill loop (notes-2 §33). Where that would pass llvmpipe's budget, the frame
-// shades in step, which gives the same image: it is refused only where the old casts were.
+// The casts that defer the shading spend more loop passes on a visible sample (raycast.h). Where
+// that would pass llvmpipe's budget, the frame shades in step, which gives the same image: it is
+// refused only where the old casts were.
 bool Renderer::deferredShadingFits(Program program, const FrameSetup& setup) const {
-    int model = setup.variant.shading;
-    bool defers =
-        model == SHADING_PHONG || model == SHADING_SHADOW || model == SHADING_AO || model == SHADING_RANDOM;
-    if (!defers) return true;
-    std::uint64_t extra = (setup.variant.skip ? 4 : 2) + (program == Program::RaycastLayers ? 1 : 0);
+    if (!SC_DEFERS_SHADING(setup.variant.shading)) return true;
+    std::uint64_t extra = SC_DEFERRED_EXTRA_PASSES(setup.variant.skip, program == Program::RaycastLayers);
     return loopPassesPerRay(setup, extra) <= kLoopBudget;
 }
 
