@@ -22,25 +22,35 @@
 
 layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 
-layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
+layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock {
+    FrameUniforms frame;
+};
 layout(binding = RAYCAST_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
-layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
+layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock {
+    ShadingUniforms shading;
+};
 layout(binding = RAYCAST_BINDING_CELLS) uniform usampler3D cellsTex;
 #if SC_RECAST
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform image2D eyeImage; // holds the composite's blend
 #else
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform writeonly image2D eyeImage;
 #endif
-layout(std430, binding = RAYCAST_BINDING_STATUS) buffer StatusBlock { uint status; };
+layout(std430, binding = RAYCAST_BINDING_STATUS) buffer StatusBlock {
+    uint status;
+};
 #if SC_REPROJECT
 layout(binding = RAYCAST_BINDING_LAYERS, rgba16f) uniform writeonly image2DArray layers;
 layout(std430, binding = RAYCAST_BINDING_OVERLAP) buffer OverlapBlock {
     uint overlapCount;
     uint owner[]; // per layer texel: 1 + index of the ray that wrote it
 };
-layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock { uint spans[]; };
-layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock { uint rows[]; };
+layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock {
+    uint spans[];
+};
+layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock {
+    uint rows[];
+};
 #endif
 #if SC_RECAST
 layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
@@ -49,7 +59,9 @@ layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
 };
 #endif
 layout(binding = RAYCAST_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
-layout(push_constant) uniform PushBlock { RaycastPush pc; };
+layout(push_constant) uniform PushBlock {
+    RaycastPush pc;
+};
 layout(constant_id = RAYCAST_SPEC_FLAGS) const int kFlags = 0;
 const bool kSurfaces = (kFlags & RAYCAST_FLAG_SURFACES) != 0;
 #if SC_DEFER_SHADING // only here: Mesa 22.3 failed to create pipelines with `0 != 0 && kFlags...`
@@ -65,7 +77,9 @@ bool gShadedStep = false; // classify() shaded a sample since the last countProb
 #include "ray.glsl"
 
 // The probe loops of the step just taken (ray.glsl).
-void countProbes() { gLoops += probeLoopPasses(); }
+void countProbes() {
+    gLoops += probeLoopPasses();
+}
 
 #if SC_SKIP
 // skipEmpty() (ray.glsl), called where the subgroup is converged. Its loop runs the busiest lane's
@@ -110,9 +124,9 @@ void reportLoops() {
 }
 
 #if SC_REPROJECT
-int gI, gRow;              // this invocation's left column and row
-int gLayer;                // and its layer (i mod L)
-int gLast = -1;               // last right column written (any texel)
+int gI, gRow;                    // this invocation's left column and row
+int gLayer;                      // and its layer (i mod L)
+int gLast = -1;                  // last right column written (any texel)
 int gFirst = -1, gDataLast = -1; // first and last right columns with a non-empty segment
 
 void storeTexel(int column, vec4 value) {
@@ -129,7 +143,8 @@ void storeTexel(int column, vec4 value) {
 
 // Zeros for the columns in [from, to) that no segment reached.
 void fillZeros(int from, int to) {
-    for (int column = from; column < to; ++column) storeTexel(column, vec4(0.0));
+    for (int column = from; column < to; ++column)
+        storeTexel(column, vec4(0.0));
 }
 
 // Passes of storeSegment()'s fill loop for the subgroup, counted where the store sits in uniform
@@ -189,8 +204,8 @@ void main() {
     int windowLast = i + frame.window.y;
 #elif SC_RECAST
     // The list's pixels in the order the composite appended them; the image does not depend on it.
-    uint index = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * RECAST_WG +
-                 gl_LocalInvocationIndex;
+    uint index =
+        (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * RECAST_WG + gl_LocalInvocationIndex;
     if (index >= min(recast.count, recast.capacity)) return;
     RecastEntry entry = recastEntries[index];
     i = int(entry.pixel & 0xFFFFu);
@@ -257,6 +272,7 @@ void main() {
         // the rounds; a segment without a visible sample is exactly empty, which storeSegment() would
         // not have stored (spans, clear) or whose zeros the next store or the end fills (full write).
         bool dirty = false; // the segment holds a visible sample
+        int kSegment = k;   // the index the segment was begun at
         if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
         ++gLoops; // the pass that leaves the loop
         while (subgroupAny(live)) {
@@ -264,23 +280,19 @@ void main() {
             bool found = false;
             int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
             bool seeking = live;
-            // One step of the fetch loop. A segment end: one with a sample is stored below, an
-            // empty one is passed.
-#define SC_SEEK_LAYERS_STEP                                                                            \
-    if (seeking) {                                                                                     \
-        if (k >= kStop) {                                                                              \
-            seeking = false;                                                                           \
-            if (!dirty && k > ray.kEnd) live = false;                                                  \
-            if (!dirty && k <= ray.kEnd) {                                                             \
-                beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);          \
-                seeking = true;                                                                        \
-            }                                                                                          \
-        } else {                                                                                       \
-            visible = fetchSample(ray, float(k) * ray.dt);                                             \
-            found = visible.a > 0.0;                                                                   \
-            seeking = !found;                                                                          \
-            if (!found) ++k;                                                                           \
-        }                                                                                              \
+            // A lane whose segment holds a sample stops at the segment's end, to store it below; one
+            // whose segment is empty fetches on past segment ends, which it begins after the loop.
+            int seekEnd = dirty ? kStop : ray.kEnd + 1;
+#define SC_SEEK_LAYERS_STEP                                                                                  \
+    if (seeking) {                                                                                           \
+        if (k >= seekEnd) {                                                                                  \
+            seeking = false;                                                                                 \
+        } else {                                                                                             \
+            visible = fetchSample(ray, float(k) * ray.dt);                                                   \
+            found = visible.a > 0.0;                                                                         \
+            seeking = !found;                                                                                \
+            if (!found) ++k;                                                                                 \
+        }                                                                                                    \
     }
             while (seeking) {
                 ++passes;
@@ -289,12 +301,25 @@ void main() {
                 // A leap may pass segment ends: the segments in between are empty, and a segment
                 // with a sample ends as it would have, at transparent samples.
                 SC_SKIP_CHUNK_OF(SC_SEEK_LAYERS_STEP)
-                k = skipSeeking(ray, k, seeking && k < kStop, passes);
+                k = skipSeeking(ray, k, seeking && k < seekEnd, passes);
 #else
                 SC_SEEK_LAYERS_STEP
 #endif
             }
             gLoops += 1 + subgroupMax(passes);
+            // The empty segments fetched past, begun one after another as the casts in step begin
+            // them: each at the later of its predecessor's end and its predecessor's first index.
+            // Out of the fetch loop, the subgroup computes a segment's column and end index once per
+            // pass instead of in every fetch (notes-2 §34).
+            if (live && !dirty && !found) live = false; // the ray ended in empty segments
+            bool passing = live && !dirty;
+            int begins = 1; // the loop's leaving pass
+            while (passing && kStop <= k) {
+                ++begins;
+                kSegment = max(kStop, kSegment);
+                beginSegment(kSegment, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+            }
+            gLoops += subgroupMax(begins);
             if (found) {
                 vec4 s = shadeSample(ray, visible);
                 blendUnder(acc, s);
@@ -314,62 +339,63 @@ void main() {
                 storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
                 dirty = false;
                 live = !terminated && k <= ray.kEnd;
+                kSegment = k;
                 if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
             }
         }
     } else
 #endif
-    while (subgroupAny(live)) {
-        if (live && startSegment) {
-            beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
-            startSegment = false;
-        }
-        int kFrom = subgroupMin(live ? k : 0x7fffffff);
-        int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-        // The round, its samples and the pass that leaves them (with skipping an upper bound, with
-        // kChunkPasses and skipConverged's count).
-        gLoops += 2 + max(kTo - kFrom, 0);
-        for (int kk = kFrom; kk < kTo;) {
+        while (subgroupAny(live)) {
+            if (live && startSegment) {
+                beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+                startSegment = false;
+            }
+            int kFrom = subgroupMin(live ? k : 0x7fffffff);
+            int kTo = subgroupMin(live ? kStop : 0x7fffffff);
+            // The round, its samples and the pass that leaves them (with skipping an upper bound, with
+            // kChunkPasses and skipConverged's count).
+            gLoops += 2 + max(kTo - kFrom, 0);
+            for (int kk = kFrom; kk < kTo;) {
 #if SC_SKIP
-            // skipEmpty() once per SC_SKIP_CHUNK indices, not after every sample, as in the plain
-            // cast below (notes-2 §31). The indices are uniform, so the chunk ends with the round.
-            [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q, ++kk) {
-                if (kk >= kTo) break;
+                // skipEmpty() once per SC_SKIP_CHUNK indices, not after every sample, as in the plain
+                // cast below (notes-2 §31). The indices are uniform, so the chunk ends with the round.
+                [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q, ++kk) {
+                    if (kk >= kTo) break;
 #endif
-            if (live && !terminated && kk >= k) {
-                vec4 s = classify(ray, float(kk) * ray.dt);
-                blendUnder(acc, s);
-                // Without surfaces the left eye and every segment take all samples: leftAcc and accCut
-                // would equal acc, and the code is left out.
-                bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;
-                if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
-                if (kSurfaces && inFront) accCut = acc;
-                if (directSegments && inFront) blendUnder(seg, s);
-                terminated = acc.a >= threshold; // ERT ends the right segments too
-                k = kk + 1;
-            }
-            countProbes();
+                    if (live && !terminated && kk >= k) {
+                        vec4 s = classify(ray, float(kk) * ray.dt);
+                        blendUnder(acc, s);
+                        // Without surfaces the left eye and every segment take all samples: leftAcc and
+                        // accCut would equal acc, and the code is left out.
+                        bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;
+                        if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
+                        if (kSurfaces && inFront) accCut = acc;
+                        if (directSegments && inFront) blendUnder(seg, s);
+                        terminated = acc.a >= threshold; // ERT ends the right segments too
+                        k = kk + 1;
+                    }
+                    countProbes();
 #if SC_SKIP
-            }
-            gLoops += kChunkPasses;
-            k = skipConverged(ray, k, live && !terminated);
-            // The round leaps together to the next index any lane still needs.
-            kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
+                }
+                gLoops += kChunkPasses;
+                k = skipConverged(ray, k, live && !terminated);
+                // The round leaps together to the next index any lane still needs.
+                kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
 #else
             ++kk;
 #endif
+            }
+            bool ends = live && (terminated || k >= kStop || k > ray.kEnd);
+            gLoops += fillPasses(ends, column, windowBegin);
+            if (ends) {
+                // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
+                // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
+                vec4 cut = kSurfaces ? accCut : acc;
+                storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
+                startSegment = true;
+                live = !terminated && k <= ray.kEnd;
+            }
         }
-        bool ends = live && (terminated || k >= kStop || k > ray.kEnd);
-        gLoops += fillPasses(ends, column, windowBegin);
-        if (ends) {
-            // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
-            // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
-            vec4 cut = kSurfaces ? accCut : acc;
-            storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
-            startSegment = true;
-            live = !terminated && k <= ray.kEnd;
-        }
-    }
 #else
 #if SC_DEFER_SHADING
     if (kDeferShading) {
@@ -390,15 +416,15 @@ void main() {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
             int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
             bool seeking = marching;
-#define SC_SEEK_PLAIN_STEP                                                                             \
-    if (seeking) {                                                                                     \
-        visible = fetchSample(ray, float(k) * ray.dt);                                                 \
-        if (visible.a > 0.0) {                                                                         \
-            seeking = false;                                                                           \
-        } else {                                                                                       \
-            ++k;                                                                                       \
-            seeking = k <= ray.kEnd;                                                                   \
-        }                                                                                              \
+#define SC_SEEK_PLAIN_STEP                                                                                   \
+    if (seeking) {                                                                                           \
+        visible = fetchSample(ray, float(k) * ray.dt);                                                       \
+        if (visible.a > 0.0) {                                                                               \
+            seeking = false;                                                                                 \
+        } else {                                                                                             \
+            ++k;                                                                                             \
+            seeking = k <= ray.kEnd;                                                                         \
+        }                                                                                                    \
     }
             while (seeking) {
                 ++passes;
@@ -470,8 +496,8 @@ void main() {
         // columns past gDataLast up to the window's end lack this ray's samples; none when they all
         // lie past the image.
         int missingFirst = max(gDataLast + 1, 0), missingLast = min(windowLast, frame.size.x - 1);
-        bool marks = (kFlags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated &&
-                     missingFirst <= missingLast;
+        bool marks =
+            (kFlags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated && missingFirst <= missingLast;
         if (marks) record |= SC_SPAN_TERMINATED;
         spans[uint(j) * uint(frame.window.w - frame.window.z) + uint(i - frame.window.z)] = record;
         if (marks) {

@@ -49,12 +49,13 @@
 
 // The shading models whose casts defer the shading (raycast.comp; unshaded there is nothing to
 // defer), and the loop passes the deferred casts may spend beyond a cast in step on one sample: the
-// pass and its fetch loop's, with skipping the skip loop's two, and the layers cast's fill loop
-// (notes-2 §33). The renderer shades a frame in step where they would pass llvmpipe's budget.
+// pass and its fetch loop's, with skipping the skip loop's two, and the layers cast's fill loop and
+// the loop that begins the segments its fetch loop passed (notes-2 §33-34). The renderer shades a
+// frame in step where they would pass llvmpipe's budget.
 #define SC_DEFERS_SHADING(model)                                                                             \
     ((model) == SHADING_PHONG || (model) == SHADING_SHADOW || (model) == SHADING_AO ||                       \
      (model) == SHADING_RANDOM)
-#define SC_DEFERRED_EXTRA_PASSES(skip, layers) (((skip) ? 4 : 2) + ((layers) ? 1 : 0))
+#define SC_DEFERRED_EXTRA_PASSES(skip, layers) (((skip) ? 4 : 2) + ((layers) ? 2 : 0))
 
 // Status bits (RAYCAST_BINDING_STATUS, zeroed before each pass): SC_STATUS_LOOP_LIMIT (frame.h).
 
