@@ -19,6 +19,14 @@
 #else
 #define SC_DEFER_SHADING 0
 #endif
+// The re-cast's scattered lanes wait in each pass's fetch loop for the lane with the longest way to
+// its next visible sample (4.6x the fetches its lanes need on the head CT, notes-2 §35). Under Phong
+// a shading costs about as much as 8 fetches, so a pass stops fetching after 8 and the lanes still
+// seeking go on in the next pass, while the others shade. With the probe models a pass's shading
+// costs far more than the wait, and the fetch loop runs to the end.
+#if SC_RECAST && SC_SHADING == SHADING_PHONG
+#define SC_RECAST_FETCH_CAP 8
+#endif
 
 layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 
@@ -415,12 +423,13 @@ void main() {
         while (subgroupAny(marching)) {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
             int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
-            bool seeking = marching;
+            bool seeking = marching, found = false;
 #define SC_SEEK_PLAIN_STEP                                                                                   \
     if (seeking) {                                                                                           \
         visible = fetchSample(ray, float(k) * ray.dt);                                                       \
         if (visible.a > 0.0) {                                                                               \
             seeking = false;                                                                                 \
+            found = true;                                                                                    \
         } else {                                                                                             \
             ++k;                                                                                             \
             seeking = k <= ray.kEnd;                                                                         \
@@ -436,10 +445,13 @@ void main() {
 #else
                 SC_SEEK_PLAIN_STEP
 #endif
+#ifdef SC_RECAST_FETCH_CAP
+                if (passes > SC_RECAST_FETCH_CAP) seeking = false; // on in the next pass
+#endif
             }
             marching = marching && k <= ray.kEnd;
             gLoops += 1 + subgroupMax(passes);
-            if (marching) {
+            if (marching && found) {
                 blendUnder(acc, shadeSample(ray, visible));
                 ++k;
                 marching = acc.a < threshold && k <= ray.kEnd; // early ray termination
