@@ -23,8 +23,8 @@
 // its next visible sample (4.6x the fetches its lanes need on the head CT, notes-2 §35). Under Phong
 // a shading costs about as much as 8 fetches, so a pass stops fetching after 8 and the lanes still
 // seeking go on in the next pass, while the others shade. With the probe models a pass's shading
-// costs far more than the wait, and the fetch loop runs to the end.
-#if SC_RECAST && SC_SHADING == SHADING_PHONG
+// costs far more than the wait, and with skipping the leaps shorten it: no cap (measured, §35).
+#if SC_RECAST && SC_SHADING == SHADING_PHONG && !SC_SKIP
 #define SC_RECAST_FETCH_CAP 8
 #endif
 

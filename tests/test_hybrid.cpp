@@ -195,6 +195,30 @@ TEST_F(GpuTest, DeferredShadingChangesNothing) {
             EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
         }
     }
+    // The phantom's rays pass several empty segments in one fetch loop, which the deferred layers
+    // cast begins after it (notes-2 §34); Marschner-Lobb's rarely do.
+    for (ShadingModel model : {ShadingModel::Phong, ShadingModel::Shadow}) {
+        for (bool skip : {false, true}) {
+            Scene s;
+            s.volume = "phantom";
+            s.angle = 40.0;
+            s.size = 128;
+            s.shading.model = model;
+            s.init = render::LayerInit::Spans;
+            s.skipEmpty = skip;
+            HybridFrames deferred = renderHybrid(s);
+            HybridFrames inStep;
+            {
+                InStep guard;
+                inStep = renderHybrid(s);
+            }
+            std::string name =
+                "phantom, " + std::string(render::shadingModelName(model)) + (skip ? " with skipping" : "");
+            EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
+            EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
+            EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
+        }
+    }
 }
 
 // The Vive profile's asymmetric frusta and a guard band: the same guarantees.

@@ -418,5 +418,62 @@ TEST_F(GpuTest, DeferredShadingNearLlvmpipesLimitIsTheImageInStep) {
     }
 }
 
+// The deferred layers cast begins the empty segments its fetch loop passed in a loop of their own
+// (notes-2 §34), whose passes count towards llvmpipe's limit too. Forced to defer near the limit, a
+// frame must be refused or equal the casts in step. The TF's bands leave empty segments between the
+// faint ones; without ERT every ray marches through the whole volume.
+TEST_F(GpuTest, DeferredLayersCountTheSegmentsTheyPass) {
+    if (context().driverId() != vk::DriverId::eMesaLlvmpipe) GTEST_SKIP() << "llvmpipe's loop limit only";
+    auto dir = tempDir("bands");
+    std::ofstream tf(dir / "bands.json");
+    tf << R"({"name": "bands", "points": [)";
+    for (int b = 0; b <= 20; ++b)
+        tf << (b ? ", " : "") << R"({"value": )" << b * 0.05 << R"(, "color": [1, 0.8, 0.6], "alpha": )"
+           << (b % 2 ? 0.01 : 0.0) << "}";
+    tf << "]}";
+    tf.close();
+    std::ofstream(dir / "narrow.json") << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
+                                  "eye_distance_m": 0.065, "fov_deg": 20})";
+    int rendered = 0;
+    for (double stepFactor : {0.010, 0.0105, 0.0125}) {
+        SCOPED_TRACE("step factor " + std::to_string(stepFactor));
+        Scene s;
+        s.volume = "marschner-lobb";
+        s.tf = (dir / "bands.json").string();
+        s.hmd = (dir / "narrow.json").string();
+        s.size = 32;
+        s.nearPlane.reset();
+        s.shading.model = render::ShadingModel::Phong;
+        s.termination = 1.0f;
+        s.init = render::LayerInit::Spans;
+        s.stepFactor = stepFactor;
+        SceneSetup setup = setUp(s);
+        ImageRGBA left, right;
+        {
+            setenv("STEREOCAST_SHADE_IN_STEP", "1", 1);
+            auto inStep = makeRenderer(s, setup, false);
+            inStep->renderer.render(render::Mode::Layers, setup.frame); // the casts in step render it
+            unsetenv("STEREOCAST_SHADE_IN_STEP");
+            left = inStep->renderer.readLeft();
+            right = inStep->renderer.readRight(render::Mode::Layers);
+        }
+        setenv("STEREOCAST_DEFER_ALWAYS", "1", 1);
+        auto deferred = makeRenderer(s, setup, false);
+        bool refused = false;
+        try {
+            deferred->renderer.render(render::Mode::Layers, setup.frame);
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
+            refused = true;
+        }
+        unsetenv("STEREOCAST_DEFER_ALWAYS");
+        if (refused) continue;
+        ++rendered;
+        EXPECT_IMAGE_NEAR(deferred->renderer.readLeft(), left, 0.0);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readRight(render::Mode::Layers), right, 0.0);
+    }
+    EXPECT_GT(rendered, 0) << "the coarsest step must fit";
+}
+
 } // namespace
 } // namespace sc::test

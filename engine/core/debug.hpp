@@ -63,6 +63,13 @@ inline bool shadeInStepFromEnv() {
     return envFlag("STEREOCAST_SHADE_IN_STEP");
 }
 
+// STEREOCAST_DEFER_ALWAYS=1: on llvmpipe, the casts defer their shading even where the renderer's
+// worst case says the deferred passes would not fit its loop budget (Renderer::deferredShadingFits);
+// the shaders' own count must then refuse what llvmpipe would cut short (tests/test_oracle.cpp).
+inline bool deferAlwaysFromEnv() {
+    return envFlag("STEREOCAST_DEFER_ALWAYS");
+}
+
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
 inline bool verboseFromEnv() {
     return envFlag("STEREOCAST_VERBOSE");

@@ -317,7 +317,8 @@ void Renderer::resetStatus(vk::CommandBuffer cmd) {
 int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) const {
     int flags = loopLimited_ ? RAYCAST_FLAG_LOOP_LIMIT : 0;
     if (setup.uniforms.surfaces.x != 0) flags |= RAYCAST_FLAG_SURFACES;
-    if (debug::shadeInStepFromEnv() || (loopLimited_ && !deferredShadingFits(program, setup)))
+    if (debug::shadeInStepFromEnv() ||
+        (loopLimited_ && !debug::deferAlwaysFromEnv() && !deferredShadingFits(program, setup)))
         flags |= RAYCAST_FLAG_SHADE_IN_STEP;
     if (program != Program::RaycastLayers) return flags;
     const RendererOptions& o = targets_->options();
