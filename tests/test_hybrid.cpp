@@ -168,56 +168,42 @@ TEST_F(GpuTest, DeferredShadingChangesNothing) {
         ~InStep() { unsetenv("STEREOCAST_SHADE_IN_STEP"); }
     };
     using render::ShadingModel;
-    for (render::ShadingOptions shading :
-         {render::ShadingOptions{ShadingModel::Phong}, render::ShadingOptions{ShadingModel::Shadow},
-          render::ShadingOptions{ShadingModel::AmbientOcclusion},
-          render::ShadingOptions{ShadingModel::Random, 16}}) {
-        for (bool skip : {false, true}) {
-            Scene s;
-            s.volume = "marschner-lobb";
-            s.angle = 35.0;
-            s.size = 96;
-            s.shading = shading;
-            s.init = render::LayerInit::Spans;
-            s.skipEmpty = skip;
-            HybridFrames deferred = renderHybrid(s);
-            HybridFrames inStep;
-            {
-                InStep guard;
-                inStep = renderHybrid(s);
-            }
-            std::string name =
-                std::string(render::shadingModelName(shading.model)) + (skip ? " with skipping" : "");
-            EXPECT_GT(deferred.recastPixels, 0u) << name << ": the re-cast must run";
-            EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
-            EXPECT_IMAGE_NEAR(deferred.reference, inStep.reference, 0.0) << name << ", two-pass";
-            EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
-            EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
+    auto expectSame = [](Scene s, render::ShadingOptions shading, bool skip) {
+        s.shading = shading;
+        s.init = render::LayerInit::Spans;
+        s.skipEmpty = skip;
+        HybridFrames deferred = renderHybrid(s);
+        HybridFrames inStep;
+        {
+            InStep guard;
+            inStep = renderHybrid(s);
         }
-    }
+        std::string name =
+            s.volume + ", " + render::shadingModelName(shading.model) + (skip ? " with skipping" : "");
+        EXPECT_GT(deferred.recastPixels, 0u) << name << ": the re-cast must run";
+        EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
+        EXPECT_IMAGE_NEAR(deferred.reference, inStep.reference, 0.0) << name << ", two-pass";
+        EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
+        EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
+    };
+    Scene ripples;
+    ripples.volume = "marschner-lobb";
+    ripples.angle = 35.0;
+    ripples.size = 96;
     // The phantom's rays pass several empty segments in one fetch loop, which the deferred layers
     // cast begins after it (notes-2 §34); Marschner-Lobb's rarely do.
-    for (ShadingModel model : {ShadingModel::Phong, ShadingModel::Shadow}) {
-        for (bool skip : {false, true}) {
-            Scene s;
-            s.volume = "phantom";
-            s.angle = 40.0;
-            s.size = 128;
-            s.shading.model = model;
-            s.init = render::LayerInit::Spans;
-            s.skipEmpty = skip;
-            HybridFrames deferred = renderHybrid(s);
-            HybridFrames inStep;
-            {
-                InStep guard;
-                inStep = renderHybrid(s);
-            }
-            std::string name =
-                "phantom, " + std::string(render::shadingModelName(model)) + (skip ? " with skipping" : "");
-            EXPECT_EQ(deferred.recastPixels, inStep.recastPixels) << name;
-            EXPECT_IMAGE_NEAR(deferred.layers, inStep.layers, 0.0) << name << ", layers";
-            EXPECT_IMAGE_NEAR(deferred.hybrid, inStep.hybrid, 0.0) << name << ", hybrid";
-        }
+    Scene phantom;
+    phantom.volume = "phantom";
+    phantom.angle = 40.0;
+    phantom.size = 128;
+    for (bool skip : {false, true}) {
+        for (render::ShadingOptions shading :
+             {render::ShadingOptions{ShadingModel::Phong}, render::ShadingOptions{ShadingModel::Shadow},
+              render::ShadingOptions{ShadingModel::AmbientOcclusion},
+              render::ShadingOptions{ShadingModel::Random, 16}})
+            expectSame(ripples, shading, skip);
+        for (ShadingModel model : {ShadingModel::Phong, ShadingModel::Shadow})
+            expectSame(phantom, render::ShadingOptions{model}, skip);
     }
 }
 
