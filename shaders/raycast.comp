@@ -30,35 +30,25 @@
 
 layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 
-layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock {
-    FrameUniforms frame;
-};
+layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
 layout(binding = RAYCAST_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
-layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock {
-    ShadingUniforms shading;
-};
+layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
 layout(binding = RAYCAST_BINDING_CELLS) uniform usampler3D cellsTex;
 #if SC_RECAST
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform image2D eyeImage; // holds the composite's blend
 #else
 layout(binding = RAYCAST_BINDING_IMAGE, rgba16f) uniform writeonly image2D eyeImage;
 #endif
-layout(std430, binding = RAYCAST_BINDING_STATUS) buffer StatusBlock {
-    uint status;
-};
+layout(std430, binding = RAYCAST_BINDING_STATUS) buffer StatusBlock { uint status; };
 #if SC_REPROJECT
 layout(binding = RAYCAST_BINDING_LAYERS, rgba16f) uniform writeonly image2DArray layers;
 layout(std430, binding = RAYCAST_BINDING_OVERLAP) buffer OverlapBlock {
     uint overlapCount;
     uint owner[]; // per layer texel: 1 + index of the ray that wrote it
 };
-layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock {
-    uint spans[];
-};
-layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock {
-    uint rows[];
-};
+layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock { uint spans[]; };
+layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock { uint rows[]; };
 #endif
 #if SC_RECAST
 layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
@@ -67,9 +57,7 @@ layout(std430, binding = RAYCAST_BINDING_RECAST) readonly buffer RecastBlock {
 };
 #endif
 layout(binding = RAYCAST_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
-layout(push_constant) uniform PushBlock {
-    RaycastPush pc;
-};
+layout(push_constant) uniform PushBlock { RaycastPush pc; };
 layout(constant_id = RAYCAST_SPEC_FLAGS) const int kFlags = 0;
 const bool kSurfaces = (kFlags & RAYCAST_FLAG_SURFACES) != 0;
 #if SC_DEFER_SHADING // only here: Mesa 22.3 failed to create pipelines with `0 != 0 && kFlags...`
@@ -85,9 +73,7 @@ bool gShadedStep = false; // classify() shaded a sample since the last countProb
 #include "ray.glsl"
 
 // The probe loops of the step just taken (ray.glsl).
-void countProbes() {
-    gLoops += probeLoopPasses();
-}
+void countProbes() { gLoops += probeLoopPasses(); }
 
 #if SC_SKIP
 // skipEmpty() (ray.glsl), called where the subgroup is converged. Its loop runs the busiest lane's
@@ -132,9 +118,9 @@ void reportLoops() {
 }
 
 #if SC_REPROJECT
-int gI, gRow;                    // this invocation's left column and row
-int gLayer;                      // and its layer (i mod L)
-int gLast = -1;                  // last right column written (any texel)
+int gI, gRow;              // this invocation's left column and row
+int gLayer;                // and its layer (i mod L)
+int gLast = -1;               // last right column written (any texel)
 int gFirst = -1, gDataLast = -1; // first and last right columns with a non-empty segment
 
 void storeTexel(int column, vec4 value) {
@@ -151,8 +137,7 @@ void storeTexel(int column, vec4 value) {
 
 // Zeros for the columns in [from, to) that no segment reached.
 void fillZeros(int from, int to) {
-    for (int column = from; column < to; ++column)
-        storeTexel(column, vec4(0.0));
+    for (int column = from; column < to; ++column) storeTexel(column, vec4(0.0));
 }
 
 // Passes of storeSegment()'s fill loop for the subgroup, counted where the store sits in uniform
@@ -212,8 +197,8 @@ void main() {
     int windowLast = i + frame.window.y;
 #elif SC_RECAST
     // The list's pixels in the order the composite appended them; the image does not depend on it.
-    uint index =
-        (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * RECAST_WG + gl_LocalInvocationIndex;
+    uint index = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * RECAST_WG +
+                 gl_LocalInvocationIndex;
     if (index >= min(recast.count, recast.capacity)) return;
     RecastEntry entry = recastEntries[index];
     i = int(entry.pixel & 0xFFFFu);
@@ -291,16 +276,16 @@ void main() {
             // A lane whose segment holds a sample stops at the segment's end, to store it below; one
             // whose segment is empty fetches on past segment ends, which it begins after the loop.
             int seekEnd = dirty ? kStop : ray.kEnd + 1;
-#define SC_SEEK_LAYERS_STEP                                                                                  \
-    if (seeking) {                                                                                           \
-        if (k >= seekEnd) {                                                                                  \
-            seeking = false;                                                                                 \
-        } else {                                                                                             \
-            visible = fetchSample(ray, float(k) * ray.dt);                                                   \
-            found = visible.a > 0.0;                                                                         \
-            seeking = !found;                                                                                \
-            if (!found) ++k;                                                                                 \
-        }                                                                                                    \
+#define SC_SEEK_LAYERS_STEP                                                                            \
+    if (seeking) {                                                                                     \
+        if (k >= seekEnd) {                                                                            \
+            seeking = false;                                                                           \
+        } else {                                                                                       \
+            visible = fetchSample(ray, float(k) * ray.dt);                                             \
+            found = visible.a > 0.0;                                                                   \
+            seeking = !found;                                                                          \
+            if (!found) ++k;                                                                           \
+        }                                                                                              \
     }
             while (seeking) {
                 ++passes;
@@ -353,57 +338,57 @@ void main() {
         }
     } else
 #endif
-        while (subgroupAny(live)) {
-            if (live && startSegment) {
-                beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
-                startSegment = false;
-            }
-            int kFrom = subgroupMin(live ? k : 0x7fffffff);
-            int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-            // The round, its samples and the pass that leaves them (with skipping an upper bound, with
-            // kChunkPasses and skipConverged's count).
-            gLoops += 2 + max(kTo - kFrom, 0);
-            for (int kk = kFrom; kk < kTo;) {
+    while (subgroupAny(live)) {
+        if (live && startSegment) {
+            beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
+            startSegment = false;
+        }
+        int kFrom = subgroupMin(live ? k : 0x7fffffff);
+        int kTo = subgroupMin(live ? kStop : 0x7fffffff);
+        // The round, its samples and the pass that leaves them (with skipping an upper bound, with
+        // kChunkPasses and skipConverged's count).
+        gLoops += 2 + max(kTo - kFrom, 0);
+        for (int kk = kFrom; kk < kTo;) {
 #if SC_SKIP
-                // skipEmpty() once per SC_SKIP_CHUNK indices, not after every sample, as in the plain
-                // cast below (notes-2 §31). The indices are uniform, so the chunk ends with the round.
-                [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q, ++kk) {
-                    if (kk >= kTo) break;
+            // skipEmpty() once per SC_SKIP_CHUNK indices, not after every sample, as in the plain
+            // cast below (notes-2 §31). The indices are uniform, so the chunk ends with the round.
+            [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q, ++kk) {
+                if (kk >= kTo) break;
 #endif
-                    if (live && !terminated && kk >= k) {
-                        vec4 s = classify(ray, float(kk) * ray.dt);
-                        blendUnder(acc, s);
-                        // Without surfaces the left eye and every segment take all samples: leftAcc and
-                        // accCut would equal acc, and the code is left out.
-                        bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;
-                        if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
-                        if (kSurfaces && inFront) accCut = acc;
-                        if (directSegments && inFront) blendUnder(seg, s);
-                        terminated = acc.a >= threshold; // ERT ends the right segments too
-                        k = kk + 1;
-                    }
-                    countProbes();
+            if (live && !terminated && kk >= k) {
+                vec4 s = classify(ray, float(kk) * ray.dt);
+                blendUnder(acc, s);
+                // Without surfaces the left eye and every segment take all samples: leftAcc and accCut
+                // would equal acc, and the code is left out.
+                bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;
+                if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
+                if (kSurfaces && inFront) accCut = acc;
+                if (directSegments && inFront) blendUnder(seg, s);
+                terminated = acc.a >= threshold; // ERT ends the right segments too
+                k = kk + 1;
+            }
+            countProbes();
 #if SC_SKIP
-                }
-                gLoops += kChunkPasses;
-                k = skipConverged(ray, k, live && !terminated);
-                // The round leaps together to the next index any lane still needs.
-                kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
+            }
+            gLoops += kChunkPasses;
+            k = skipConverged(ray, k, live && !terminated);
+            // The round leaps together to the next index any lane still needs.
+            kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
 #else
             ++kk;
 #endif
-            }
-            bool ends = live && (terminated || k >= kStop || k > ray.kEnd);
-            gLoops += fillPasses(ends, column, windowBegin);
-            if (ends) {
-                // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
-                // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
-                vec4 cut = kSurfaces ? accCut : acc;
-                storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
-                startSegment = true;
-                live = !terminated && k <= ray.kEnd;
-            }
         }
+        bool ends = live && (terminated || k >= kStop || k > ray.kEnd);
+        gLoops += fillPasses(ends, column, windowBegin);
+        if (ends) {
+            // With acc = before over segment: segment = (acc - before) / (1 - before.a), and
+            // 1 - before.a >= 1 - ERT threshold >= 0.01 unless the segment was blended directly.
+            vec4 cut = kSurfaces ? accCut : acc;
+            storeSegment(column, directSegments ? seg : (cut - before) / (1.0 - before.a), windowBegin);
+            startSegment = true;
+            live = !terminated && k <= ray.kEnd;
+        }
+    }
 #else
 #if SC_DEFER_SHADING
     if (kDeferShading) {
@@ -424,16 +409,16 @@ void main() {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
             int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
             bool seeking = marching, found = false;
-#define SC_SEEK_PLAIN_STEP                                                                                   \
-    if (seeking) {                                                                                           \
-        visible = fetchSample(ray, float(k) * ray.dt);                                                       \
-        if (visible.a > 0.0) {                                                                               \
-            seeking = false;                                                                                 \
-            found = true;                                                                                    \
-        } else {                                                                                             \
-            ++k;                                                                                             \
-            seeking = k <= ray.kEnd;                                                                         \
-        }                                                                                                    \
+#define SC_SEEK_PLAIN_STEP                                                                             \
+    if (seeking) {                                                                                     \
+        visible = fetchSample(ray, float(k) * ray.dt);                                                 \
+        if (visible.a > 0.0) {                                                                         \
+            seeking = false;                                                                           \
+            found = true;                                                                              \
+        } else {                                                                                       \
+            ++k;                                                                                       \
+            seeking = k <= ray.kEnd;                                                                   \
+        }                                                                                              \
     }
             while (seeking) {
                 ++passes;
@@ -508,8 +493,8 @@ void main() {
         // columns past gDataLast up to the window's end lack this ray's samples; none when they all
         // lie past the image.
         int missingFirst = max(gDataLast + 1, 0), missingLast = min(windowLast, frame.size.x - 1);
-        bool marks =
-            (kFlags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated && missingFirst <= missingLast;
+        bool marks = (kFlags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated &&
+                     missingFirst <= missingLast;
         if (marks) record |= SC_SPAN_TERMINATED;
         spans[uint(j) * uint(frame.window.w - frame.window.z) + uint(i - frame.window.z)] = record;
         if (marks) {
