@@ -70,6 +70,14 @@ bool xServerFailed(const std::string& previewOutput) {
     return previewOutput.find("cannot open a window: no display") != std::string::npos;
 }
 
+ScopedEnv::ScopedEnv(const char* name, const std::string& value) : name_(name) {
+    if (!value.empty()) setenv(name, value.c_str(), 1);
+}
+
+ScopedEnv::~ScopedEnv() {
+    unsetenv(name_);
+}
+
 CommandResult runCommand(const std::string& command) {
     CommandResult r;
     FILE* p = popen((command + " 2>&1").c_str(), "r");

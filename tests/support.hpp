@@ -67,6 +67,19 @@ bool xServerFailed(const std::string& previewOutput);
 // A per-process scratch folder under the system's temporary directory.
 std::filesystem::path tempDir(const std::string& name);
 
+// An environment variable (one of engine/core/debug.hpp's switches) set for one scope and unset at
+// its end, also when the scope ends by an exception. An empty value leaves it unset.
+class ScopedEnv {
+  public:
+    ScopedEnv(const char* name, const std::string& value);
+    ~ScopedEnv();
+    ScopedEnv(const ScopedEnv&) = delete;
+    ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+  private:
+    const char* name_;
+};
+
 // Runs f and expects an error of `kind` (bad input or a device limit: exit code 2) whose message
 // contains every needle.
 template <class F> void expectError(ErrorKind kind, F f, std::initializer_list<std::string> needles) {

@@ -67,14 +67,9 @@ DeviceSizes deviceSizes() {
 }
 
 // STEREOCAST_FUSED_ROWS for the renderers built in one scope (0: unset, the device decides).
-class ForcedRows {
-  public:
-    explicit ForcedRows(unsigned rows) {
-        if (rows) setenv("STEREOCAST_FUSED_ROWS", std::to_string(rows).c_str(), 1);
-    }
-    ~ForcedRows() { unsetenv("STEREOCAST_FUSED_ROWS"); }
-    ForcedRows(const ForcedRows&) = delete;
-    ForcedRows& operator=(const ForcedRows&) = delete;
+struct ForcedRows : ScopedEnv {
+    explicit ForcedRows(unsigned rows)
+        : ScopedEnv("STEREOCAST_FUSED_ROWS", rows ? std::to_string(rows) : "") {}
 };
 
 Frames renderForcedRows(const Scene& s, unsigned rows) {

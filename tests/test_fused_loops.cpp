@@ -22,12 +22,8 @@ bool llvmpipe() {
 }
 
 // STEREOCAST_FUSED_UNBOUNDED for one scope: spans as requested, no second cast.
-class Unbounded {
-  public:
-    Unbounded() { setenv("STEREOCAST_FUSED_UNBOUNDED", "1", 1); }
-    ~Unbounded() { unsetenv("STEREOCAST_FUSED_UNBOUNDED"); }
-    Unbounded(const Unbounded&) = delete;
-    Unbounded& operator=(const Unbounded&) = delete;
+struct Unbounded : ScopedEnv {
+    Unbounded() : ScopedEnv("STEREOCAST_FUSED_UNBOUNDED", "1") {}
 };
 
 struct LoopCase {

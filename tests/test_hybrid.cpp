@@ -163,10 +163,6 @@ TEST_F(GpuTest, HybridWithShadingAndSkipping) {
 // subgroup visible at different samples, which is where the two ways differ. With skipping the
 // fetch loops leap over empty cells, past segment ends in the layers cast.
 TEST_F(GpuTest, DeferredShadingChangesNothing) {
-    struct InStep {
-        InStep() { setenv("STEREOCAST_SHADE_IN_STEP", "1", 1); }
-        ~InStep() { unsetenv("STEREOCAST_SHADE_IN_STEP"); }
-    };
     using render::ShadingModel;
     auto expectSame = [](Scene s, render::ShadingOptions shading, bool skip) {
         s.shading = shading;
@@ -175,7 +171,7 @@ TEST_F(GpuTest, DeferredShadingChangesNothing) {
         HybridFrames deferred = renderHybrid(s);
         HybridFrames inStep;
         {
-            InStep guard;
+            ScopedEnv guard("STEREOCAST_SHADE_IN_STEP", "1");
             inStep = renderHybrid(s);
         }
         std::string name =

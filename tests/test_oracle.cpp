@@ -292,6 +292,27 @@ TEST_F(GpuTest, IdleProbeLoopPassesCountTowardsLlvmpipesLimit) {
     expectRefusedFineAndExactCoarse(s, 0.0055, 0.03, render::Mode::TwoPass);
 }
 
+// A 32x32 profile with a 20° field of view, written to tempDir(folder): the rays cross the whole
+// volume, so a step near llvmpipe's loop limit is a step every ray takes to the end.
+std::filesystem::path narrowHmd(const std::string& folder) {
+    auto path = tempDir(folder) / "narrow.json";
+    std::ofstream(path) << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
+                               "eye_distance_m": 0.065, "fov_deg": 20})";
+    return path;
+}
+
+struct Eyes {
+    ImageRGBA left, right;
+};
+
+// The frame as the casts that shade in step render it (STEREOCAST_SHADE_IN_STEP).
+Eyes renderInStep(const Scene& s, const SceneSetup& setup, render::Mode mode) {
+    ScopedEnv inStep("STEREOCAST_SHADE_IN_STEP", "1");
+    auto renderer = makeRenderer(s, setup, false);
+    renderer->renderer.render(mode, setup.frame);
+    return {renderer->renderer.readLeft(), renderer->renderer.readRight(mode)};
+}
+
 // Noise whose macro cells are all occupied (a voxel at 0 in nearly every one, under a TF that shows
 // only values near 0) while nearly every sample is transparent, and an opaque slab at the back.
 Volume speckledNoise() {
@@ -324,9 +345,7 @@ TEST_F(GpuTest, SkippingCountsItsChunksTowardsLlvmpipesLimit) {
         << R"({"name": "speckled", "points": [{"value": 0, "color": [1, 0.8, 0.6], "alpha": 0.9},
                                   {"value": 0.006, "color": [1, 1, 1], "alpha": 0}, {"value": 1, "color": [1, 1, 1], "alpha": 0}]})";
     // A narrow frustum: the rays cross the whole volume, and their worst case stays under the limit.
-    auto hmdPath = tempDir("speckled") / "narrow.json";
-    std::ofstream(hmdPath) << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
-                                  "eye_distance_m": 0.065, "fov_deg": 20})";
+    auto hmdPath = narrowHmd("speckled");
     struct Case {
         render::ShadingModel model;
         render::Mode mode;
@@ -377,9 +396,7 @@ TEST_F(GpuTest, DeferredShadingNearLlvmpipesLimitIsTheImageInStep) {
     std::ofstream(tfPath)
         << R"({"name": "faint", "points": [{"value": 0, "color": [1, 0.8, 0.6], "alpha": 0.01},
                                   {"value": 1, "color": [1, 1, 1], "alpha": 0.01}]})";
-    auto hmdPath = tempDir("faint") / "narrow.json";
-    std::ofstream(hmdPath) << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
-                                  "eye_distance_m": 0.065, "fov_deg": 20})";
+    auto hmdPath = narrowHmd("faint");
     struct Case {
         render::Mode mode;
         bool skip;
@@ -402,19 +419,11 @@ TEST_F(GpuTest, DeferredShadingNearLlvmpipesLimitIsTheImageInStep) {
         s.skipEmpty = c.skip;
         s.stepFactor = c.stepFactor;
         SceneSetup setup = setUp(s);
-        ImageRGBA left, right;
-        {
-            setenv("STEREOCAST_SHADE_IN_STEP", "1", 1);
-            auto inStep = makeRenderer(s, setup, false);
-            inStep->renderer.render(c.mode, setup.frame); // the old casts render it
-            unsetenv("STEREOCAST_SHADE_IN_STEP");
-            left = inStep->renderer.readLeft();
-            right = inStep->renderer.readRight(c.mode);
-        }
+        Eyes inStep = renderInStep(s, setup, c.mode); // the old casts render it
         auto deferred = makeRenderer(s, setup, false);
         deferred->renderer.render(c.mode, setup.frame);
-        EXPECT_IMAGE_NEAR(deferred->renderer.readLeft(), left, 0.0);
-        EXPECT_IMAGE_NEAR(deferred->renderer.readRight(c.mode), right, 0.0);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readLeft(), inStep.left, 0.0);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readRight(c.mode), inStep.right, 0.0);
     }
 }
 
@@ -432,15 +441,13 @@ TEST_F(GpuTest, DeferredLayersCountTheSegmentsTheyPass) {
            << (b % 2 ? 0.01 : 0.0) << "}";
     tf << "]}";
     tf.close();
-    std::ofstream(dir / "narrow.json") << R"({"name": "narrow", "width": 32, "height": 32, "refresh_hz": 90,
-                                  "eye_distance_m": 0.065, "fov_deg": 20})";
     int rendered = 0;
     for (double stepFactor : {0.010, 0.0105, 0.0125}) {
         SCOPED_TRACE("step factor " + std::to_string(stepFactor));
         Scene s;
         s.volume = "marschner-lobb";
         s.tf = (dir / "bands.json").string();
-        s.hmd = (dir / "narrow.json").string();
+        s.hmd = narrowHmd("bands").string();
         s.size = 32;
         s.nearPlane.reset();
         s.shading.model = render::ShadingModel::Phong;
@@ -448,29 +455,20 @@ TEST_F(GpuTest, DeferredLayersCountTheSegmentsTheyPass) {
         s.init = render::LayerInit::Spans;
         s.stepFactor = stepFactor;
         SceneSetup setup = setUp(s);
-        ImageRGBA left, right;
-        {
-            setenv("STEREOCAST_SHADE_IN_STEP", "1", 1);
-            auto inStep = makeRenderer(s, setup, false);
-            inStep->renderer.render(render::Mode::Layers, setup.frame); // the casts in step render it
-            unsetenv("STEREOCAST_SHADE_IN_STEP");
-            left = inStep->renderer.readLeft();
-            right = inStep->renderer.readRight(render::Mode::Layers);
-        }
-        setenv("STEREOCAST_DEFER_ALWAYS", "1", 1);
+        Eyes inStep = renderInStep(s, setup, render::Mode::Layers); // the casts in step render it
         auto deferred = makeRenderer(s, setup, false);
         bool refused = false;
         try {
+            ScopedEnv always("STEREOCAST_DEFER_ALWAYS", "1");
             deferred->renderer.render(render::Mode::Layers, setup.frame);
         } catch (const Error& e) {
             EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
             refused = true;
         }
-        unsetenv("STEREOCAST_DEFER_ALWAYS");
         if (refused) continue;
         ++rendered;
-        EXPECT_IMAGE_NEAR(deferred->renderer.readLeft(), left, 0.0);
-        EXPECT_IMAGE_NEAR(deferred->renderer.readRight(render::Mode::Layers), right, 0.0);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readLeft(), inStep.left, 0.0);
+        EXPECT_IMAGE_NEAR(deferred->renderer.readRight(render::Mode::Layers), inStep.right, 0.0);
     }
     EXPECT_GT(rendered, 0) << "the coarsest step must fit";
 }
