@@ -25,7 +25,7 @@ layout(local_size_x = COMPOSITE_WG_X, local_size_y = COMPOSITE_WG_Y) in;
 layout(std140, binding = COMPOSITE_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
 layout(binding = COMPOSITE_BINDING_LAYERS, rgba16f) uniform readonly image2DArray layers;
 layout(binding = COMPOSITE_BINDING_IMAGE, rgba16f) uniform writeonly image2D rightImage;
-layout(std430, binding = COMPOSITE_BINDING_SPANS) readonly buffer SpanBlock { uint spans[]; };
+layout(binding = COMPOSITE_BINDING_SPANS, r32ui) uniform readonly uimage2D spans; // x: i - window.z, y: row
 layout(std430, binding = COMPOSITE_BINDING_ROWS) readonly buffer RowBlock { uint rows[]; };
 #if SC_HYBRID
 layout(std430, binding = COMPOSITE_BINDING_RECAST) buffer RecastBlock {
@@ -67,8 +67,8 @@ float segmentFar(Constants k, int i, int c) {
 }
 
 // Spans: texels outside the span of a ray hold stale data from earlier frames and read as empty.
-uint spanOf(Constants k, int i, uint rowBase) {
-    return k.useSpans ? spans[rowBase + uint(i)] : (SC_SPAN_LAST_MASK << 16);
+uint spanOf(Constants k, int i, int row) {
+    return k.useSpans ? imageLoad(spans, ivec2(i - k.window.z, row)).r : (SC_SPAN_LAST_MASK << 16);
 }
 int spanLast(uint span) { return int((span >> 16) & SC_SPAN_LAST_MASK); }
 
@@ -81,9 +81,9 @@ vec4 segmentOf(int layer, int column, int row, uint span) {
 #if SC_HYBRID
 // Ray n's segment at `column`, the same depth interval one pixel aside; segment s (ray i's) where
 // the neighbour lies outside the cast rays or the image, so that it adds no difference.
-vec4 neighbourSegment(Constants k, int n, int layer, int column, int row, uint rowBase, vec4 s) {
+vec4 neighbourSegment(Constants k, int n, int layer, int column, int row, vec4 s) {
     if (n < k.window.z || n >= k.window.w || column < 0 || column >= k.width) return s;
-    return segmentOf(layer, column, row, spanOf(k, n, rowBase));
+    return segmentOf(layer, column, row, spanOf(k, n, row));
 }
 
 // How far the right ray's blend can be off the layers' blend, from the differences `up` and `down`
@@ -121,7 +121,6 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
     if (p.x < rowBegin || p.x >= rowEnd) return vec4(0.0);
     int first = min(p.x - k.window.x, k.window.w - 1); // front-most ray that was cast
     int last = max(p.x - k.window.y, k.window.z);
-    uint rowBase = uint(p.y) * uint(k.window.w - k.window.z) - uint(k.window.z);
     vec4 acc = vec4(0.0);
     int L = k.L;
     int layer = layerOf(first, L, k.window.z);
@@ -138,7 +137,7 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
         float near = segmentNear(k, i, p.x), far = segmentFar(k, i, p.x);
         if (near >= surfaceDepth) break; // this segment and every one behind lie past the surface
         bool cutBySurface = surfaceDepth < far;
-        uint span = spanOf(k, i, rowBase);
+        uint span = spanOf(k, i, p.y);
         vec4 s = segmentOf(layer, p.x, p.y, span);
         vec4 accNext = acc + (1.0 - acc.a) * s;
 #if SC_HYBRID
@@ -150,8 +149,8 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
             bool stopped = terminated && (p.x > spanLast(span) || int(span & 0xFFFFu) > spanLast(span));
             bool cut = terminated && p.x == spanLast(span);
             missing += stopped ? open : (cut ? open * (1.0 - s.a) : 0.0);
-            vec4 up = neighbourSegment(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, rowBase, s);
-            vec4 down = neighbourSegment(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, rowBase, s);
+            vec4 up = neighbourSegment(k, i + 1, layerAbove(layer, L), p.x + 1, p.y, s);
+            vec4 down = neighbourSegment(k, i - 1, layerBelow(layer, L), p.x - 1, p.y, s);
             segments += open * lateralBound(up - s, down - s);
             accUp += (1.0 - accUp.a) * up;
             accDown += (1.0 - accDown.a) * down;

@@ -12,7 +12,7 @@
 #define COMPOSITE_BINDING_FRAME 0    // uniform FrameUniforms
 #define COMPOSITE_BINDING_LAYERS 1   // image2DArray rgba16f (read)
 #define COMPOSITE_BINDING_IMAGE 2    // image2D rgba16f: the right eye image
-#define COMPOSITE_BINDING_SPANS 3    // buffer: per left ray span records (raycast.h, RAYCAST_FLAG_SPANS)
+#define COMPOSITE_BINDING_SPANS 3    // uimage2D r32ui: per left ray span records (raycast.h)
 #define COMPOSITE_BINDING_ROWS 4     // buffer: per row data range (raycast.h, RAYCAST_BINDING_ROWS)
 #define COMPOSITE_BINDING_RECAST 5   // buffer: RecastHeader + pixels (hybrid variant)
 #define COMPOSITE_BINDING_SURFACES 6 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read

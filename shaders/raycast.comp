@@ -47,7 +47,7 @@ layout(std430, binding = RAYCAST_BINDING_OVERLAP) buffer OverlapBlock {
     uint overlapCount;
     uint owner[]; // per layer texel: 1 + index of the ray that wrote it
 };
-layout(std430, binding = RAYCAST_BINDING_SPANS) writeonly buffer SpanBlock { uint spans[]; };
+layout(binding = RAYCAST_BINDING_SPANS, r32ui) uniform writeonly uimage2D spans; // x: i - window.z, y: row
 layout(std430, binding = RAYCAST_BINDING_ROWS) buffer RowBlock { uint rows[]; };
 #endif
 #if SC_RECAST
@@ -496,7 +496,7 @@ void main() {
         bool marks = (kFlags & RAYCAST_FLAG_MARK_TERMINATION) != 0 && terminated &&
                      missingFirst <= missingLast;
         if (marks) record |= SC_SPAN_TERMINATED;
-        spans[uint(j) * uint(frame.window.w - frame.window.z) + uint(i - frame.window.z)] = record;
+        imageStore(spans, ivec2(i - frame.window.z, j), uvec4(record));
         if (marks) {
             atomicMax(rows[2 * j], uint(frame.size.x - missingFirst));
             atomicMax(rows[2 * j + 1], uint(missingLast + 1));

@@ -17,7 +17,7 @@
 #define RAYCAST_BINDING_IMAGE 3     // image2D rgba16f: the eye image (premultiplied over background)
 #define RAYCAST_BINDING_LAYERS 4    // image2DArray rgba16f: re-projection layers (layers variant)
 #define RAYCAST_BINDING_OVERLAP 5   // buffer: overlapping-write counter (layers variant, debug)
-#define RAYCAST_BINDING_SPANS 6     // buffer: per left ray, the right columns it wrote (layers variant)
+#define RAYCAST_BINDING_SPANS 6     // uimage2D r32ui: per left ray, the right columns it wrote (layers)
 #define RAYCAST_BINDING_ROWS 7      // buffer: per row, the right columns any ray put data in (layers variant)
 #define RAYCAST_BINDING_SHADING 8   // uniform ShadingUniforms
 #define RAYCAST_BINDING_CELLS 9     // usampler3D: 1 where a macro cell can hold a visible sample

@@ -28,7 +28,7 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
     case Program::RaycastLayers:
         return {{0, D::eUniformBuffer},        {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},         {4, D::eStorageImage},         {5, D::eStorageBuffer},
-                {6, D::eStorageBuffer},        {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
+                {6, D::eStorageImage},         {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
                 {9, D::eCombinedImageSampler}, {10, D::eStorageBuffer},       {12, D::eStorageImage}};
     case Program::Fused:
     case Program::FusedSubpixel:
@@ -37,13 +37,13 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
                 {6, D::eStorageImage},  {7, D::eStorageImage},         {8, D::eStorageBuffer}};
     case Program::Composite:
         return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage},
-                {3, D::eStorageBuffer}, {4, D::eStorageBuffer}, {6, D::eStorageImage}};
+                {3, D::eStorageImage},  {4, D::eStorageBuffer}, {6, D::eStorageImage}};
     case Program::RaycastRecast:
         return {{0, D::eUniformBuffer},  {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},   {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
                 {10, D::eStorageBuffer}, {11, D::eStorageBuffer},       {12, D::eStorageImage}};
     case Program::CompositeHybrid:
-        return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage}, {3, D::eStorageBuffer},
+        return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage}, {3, D::eStorageImage},
                 {4, D::eStorageBuffer}, {5, D::eStorageBuffer}, {6, D::eStorageImage}};
     case Program::MeshVertex: // mesh.vert reads the view uniforms only
         return {{0, D::eUniformBuffer}};

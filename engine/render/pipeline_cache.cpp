@@ -137,9 +137,9 @@ vk::DescriptorType descriptorType(Slot slot) {
     case Slot::Eye:
     case Slot::Right:
     case Slot::Layers:
+    case Slot::Spans:
         return vk::DescriptorType::eStorageImage;
     case Slot::Overlap:
-    case Slot::Spans:
     case Slot::Rows:
     case Slot::Status:
     case Slot::Recast:

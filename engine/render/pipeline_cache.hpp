@@ -28,7 +28,7 @@ enum class Slot {
     Right,       // storage image: the right eye a stereo program writes (its mode's own image)
     Layers,      // storage image array: re-projection layers
     Overlap,     // storage buffer: overlapping-write counter
-    Spans,       // storage buffer: span records
+    Spans,       // storage image r32ui: span records
     Rows,        // storage buffer: row records
     Status,      // storage buffer: SC_STATUS_* bits of a pass (frame.h), fused loop counts (fused.h)
     Recast,      // storage buffer: the hybrid mode's re-cast list (recast.h), also its indirect dispatch

@@ -387,9 +387,9 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
               gpu::imageBarrier(hybrid ? t.hybridRight : t.right, vk::ImageLayout::eGeneral, computeReadWrite,
                                 computeWrite),
               gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeReadWrite, layerFirst)});
-    gpu::pipelineBarrier(cmd, {},
-                         {gpu::bufferBarrier(t.spans, computeRead, computeWrite),
-                          gpu::bufferBarrier(t.rows, computeRead, gpu::access::transferWrite)});
+    gpu::pipelineBarrier(cmd,
+                         {gpu::imageBarrier(t.spans, vk::ImageLayout::eGeneral, computeRead, computeWrite)},
+                         {gpu::bufferBarrier(t.rows, computeRead, gpu::access::transferWrite)});
     cmd.fillBuffer(t.rows.handle(), 0, VK_WHOLE_SIZE, 0);
     gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.rows, gpu::access::transferWrite, computeReadWrite)});
     if (o.countOverlap) {
@@ -421,9 +421,10 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
             cmd.dispatch(groups(window.w - first, RAYCAST_WG_X), groups(int(o.height), RAYCAST_WG_Y), 1);
         }
         gpu::pipelineBarrier(
-            cmd, {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
-            {gpu::bufferBarrier(t.spans, computeWrite, computeRead),
-             gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
+            cmd,
+            {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeWrite, computeRead),
+             gpu::imageBarrier(t.spans, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
+            {gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
         recordComposite(cmd, hybrid);
         if (hybrid) recordRecast(cmd, setup);
     }

@@ -56,7 +56,7 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
             w.storageBuffer(b.binding, t.overlap);
             break;
         case Slot::Spans:
-            w.storageBuffer(b.binding, t.spans);
+            w.storageImage(b.binding, t.spans);
             break;
         case Slot::Rows:
             w.storageBuffer(b.binding, t.rows);
@@ -220,8 +220,11 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
     if (!layers) return; // the layers mode's bookkeeping; a renderer without layers allocates none of it
     overlap = gpu::Buffer(ctx, overlapBytes(), B::eStorageBuffer | B::eTransferDst, true, "overlap-counter");
     std::uint32_t columns = std::max(options_.castColumns, options_.width);
-    spans = gpu::Buffer(ctx, 4 * vk::DeviceSize(columns) * options_.height, B::eStorageBuffer, false,
-                        "span-records");
+    spans = gpu::Image(ctx,
+                       {.format = vk::Format::eR32Uint,
+                        .extent = {columns, options_.height, 1},
+                        .usage = vk::ImageUsageFlagBits::eStorage},
+                       "span-records");
     rows = gpu::Buffer(ctx, 8 * vk::DeviceSize(options_.height), B::eStorageBuffer | B::eTransferDst, false,
                        "row-records");
     // Room for every pixel (the composite may doubt all of them) where the device binds that much;

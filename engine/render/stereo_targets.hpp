@@ -82,7 +82,10 @@ class StereoTargets {
     // One 2D view per eye of each (the surface pass without multiview, render/surfaces.cpp).
     std::vector<vk::raii::ImageView> surfaceEyeViews, depthEyeViews;
     // recast: the hybrid mode's re-cast list (recast.h), with the layer array
-    gpu::Buffer frame, shading, status, overlap, spans, rows, recast;
+    gpu::Buffer frame, shading, status, overlap, rows, recast;
+    // Span records (raycast.h), one texel per cast column and row: an image, since llvmpipe loads
+    // 32-bit texels of a vector with one gather and a storage buffer lane by lane (notes-2 §36).
+    gpu::Image spans;
     FusedRing ring; // slots == 0 without fused mode
     vk::DescriptorSet setLeft{}, setRight{}, setLayers{}, setComposite{}, setFused{};
     vk::DescriptorSet setCompositeHybrid{}, setRecast{};
