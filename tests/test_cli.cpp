@@ -210,6 +210,14 @@ TEST(Cli, OverlapCounterPastTheBufferRangeIsRefused) {
     EXPECT_EQ(small.code, 0) << small.output;
 }
 
+// Review of notes-2 §36: the span records hold a texel per cast column, in one image. A guard band
+// wider than lavapipe's largest image side (16384: h = 1.5 mm at the Vive size casts 18815 columns)
+// is refused with the options that narrow it, not left to the image's generic limit message.
+TEST(Cli, GuardBandPastTheImageLimitIsRefused) {
+    expectBadInput("--near 0.0015 --layers 32 --out " + temp("guard").string(),
+                   {"guard band casts 18815 left columns", "maxImageDimension2D", "--near"});
+}
+
 } // namespace
 
 namespace {

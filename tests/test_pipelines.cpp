@@ -161,6 +161,57 @@ TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
     EXPECT_IMAGE_NEAR(left, fresh->renderer.readLeft(), 0.0);
 }
 
+// The preview's zoom moves the rig without new targets: the targets it builds must hold the guard
+// band and the fused window of its rig at any distance. Those of the rig at one distance do not.
+TEST(RendererOptions, AnyDistanceHoldsEveryZoom) {
+    for (const char* hmd : {"vive", "paper"}) {
+        auto profile = stereo::loadHmdProfile(hmd);
+        stereo::RigOptions ro;
+        ro.width = 1080, ro.height = 1200;
+        stereo::StereoRig base(profile, ro);
+        ro.nearPlane = base.nearPlane(), ro.layers = base.layers();
+        auto at = [&](double zoom) {
+            stereo::RigOptions z = ro;
+            z.distance = base.distance() * zoom;
+            return stereo::StereoRig(profile, z);
+        };
+        for (double built : {0.3, 1.0, 5.0}) {
+            auto o = render::rendererOptionsForAnyDistance(at(built), true, true);
+            for (double zoom : {0.3, 0.53, 1.0, 2.0, 5.0, 20.0}) {
+                auto w = at(zoom).boundingWindow();
+                EXPECT_LE(w.castEnd - w.castBegin, int(o.castColumns))
+                    << hmd << " built " << built << " zoom " << zoom;
+                EXPECT_LE(w.hi - w.lo + 1, int(o.maxWindow)) << hmd << " built " << built << " zoom " << zoom;
+            }
+        }
+        auto far = render::rendererOptionsFor(at(5.0), true, true);
+        auto w = at(1.0).boundingWindow();
+        EXPECT_GT(w.castEnd - w.castBegin, int(far.castColumns)) << hmd << ": the premise of the test";
+    }
+}
+
+// A frame that casts more columns than the renderer was sized for is refused (the span records
+// hold one texel per cast column), not cast past the end of its targets.
+TEST_F(PipelineChecks, FrameWiderThanTheGuardBandIsRefused) {
+    Scene nearer;
+    nearer.hmd = "vive";
+    nearer.size = 64;
+    nearer.layers = 32;
+    Scene farther = nearer;
+    farther.distance = 6.0;
+    SceneSetup nearSetup = setUp(nearer), farSetup = setUp(farther);
+    ASSERT_EQ(nearSetup.rig.layers(), farSetup.rig.layers());
+    auto tr = makeRenderer(farther, farSetup, false);
+    tr->renderer.render(render::Mode::Layers, farSetup.frame);
+    try {
+        tr->renderer.render(render::Mode::Layers, nearSetup.frame);
+        ADD_FAILURE() << "a frame wider than the guard band was cast";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Internal) << e.what();
+        EXPECT_NE(std::string(e.what()).find("guard band"), std::string::npos) << e.what();
+    }
+}
+
 TEST(ImageExpectation, FailureNamesTheLineAndKeepsTheImages) {
     ImageRGBA a(16, 16), b(16, 16);
     b.at(3, 4) = glm::vec4(0.5f);

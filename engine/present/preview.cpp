@@ -156,7 +156,8 @@ stereo::StereoRig Preview::makeRig() const {
 void Preview::rebuildTargets() {
     rig_.emplace(makeRig());
     if (!view_.manualLayers) view_.layers = rig_->layers();
-    auto options = render::rendererOptionsFor(*rig_, true, true);
+    // Zooming moves the rig, not the targets (frame()): sized for any distance, as L is (makeRig).
+    auto options = render::rendererOptionsForAnyDistance(*rig_, true, true);
     options.surfaces = surfaces_.has_value();
     if (renderer_)
         renderer_->resize(options);

@@ -8,6 +8,7 @@
 #include "vk/sync.hpp"
 #include <chrono>
 #include <cstring>
+#include <limits>
 
 namespace sc::render {
 namespace {
@@ -76,6 +77,14 @@ RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bo
             .maxWindow = fused ? std::uint32_t(bound.hi - bound.lo + 1) : 0u};
 }
 
+RendererOptions rendererOptionsForAnyDistance(const stereo::StereoRig& rig, bool layers, bool fused) {
+    RendererOptions o = rendererOptionsFor(rig, layers, fused);
+    auto any = rig.window(rig.nearPlane(), std::numeric_limits<double>::infinity());
+    o.castColumns = std::max(o.castColumns, std::uint32_t(any.castEnd - any.castBegin));
+    if (fused) o.maxWindow = std::max(o.maxWindow, std::uint32_t(any.hi - any.lo + 1));
+    return o;
+}
+
 Renderer::Renderer(const gpu::Context& ctx, PipelineCache& pipelines, VolumeScene& scene,
                    const RendererOptions& options)
     : ctx_(ctx), pipelines_(pipelines), scene_(scene), timer_(ctx, kPassNames, 8) {
@@ -142,6 +151,10 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
             "may be its neighbour's visible one");
     if (frame.surfaces.x != 0 && (!surfaces_ || !o.surfaces))
         throw Error(ErrorKind::Internal, "a frame with surfaces on a renderer without them");
+    // The span records hold one texel per cast column (StereoTargets::spans): a frame must not cast
+    // more than the renderer was sized for.
+    if (usesLayers(mode) && frame.window.w - frame.window.z > int(targets_->spans.desc().extent.width))
+        throw Error(ErrorKind::Internal, "a frame casts more columns than the renderer's guard band");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
         (usesLayers(mode) && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");

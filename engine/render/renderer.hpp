@@ -89,6 +89,9 @@ inline double speedup(double tStereo, double tLeft, double tRight) {
 // The renderer options a rig implies: its size, layers when `layers` and a fused window when `fused`.
 RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bool fused,
                                    LayerInit init = LayerInit::Spans, bool countOverlap = false);
+// The same for the rig's volume at any distance from its near plane h on (the preview's zoom moves
+// the rig, not the targets): the guard band and the fused window of depths h to infinity.
+RendererOptions rendererOptionsForAnyDistance(const stereo::StereoRig& rig, bool layers, bool fused);
 
 class Renderer {
   public:

@@ -220,6 +220,12 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
     if (!layers) return; // the layers mode's bookkeeping; a renderer without layers allocates none of it
     overlap = gpu::Buffer(ctx, overlapBytes(), B::eStorageBuffer | B::eTransferDst, true, "overlap-counter");
     std::uint32_t columns = std::max(options_.castColumns, options_.width);
+    if (columns > ctx.limits().maxImageDimension2D)
+        deviceLimitError("the guard band casts " + std::to_string(columns) + " left columns for a " +
+                         std::to_string(options_.width) + "-pixel eye, but " + ctx.deviceName() +
+                         " holds at most " + std::to_string(ctx.limits().maxImageDimension2D) +
+                         " per image side (maxImageDimension2D) for their span records; use a larger --near "
+                         "or --distance, or a smaller --width or --eye-distance");
     spans = gpu::Image(ctx,
                        {.format = vk::Format::eR32Uint,
                         .extent = {columns, options_.height, 1},
