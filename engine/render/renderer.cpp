@@ -78,10 +78,11 @@ RendererOptions rendererOptionsFor(const stereo::StereoRig& rig, bool layers, bo
 }
 
 RendererOptions rendererOptionsForAnyDistance(const stereo::StereoRig& rig, bool layers, bool fused) {
+    // window() clamps its depths to [h, infinity), so this window holds the rig's bounding one.
     RendererOptions o = rendererOptionsFor(rig, layers, fused);
     auto any = rig.window(rig.nearPlane(), std::numeric_limits<double>::infinity());
-    o.castColumns = std::max(o.castColumns, std::uint32_t(any.castEnd - any.castBegin));
-    if (fused) o.maxWindow = std::max(o.maxWindow, std::uint32_t(any.hi - any.lo + 1));
+    o.castColumns = std::uint32_t(any.castEnd - any.castBegin);
+    if (fused) o.maxWindow = std::uint32_t(any.hi - any.lo + 1);
     return o;
 }
 
