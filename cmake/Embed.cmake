@@ -2,11 +2,11 @@
 # the binaries run from any directory.
 
 # stereocast_add_shader(NAME <name> SOURCE <file.comp> PROGRAM <shader::Program> SHADING <n> SKIP <0|1>
-#                       [DEFINES A=1 ...] [DEPENDS headers...])
+#                       [PACKED <0|1>] [DEFINES A=1 ...] [DEPENDS headers...])
 # appends the generated header to STEREOCAST_SPIRV_HEADERS and its typed key to STEREOCAST_SPIRV_TABLE
 # (parent scope).
 function(stereocast_add_shader)
-  cmake_parse_arguments(S "" "NAME;SOURCE;PROGRAM;SHADING;SKIP" "DEFINES;DEPENDS" ${ARGN})
+  cmake_parse_arguments(S "" "NAME;SOURCE;PROGRAM;SHADING;SKIP;PACKED" "DEFINES;DEPENDS" ${ARGN})
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/${S_SOURCE})
   set(out ${CMAKE_CURRENT_BINARY_DIR}/spirv/${S_NAME}.spv.h)
   set(defs "")
@@ -32,7 +32,12 @@ function(stereocast_add_shader)
   else()
     set(skip false)
   endif()
-  set(entry "{{Program::${S_PROGRAM}, ${S_SHADING}, ${skip}}, \"${S_NAME}\", ${S_NAME}_spv}")
+  if(S_PACKED)
+    set(packed true)
+  else()
+    set(packed false)
+  endif()
+  set(entry "{{Program::${S_PROGRAM}, ${S_SHADING}, ${skip}, ${packed}}, \"${S_NAME}\", ${S_NAME}_spv}")
   set(STEREOCAST_SPIRV_TABLE ${STEREOCAST_SPIRV_TABLE} "${entry}" PARENT_SCOPE)
 endfunction()
 

@@ -2,35 +2,39 @@
 set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 set(STEREOCAST_SPIRV_TABLE "")
-# One variant per shading model (SHADING_* in shading.h) and per empty-space skipping on/off. Each
-# is entered in the table of spirv.hpp under its typed key (program, shading, skip); the names below
-# only name the files.
-set(cast_deps raycast.h recast.h frame.h shading.h common.h ray.glsl shading.glsl)
-set(fused_deps fused.h frame.h shading.h common.h ray.glsl shading.glsl)
+# One variant per shading model (SHADING_* in shading.h), per empty-space skipping on/off and per
+# volume layout (volume.glsl: a 3D texture, or an 8-bit volume packed as an array of slices). Each is
+# entered in the table of spirv.hpp under its typed key (program, shading, skip, packed); the names
+# below only name the files.
+set(cast_deps raycast.h recast.h frame.h shading.h common.h ray.glsl shading.glsl volume.glsl)
+set(fused_deps fused.h frame.h shading.h common.h ray.glsl shading.glsl volume.glsl)
 foreach(model RANGE 0 5)
   foreach(skip 0 1)
-    set(suffix "")
-    if(skip)
-      set(suffix "_skip")
-    endif()
-    stereocast_add_shader(NAME raycast_s${model}${suffix} SOURCE raycast.comp
-                          PROGRAM Raycast SHADING ${model} SKIP ${skip}
-                          DEFINES SC_REPROJECT=0 SC_SHADING=${model} SC_SKIP=${skip} DEPENDS ${cast_deps})
-    stereocast_add_shader(NAME raycast_layers_s${model}${suffix} SOURCE raycast.comp
-                          PROGRAM RaycastLayers SHADING ${model} SKIP ${skip}
-                          DEFINES SC_REPROJECT=1 SC_SHADING=${model} SC_SKIP=${skip} DEPENDS ${cast_deps})
-    stereocast_add_shader(NAME raycast_recast_s${model}${suffix} SOURCE raycast.comp
-                          PROGRAM RaycastRecast SHADING ${model} SKIP ${skip}
-                          DEFINES SC_REPROJECT=0 SC_RECAST=1 SC_SHADING=${model} SC_SKIP=${skip}
-                          DEPENDS ${cast_deps})
-    stereocast_add_shader(NAME fused_s${model}${suffix} SOURCE fused.comp
-                          PROGRAM Fused SHADING ${model} SKIP ${skip}
-                          DEFINES SC_SHADING=${model} SC_SKIP=${skip} SC_SUBPIXEL=0 DEPENDS ${fused_deps})
-    if(NOT skip) # sub-pixel skipping would have to skip only where the neighbour ray is empty too
-      stereocast_add_shader(NAME fused_s${model}_subpixel SOURCE fused.comp
-                            PROGRAM FusedSubpixel SHADING ${model} SKIP 0
-                            DEFINES SC_SHADING=${model} SC_SKIP=0 SC_SUBPIXEL=1 DEPENDS ${fused_deps})
-    endif()
+    foreach(packed 0 1)
+      set(suffix "")
+      if(skip)
+        set(suffix "_skip")
+      endif()
+      if(packed)
+        set(suffix "${suffix}_packed")
+      endif()
+      set(common SHADING ${model} SKIP ${skip} PACKED ${packed})
+      set(defs SC_SHADING=${model} SC_SKIP=${skip} SC_PACKED_VOLUME=${packed})
+      stereocast_add_shader(NAME raycast_s${model}${suffix} SOURCE raycast.comp PROGRAM Raycast ${common}
+                            DEFINES SC_REPROJECT=0 ${defs} DEPENDS ${cast_deps})
+      stereocast_add_shader(NAME raycast_layers_s${model}${suffix} SOURCE raycast.comp
+                            PROGRAM RaycastLayers ${common} DEFINES SC_REPROJECT=1 ${defs} DEPENDS ${cast_deps})
+      stereocast_add_shader(NAME raycast_recast_s${model}${suffix} SOURCE raycast.comp
+                            PROGRAM RaycastRecast ${common} DEFINES SC_REPROJECT=0 SC_RECAST=1 ${defs}
+                            DEPENDS ${cast_deps})
+      stereocast_add_shader(NAME fused_s${model}${suffix} SOURCE fused.comp PROGRAM Fused ${common}
+                            DEFINES ${defs} SC_SUBPIXEL=0 DEPENDS ${fused_deps})
+      if(NOT skip) # sub-pixel skipping would have to skip only where the neighbour ray is empty too
+        stereocast_add_shader(NAME fused_s${model}${suffix}_subpixel SOURCE fused.comp
+                              PROGRAM FusedSubpixel ${common} DEFINES ${defs} SC_SUBPIXEL=1
+                              DEPENDS ${fused_deps})
+      endif()
+    endforeach()
   endforeach()
 endforeach()
 set(composite_deps composite.h recast.h raycast.h frame.h shading.h common.h)

@@ -32,8 +32,9 @@ struct FrameUniforms {
     EyeUniforms eyes[2]; // 0: left, 1: right
     vec4 background;     // rgb composited behind the volume; a unused
     // Texel value s (normalised over the data's range) -> TF coordinate x * s + y: the window
-    // (level/width) a radiologist sets; identity shows the whole range. zw unused (empty-space
-    // skipping is a pipeline variant, render::CastVariant, not a uniform).
+    // (level/width) a radiologist sets; identity shows the whole range. z: the volume's slices (its
+    // depth in voxels, volume.glsl). w unused (empty-space skipping is a pipeline variant,
+    // render::CastVariant, not a uniform).
     vec4 classifyMap;
     vec4 march; // x: near plane h (m), y: step (m), z: ERT opacity, w: opacity-correction exponent
     // Re-projection of a left sample at depth z to the right image row: the right pixel column is

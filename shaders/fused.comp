@@ -36,7 +36,6 @@
 #include "mesh.h"
 
 layout(std140, binding = FUSED_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
-layout(binding = FUSED_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = FUSED_BINDING_TF) uniform sampler1D tfTex;
 layout(std140, binding = FUSED_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
 layout(binding = FUSED_BINDING_CELLS) uniform usampler3D cellsTex;
@@ -96,6 +95,7 @@ bool gShadedStep = false; // classify() shaded a sample since the last foldProbe
 int gPasses = 0;
 #define SC_COUNT_PROBE_LOOPS
 #define SC_PROBE_BLOCKS
+#define SC_VOLUME_BINDING FUSED_BINDING_VOLUME
 #include "ray.glsl"
 
 // Where the subgroup is converged, after skipEmpty's call: its loop runs while any lane needs it, the

@@ -1,7 +1,9 @@
 // Ray set-up and classification shared by the ray-cast variants. Requires `frame` (FrameUniforms),
-// `shading` (ShadingUniforms), `volumeTex`, `tfTex` and `cellsTex` to be declared by the including shader.
+// `shading` (ShadingUniforms), `tfTex` and `cellsTex` to be declared by the including shader, and
+// SC_VOLUME_BINDING defined (volume.glsl).
 #ifndef SC_RAY_GLSL
 #define SC_RAY_GLSL
+#include "volume.glsl"
 #include "shading.glsl"
 
 // Whether frames draw meshes; a shader may make it a constant (raycast.comp: its pipeline's flags).
@@ -17,7 +19,8 @@ struct Ray {
     float alphaExponent; // opacity correction for this ray's step
     // Uniforms every sample reads, loaded once per ray: llvmpipe loads a uniform per lane, with a
     // bounds check, each time the code reads it (docs/notes.md §24).
-    vec3 classifyMap;    // xy: frame.classifyMap (value -> TF coordinate), z: shading.probe.x
+    vec4 classifyMap;    // xy: frame.classifyMap (value -> TF coordinate), z: shading.probe.x,
+                         // w: the volume's slices (frame.classifyMap.z, volume.glsl)
     vec3 light;          // shading.colors[0].rgb: the unoccluded light of random-direction shading
 };
 
@@ -64,7 +67,7 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
     float longest = max(max(length(eyeDirection(eye, i0, j0)), length(eyeDirection(eye, i0 + 7, j0))),
                         max(length(eyeDirection(eye, i0, j0 + 7)),
                             length(eyeDirection(eye, i0 + 7, j0 + 7))));
-    r.classifyMap = vec3(frame.classifyMap.xy, shading.probe.x);
+    r.classifyMap = vec4(frame.classifyMap.xy, shading.probe.x, frame.classifyMap.z);
     r.light = shading.colors[0].rgb;
     r.dt = frame.march.y / longest;
     r.alphaExponent = frame.march.w * length(d) / longest;
@@ -88,7 +91,7 @@ struct Sample {
 
 Sample fetchSample(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;
-    vec4 c = texture(tfTex, r.classifyMap.x * texture(volumeTex, p).r + r.classifyMap.y);
+    vec4 c = texture(tfTex, r.classifyMap.x * volumeValue(p, r.classifyMap.w) + r.classifyMap.y);
     return Sample(p, c.rgb, opacityForStep(c.a, r.alphaExponent));
 }
 
@@ -154,7 +157,7 @@ vec4 pathCorrected(vec4 segment, int i, int c, int j) {
 #endif
 int skipEmpty(Ray ray, int k) {
     ivec3 cellCount = textureSize(cellsTex, 0);
-    vec3 cellsPerUnit = vec3(textureSize(volumeTex, 0)) / float(SC_CELL_SIZE);
+    vec3 cellsPerUnit = volumeSize(ray.classifyMap.w) / float(SC_CELL_SIZE);
 #ifdef SC_COUNT_PROBE_LOOPS
     ++gLoops; // every call runs at least one pass of this loop, the one that leaves it
 #endif

@@ -31,7 +31,6 @@
 layout(local_size_x = RAYCAST_WG_X, local_size_y = RAYCAST_WG_Y) in;
 
 layout(std140, binding = RAYCAST_BINDING_FRAME) uniform FrameBlock { FrameUniforms frame; };
-layout(binding = RAYCAST_BINDING_VOLUME) uniform sampler3D volumeTex;
 layout(binding = RAYCAST_BINDING_TF) uniform sampler1D tfTex;
 layout(std140, binding = RAYCAST_BINDING_SHADING) uniform ShadingBlock { ShadingUniforms shading; };
 layout(binding = RAYCAST_BINDING_CELLS) uniform usampler3D cellsTex;
@@ -70,6 +69,7 @@ const bool kDeferShading = (kFlags & RAYCAST_FLAG_SHADE_IN_STEP) == 0;
 int gLoops = 0;
 bool gShadedStep = false; // classify() shaded a sample since the last countProbes()
 #define SC_COUNT_PROBE_LOOPS
+#define SC_VOLUME_BINDING RAYCAST_BINDING_VOLUME
 #include "ray.glsl"
 
 // The probe loops of the step just taken (ray.glsl).

@@ -1,4 +1,4 @@
-// Shading of one classified sample. Requires `shading` (ShadingUniforms), `volumeTex`, `tfTex`.
+// Shading of one classified sample. Requires `shading` (ShadingUniforms), `tfTex` and volume.glsl.
 #ifndef SC_SHADING_GLSL
 #define SC_SHADING_GLSL
 
@@ -43,21 +43,21 @@ float opacityForStep(float log2Transmittance, float steps) {
 
 // Opacity of a probe sample, corrected for the probe's step length. `map`: the ray's classifyMap
 // (ray.glsl): the TF coordinate's scale and offset, and the probe step's correction exponent.
-float probeOpacity(vec3 p, vec3 map) {
-    return opacityForStep(texture(tfTex, map.x * texture(volumeTex, p).r + map.y).a, map.z);
+float probeOpacity(vec3 p, vec4 map) {
+    return opacityForStep(texture(tfTex, map.x * volumeValue(p, map.w) + map.y).a, map.z);
 }
 
 // SC_SHADING selects the model at compile time: one pipeline per model keeps the unshaded march free
 // of the probe loops (with them merely present, llvmpipe ran the layers variant 7x slower).
 // `map` and `light0`: the ray's classifyMap and light (ray.glsl). A uniform read inside a probe loop
 // is read again on every pass; each is read once before its loop.
-vec3 shade(vec3 p, vec3 rgb, vec3 map, vec3 light0) {
+vec3 shade(vec3 p, vec3 rgb, vec4 map, vec3 light0) {
 #if SC_SHADING == SHADING_PHONG
     {
         vec3 d = shading.gradientDelta.xyz;
-        vec3 g = vec3(texture(volumeTex, p + vec3(d.x, 0, 0)).r - texture(volumeTex, p - vec3(d.x, 0, 0)).r,
-                      texture(volumeTex, p + vec3(0, d.y, 0)).r - texture(volumeTex, p - vec3(0, d.y, 0)).r,
-                      texture(volumeTex, p + vec3(0, 0, d.z)).r - texture(volumeTex, p - vec3(0, 0, d.z)).r);
+        vec3 g = vec3(volumeValue(p + vec3(d.x, 0, 0), map.w) - volumeValue(p - vec3(d.x, 0, 0), map.w),
+                      volumeValue(p + vec3(0, d.y, 0), map.w) - volumeValue(p - vec3(0, d.y, 0), map.w),
+                      volumeValue(p + vec3(0, 0, d.z), map.w) - volumeValue(p - vec3(0, 0, d.z), map.w));
         vec3 n = (shading.gradientToHead * vec4(g, 0.0)).xyz;
         float len = length(n);
         if (len <= 1e-6) return rgb * shading.phong.x;

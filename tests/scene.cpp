@@ -8,6 +8,17 @@ double paperNearPlane() {
     return stereo::StereoRig::nearPlaneForLayers(stereo::loadHmdProfile("paper"), 1.0, 32);
 }
 
+Volume eightBit(const Volume& volume) {
+    Volume v = volume;
+    if (v.format == TexelFormat::R8) return v;
+    v.format = TexelFormat::R8;
+    v.texels8.resize(v.voxelCount());
+    for (std::size_t i = 0; i < v.texels8.size(); ++i)
+        v.texels8[i] = std::uint8_t((std::uint32_t(v.texels16[i]) * 255u + 32767u) / 65535u);
+    v.texels16.clear();
+    return v;
+}
+
 Volume occluderScene() {
     Volume v;
     v.name = "occluder";

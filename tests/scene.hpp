@@ -46,6 +46,10 @@ SceneSetup setUp(const Scene& s);
 // block hides from the left eye (a disocclusion), reachable only by left rays that pass the block.
 Volume occluderScene();
 
+// The volume's 16-bit texels rounded to 8 bits (its value range kept): an 8-bit volume, which the
+// renderer samples as packed slices (shaders/volume.glsl), with the features of a built-in one.
+Volume eightBit(const Volume& volume);
+
 // The pipelines every test of a binary shares (they live as long as context()).
 render::PipelineCache& pipelines();
 

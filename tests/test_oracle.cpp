@@ -7,6 +7,7 @@
 // at most 0.2% of pixels differ by more than 1/255 in any channel, none by more than 0.05.
 #include "render/cpu_oracle.hpp"
 #include "render/renderer.hpp"
+#include "render/volume_scene.hpp"
 #include "scene.hpp"
 #include "support.hpp"
 #include <cstdlib>
@@ -27,13 +28,16 @@ struct OracleCase {
     std::optional<double> distance; // volume centre depth; nullopt: sphere touching the near plane
     std::uint32_t size;
     render::ShadingOptions shading = {};
-    std::string tfJson = {}; // when set, the TF itself (and `tf` names it)
+    std::string tfJson = {};      // when set, the TF itself (and `tf` names it)
+    std::uint32_t volumeSize = 0; // the built-in's grid (0: its own; the phantom 64)
+    bool eightBit = false;        // the built-in rounded to 8 bits: sampled as packed slices
 };
 
 void PrintTo(const OracleCase& c, std::ostream* os) {
     *os << c.volume << "/" << c.tf << "/" << c.angle << "deg/"
         << (c.distance ? std::to_string(*c.distance) : "touch") << "/"
-        << render::shadingModelName(c.shading.model) << c.shading.samples;
+        << render::shadingModelName(c.shading.model) << c.shading.samples
+        << (c.eightBit ? "/8-bit" + std::to_string(c.volumeSize) : "");
 }
 
 struct Rendered {
@@ -41,7 +45,8 @@ struct Rendered {
 };
 
 Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
-    Volume volume = makeBuiltinVolume(c.volume, c.volume == "phantom" ? 64 : 0);
+    Volume volume = makeBuiltinVolume(c.volume, c.volumeSize ? c.volumeSize : c.volume == "phantom" ? 64 : 0);
+    if (c.eightBit) volume = eightBit(volume);
     TransferFunction tf =
         c.tfJson.empty() ? TransferFunction::load(c.tf) : TransferFunction::fromJson(c.tfJson, c.tf);
     stereo::RigOptions ro;
@@ -64,6 +69,10 @@ Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f))
     out.cpuRight = render::castEyeCpu(frame, 1, volume, tf);
     return out;
 }
+
+struct Eyes {
+    ImageRGBA left, right;
+};
 
 class OracleTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
 
@@ -121,6 +130,129 @@ INSTANTIATE_TEST_SUITE_P(Volumes, OracleTest,
                                            OracleCase{"marschner-lobb", "phantom", 10.0, 1.3, 96},
                                            OracleCase{"marschner-lobb", "mri", 200.0, 1.3, 64},
                                            OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96}));
+
+// 8-bit volumes are sampled from slices packed in fours (shaders/volume.glsl): grids whose depth
+// leaves 0, 1 and 2 slices in the last layer, probes that leave the volume (shadow, AO, random) and
+// gradients at its faces (Phong), against the oracle's exact trilinear interpolation.
+//
+// Tolerance: the sampler returns a filtered 8-bit value, in steps of 1/255 or coarser (llvmpipe's
+// 16-lane filter), and Phong's central differences divide those steps by a voxel, so the bounds of
+// OracleTest do not hold for 8-bit texels on every device (the phantom under Phong: 1.4 % of pixels
+// over 1/255 at 4 and 8 lanes, 2.4 % at 16). The packed slices must instead be at least as close to
+// the oracle as the R8 3D texture they replace, on the same device (STEREOCAST_VOLUME_3D), within
+// the absolute bounds on the mean and the largest difference.
+class EightBitTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
+
+TEST_P(EightBitTest, PackedSlicesAreAsCloseToTheCpuAsTheVolumeTexture) {
+    Rendered packed = renderBoth(GetParam()), texture;
+    {
+        ScopedEnv volume3d("STEREOCAST_VOLUME_3D", "1");
+        texture = renderBoth(GetParam());
+    }
+    for (int eye = 0; eye < 2; ++eye) {
+        const auto& c = eye ? packed.cpuRight : packed.cpuLeft;
+        const auto& p = eye ? packed.gpuRight : packed.gpuLeft;
+        ImageDiff dp = compareImages(p, c, kPixelTolerance);
+        ImageDiff dt = compareImages(eye ? texture.gpuRight : texture.gpuLeft, c, kPixelTolerance);
+        EXPECT_LT(dp.meanAbs, kMeanTolerance) << "eye " << eye;
+        EXPECT_LE(dp.meanAbs, dt.meanAbs + 2e-6) << "eye " << eye;
+        EXPECT_LE(dp.fractionOver, dt.fractionOver + 0.001) << "eye " << eye;
+        EXPECT_IMAGE_NEAR(p, c, 0.1) << "eye " << eye;
+        double coverage = 0;
+        for (const auto& px : c.pixels)
+            coverage += px.a > 0.01f;
+        EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Volumes, EightBitTest,
+    ::testing::Values(
+        OracleCase{"phantom", "phantom", 20.0, 1.4, 64, {ShadingModel::Phong}, {}, 64, true},
+        OracleCase{"marschner-lobb", "phantom", 50.0, 1.3, 64, {ShadingModel::Shadow}, {}, 41, true},
+        OracleCase{"phantom", "phantom", 80.0, 1.4, 64, {ShadingModel::AmbientOcclusion}, {}, 48, true},
+        OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96, {}, {}, 47, true},
+        OracleCase{
+            "phantom", "grayscale", 120.0, std::nullopt, 96, {ShadingModel::Random, 16, 7}, {}, 36, true}));
+
+// shaders/volume.glsl samples slice z0 and z0 + 1 (clamped to the last) from channel z0 - 3 L and
+// the next of layer L = z0 / 3, for every z0 of [0, depth - 1]: each volume depth has those layers.
+TEST(PackSlices, EveryPairOfNeighbouringSlicesLiesInOneTexel) {
+    for (std::uint32_t depth = 1; depth <= 10; ++depth) {
+        Volume v;
+        v.name = "slices";
+        v.dims = glm::uvec3(2, 3, depth);
+        v.texels8.resize(v.voxelCount());
+        for (std::uint32_t z = 0; z < depth; ++z)
+            for (std::uint32_t y = 0; y < 3; ++y)
+                for (std::uint32_t x = 0; x < 2; ++x)
+                    v.texels8[v.index(x, y, z)] = std::uint8_t(100 * x + 10 * y + z);
+        std::vector<std::uint8_t> packed = render::packSlices(v);
+        std::uint32_t layers = render::packedLayers(depth);
+        ASSERT_EQ(packed.size(), std::size_t(2 * 3 * 4) * layers) << "depth " << depth;
+        for (std::uint32_t z0 = 0; z0 < depth; ++z0) {
+            std::uint32_t layer = z0 / 3, channel = z0 - 3 * layer;
+            ASSERT_LT(layer, layers) << "depth " << depth << ", slice " << z0;
+            for (std::uint32_t y = 0; y < 3; ++y)
+                for (std::uint32_t x = 0; x < 2; ++x) {
+                    std::size_t texel = 4 * ((std::size_t(layer) * 3 + y) * 2 + x);
+                    EXPECT_EQ(packed[texel + channel], v.texels8[v.index(x, y, z0)]);
+                    EXPECT_EQ(packed[texel + channel + 1],
+                              v.texels8[v.index(x, y, std::min(z0 + 1, depth - 1))]);
+                }
+        }
+    }
+}
+
+// The packed slices against the R8 3D texture they replace, whose trilinear filter is the sampler's
+// (STEREOCAST_VOLUME_3D): every mode, skipping, and the probes of shadow and random shading. Both
+// return 8-bit filtered values, rounded at different points (the packed layout filters x and y in
+// the sampler and z in float), so images differ by a few 1/255 where gradients tilt (Phong).
+TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
+    struct Case {
+        std::string volume;
+        std::uint32_t grid;
+        render::Mode mode;
+        render::ShadingOptions shading;
+        bool skip;
+    };
+    const Case cases[] = {{"phantom", 40, render::Mode::TwoPass, {ShadingModel::Phong}, false},
+                          {"phantom", 40, render::Mode::Layers, {}, false},
+                          {"phantom", 40, render::Mode::Hybrid, {ShadingModel::Phong}, true},
+                          {"marschner-lobb", 41, render::Mode::Fused, {ShadingModel::Shadow}, false},
+                          {"phantom", 48, render::Mode::Hybrid, {ShadingModel::Random, 16, 3}, false}};
+    for (const auto& c : cases) {
+        SCOPED_TRACE(c.volume + " " + std::to_string(c.grid) + " " + render::modeName(c.mode));
+        Scene s;
+        s.custom = eightBit(makeBuiltinVolume(c.volume, c.grid));
+        s.angle = 30.0;
+        s.shading = c.shading;
+        s.skipEmpty = c.skip;
+        SceneSetup setup = setUp(s);
+        bool fused = c.mode == render::Mode::Fused;
+        auto render = [&](bool packed) {
+            std::optional<ScopedEnv> texture;
+            if (!packed) texture.emplace("STEREOCAST_VOLUME_3D", "1");
+            auto r = makeRenderer(s, setup, fused);
+            EXPECT_EQ(r->scene.packedSlices(), packed);
+            r->renderer.render(c.mode, setup.frame);
+            return Eyes{r->renderer.readLeft(), r->renderer.readRight(c.mode)};
+        };
+        Eyes packed = render(true), texture = render(false);
+        for (int eye = 0; eye < 2; ++eye) {
+            const auto& p = eye ? packed.right : packed.left;
+            const auto& t = eye ? texture.right : texture.left;
+            ImageDiff d = compareImages(p, t, kPixelTolerance);
+            EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
+            EXPECT_LT(d.fractionOver, 0.02) << "eye " << eye;
+            EXPECT_IMAGE_NEAR(p, t, 0.1) << "eye " << eye;
+        }
+    }
+    // 16-bit volumes keep the 3D texture: packed in RG16 or RGBA16, llvmpipe filtered them more slowly.
+    Scene s16;
+    SceneSetup setup16 = setUp(s16);
+    EXPECT_FALSE(makeRenderer(s16, setup16, false)->scene.packedSlices());
+}
 
 // Camera inside the volume: rays start at the near plane, inside the box.
 TEST_F(GpuTest, CameraInsideVolumeMatchesCpu) {
@@ -300,10 +432,6 @@ std::filesystem::path narrowHmd(const std::string& folder) {
                                "eye_distance_m": 0.065, "fov_deg": 20})";
     return path;
 }
-
-struct Eyes {
-    ImageRGBA left, right;
-};
 
 // The frame as the casts that shade in step render it (STEREOCAST_SHADE_IN_STEP).
 Eyes renderInStep(const Scene& s, const SceneSetup& setup, render::Mode mode) {

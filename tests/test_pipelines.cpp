@@ -81,11 +81,15 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
     // 6 shading variants x (raycast, layers, recast, fused) x skip on/off, sub-pixel without skip,
-    // composite and its hybrid variant, the surface pass's two stages, the panel composite's two
-    // and its ImGui renderer's two.
-    EXPECT_EQ(shader::embeddedShaders().size(), 6u * 4u * 2u + 6u + 2u + 2u + 2u + 2u);
-    EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true}), nullptr);
-    EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true}), nullptr);
+    // each for both volume layouts (a 3D texture, packed slices); composite and its hybrid variant,
+    // the surface pass's two stages, the panel composite's two and its ImGui renderer's two.
+    EXPECT_EQ(shader::embeddedShaders().size(), 2u * (6u * 4u * 2u + 6u) + 2u + 2u + 2u + 2u);
+    for (bool packed : {false, true}) {
+        EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true, packed}), nullptr);
+        EXPECT_NE(shader::findShader({Program::RaycastRecast, SHADING_RANDOM, false, packed}), nullptr);
+        EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true, packed}), nullptr);
+    }
+    EXPECT_EQ(shader::findShader({Program::Composite, 0, false, true}), nullptr);
 }
 
 TEST(Pipelines, ReflectionRefusesMalformedCode) {

@@ -70,6 +70,12 @@ inline bool deferAlwaysFromEnv() {
     return envFlag("STEREOCAST_DEFER_ALWAYS");
 }
 
+// STEREOCAST_VOLUME_3D=1: an 8-bit volume is sampled as an R8 3D texture, as a 16-bit one is, instead
+// of the packed array of slices (shaders/volume.glsl), to compare the two layouts' images and times.
+inline bool volume3dFromEnv() {
+    return envFlag("STEREOCAST_VOLUME_3D");
+}
+
 // STEREOCAST_VERBOSE=1: print every validation message with its full text (default: first 20).
 inline bool verboseFromEnv() {
     return envFlag("STEREOCAST_VERBOSE");

@@ -117,6 +117,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         double range = volume.valueMax - volume.valueMin, lo = level - 0.5 * width;
         u.classifyMap = glm::vec4(float(range / width), float((volume.valueMin - lo) / width), 0.0f, 0.0f);
     }
+    u.classifyMap.z = float(volume.dims.z); // shaders/volume.glsl: the packed volume's z coordinate
     u.march = glm::vec4(float(rig.nearPlane()), float(f.stepMetres), float(o.terminationOpacity),
                         float(o.stepFactor));
 

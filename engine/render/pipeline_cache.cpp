@@ -189,8 +189,9 @@ std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Pro
                                                      vk::ShaderStageFlagBits::eFragment);
 }
 
-PipelineKey castKey(Program program, const CastVariant& v, int castFlags, const FusedSpec& fused) {
-    return {.variant = {program, v.shading, v.skip},
+PipelineKey castKey(Program program, const CastVariant& v, bool packedVolume, int castFlags,
+                    const FusedSpec& fused) {
+    return {.variant = {program, v.shading, v.skip, packedVolume},
             .directions = v.directions,
             .steps = v.steps,
             .castFlags = castFlags,
@@ -216,7 +217,8 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
     if (!shader)
         throw Error(ErrorKind::Internal,
                     std::string("no embedded SPIR-V for ") + programName(key.variant.program) + " shading " +
-                        std::to_string(key.variant.shading) + (key.variant.skip ? " with skipping" : ""));
+                        std::to_string(key.variant.shading) + (key.variant.skip ? " with skipping" : "") +
+                        (key.variant.packed ? " on packed slices" : ""));
     std::vector<std::int32_t> spec;
     gpu::SubgroupRequest subgroups;
     switch (key.variant.program) {

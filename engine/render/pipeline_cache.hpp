@@ -70,9 +70,9 @@ struct PipelineKey {
     auto operator<=>(const PipelineKey&) const = default;
 };
 
-// The key of a ray-cast program for a frame's variant: the ray casts add their flags, fused programs
-// their workgroup.
-PipelineKey castKey(Program program, const CastVariant& variant, int castFlags = 0,
+// The key of a ray-cast program for a frame's variant and the scene's volume layout
+// (VolumeScene::packedSlices): the ray casts add their flags, fused programs their workgroup.
+PipelineKey castKey(Program program, const CastVariant& variant, bool packedVolume, int castFlags = 0,
                     const FusedSpec& fused = {});
 
 class PipelineCache {

@@ -1,4 +1,5 @@
 #include "render/volume_scene.hpp"
+#include "core/debug.hpp"
 #include "core/error.hpp"
 #include <algorithm>
 
@@ -26,6 +27,41 @@ void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags
         deviceLimitError(ctx.deviceName() + " cannot use " + vk::to_string(f) + " for " + what);
 }
 
+namespace {
+
+// Packed when the volume is 8-bit and the array fits the device (its layers, maxImageArrayLayers,
+// are the limit that can bind first: 256 at the least, a third of the slices here). RGBA8 with
+// linear filtering is a format every Vulkan device supports for sampling.
+bool packs(const gpu::Context& ctx, const Volume& volume) {
+    const auto& lim = ctx.limits();
+    return volume.format == TexelFormat::R8 && !debug::volume3dFromEnv() &&
+           std::max(volume.dims.x, volume.dims.y) <= lim.maxImageDimension2D &&
+           packedLayers(volume.dims.z) <= lim.maxImageArrayLayers;
+}
+
+} // namespace
+
+std::uint32_t packedLayers(std::uint32_t depth) {
+    return (depth + 2) / 3;
+}
+
+std::vector<std::uint8_t> packSlices(const Volume& volume) {
+    if (volume.format != TexelFormat::R8 || volume.dims.z == 0)
+        throw Error(ErrorKind::Internal, "packSlices: " + volume.name + " is not an 8-bit volume");
+    std::size_t plane = std::size_t(volume.dims.x) * volume.dims.y;
+    std::uint32_t layers = packedLayers(volume.dims.z);
+    std::vector<std::uint8_t> out(plane * layers * 4);
+    for (std::uint32_t z = 0; z < layers; ++z)
+        for (std::uint32_t c = 0; c < 4; ++c) {
+            const std::uint8_t* slice =
+                volume.texels8.data() + plane * std::min(3 * z + c, volume.dims.z - 1);
+            std::uint8_t* texel = out.data() + plane * z * 4 + c;
+            for (std::size_t xy = 0; xy < plane; ++xy, texel += 4)
+                *texel = slice[xy];
+        }
+    return out;
+}
+
 VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf)
     : ctx_(ctx), name_(volume.name) {
     using F = vk::FormatFeatureFlagBits;
@@ -41,14 +77,27 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
                          " per side, maxImageDimension3D); pass --max-dim N to downsample");
     linear_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
     nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
-    volume_ = gpu::Image(ctx,
-                         {.kind = gpu::ImageKind::e3D,
-                          .format = volumeFormat,
-                          .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
-                          .usage = U::eSampled | U::eTransferDst},
-                         "volume:" + volume.name);
-    gpu::uploadImage(ctx, volume_,
-                     {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
+    packed_ = packs(ctx, volume);
+    if (packed_) {
+        volume_ = gpu::Image(ctx,
+                             {.kind = gpu::ImageKind::e2DArray,
+                              .format = vk::Format::eR8G8B8A8Unorm,
+                              .extent = {volume.dims.x, volume.dims.y, 1},
+                              .layers = packedLayers(volume.dims.z),
+                              .usage = U::eSampled | U::eTransferDst},
+                             "volume-slices:" + volume.name);
+        std::vector<std::uint8_t> slices = packSlices(volume);
+        gpu::uploadImage(ctx, volume_, std::as_bytes(std::span(slices)));
+    } else {
+        volume_ = gpu::Image(ctx,
+                             {.kind = gpu::ImageKind::e3D,
+                              .format = volumeFormat,
+                              .extent = {volume.dims.x, volume.dims.y, volume.dims.z},
+                              .usage = U::eSampled | U::eTransferDst},
+                             "volume:" + volume.name);
+        gpu::uploadImage(ctx, volume_,
+                         {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
+    }
     ++volumeUploads_;
     tfImage_ = gpu::Image(ctx,
                           {.kind = gpu::ImageKind::e1D,

@@ -8,12 +8,14 @@
 #include "volume/transfer_function.hpp"
 #include "volume/volume.hpp"
 #include <optional>
+#include <vector>
 
 namespace sc::render {
 
 class VolumeScene {
   public:
-    // Checks the device's formats and 3D image limit for this volume, then uploads it.
+    // Checks the device's formats and 3D image limit for this volume, then uploads it: packed
+    // (packSlices) where it is 8-bit and fits the device's image arrays, else as a 3D texture.
     VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
     VolumeScene(const VolumeScene&) = delete;
     VolumeScene& operator=(const VolumeScene&) = delete;
@@ -24,6 +26,9 @@ class VolumeScene {
     void prepareCells(glm::vec2 classifyMap);
 
     const gpu::Image& volumeImage() const { return volume_; }
+    // Whether volumeImage() is the packed array of slices (shaders/volume.glsl) rather than a 3D
+    // texture: the ray casts' pipeline variant (shader::Variant::packed) must match it.
+    bool packedSlices() const { return packed_; }
     const gpu::Image& tfImage() const { return tfImage_; }
     const gpu::Image& cellsImage() const { return cells_; }
     vk::Sampler linear() const { return *linear_; }
@@ -41,7 +46,13 @@ class VolumeScene {
     TransferFunction tf_;
     std::optional<glm::vec2> cellsMap_; // the map the occupancy grid was classified for
     std::uint32_t volumeUploads_ = 0;
+    bool packed_ = false;
 };
+
+// An 8-bit volume as shaders/volume.glsl's packed layout samples it: RGBA8 texels of width x height
+// x packedLayers(depth) layers, layer z holding slices 3z .. 3z + 3 (clamped to the last slice).
+std::uint32_t packedLayers(std::uint32_t depth);
+std::vector<std::uint8_t> packSlices(const Volume& volume);
 
 // Throws a device-limit error naming `what` when the device lacks `need` for format f.
 void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags need, const char* what);
