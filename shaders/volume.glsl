@@ -25,11 +25,12 @@ layout(binding = SC_VOLUME_BINDING) uniform sampler3D volumeTex;
 float volumeValue(vec3 p, float slices) {
 #if SC_PACKED_VOLUME
     // The z coordinate in voxels, clamped as clamp-to-edge filters: within half a voxel of either
-    // face both slices of the lerp are the face's. z0 / 3 in float: exact for integer z0 < 2^22, and
-    // its floor stays right if the division is a multiply by the reciprocal.
+    // face both slices of the lerp are the face's. The layer z0 / 3 in float, from z0 + 1/2 so that
+    // its floor keeps a margin of 1/6 to any rounding of the product (a division may be a multiply
+    // by a reciprocal rounded down); a CPU device has no vector integer division.
     float z = clamp(p.z * slices - 0.5, 0.0, slices - 1.0);
     float z0 = floor(z);
-    float layer = floor(z0 / 3.0);
+    float layer = floor((z0 + 0.5) * (1.0 / 3.0));
     float k = z0 - 3.0 * layer; // 0, 1 or 2: the channel of slice z0
     vec4 t = texture(volumeTex, vec3(p.xy, layer));
     float below = k < 0.5 ? t.r : (k < 1.5 ? t.g : t.b);

@@ -44,8 +44,27 @@ struct Rendered {
     ImageRGBA gpuLeft, gpuRight, cpuLeft, cpuRight;
 };
 
+// An 8-bit slab under the top face of a volume whose depth is a multiple of 3 (the packed layout's
+// last layer holds slices 3n - 3 .. 3n - 1, clamped): slices 20-22 dense, the top slice 23 empty,
+// the rest faint. Phong's gradient and the probes fetch past the top face, where clamp-to-edge gives
+// the empty top slice and a missing clamp the dense ones below it.
+Volume topSlab() {
+    Volume v;
+    v.name = "top-slab";
+    v.dims = glm::uvec3(24);
+    v.texels8.resize(v.voxelCount());
+    for (std::uint32_t z = 0; z < 24; ++z)
+        for (std::uint32_t y = 0; y < 24; ++y)
+            for (std::uint32_t x = 0; x < 24; ++x)
+                v.texels8[v.index(x, y, z)] = z == 23 ? 0 : z >= 20 ? std::uint8_t(150 + 4 * x) : 40;
+    return v;
+}
+
 Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
-    Volume volume = makeBuiltinVolume(c.volume, c.volumeSize ? c.volumeSize : c.volume == "phantom" ? 64 : 0);
+    Volume volume = c.volume == "top-slab" ? topSlab()
+                                           : makeBuiltinVolume(c.volume, c.volumeSize ? c.volumeSize
+                                                                         : c.volume == "phantom" ? 64
+                                                                                                 : 0);
     if (c.eightBit) volume = eightBit(volume);
     TransferFunction tf =
         c.tfJson.empty() ? TransferFunction::load(c.tf) : TransferFunction::fromJson(c.tfJson, c.tf);
@@ -173,7 +192,9 @@ INSTANTIATE_TEST_SUITE_P(
         OracleCase{"phantom", "phantom", 80.0, 1.4, 64, {ShadingModel::AmbientOcclusion}, {}, 48, true},
         OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96, {}, {}, 47, true},
         OracleCase{
-            "phantom", "grayscale", 120.0, std::nullopt, 96, {ShadingModel::Random, 16, 7}, {}, 36, true}));
+            "phantom", "grayscale", 120.0, std::nullopt, 96, {ShadingModel::Random, 16, 7}, {}, 36, true},
+        OracleCase{"top-slab", "grayscale", 180.0, 1.6, 64, {ShadingModel::Phong}, {}, 0, true},
+        OracleCase{"top-slab", "grayscale", 150.0, 1.6, 64, {ShadingModel::AmbientOcclusion}, {}, 0, true}));
 
 // shaders/volume.glsl samples slice z0 and z0 + 1 (clamped to the last) from channel z0 - 3 L and
 // the next of layer L = z0 / 3, for every z0 of [0, depth - 1]: each volume depth has those layers.
@@ -187,9 +208,9 @@ TEST(PackSlices, EveryPairOfNeighbouringSlicesLiesInOneTexel) {
             for (std::uint32_t y = 0; y < 3; ++y)
                 for (std::uint32_t x = 0; x < 2; ++x)
                     v.texels8[v.index(x, y, z)] = std::uint8_t(100 * x + 10 * y + z);
-        std::vector<std::uint8_t> packed = render::packSlices(v);
         std::uint32_t layers = render::packedLayers(depth);
-        ASSERT_EQ(packed.size(), std::size_t(2 * 3 * 4) * layers) << "depth " << depth;
+        std::vector<std::uint8_t> packed(std::size_t(2 * 3 * 4) * layers);
+        render::packSlices(v, std::as_writable_bytes(std::span(packed)));
         for (std::uint32_t z0 = 0; z0 < depth; ++z0) {
             std::uint32_t layer = z0 / 3, channel = z0 - 3 * layer;
             ASSERT_LT(layer, layers) << "depth " << depth << ", slice " << z0;
@@ -215,12 +236,14 @@ TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
         render::Mode mode;
         render::ShadingOptions shading;
         bool skip;
+        bool subpixel = false;
     };
     const Case cases[] = {{"phantom", 40, render::Mode::TwoPass, {ShadingModel::Phong}, false},
                           {"phantom", 40, render::Mode::Layers, {}, false},
                           {"phantom", 40, render::Mode::Hybrid, {ShadingModel::Phong}, true},
                           {"marschner-lobb", 41, render::Mode::Fused, {ShadingModel::Shadow}, false},
-                          {"phantom", 48, render::Mode::Hybrid, {ShadingModel::Random, 16, 3}, false}};
+                          {"phantom", 48, render::Mode::Hybrid, {ShadingModel::Random, 16, 3}, false},
+                          {"phantom", 40, render::Mode::Fused, {}, false, true}};
     for (const auto& c : cases) {
         SCOPED_TRACE(c.volume + " " + std::to_string(c.grid) + " " + render::modeName(c.mode));
         Scene s;
@@ -228,6 +251,7 @@ TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
         s.angle = 30.0;
         s.shading = c.shading;
         s.skipEmpty = c.skip;
+        s.improvements.subpixel = c.subpixel;
         SceneSetup setup = setUp(s);
         bool fused = c.mode == render::Mode::Fused;
         auto render = [&](bool packed) {
@@ -251,7 +275,13 @@ TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
     // 16-bit volumes keep the 3D texture: packed in RG16 or RGBA16, llvmpipe filtered them more slowly.
     Scene s16;
     SceneSetup setup16 = setUp(s16);
-    EXPECT_FALSE(makeRenderer(s16, setup16, false)->scene.packedSlices());
+    auto r16 = makeRenderer(s16, setup16, false);
+    EXPECT_FALSE(r16->scene.packedSlices());
+    // The shaders take the volume's depth from the frame: a frame set up for another depth is refused.
+    Scene other = s16;
+    other.volumeSize = 40;
+    SceneSetup otherSetup = setUp(other);
+    EXPECT_THROW(r16->renderer.render(render::Mode::Layers, otherSetup.frame), Error);
 }
 
 // Camera inside the volume: rays start at the near plane, inside the box.

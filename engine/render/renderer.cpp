@@ -156,6 +156,9 @@ void Renderer::checkFrame(Mode mode, const FrameSetup& setup) const {
     // more than the renderer was sized for.
     if (usesLayers(mode) && frame.window.w - frame.window.z > int(targets_->spans.desc().extent.width))
         throw Error(ErrorKind::Internal, "a frame casts more columns than the renderer's guard band");
+    // The packed volume's shaders find its slices through the frame (shaders/volume.glsl).
+    if (frame.classifyMap.z != float(scene_.slices()))
+        throw Error(ErrorKind::Internal, "a frame set up for a volume of another depth than the scene's");
     if (std::uint32_t(frame.size.x) != o.width || std::uint32_t(frame.size.y) != o.height ||
         (usesLayers(mode) && std::uint32_t(frame.size.z) != o.layers))
         throw Error(ErrorKind::Internal, "frame uniforms do not match the renderer's size or layer count");

@@ -29,14 +29,19 @@ void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags
 
 namespace {
 
-// Packed when the volume is 8-bit and the array fits the device (its layers, maxImageArrayLayers,
-// are the limit that can bind first: 256 at the least, a third of the slices here). RGBA8 with
-// linear filtering is a format every Vulkan device supports for sampling.
+std::uint64_t packedBytes(const Volume& volume) {
+    return std::uint64_t(volume.dims.x) * volume.dims.y * packedLayers(volume.dims.z) * 4;
+}
+
+// Packed when the volume is 8-bit and the array fits the device: its layers (maxImageArrayLayers,
+// 256 at the least, a third of the slices here), its sides, and its bytes in one allocation (4/3 of
+// the volume's). RGBA8 with linear filtering is a format every Vulkan device supports for sampling.
 bool packs(const gpu::Context& ctx, const Volume& volume) {
     const auto& lim = ctx.limits();
     return volume.format == TexelFormat::R8 && !debug::volume3dFromEnv() &&
            std::max(volume.dims.x, volume.dims.y) <= lim.maxImageDimension2D &&
-           packedLayers(volume.dims.z) <= lim.maxImageArrayLayers;
+           packedLayers(volume.dims.z) <= lim.maxImageArrayLayers &&
+           (!ctx.maxAllocationBytes() || packedBytes(volume) <= ctx.maxAllocationBytes());
 }
 
 } // namespace
@@ -45,25 +50,24 @@ std::uint32_t packedLayers(std::uint32_t depth) {
     return (depth + 2) / 3;
 }
 
-std::vector<std::uint8_t> packSlices(const Volume& volume) {
-    if (volume.format != TexelFormat::R8 || volume.dims.z == 0)
-        throw Error(ErrorKind::Internal, "packSlices: " + volume.name + " is not an 8-bit volume");
+void packSlices(const Volume& volume, std::span<std::byte> out) {
+    if (volume.format != TexelFormat::R8 || volume.dims.z == 0 || out.size() != packedBytes(volume))
+        throw Error(ErrorKind::Internal,
+                    "packSlices: " + volume.name + " is not an 8-bit volume of that size");
     std::size_t plane = std::size_t(volume.dims.x) * volume.dims.y;
     std::uint32_t layers = packedLayers(volume.dims.z);
-    std::vector<std::uint8_t> out(plane * layers * 4);
     for (std::uint32_t z = 0; z < layers; ++z)
         for (std::uint32_t c = 0; c < 4; ++c) {
             const std::uint8_t* slice =
                 volume.texels8.data() + plane * std::min(3 * z + c, volume.dims.z - 1);
-            std::uint8_t* texel = out.data() + plane * z * 4 + c;
+            std::byte* texel = out.data() + plane * z * 4 + c;
             for (std::size_t xy = 0; xy < plane; ++xy, texel += 4)
-                *texel = slice[xy];
+                *texel = std::byte(slice[xy]);
         }
-    return out;
 }
 
 VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf)
-    : ctx_(ctx), name_(volume.name) {
+    : ctx_(ctx), name_(volume.name), slices_(volume.dims.z) {
     using F = vk::FormatFeatureFlagBits;
     using U = vk::ImageUsageFlagBits;
     vk::Format volumeFormat = volume.format == TexelFormat::R8 ? vk::Format::eR8Unorm : vk::Format::eR16Unorm;
@@ -86,9 +90,14 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
                               .layers = packedLayers(volume.dims.z),
                               .usage = U::eSampled | U::eTransferDst},
                              "volume-slices:" + volume.name);
-        std::vector<std::uint8_t> slices = packSlices(volume);
-        gpu::uploadImage(ctx, volume_, std::as_bytes(std::span(slices)));
+        gpu::uploadImage(ctx, volume_, [&](std::span<std::byte> out) { packSlices(volume, out); });
     } else {
+        std::uint64_t bytes = volume.textureBytes();
+        if (ctx.maxAllocationBytes() && bytes > ctx.maxAllocationBytes())
+            deviceLimitError(volume.name + ": " + std::to_string(bytes >> 20) + " MiB of texels exceed the " +
+                             "largest allocation of " + ctx.deviceName() + " (" +
+                             std::to_string(ctx.maxAllocationBytes() >> 20) +
+                             " MiB, maxMemoryAllocationSize); pass --max-dim N to downsample");
         volume_ = gpu::Image(ctx,
                              {.kind = gpu::ImageKind::e3D,
                               .format = volumeFormat,

@@ -8,7 +8,7 @@
 #include "volume/transfer_function.hpp"
 #include "volume/volume.hpp"
 #include <optional>
-#include <vector>
+#include <span>
 
 namespace sc::render {
 
@@ -29,6 +29,8 @@ class VolumeScene {
     // Whether volumeImage() is the packed array of slices (shaders/volume.glsl) rather than a 3D
     // texture: the ray casts' pipeline variant (shader::Variant::packed) must match it.
     bool packedSlices() const { return packed_; }
+    // The volume's depth in voxels, which frames carry to the shaders (FrameUniforms::classifyMap.z).
+    std::uint32_t slices() const { return slices_; }
     const gpu::Image& tfImage() const { return tfImage_; }
     const gpu::Image& cellsImage() const { return cells_; }
     vk::Sampler linear() const { return *linear_; }
@@ -40,6 +42,7 @@ class VolumeScene {
   private:
     const gpu::Context& ctx_;
     std::string name_;
+    std::uint32_t slices_ = 0;
     vk::raii::Sampler linear_{nullptr}, nearest_{nullptr};
     gpu::Image volume_, tfImage_, cells_;
     CellRanges cellRanges_;
@@ -50,9 +53,10 @@ class VolumeScene {
 };
 
 // An 8-bit volume as shaders/volume.glsl's packed layout samples it: RGBA8 texels of width x height
-// x packedLayers(depth) layers, layer z holding slices 3z .. 3z + 3 (clamped to the last slice).
+// x packedLayers(depth) layers, layer z holding slices 3z .. 3z + 3 (clamped to the last slice),
+// written to `out` (4 x width x height x packedLayers(depth) bytes).
 std::uint32_t packedLayers(std::uint32_t depth);
-std::vector<std::uint8_t> packSlices(const Volume& volume);
+void packSlices(const Volume& volume, std::span<std::byte> out);
 
 // Throws a device-limit error naming `what` when the device lacks `need` for format f.
 void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags need, const char* what);

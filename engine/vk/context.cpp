@@ -188,7 +188,9 @@ void Context::pickPhysicalDevice(const std::string& wanted) {
     memory_ = physical_.getMemoryProperties();
     auto props2 = physical_.getProperties2<vk::PhysicalDeviceProperties2, vk::PhysicalDeviceDriverProperties,
                                            vk::PhysicalDeviceSubgroupProperties,
-                                           vk::PhysicalDeviceSubgroupSizeControlProperties>();
+                                           vk::PhysicalDeviceSubgroupSizeControlProperties,
+                                           vk::PhysicalDeviceMaintenance3Properties>();
+    maxAllocation_ = props2.get<vk::PhysicalDeviceMaintenance3Properties>().maxMemoryAllocationSize;
     const auto& drv = props2.get<vk::PhysicalDeviceDriverProperties>();
     subgroups_ = props2.get<vk::PhysicalDeviceSubgroupProperties>();
     subgroups_.pNext = nullptr; // it pointed into props2

@@ -52,6 +52,8 @@ class Context {
     const vk::PhysicalDeviceLimits& limits() const { return properties_.limits; }
     const vk::PhysicalDeviceSubgroupProperties& subgroups() const { return subgroups_; }
     const SubgroupSizeControl& subgroupSizeControl() const { return sizeControl_; }
+    // The largest single allocation the device promises (Vulkan 1.1, maxMemoryAllocationSize).
+    vk::DeviceSize maxAllocationBytes() const { return maxAllocation_; }
     std::string deviceName() const { return properties_.deviceName.data(); }
     std::string driverInfo() const { return driverInfo_; }
     vk::DriverId driverId() const { return driverId_; }
@@ -101,6 +103,7 @@ class Context {
     vk::raii::DebugUtilsMessengerEXT messenger_{nullptr};
     vk::raii::PhysicalDevice physical_{nullptr};
     SubgroupSizeControl sizeControl_;
+    vk::DeviceSize maxAllocation_ = 0;
     vk::PhysicalDeviceProperties properties_{};
     vk::PhysicalDeviceSubgroupProperties subgroups_{};
     vk::PhysicalDeviceMemoryProperties memory_{};

@@ -113,20 +113,39 @@ Image::Image(const Context& ctx, const ImageDesc& desc, const std::string& name)
                "a 3D image side of");
         break;
     }
-    image_ = SC_VK(ctx.device().createImage({.imageType = type,
-                                             .format = desc.format,
-                                             .extent = desc.extent,
-                                             .mipLevels = 1,
-                                             .arrayLayers = desc.layers,
-                                             .samples = vk::SampleCountFlagBits::e1,
-                                             .tiling = vk::ImageTiling::eOptimal,
-                                             .usage = desc.usage,
-                                             .sharingMode = vk::SharingMode::eExclusive,
-                                             .initialLayout = vk::ImageLayout::eUndefined}));
+    // Out of memory while creating or binding a large image is the device's limit, not an engine error.
+    auto memoryLimit = [&](const vk::SystemError& e, const char* expr, int line) {
+        auto r = VkResult(e.code().value());
+        if (r != VK_ERROR_OUT_OF_DEVICE_MEMORY && r != VK_ERROR_OUT_OF_HOST_MEMORY)
+            throwResult(r, expr, __FILE__, line);
+        deviceLimitError("cannot create '" + name + "' on " + ctx.deviceName() + " (" + resultName(r) + ")");
+    };
+    try {
+        image_ = vk::raii::Image(ctx.device(), {.imageType = type,
+                                                .format = desc.format,
+                                                .extent = desc.extent,
+                                                .mipLevels = 1,
+                                                .arrayLayers = desc.layers,
+                                                .samples = vk::SampleCountFlagBits::e1,
+                                                .tiling = vk::ImageTiling::eOptimal,
+                                                .usage = desc.usage,
+                                                .sharingMode = vk::SharingMode::eExclusive,
+                                                .initialLayout = vk::ImageLayout::eUndefined});
+    } catch (const vk::SystemError& e) {
+        memoryLimit(e, "createImage", __LINE__);
+    }
     auto req = image_.getMemoryRequirements();
+    if (ctx.maxAllocationBytes() && req.size > ctx.maxAllocationBytes())
+        deviceLimitError("'" + name + "' needs " + std::to_string(req.size >> 20) +
+                         " MiB in one allocation but " + ctx.deviceName() + " allows at most " +
+                         std::to_string(ctx.maxAllocationBytes() >> 20) + " MiB (maxMemoryAllocationSize)");
     memory_ = allocate(ctx, req, vk::MemoryPropertyFlagBits::eDeviceLocal, name);
     allocation_ = req.size;
-    image_.bindMemory(*memory_, 0);
+    try {
+        image_.bindMemory(*memory_, 0);
+    } catch (const vk::SystemError& e) {
+        memoryLimit(e, "bindMemory", __LINE__);
+    }
     view_ = SC_VK(
         ctx.device().createImageView({.image = *image_,
                                       .viewType = viewType,
@@ -157,8 +176,13 @@ void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> da
     if (data.size() != bytes)
         throw Error(ErrorKind::Internal, "uploadImage: " + std::to_string(data.size()) +
                                              " bytes for an image of " + std::to_string(bytes));
+    uploadImage(ctx, image, [&](std::span<std::byte> out) { std::memcpy(out.data(), data.data(), bytes); });
+}
+
+void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill) {
+    vk::DeviceSize bytes = imageBytes(image);
     Buffer staging(ctx, bytes, vk::BufferUsageFlagBits::eTransferSrc, true, "upload-staging");
-    staging.write(data.data(), bytes);
+    fill({static_cast<std::byte*>(staging.mapped()), std::size_t(bytes)});
     ctx.submitAndWait([&](vk::CommandBuffer cmd) {
         pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eTransferDstOptimal, access::none,
                                            access::transferWrite)});

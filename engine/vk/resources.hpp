@@ -2,6 +2,7 @@
 // of large resources, so a sub-allocator would buy nothing). Move-only; freed by RAII.
 #pragma once
 #include "vk/context.hpp"
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -65,6 +66,9 @@ std::uint32_t texelBytes(vk::Format format);
 // Copies `data` into every layer of the image (tightly packed, layer after layer) and leaves it in
 // SHADER_READ_ONLY_OPTIMAL.
 void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> data);
+// The same with the texels written by `fill` straight into the staging buffer (imageBytes(image) of
+// them), where a copy of a large volume would double the host memory.
+void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill);
 
 // Reads the whole image back (tightly packed) and leaves it in `finalLayout`.
 std::vector<std::byte> downloadImage(const Context& ctx, Image& image,
