@@ -15,7 +15,8 @@ namespace sc::render {
 class VolumeScene {
   public:
     // Checks the device's formats and 3D image limit for this volume, then uploads it: packed
-    // (packSlices) where it is 8-bit and fits the device's image arrays, else as a 3D texture.
+    // (packSlices) where it is 8-bit and the array fits the device's layers, sides and largest
+    // allocation, else as a 3D texture.
     VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
     VolumeScene(const VolumeScene&) = delete;
     VolumeScene& operator=(const VolumeScene&) = delete;
