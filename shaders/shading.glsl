@@ -42,7 +42,8 @@ float opacityForStep(float log2Transmittance, float steps) {
 }
 
 // Opacity of a probe sample, corrected for the probe's step length. `map`: the ray's classifyMap
-// (ray.glsl): the TF coordinate's scale and offset, and the probe step's correction exponent.
+// (ray.glsl): the TF coordinate's scale and offset, the probe step's correction exponent, and the
+// volume's slices (volume.glsl).
 float probeOpacity(vec3 p, vec4 map) {
     return opacityForStep(texture(tfTex, map.x * volumeValue(p, map.w) + map.y).a, map.z);
 }

@@ -103,11 +103,7 @@ void expectGpuMatchesCpu(const Rendered& r) {
         EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
         EXPECT_LT(d.fractionOver, kFractionTolerance) << "eye " << eye;
         EXPECT_IMAGE_NEAR(g, c, kMaxTolerance) << "eye " << eye;
-        // The oracle must see something, or the comparison proves nothing.
-        double coverage = 0;
-        for (const auto& p : c.pixels)
-            coverage += p.a > 0.01f;
-        EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
+        EXPECT_GT(alphaShare(c, 0.01f), 0.02) << "eye " << eye << ": volume not in view";
     }
 }
 
@@ -177,10 +173,7 @@ TEST_P(EightBitTest, PackedSlicesAreAsCloseToTheCpuAsTheVolumeTexture) {
         EXPECT_LE(dp.meanAbs, dt.meanAbs + 2e-6) << "eye " << eye;
         EXPECT_LE(dp.fractionOver, dt.fractionOver + 0.001) << "eye " << eye;
         EXPECT_IMAGE_NEAR(p, c, 0.1) << "eye " << eye;
-        double coverage = 0;
-        for (const auto& px : c.pixels)
-            coverage += px.a > 0.01f;
-        EXPECT_GT(coverage / double(c.pixels.size()), 0.02) << "eye " << eye << ": volume not in view";
+        EXPECT_GT(alphaShare(c, 0.01f), 0.02) << "eye " << eye << ": volume not in view";
     }
 }
 
@@ -291,10 +284,7 @@ TEST_F(GpuTest, CameraInsideVolumeMatchesCpu) {
     EXPECT_LT(d.meanAbs, kMeanTolerance);
     EXPECT_LT(d.fractionOver, kFractionTolerance);
     EXPECT_IMAGE_NEAR(r.gpuLeft, r.cpuLeft, kMaxTolerance);
-    double covered = 0;
-    for (const auto& p : r.cpuLeft.pixels)
-        covered += p.a > 0.01f;
-    EXPECT_GT(covered / double(r.cpuLeft.pixels.size()), 0.5) << "inside the volume most rays see it";
+    EXPECT_GT(alphaShare(r.cpuLeft, 0.01f), 0.5) << "inside the volume most rays see it";
 }
 
 // Rays that miss leave exactly the background; rays that graze the box's edges (45 degrees, the
