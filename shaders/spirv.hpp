@@ -28,7 +28,7 @@ enum class Program : std::uint8_t {
 inline constexpr int kProgramCount = 13;
 
 // What the compiled code depends on: SC_SHADING (SHADING_* of shading.h), SC_SKIP and, for the ray
-// casts, SC_PACKED_VOLUME (an 8-bit volume packed as an RGBA8 array of slices, volume.glsl).
+// casts, SC_PACKED_VOLUME (an 8-bit volume packed as an RGBA8 array of voxel quads, volume.glsl).
 struct Variant {
     Program program = Program::Raycast;
     int shading = 0;

@@ -1,13 +1,14 @@
 // The volume texture and its one fetch, shared by the ray casts. The including shader defines
 // SC_VOLUME_BINDING; SC_PACKED_VOLUME (a pipeline variant, shader::Variant::packed) picks the layout.
 //
-// An 8-bit volume is packed (render::packSlices): an RGBA8 2D array whose layer Z holds the slices
-// 3Z .. 3Z + 3 in r, g, b and a (the last ones clamped to the volume's last slice), so that any two
-// neighbouring slices lie in one texel. One bilinear fetch of that array filters x and y for both of
-// a sample's slices, and the z weight is applied here. llvmpipe gathers such 32-bit texels with
-// vpgatherdd, four per sample, where it loads the eight corners of an R8 3D texture byte by byte
-// (docs/notes-2.md §37). 16-bit volumes stay an R16 3D texture: packed in RG16 or RGBA16, llvmpipe
-// filtered them more slowly than the 3D texture.
+// On a CPU device an 8-bit volume is packed (render::packVoxelQuads): an RGBA8 2D array of one layer
+// per slice whose texel (x, y, z) holds the voxels (x, y, z), (x + 1, y, z), (x, y, z + 1) and
+// (x + 1, y, z + 1), clamped to the volume. Two texel fetches, at y and y + 1, bring a sample's eight
+// corners, and the trilinear weights are applied here in float. llvmpipe loads such 32-bit texels
+// with one vpgatherdd per fetch, where it loads the eight corners of an R8 3D texture byte by byte
+// and filters them in 8 bits (docs/notes-2.md §37-38). 16-bit volumes, and every volume on a GPU,
+// whose samplers filter a 3D texture in hardware, stay a 3D texture: packed as RG16 pairs, llvmpipe
+// fetched the head CT 1.8x more slowly.
 #ifndef SC_VOLUME_GLSL
 #define SC_VOLUME_GLSL
 #ifndef SC_PACKED_VOLUME
@@ -24,18 +25,18 @@ layout(binding = SC_VOLUME_BINDING) uniform sampler3D volumeTex;
 // clamps. `slices`: the volume's depth in voxels (frame.classifyMap.z, carried by the Ray).
 float volumeValue(vec3 p, float slices) {
 #if SC_PACKED_VOLUME
-    // The z coordinate in voxels, clamped as clamp-to-edge filters: within half a voxel of either
-    // face both slices of the lerp are the face's. The layer z0 / 3 in float, from z0 + 1/2 so that
-    // its floor keeps a margin of 1/6 to any rounding of the product (a division may be a multiply
-    // by a reciprocal rounded down); a CPU device has no vector integer division.
-    float z = clamp(p.z * slices - 0.5, 0.0, slices - 1.0);
-    float z0 = floor(z);
-    float layer = floor((z0 + 0.5) * (1.0 / 3.0));
-    float k = z0 - 3.0 * layer; // 0, 1 or 2: the channel of slice z0
-    vec4 t = texture(volumeTex, vec3(p.xy, layer));
-    float below = k < 0.5 ? t.r : (k < 1.5 ? t.g : t.b);
-    float above = k < 0.5 ? t.g : (k < 1.5 ? t.b : t.a);
-    return mix(below, above, z - z0);
+    // In voxels, clamped as clamp-to-edge filters: within half a voxel of a face both corners of that
+    // axis are the face's voxel (the texels' x + 1 and z + 1 are clamped, y + 1 here).
+    ivec3 n = ivec3(textureSize(volumeTex, 0).xy, int(slices));
+    vec3 v = clamp(p * vec3(n) - 0.5, vec3(0.0), vec3(n - 1));
+    vec3 v0 = floor(v);
+    vec3 f = v - v0;
+    ivec3 i0 = ivec3(v0);
+    vec4 below = texelFetch(volumeTex, i0, 0);
+    vec4 above = texelFetch(volumeTex, ivec3(i0.x, min(i0.y + 1, n.y - 1), i0.z), 0);
+    vec4 xz = mix(below, above, f.y); // (x, z), (x + 1, z), (x, z + 1), (x + 1, z + 1)
+    vec2 z = mix(xz.xz, xz.yw, f.x);
+    return mix(z.x, z.y, f.z);
 #else
     return texture(volumeTex, p).r;
 #endif

@@ -47,7 +47,8 @@ SceneSetup setUp(const Scene& s);
 Volume occluderScene();
 
 // The volume's 16-bit texels rounded to 8 bits (its value range kept): an 8-bit volume, which the
-// renderer samples as packed slices (shaders/volume.glsl), with the features of a built-in one.
+// renderer samples as voxel quads on a CPU device (shaders/volume.glsl), with the features of a
+// built-in one.
 Volume eightBit(const Volume& volume);
 
 // The pipelines every test of a binary shares (they live as long as context()).

@@ -30,7 +30,7 @@ struct OracleCase {
     render::ShadingOptions shading = {};
     std::string tfJson = {};      // when set, the TF itself (and `tf` names it)
     std::uint32_t volumeSize = 0; // the built-in's grid (0: its own; the phantom 64)
-    bool eightBit = false;        // the built-in rounded to 8 bits: sampled as packed slices
+    bool eightBit = false;        // the built-in rounded to 8 bits: sampled as voxel quads
 };
 
 void PrintTo(const OracleCase& c, std::ostream* os) {
@@ -44,10 +44,10 @@ struct Rendered {
     ImageRGBA gpuLeft, gpuRight, cpuLeft, cpuRight;
 };
 
-// An 8-bit slab under the top face of a volume whose depth is a multiple of 3 (the packed layout's
-// last layer holds slices 3n - 3 .. 3n - 1, clamped): slices 20-22 dense, the top slice 23 empty,
-// the rest faint. Phong's gradient and the probes fetch past the top face, where clamp-to-edge gives
-// the empty top slice and a missing clamp the dense ones below it.
+// An 8-bit slab under the top face of a volume: slices 20-22 dense, the top slice 23 empty, the rest
+// faint. Phong's gradient and the probes fetch past the top face, where clamp-to-edge gives the
+// empty top slice (in the packed layout, the top texels' clamped z + 1) and a wrong clamp the dense
+// ones below it.
 Volume topSlab() {
     Volume v;
     v.name = "top-slab";
@@ -146,34 +146,29 @@ INSTANTIATE_TEST_SUITE_P(Volumes, OracleTest,
                                            OracleCase{"marschner-lobb", "mri", 200.0, 1.3, 64},
                                            OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96}));
 
-// 8-bit volumes are sampled from slices packed in fours (shaders/volume.glsl): grids whose depth
-// leaves 0, 1 and 2 slices in the last layer, probes that leave the volume (shadow, AO, random) and
-// gradients at its faces (Phong), against the oracle's exact trilinear interpolation.
-//
-// Tolerance: the sampler returns a filtered 8-bit value, in steps of 1/255 or coarser (llvmpipe's
-// 16-lane filter), and Phong's central differences divide those steps by a voxel, so the bounds of
-// OracleTest do not hold for 8-bit texels on every device (the phantom under Phong: 1.4 % of pixels
-// over 1/255 at 4 and 8 lanes, 2.4 % at 16). The packed slices must instead be at least as close to
-// the oracle as the R8 3D texture they replace, on the same device (STEREOCAST_VOLUME_3D), within
-// the absolute bounds on the mean and the largest difference.
+// On a CPU device 8-bit volumes are sampled from voxel quads (shaders/volume.glsl), filtered in
+// float: grids whose depth and sides end in odd and even voxels, probes that leave the volume
+// (shadow, AO, random) and gradients at its faces (Phong), against the oracle's exact trilinear
+// interpolation, within OracleTest's bounds. The R8 3D texture they replace (STEREOCAST_VOLUME_3D)
+// returns filtered 8-bit values in steps of 1/255 or coarser (llvmpipe's 16-lane filter), and
+// Phong's central differences divide those steps by a voxel: it misses these bounds on the phantom
+// under Phong (1.4 % of pixels over 1/255 at 4 and 8 lanes, 2.4 % at 16). The quads must be at
+// least as close to the oracle as it is.
 class EightBitTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
 
-TEST_P(EightBitTest, PackedSlicesAreAsCloseToTheCpuAsTheVolumeTexture) {
+TEST_P(EightBitTest, PackedVolumeMatchesCpuAndIsAsCloseAsTheVolumeTexture) {
     Rendered packed = renderBoth(GetParam()), texture;
     {
         ScopedEnv volume3d("STEREOCAST_VOLUME_3D", "1");
         texture = renderBoth(GetParam());
     }
+    expectGpuMatchesCpu(packed);
     for (int eye = 0; eye < 2; ++eye) {
         const auto& c = eye ? packed.cpuRight : packed.cpuLeft;
-        const auto& p = eye ? packed.gpuRight : packed.gpuLeft;
-        ImageDiff dp = compareImages(p, c, kPixelTolerance);
+        ImageDiff dp = compareImages(eye ? packed.gpuRight : packed.gpuLeft, c, kPixelTolerance);
         ImageDiff dt = compareImages(eye ? texture.gpuRight : texture.gpuLeft, c, kPixelTolerance);
-        EXPECT_LT(dp.meanAbs, kMeanTolerance) << "eye " << eye;
         EXPECT_LE(dp.meanAbs, dt.meanAbs + 2e-6) << "eye " << eye;
         EXPECT_LE(dp.fractionOver, dt.fractionOver + 0.001) << "eye " << eye;
-        EXPECT_IMAGE_NEAR(p, c, 0.1) << "eye " << eye;
-        EXPECT_GT(alphaShare(c, 0.01f), 0.02) << "eye " << eye << ": volume not in view";
     }
 }
 
@@ -189,40 +184,43 @@ INSTANTIATE_TEST_SUITE_P(
         OracleCase{"top-slab", "grayscale", 180.0, 1.6, 64, {ShadingModel::Phong}, {}, 0, true},
         OracleCase{"top-slab", "grayscale", 150.0, 1.6, 64, {ShadingModel::AmbientOcclusion}, {}, 0, true}));
 
-// shaders/volume.glsl samples slice z0 and z0 + 1 (clamped to the last) from channel z0 - 3 L and
-// the next of layer L = z0 / 3, for every z0 of [0, depth - 1]: each volume depth has those layers.
-TEST(PackSlices, EveryPairOfNeighbouringSlicesLiesInOneTexel) {
-    for (std::uint32_t depth = 1; depth <= 10; ++depth) {
-        Volume v;
-        v.name = "slices";
-        v.dims = glm::uvec3(2, 3, depth);
-        v.texels8.resize(v.voxelCount());
-        for (std::uint32_t z = 0; z < depth; ++z)
-            for (std::uint32_t y = 0; y < 3; ++y)
-                for (std::uint32_t x = 0; x < 2; ++x)
-                    v.texels8[v.index(x, y, z)] = std::uint8_t(100 * x + 10 * y + z);
-        std::uint32_t layers = render::packedLayers(depth);
-        std::vector<std::uint8_t> packed(std::size_t(2 * 3 * 4) * layers);
-        render::packSlices(v, std::as_writable_bytes(std::span(packed)));
-        for (std::uint32_t z0 = 0; z0 < depth; ++z0) {
-            std::uint32_t layer = z0 / 3, channel = z0 - 3 * layer;
-            ASSERT_LT(layer, layers) << "depth " << depth << ", slice " << z0;
-            for (std::uint32_t y = 0; y < 3; ++y)
-                for (std::uint32_t x = 0; x < 2; ++x) {
-                    std::size_t texel = 4 * ((std::size_t(layer) * 3 + y) * 2 + x);
-                    EXPECT_EQ(packed[texel + channel], v.texels8[v.index(x, y, z0)]);
-                    EXPECT_EQ(packed[texel + channel + 1],
-                              v.texels8[v.index(x, y, std::min(z0 + 1, depth - 1))]);
-                }
+// shaders/volume.glsl reads a sample's eight corners from the texels (x0, y0, z0) and (x0, y0 + 1, z0)
+// of the packed array: each texel must hold its voxel and the ones at x + 1, z + 1 and both, clamped
+// to the volume's last column and slice, for every size down to one voxel.
+TEST(PackVoxelQuads, EveryTexelHoldsItsVoxelAndItsNeighboursInXAndZ) {
+    for (std::uint32_t depth = 1; depth <= 4; ++depth)
+        for (std::uint32_t width = 1; width <= 3; ++width) {
+            Volume v;
+            v.name = "quads";
+            v.dims = glm::uvec3(width, 3, depth);
+            v.texels8.resize(v.voxelCount());
+            for (std::uint32_t z = 0; z < depth; ++z)
+                for (std::uint32_t y = 0; y < 3; ++y)
+                    for (std::uint32_t x = 0; x < width; ++x)
+                        v.texels8[(std::size_t(z) * 3 + y) * width + x] = std::uint8_t(100 * x + 10 * y + z);
+            std::vector<std::uint8_t> packed(std::size_t(4) * v.voxelCount());
+            render::packVoxelQuads(v, std::as_writable_bytes(std::span(packed)));
+            for (std::uint32_t z = 0; z < depth; ++z)
+                for (std::uint32_t y = 0; y < 3; ++y)
+                    for (std::uint32_t x = 0; x < width; ++x) {
+                        SCOPED_TRACE(std::to_string(width) + "x3x" + std::to_string(depth) + " at " +
+                                     std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(z));
+                        std::uint32_t x1 = std::min(x + 1, width - 1), z1 = std::min(z + 1, depth - 1);
+                        const std::uint8_t* texel = &packed[4 * ((std::size_t(z) * 3 + y) * width + x)];
+                        EXPECT_EQ(texel[0], 100 * x + 10 * y + z);
+                        EXPECT_EQ(texel[1], 100 * x1 + 10 * y + z);
+                        EXPECT_EQ(texel[2], 100 * x + 10 * y + z1);
+                        EXPECT_EQ(texel[3], 100 * x1 + 10 * y + z1);
+                    }
         }
-    }
 }
 
-// The packed slices against the R8 3D texture they replace, whose trilinear filter is the sampler's
-// (STEREOCAST_VOLUME_3D): every mode, skipping, and the probes of shadow and random shading. Both
-// return 8-bit filtered values, rounded at different points (the packed layout filters x and y in
-// the sampler and z in float), so images differ by a few 1/255 where gradients tilt (Phong).
-TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
+// The voxel quads against the R8 3D texture they replace, whose trilinear filter is the sampler's
+// (STEREOCAST_VOLUME_3D): every mode, skipping, and the probes of shadow and random shading. The 3D
+// texture's filter returns 8-bit values (coarser at llvmpipe's 16 lanes), the quads' a float, so
+// images differ by a few 1/255 where gradients tilt (Phong): at 16 lanes on up to 2.7 % of the
+// pixels, under 2 % at 4 and 8.
+TEST_F(GpuTest, PackedVolumeMatchesTheVolumeTextureInEveryMode) {
     struct Case {
         std::string volume;
         std::uint32_t grid;
@@ -251,7 +249,7 @@ TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
             std::optional<ScopedEnv> texture;
             if (!packed) texture.emplace("STEREOCAST_VOLUME_3D", "1");
             auto r = makeRenderer(s, setup, fused);
-            EXPECT_EQ(r->scene.packedSlices(), packed);
+            EXPECT_EQ(r->scene.packedVolume(), packed);
             r->renderer.render(c.mode, setup.frame);
             return Eyes{r->renderer.readLeft(), r->renderer.readRight(c.mode)};
         };
@@ -261,15 +259,15 @@ TEST_F(GpuTest, PackedSlicesMatchTheVolumeTextureInEveryMode) {
             const auto& t = eye ? texture.right : texture.left;
             ImageDiff d = compareImages(p, t, kPixelTolerance);
             EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
-            EXPECT_LT(d.fractionOver, 0.02) << "eye " << eye;
+            EXPECT_LT(d.fractionOver, 0.04) << "eye " << eye;
             EXPECT_IMAGE_NEAR(p, t, 0.1) << "eye " << eye;
         }
     }
-    // 16-bit volumes keep the 3D texture: packed in RG16 or RGBA16, llvmpipe filtered them more slowly.
+    // 16-bit volumes keep the 3D texture: packed as RG16 pairs, llvmpipe fetched them more slowly.
     Scene s16;
     SceneSetup setup16 = setUp(s16);
     auto r16 = makeRenderer(s16, setup16, false);
-    EXPECT_FALSE(r16->scene.packedSlices());
+    EXPECT_FALSE(r16->scene.packedVolume());
     // The shaders take the volume's depth from the frame: a frame set up for another depth is refused.
     Scene other = s16;
     other.volumeSize = 40;

@@ -81,7 +81,7 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
     // 6 shading variants x (raycast, layers, recast, fused) x skip on/off, sub-pixel without skip,
-    // each for both volume layouts (a 3D texture, packed slices); composite and its hybrid variant,
+    // each for both volume layouts (a 3D texture, voxel quads); composite and its hybrid variant,
     // the surface pass's two stages, the panel composite's two and its ImGui renderer's two.
     EXPECT_EQ(shader::embeddedShaders().size(), 2u * (6u * 4u * 2u + 6u) + 2u + 2u + 2u + 2u);
     for (bool packed : {false, true}) {

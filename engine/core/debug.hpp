@@ -70,8 +70,9 @@ inline bool deferAlwaysFromEnv() {
     return envFlag("STEREOCAST_DEFER_ALWAYS");
 }
 
-// STEREOCAST_VOLUME_3D=1: an 8-bit volume is sampled as an R8 3D texture, as a 16-bit one is, instead
-// of the packed array of slices (shaders/volume.glsl), to compare the two layouts' images and times.
+// STEREOCAST_VOLUME_3D=1: on a CPU device an 8-bit volume is sampled as an R8 3D texture, as a 16-bit
+// one is and as every volume is on a GPU, instead of the packed array of voxel quads
+// (shaders/volume.glsl), to compare the two layouts' images and times.
 inline bool volume3dFromEnv() {
     return envFlag("STEREOCAST_VOLUME_3D");
 }

@@ -218,7 +218,7 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         throw Error(ErrorKind::Internal,
                     std::string("no embedded SPIR-V for ") + programName(key.variant.program) + " shading " +
                         std::to_string(key.variant.shading) + (key.variant.skip ? " with skipping" : "") +
-                        (key.variant.packed ? " on packed slices" : ""));
+                        (key.variant.packed ? " on voxel quads" : ""));
     std::vector<std::int32_t> spec;
     gpu::SubgroupRequest subgroups;
     switch (key.variant.program) {

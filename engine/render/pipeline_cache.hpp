@@ -71,7 +71,7 @@ struct PipelineKey {
 };
 
 // The key of a ray-cast program for a frame's variant and the scene's volume layout
-// (VolumeScene::packedSlices): the ray casts add their flags, fused programs their workgroup.
+// (VolumeScene::packedVolume): the ray casts add their flags, fused programs their workgroup.
 PipelineKey castKey(Program program, const CastVariant& variant, bool packedVolume, int castFlags = 0,
                     const FusedSpec& fused = {});
 

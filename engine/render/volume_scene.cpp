@@ -30,39 +30,41 @@ void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags
 namespace {
 
 std::uint64_t packedBytes(const Volume& volume) {
-    return std::uint64_t(volume.dims.x) * volume.dims.y * packedLayers(volume.dims.z) * 4;
+    return std::uint64_t(volume.voxelCount()) * 4;
 }
 
-// Packed when the volume is 8-bit and the array fits the device: its layers (maxImageArrayLayers,
-// 256 at the least, a third of the slices here), its sides, and its bytes in one allocation (4/3 of
-// the volume's). RGBA8 with linear filtering is a format every Vulkan device supports for sampling.
+// Packed on a CPU device when the volume is 8-bit and the array fits: its layers (one per slice,
+// maxImageArrayLayers), its sides, and its bytes (4 per voxel) in one allocation. A GPU's sampler
+// filters an R8 3D texture in hardware, at a quarter of the memory. RGBA8 is a format every Vulkan
+// device supports for sampling.
 bool packs(const gpu::Context& ctx, const Volume& volume) {
     const auto& lim = ctx.limits();
     return volume.format == TexelFormat::R8 && !debug::volume3dFromEnv() &&
+           ctx.properties().deviceType == vk::PhysicalDeviceType::eCpu &&
            std::max(volume.dims.x, volume.dims.y) <= lim.maxImageDimension2D &&
-           packedLayers(volume.dims.z) <= lim.maxImageArrayLayers &&
+           volume.dims.z <= lim.maxImageArrayLayers &&
            (!ctx.maxAllocationBytes() || packedBytes(volume) <= ctx.maxAllocationBytes());
 }
 
 } // namespace
 
-std::uint32_t packedLayers(std::uint32_t depth) {
-    return (depth + 2) / 3;
-}
-
-void packSlices(const Volume& volume, std::span<std::byte> out) {
+void packVoxelQuads(const Volume& volume, std::span<std::byte> out) {
     if (volume.format != TexelFormat::R8 || volume.dims.z == 0 || out.size() != packedBytes(volume))
         throw Error(ErrorKind::Internal,
-                    "packSlices: " + volume.name + " is not an 8-bit volume of that size");
-    std::size_t plane = std::size_t(volume.dims.x) * volume.dims.y;
-    std::uint32_t layers = packedLayers(volume.dims.z);
-    for (std::uint32_t z = 0; z < layers; ++z)
-        for (std::uint32_t c = 0; c < 4; ++c) {
-            const std::uint8_t* slice =
-                volume.texels8.data() + plane * std::min(3 * z + c, volume.dims.z - 1);
-            std::byte* texel = out.data() + plane * z * 4 + c;
-            for (std::size_t xy = 0; xy < plane; ++xy, texel += 4)
-                *texel = std::byte(slice[xy]);
+                    "packVoxelQuads: " + volume.name + " is not an 8-bit volume of that size");
+    std::uint32_t w = volume.dims.x, h = volume.dims.y, d = volume.dims.z;
+    std::byte* texel = out.data();
+    for (std::uint32_t z = 0; z < d; ++z)
+        for (std::uint32_t y = 0; y < h; ++y) {
+            const std::uint8_t* row = &volume.texels8[volume.index(0, y, z)];
+            const std::uint8_t* next = &volume.texels8[volume.index(0, y, std::min(z + 1, d - 1))];
+            for (std::uint32_t x = 0; x < w; ++x, texel += 4) {
+                std::uint32_t x1 = std::min(x + 1, w - 1);
+                texel[0] = std::byte(row[x]);
+                texel[1] = std::byte(row[x1]);
+                texel[2] = std::byte(next[x]);
+                texel[3] = std::byte(next[x1]);
+            }
         }
 }
 
@@ -87,10 +89,10 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
                              {.kind = gpu::ImageKind::e2DArray,
                               .format = vk::Format::eR8G8B8A8Unorm,
                               .extent = {volume.dims.x, volume.dims.y, 1},
-                              .layers = packedLayers(volume.dims.z),
+                              .layers = volume.dims.z,
                               .usage = U::eSampled | U::eTransferDst},
-                             "volume-slices:" + volume.name);
-        gpu::uploadImage(ctx, volume_, [&](std::span<std::byte> out) { packSlices(volume, out); });
+                             "volume-quads:" + volume.name);
+        gpu::uploadImage(ctx, volume_, [&](std::span<std::byte> out) { packVoxelQuads(volume, out); });
     } else {
         std::uint64_t bytes = volume.textureBytes();
         if (ctx.maxAllocationBytes() && bytes > ctx.maxAllocationBytes())

@@ -15,8 +15,8 @@ namespace sc::render {
 class VolumeScene {
   public:
     // Checks the device's formats and 3D image limit for this volume, then uploads it: packed
-    // (packSlices) where it is 8-bit and the array fits the device's layers, sides and largest
-    // allocation, else as a 3D texture.
+    // (packVoxelQuads) on a CPU device where it is 8-bit and the array fits the device's layers,
+    // sides and largest allocation, else as a 3D texture.
     VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
     VolumeScene(const VolumeScene&) = delete;
     VolumeScene& operator=(const VolumeScene&) = delete;
@@ -27,9 +27,9 @@ class VolumeScene {
     void prepareCells(glm::vec2 classifyMap);
 
     const gpu::Image& volumeImage() const { return volume_; }
-    // Whether volumeImage() is the packed array of slices (shaders/volume.glsl) rather than a 3D
-    // texture: the ray casts' pipeline variant (shader::Variant::packed) must match it.
-    bool packedSlices() const { return packed_; }
+    // Whether volumeImage() is the packed array of voxel quads (shaders/volume.glsl) rather than a
+    // 3D texture: the ray casts' pipeline variant (shader::Variant::packed) must match it.
+    bool packedVolume() const { return packed_; }
     // The volume's depth in voxels, which frames carry to the shaders (FrameUniforms::classifyMap.z).
     std::uint32_t slices() const { return slices_; }
     const gpu::Image& tfImage() const { return tfImage_; }
@@ -54,10 +54,9 @@ class VolumeScene {
 };
 
 // An 8-bit volume as shaders/volume.glsl's packed layout samples it: RGBA8 texels of width x height
-// x packedLayers(depth) layers, layer z holding slices 3z .. 3z + 3 (clamped to the last slice),
-// written to `out` (4 x width x height x packedLayers(depth) bytes).
-std::uint32_t packedLayers(std::uint32_t depth);
-void packSlices(const Volume& volume, std::span<std::byte> out);
+// x depth layers, texel (x, y, z) holding the voxels (x, y, z), (x + 1, y, z), (x, y, z + 1) and
+// (x + 1, y, z + 1), each coordinate clamped to the volume, written to `out` (4 bytes per voxel).
+void packVoxelQuads(const Volume& volume, std::span<std::byte> out);
 
 // Throws a device-limit error naming `what` when the device lacks `need` for format f.
 void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags need, const char* what);
