@@ -26,12 +26,14 @@ layout(binding = SC_VOLUME_BINDING) uniform sampler3D volumeTex;
 float volumeValue(vec3 p, float slices) {
 #if SC_PACKED_VOLUME
     // In voxels, clamped as clamp-to-edge filters: within half a voxel of a face both corners of that
-    // axis are the face's voxel (the texels' x + 1 and z + 1 are clamped, y + 1 here).
+    // axis are the face's voxel (the texels' x + 1 and z + 1 are clamped, y + 1 here). The index is
+    // clamped again as an integer: a NaN position may pass the float clamp, and a texel fetch out of
+    // bounds is undefined.
     ivec3 n = ivec3(textureSize(volumeTex, 0).xy, int(slices));
     vec3 v = clamp(p * vec3(n) - 0.5, vec3(0.0), vec3(n - 1));
     vec3 v0 = floor(v);
     vec3 f = v - v0;
-    ivec3 i0 = ivec3(v0);
+    ivec3 i0 = clamp(ivec3(v0), ivec3(0), n - 1);
     vec4 below = texelFetch(volumeTex, i0, 0);
     vec4 above = texelFetch(volumeTex, ivec3(i0.x, min(i0.y + 1, n.y - 1), i0.z), 0);
     vec4 xz = mix(below, above, f.y); // (x, z), (x + 1, z), (x, z + 1), (x + 1, z + 1)

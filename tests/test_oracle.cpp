@@ -60,12 +60,8 @@ Volume topSlab() {
     return v;
 }
 
-Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
-    Volume volume = c.volume == "top-slab" ? topSlab()
-                                           : makeBuiltinVolume(c.volume, c.volumeSize ? c.volumeSize
-                                                                         : c.volume == "phantom" ? 64
-                                                                                                 : 0);
-    if (c.eightBit) volume = eightBit(volume);
+// Both eyes of `volume` cast two-pass on the GPU and by the CPU oracle, seen as case c says.
+Rendered renderVolume(const Volume& volume, const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
     TransferFunction tf =
         c.tfJson.empty() ? TransferFunction::load(c.tf) : TransferFunction::fromJson(c.tfJson, c.tf);
     stereo::RigOptions ro;
@@ -87,6 +83,19 @@ Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f))
     out.cpuLeft = render::castEyeCpu(frame, 0, volume, tf);
     out.cpuRight = render::castEyeCpu(frame, 1, volume, tf);
     return out;
+}
+
+Rendered renderBoth(const OracleCase& c, glm::vec3 background = glm::vec3(0.0f)) {
+    Volume volume = c.volume == "top-slab" ? topSlab()
+                                           : makeBuiltinVolume(c.volume, c.volumeSize ? c.volumeSize
+                                                                         : c.volume == "phantom" ? 64
+                                                                                                 : 0);
+    if (c.eightBit) volume = eightBit(volume);
+    return renderVolume(volume, c, background);
+}
+
+bool cpuDevice() {
+    return context().properties().deviceType == vk::PhysicalDeviceType::eCpu;
 }
 
 struct Eyes {
@@ -157,6 +166,7 @@ INSTANTIATE_TEST_SUITE_P(Volumes, OracleTest,
 class EightBitTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
 
 TEST_P(EightBitTest, PackedVolumeMatchesCpuAndIsAsCloseAsTheVolumeTexture) {
+    if (!cpuDevice()) GTEST_SKIP() << "the voxel quads are a CPU device's layout";
     Rendered packed = renderBoth(GetParam()), texture;
     {
         ScopedEnv volume3d("STEREOCAST_VOLUME_3D", "1");
@@ -215,6 +225,30 @@ TEST(PackVoxelQuads, EveryTexelHoldsItsVoxelAndItsNeighboursInXAndZ) {
         }
 }
 
+// Volumes of 1 to 3 voxels a side through the quads' shader: every corner of a sample clamped at
+// both faces of each axis, where one or two voxels make the whole axis, against the oracle.
+TEST_F(GpuTest, TinyEightBitVolumesMatchCpu) {
+    const glm::uvec3 sizes[] = {{1, 1, 1}, {1, 2, 3}, {2, 1, 2}, {3, 2, 1}, {2, 2, 2}, {1, 3, 2}, {2, 3, 1}};
+    std::uint32_t seed = 12345;
+    for (glm::uvec3 dims : sizes) {
+        Volume v;
+        v.name = "tiny";
+        v.dims = dims;
+        v.texels8.resize(v.voxelCount());
+        for (auto& t : v.texels8) {
+            seed = seed * 1664525u + 1013904223u;
+            t = std::uint8_t(64 + (seed >> 24) % 192);
+        }
+        for (auto shading : {render::ShadingOptions{}, render::ShadingOptions{ShadingModel::Phong}})
+            for (double angle : {0.0, 35.0, 100.0}) {
+                SCOPED_TRACE(std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                             std::to_string(dims.z) + " " + render::shadingModelName(shading.model) + " " +
+                             std::to_string(angle));
+                expectGpuMatchesCpu(renderVolume(v, {"tiny", "grayscale", angle, 1.6, 64, shading}));
+            }
+    }
+}
+
 // The voxel quads against the R8 3D texture they replace, whose trilinear filter is the sampler's
 // (STEREOCAST_VOLUME_3D): every mode, skipping, and the probes of shadow and random shading. The 3D
 // texture's filter returns 8-bit values (coarser at llvmpipe's 16 lanes), the quads' a float, so
@@ -249,7 +283,7 @@ TEST_F(GpuTest, PackedVolumeMatchesTheVolumeTextureInEveryMode) {
             std::optional<ScopedEnv> texture;
             if (!packed) texture.emplace("STEREOCAST_VOLUME_3D", "1");
             auto r = makeRenderer(s, setup, fused);
-            EXPECT_EQ(r->scene.packedVolume(), packed);
+            EXPECT_EQ(r->scene.packedVolume(), packed && cpuDevice());
             r->renderer.render(c.mode, setup.frame);
             return Eyes{r->renderer.readLeft(), r->renderer.readRight(c.mode)};
         };

@@ -34,16 +34,19 @@ std::uint64_t packedBytes(const Volume& volume) {
 }
 
 // Packed on a CPU device when the volume is 8-bit and the array fits: its layers (one per slice,
-// maxImageArrayLayers), its sides, and its bytes (4 per voxel) in one allocation. A GPU's sampler
-// filters an R8 3D texture in hardware, at a quarter of the memory. RGBA8 is a format every Vulkan
-// device supports for sampling.
+// maxImageArrayLayers), its sides, and its bytes (4 per voxel) in one allocation and in a quarter of
+// the device's largest memory heap. A CPU device's images live in host memory beside the volume and
+// the staging buffer, 9 bytes per voxel at the upload (a 512 MiB volume: 4.8 GB resident), so a
+// larger volume takes the 3D texture's quarter of the bytes. A GPU's sampler filters an R8 3D texture
+// in hardware. RGBA8 is a format every Vulkan device supports for sampling.
 bool packs(const gpu::Context& ctx, const Volume& volume) {
     const auto& lim = ctx.limits();
     return volume.format == TexelFormat::R8 && !debug::volume3dFromEnv() &&
            ctx.properties().deviceType == vk::PhysicalDeviceType::eCpu &&
            std::max(volume.dims.x, volume.dims.y) <= lim.maxImageDimension2D &&
            volume.dims.z <= lim.maxImageArrayLayers &&
-           (!ctx.maxAllocationBytes() || packedBytes(volume) <= ctx.maxAllocationBytes());
+           (!ctx.maxAllocationBytes() || packedBytes(volume) <= ctx.maxAllocationBytes()) &&
+           packedBytes(volume) <= ctx.largestHeapBytes() / 4;
 }
 
 } // namespace
@@ -83,17 +86,8 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
                          " per side, maxImageDimension3D); pass --max-dim N to downsample");
     linear_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
     nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
-    packed_ = packs(ctx, volume);
-    if (packed_) {
-        volume_ = gpu::Image(ctx,
-                             {.kind = gpu::ImageKind::e2DArray,
-                              .format = vk::Format::eR8G8B8A8Unorm,
-                              .extent = {volume.dims.x, volume.dims.y, 1},
-                              .layers = volume.dims.z,
-                              .usage = U::eSampled | U::eTransferDst},
-                             "volume-quads:" + volume.name);
-        gpu::uploadImage(ctx, volume_, [&](std::span<std::byte> out) { packVoxelQuads(volume, out); });
-    } else {
+    packed_ = packs(ctx, volume) && uploadQuads(volume);
+    if (!packed_) {
         std::uint64_t bytes = volume.textureBytes();
         if (ctx.maxAllocationBytes() && bytes > ctx.maxAllocationBytes())
             deviceLimitError(volume.name + ": " + std::to_string(bytes >> 20) + " MiB of texels exceed the " +
@@ -124,6 +118,27 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
                          .usage = U::eSampled | U::eTransferDst},
                         "macro-cells");
     setTransferFunction(tf);
+}
+
+// Where the device cannot hold the quads after all (its memory taken by other images), the volume
+// goes up as the 3D texture of a quarter of their bytes instead of failing.
+bool VolumeScene::uploadQuads(const Volume& volume) {
+    try {
+        volume_ =
+            gpu::Image(ctx_,
+                       {.kind = gpu::ImageKind::e2DArray,
+                        .format = vk::Format::eR8G8B8A8Unorm,
+                        .extent = {volume.dims.x, volume.dims.y, 1},
+                        .layers = volume.dims.z,
+                        .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst},
+                       "volume-quads:" + volume.name);
+        gpu::uploadImage(ctx_, volume_, [&](std::span<std::byte> out) { packVoxelQuads(volume, out); });
+        return true;
+    } catch (const Error& e) {
+        if (e.kind() != ErrorKind::DeviceLimit) throw;
+        volume_ = gpu::Image();
+        return false;
+    }
 }
 
 void VolumeScene::setTransferFunction(const TransferFunction& tf) {

@@ -16,7 +16,7 @@ class VolumeScene {
   public:
     // Checks the device's formats and 3D image limit for this volume, then uploads it: packed
     // (packVoxelQuads) on a CPU device where it is 8-bit and the array fits the device's layers,
-    // sides and largest allocation, else as a 3D texture.
+    // sides, largest allocation and a quarter of its largest heap, else as a 3D texture.
     VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
     VolumeScene(const VolumeScene&) = delete;
     VolumeScene& operator=(const VolumeScene&) = delete;
@@ -41,6 +41,8 @@ class VolumeScene {
     std::uint32_t volumeUploads() const { return volumeUploads_; }
 
   private:
+    bool uploadQuads(const Volume& volume);
+
     const gpu::Context& ctx_;
     std::string name_;
     std::uint32_t slices_ = 0;

@@ -324,4 +324,11 @@ VkBool32 Context::onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT, VkDebugUtils
     return VK_FALSE;
 }
 
+vk::DeviceSize Context::largestHeapBytes() const {
+    vk::DeviceSize largest = 0;
+    for (std::uint32_t i = 0; i < memory_.memoryHeapCount; ++i)
+        largest = std::max(largest, memory_.memoryHeaps[i].size);
+    return largest;
+}
+
 } // namespace sc::gpu

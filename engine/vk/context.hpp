@@ -54,6 +54,8 @@ class Context {
     const SubgroupSizeControl& subgroupSizeControl() const { return sizeControl_; }
     // The largest single allocation the device promises (Vulkan 1.1, maxMemoryAllocationSize).
     vk::DeviceSize maxAllocationBytes() const { return maxAllocation_; }
+    // The size of the device's largest memory heap.
+    vk::DeviceSize largestHeapBytes() const;
     std::string deviceName() const { return properties_.deviceName.data(); }
     std::string driverInfo() const { return driverInfo_; }
     vk::DriverId driverId() const { return driverId_; }
