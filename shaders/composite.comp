@@ -133,7 +133,10 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
     vec4 accAtDoubt = vec4(0.0);
     float depthAtDoubt = 0.0;
 #endif
-    for (int i = first; i >= last; --i, layer = layerBelow(layer, L)) {
+    // Tested at the end: llvmpipe runs the whole body of the pass that leaves a loop, with no lane
+    // active (notes-3 §39).
+    int i = first;
+    if (first >= last) do {
         float near = segmentNear(k, i, p.x), far = segmentFar(k, i, p.x);
         if (near >= surfaceDepth) break; // this segment and every one behind lie past the surface
         bool cutBySurface = surfaceDepth < far;
@@ -171,7 +174,9 @@ vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout 
 #endif
         acc = accNext;
         if (acc.a >= k.threshold || cutBySurface) break;
-    }
+        --i;
+        layer = layerBelow(layer, L);
+    } while (i >= last);
 #if SC_HYBRID
     if (over) {
         doubtful = true;

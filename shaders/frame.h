@@ -51,6 +51,10 @@ struct FrameUniforms {
     // eyes sample the same cut volume. The first size.w are in use.
     vec4 clipPlanes[SC_MAX_CLIP_PLANES];
     ivec4 surfaces; // x: 1 when the surface image (mesh.h) holds meshes; yzw unused
+    // TF coordinates u in [x, y] are exactly transparent under the TF's linear filter (the longest run
+    // of transparent entries, a margin of one entry; TransferFunction::clearRange): the casts pass
+    // such samples without the TF lookup (raycast.comp, passClear). Empty when x > y.
+    vec4 tfClear;
 };
 
 SC_SHADER_NAMESPACE_END
@@ -76,7 +80,7 @@ int layerAbove(int layer, int L) {
 
 #ifdef __cplusplus
 static_assert(sizeof(sc::shader::EyeUniforms) == 80, "std140 layout of EyeUniforms");
-static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + (9 + SC_MAX_CLIP_PLANES) * 16,
+static_assert(sizeof(sc::shader::FrameUniforms) == 2 * 80 + (10 + SC_MAX_CLIP_PLANES) * 16,
               "std140 layout of FrameUniforms");
 #endif
 

@@ -22,6 +22,7 @@ struct Ray {
     vec4 classifyMap;    // xy: frame.classifyMap (value -> TF coordinate), z: shading.probe.x,
                          // w: the volume's slices (frame.classifyMap.z, volume.glsl)
     vec3 light;          // shading.colors[0].rgb: the unoccluded light of random-direction shading
+    vec2 clear;          // frame.tfClear.xy: TF coordinates that are exactly transparent (isClear)
 };
 
 // Eye-space direction of column i (may lie outside [0, width) for guard-band rays) and row j.
@@ -69,6 +70,7 @@ Ray setupRayTile(int eye, int i, int j, int i0) {
                             length(eyeDirection(eye, i0 + 7, j0 + 7))));
     r.classifyMap = vec4(frame.classifyMap.xy, shading.probe.x, frame.classifyMap.z);
     r.light = shading.colors[0].rgb;
+    r.clear = frame.tfClear.xy;
     r.dt = frame.march.y / longest;
     r.alphaExponent = frame.march.w * length(d) / longest;
     r.kBegin = 1;
@@ -88,6 +90,21 @@ struct Sample {
     vec3 rgb;
     float a;
 };
+
+// fetchSample in two steps, for the casts that pass transparent samples without the TF lookup
+// (raycast.comp, passClear): the sample's TF coordinate, the volume's value through the window...
+float tfCoordinate(Ray r, float t) {
+    return r.classifyMap.x * volumeValue(r.origin + t * r.direction, r.classifyMap.w) + r.classifyMap.y;
+}
+
+// ... whether the TF is exactly transparent there (false for NaN), ...
+bool isClear(Ray r, float u) { return u >= r.clear.x && u <= r.clear.y; }
+
+// ... and the sample classified at coordinate u.
+Sample sampleAt(Ray r, float t, float u) {
+    vec4 c = texture(tfTex, u);
+    return Sample(r.origin + t * r.direction, c.rgb, opacityForStep(c.a, r.alphaExponent));
+}
 
 Sample fetchSample(Ray r, float t) {
     vec3 p = r.origin + t * r.direction;

@@ -62,6 +62,7 @@ const bool kSurfaces = (kFlags & RAYCAST_FLAG_SURFACES) != 0;
 #if SC_DEFER_SHADING // only here: Mesa 22.3 failed to create pipelines with `0 != 0 && kFlags...`
 const bool kDeferShading = (kFlags & RAYCAST_FLAG_SHADE_IN_STEP) == 0;
 #endif
+const bool kPassClear = (kFlags & RAYCAST_FLAG_NO_CLEAR_PASS) == 0;
 #define SC_SURFACES_ON kSurfaces
 
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
@@ -69,6 +70,7 @@ const bool kDeferShading = (kFlags & RAYCAST_FLAG_SHADE_IN_STEP) == 0;
 int gLoops = 0;
 bool gShadedStep = false; // classify() shaded a sample since the last countProbes()
 #define SC_COUNT_PROBE_LOOPS
+#define SC_PROBE_LOOPS_TEST_AT_END
 #define SC_VOLUME_BINDING RAYCAST_BINDING_VOLUME
 #include "ray.glsl"
 
@@ -111,6 +113,43 @@ int skipSeeking(Ray ray, int k, bool needs, inout int passes) {
     return needs ? next : k;
 }
 #endif
+
+// The TF coordinate of sample k, after passing on over samples whose coordinates are clear
+// (isClear), which are exactly transparent: they would have left every blend as it is. llvmpipe runs
+// an `if` for the whole SIMD vector whatever its lanes need, and only a loop leaves code out, so the
+// TF lookup is left out where every lane of the call is at a clear sample before `last`: they pass
+// on together (notes-3 §39). Apart, lanes in air kept those in the volume waiting: the plain cast
+// took 17 % longer than with no passing at all. One subgroup operation per pass (llvmpipe runs each
+// as a scalar loop over the lanes); a minimum, as subgroupAll() gave wrong images at 16 lanes in the
+// deferred fetch loop on llvmpipe 22.3. `passes` counts the loop's passes.
+float passClear(Ray ray, inout int k, int last, inout int passes) {
+    if (!kPassClear) return tfCoordinate(ray, float(k) * ray.dt);
+    float u;
+    bool pass;
+    do {
+        ++passes;
+        u = tfCoordinate(ray, float(k) * ray.dt);
+        pass = subgroupMin(k < last && isClear(ray, u) ? 1 : 0) == 1;
+        if (pass) ++k;
+    } while (pass);
+    return u;
+}
+
+// passClear for each lane on its own, without a subgroup operation: in the layers cast's fetch loop,
+// three branches deep, llvmpipe 22.3 computed subgroupMin() wrongly at 16 lanes too (left eyes off
+// the layers cast without passing by up to 0.63 in 0.07 % of the pixels).
+float passClearAlone(Ray ray, inout int k, int last, inout int passes) {
+    if (!kPassClear) return tfCoordinate(ray, float(k) * ray.dt);
+    float u;
+    bool pass;
+    do {
+        ++passes;
+        u = tfCoordinate(ray, float(k) * ray.dt);
+        pass = k < last && isClear(ray, u);
+        if (pass) ++k;
+    } while (pass);
+    return u;
+}
 
 void reportLoops() {
     if ((kFlags & RAYCAST_FLAG_LOOP_LIMIT) != 0 && subgroupMax(gLoops) > SC_LOOP_BUDGET)
@@ -183,6 +222,20 @@ void beginSegment(int k, Ray ray, inout int column, out int kStop, out vec4 befo
     columnSurface = surfaceAt(1, column, gRow).a;
 }
 
+#endif
+
+#if SC_REPROJECT
+// A lane of the rounds (main) takes its sample s at index kk.
+#define SC_ROUND_TAKE(s)                                                                               \
+    blendUnder(acc, s);                                                                                \
+    /* Without surfaces the left eye and every segment take all samples: leftAcc and accCut would */  \
+    /* equal acc, and the code is left out. */                                                         \
+    bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;                                   \
+    if (kSurfaces && kk <= kLeft) leftAcc = acc; /* the left eye sees up to its surface */             \
+    if (kSurfaces && inFront) accCut = acc;                                                            \
+    if (directSegments && inFront) blendUnder(seg, s);                                                 \
+    terminated = acc.a >= threshold; /* ERT ends the right segments too */                             \
+    k = kk + 1;
 #endif
 
 void main() {
@@ -268,26 +321,36 @@ void main() {
         int kSegment = k;   // the index the segment was begun at
         if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
         ++gLoops; // the pass that leaves the loop
-        while (subgroupAny(live)) {
+        // Tested at the end, like the fetch loop inside: a pass with no live lane changes nothing.
+        do {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
             bool found = false;
-            int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
+            int passes = 0; // the fetch loop runs the busiest lane's passes for all
             bool seeking = live;
             // A lane whose segment holds a sample stops at the segment's end, to store it below; one
             // whose segment is empty fetches on past segment ends, which it begins after the loop.
             int seekEnd = dirty ? kStop : ray.kEnd + 1;
+#if SC_SKIP
+#define SC_SEEK_LAYERS_FETCH visible = fetchSample(ray, float(k) * ray.dt);
+#else
+#define SC_SEEK_LAYERS_FETCH                                                                           \
+    float u = passClearAlone(ray, k, seekEnd - 1, passes);                                             \
+    visible = sampleAt(ray, float(k) * ray.dt, u);
+#endif
 #define SC_SEEK_LAYERS_STEP                                                                            \
     if (seeking) {                                                                                     \
         if (k >= seekEnd) {                                                                            \
             seeking = false;                                                                           \
         } else {                                                                                       \
-            visible = fetchSample(ray, float(k) * ray.dt);                                             \
+            SC_SEEK_LAYERS_FETCH                                                                       \
             found = visible.a > 0.0;                                                                   \
             seeking = !found;                                                                          \
             if (!found) ++k;                                                                           \
         }                                                                                              \
     }
-            while (seeking) {
+            // Tested at the end: a loop's leaving pass runs its whole body, with no lane active
+            // (llvmpipe), and one lane at least seeks here.
+            do {
                 ++passes;
 #if SC_SKIP
                 // A chunk of samples, then a leap over empty cells, as in the rounds (notes-2 §31).
@@ -298,7 +361,7 @@ void main() {
 #else
                 SC_SEEK_LAYERS_STEP
 #endif
-            }
+            } while (seeking);
             gLoops += 1 + subgroupMax(passes);
             // The empty segments fetched past, begun one after another as the casts in step begin
             // them: each at the later of its predecessor's end and its predecessor's first index.
@@ -335,49 +398,64 @@ void main() {
                 kSegment = k;
                 if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
             }
-        }
+        } while (subgroupAny(live));
     } else
 #endif
-    while (subgroupAny(live)) {
+    // Tested at the end, like the rounds inside: a pass with no live lane changes nothing.
+    do {
         if (live && startSegment) {
             beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
             startSegment = false;
         }
         int kFrom = subgroupMin(live ? k : 0x7fffffff);
         int kTo = subgroupMin(live ? kStop : 0x7fffffff);
-        // The round, its samples and the pass that leaves them (with skipping an upper bound, with
-        // kChunkPasses and skipConverged's count).
+#if SC_SKIP
+        // The round, its samples and the pass that leaves them (an upper bound, with kChunkPasses and
+        // skipConverged's count).
         gLoops += 2 + max(kTo - kFrom, 0);
         for (int kk = kFrom; kk < kTo;) {
-#if SC_SKIP
             // skipEmpty() once per SC_SKIP_CHUNK indices, not after every sample, as in the plain
             // cast below (notes-2 §31). The indices are uniform, so the chunk ends with the round.
             [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q, ++kk) {
                 if (kk >= kTo) break;
-#endif
-            if (live && !terminated && kk >= k) {
-                vec4 s = classify(ray, float(kk) * ray.dt);
-                blendUnder(acc, s);
-                // Without surfaces the left eye and every segment take all samples: leftAcc and accCut
-                // would equal acc, and the code is left out.
-                bool inFront = !kSurfaces || float(kk) * ray.dt < columnSurface;
-                if (kSurfaces && kk <= kLeft) leftAcc = acc; // the left eye sees up to its surface
-                if (kSurfaces && inFront) accCut = acc;
-                if (directSegments && inFront) blendUnder(seg, s);
-                terminated = acc.a >= threshold; // ERT ends the right segments too
-                k = kk + 1;
-            }
-            countProbes();
-#if SC_SKIP
+                if (live && !terminated && kk >= k) {
+                    vec4 s = classify(ray, float(kk) * ray.dt);
+                    SC_ROUND_TAKE(s)
+                }
+                countProbes();
             }
             gLoops += kChunkPasses;
             k = skipConverged(ray, k, live && !terminated);
             // The round leaps together to the next index any lane still needs.
             kk = max(kk, subgroupMin(live && !terminated && k < kTo ? k : kTo));
-#else
-            ++kk;
-#endif
         }
+#else
+        // The round tests its end after each pass: llvmpipe runs the whole body of the pass that
+        // leaves a loop, with no lane active, so a `for` cost a sample more per round. A round has a
+        // sample: every live lane's k lies before its kStop. The count: the pass of the loop around.
+        ++gLoops;
+        int kk = kFrom;
+        if (kFrom < kTo) do {
+            ++gLoops;
+            // The indices at which every lane that needs its sample has a clear one pass together,
+            // the round's last excepted (as passClear). With no lane needing one, an index passes.
+            float u;
+            bool pass;
+            do {
+                if (kPassClear) ++gLoops; // else no loop: the condition is constant
+                u = tfCoordinate(ray, float(kk) * ray.dt);
+                bool needs = live && !terminated && kk >= k;
+                pass = kPassClear && kk + 1 < kTo && subgroupMin(!needs || isClear(ray, u) ? 1 : 0) == 1;
+                if (pass) ++kk;
+            } while (pass);
+            if (live && !terminated && kk >= k) {
+                vec4 s = shadeSample(ray, sampleAt(ray, float(kk) * ray.dt, u));
+                SC_ROUND_TAKE(s)
+            }
+            countProbes();
+            ++kk;
+        } while (kk < kTo);
+#endif
         bool ends = live && (terminated || k >= kStop || k > ray.kEnd);
         gLoops += fillPasses(ends, column, windowBegin);
         if (ends) {
@@ -388,7 +466,7 @@ void main() {
             startSegment = true;
             live = !terminated && k <= ray.kEnd;
         }
-    }
+    } while (subgroupAny(live));
 #else
 #if SC_DEFER_SHADING
     if (kDeferShading) {
@@ -405,13 +483,21 @@ void main() {
 #endif
         bool marching = k <= ray.kEnd;
         ++gLoops; // the pass that leaves the loop
-        while (subgroupAny(marching)) {
+        // Tested at the end, like the loops inside: a pass with no lane marching changes nothing.
+        do {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
-            int passes = 1; // the fetch loop's leaving pass; it runs the busiest lane's passes for all
+            int passes = 0; // the fetch loop runs the busiest lane's passes for all
             bool seeking = marching, found = false;
+#if SC_SKIP
+#define SC_SEEK_PLAIN_FETCH visible = fetchSample(ray, float(k) * ray.dt);
+#else
+#define SC_SEEK_PLAIN_FETCH                                                                            \
+    float u = passClear(ray, k, ray.kEnd, passes);                                                     \
+    visible = sampleAt(ray, float(k) * ray.dt, u);
+#endif
 #define SC_SEEK_PLAIN_STEP                                                                             \
     if (seeking) {                                                                                     \
-        visible = fetchSample(ray, float(k) * ray.dt);                                                 \
+        SC_SEEK_PLAIN_FETCH                                                                            \
         if (visible.a > 0.0) {                                                                         \
             seeking = false;                                                                           \
             found = true;                                                                              \
@@ -420,7 +506,9 @@ void main() {
             seeking = k <= ray.kEnd;                                                                   \
         }                                                                                              \
     }
-            while (seeking) {
+            // Tested at the end: a loop's leaving pass runs its whole body, with no lane active
+            // (llvmpipe), and one lane at least seeks here.
+            do {
                 ++passes;
 #if SC_SKIP
                 // A chunk of samples, then a leap over empty cells (notes-2 §29).
@@ -433,7 +521,7 @@ void main() {
 #ifdef SC_RECAST_FETCH_CAP
                 if (passes > SC_RECAST_FETCH_CAP) seeking = false; // on in the next pass
 #endif
-            }
+            } while (seeking);
             marching = marching && k <= ray.kEnd;
             gLoops += 1 + subgroupMax(passes);
             if (marching && found) {
@@ -442,7 +530,7 @@ void main() {
                 marching = acc.a < threshold && k <= ray.kEnd; // early ray termination
             }
             countProbes();
-        }
+        } while (subgroupAny(marching));
     } else
 #endif
     {
@@ -471,7 +559,8 @@ void main() {
 #else
         for (int k = kFirst; k <= ray.kEnd; ++k) {
             ++gLoops;
-            blendUnder(acc, classify(ray, float(k) * ray.dt));
+            float u = passClear(ray, k, ray.kEnd, gLoops);
+            blendUnder(acc, shadeSample(ray, sampleAt(ray, float(k) * ray.dt, u)));
             countProbes();
             if (acc.a >= threshold) break; // early ray termination
         }

@@ -46,6 +46,13 @@
 // Debug (STEREOCAST_SHADE_IN_STEP): the casts shade in step, every lane at the same pass, as before
 // they deferred the shading (raycast.comp, notes-2 §33): the same images, to compare and to time.
 #define RAYCAST_FLAG_SHADE_IN_STEP 512
+// The casts without skipping fetch the volume alone, without the TF lookup, at samples whose values
+// the TF makes exactly transparent (FrameUniforms::tfClear; raycast.comp, passClear), which costs up
+// to SC_CLEAR_PASS_EXTRA_PASSES loop passes a sample more. This flag turns that off: where the TF has
+// no transparent entries, where the passes would not fit llvmpipe's budget, and for debug
+// (STEREOCAST_NO_CLEAR_PASS): the same images.
+#define RAYCAST_FLAG_NO_CLEAR_PASS 1024
+#define SC_CLEAR_PASS_EXTRA_PASSES 1
 
 // The shading models whose casts defer the shading (raycast.comp; unshaded there is nothing to
 // defer), and the loop passes the deferred casts may spend beyond a cast in step on one sample: the

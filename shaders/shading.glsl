@@ -25,6 +25,11 @@ const bool kProbeBlocks = false;
 const int kShadowBlock = kProbeBlocks ? SC_SHADOW_BLOCK : 1;
 const int kAoBlock = kProbeBlocks ? SC_AO_BLOCK : 1;
 
+// SC_PROBE_LOOPS_TEST_AT_END (raycast.comp): the probe loops test their ends after each pass (their
+// trip counts are at least 1). llvmpipe runs the whole body of a loop's leaving pass with no lane
+// active: a probe more per loop, 5 of 21 at 16 random-direction samples (notes-3 §39). The counts
+// below still include those passes: an upper bound. fused.comp keeps its loops as they are.
+
 // Loop passes of one classify() call on llvmpipe (shading.h).
 #if SC_SHADING == SHADING_RANDOM
 const int kProbeLoopPasses = SC_PROBE_PASSES(SC_SHADING, kRandomDirections, kRandomSteps, kProbeBlocks);
@@ -72,17 +77,35 @@ vec3 shade(vec3 p, vec3 rgb, vec4 map, vec3 light0) {
         float transmittance = 1.0;
         vec3 towardsLight = shading.light.xyz;
         // Constant bounds inside, so that the compiler knows the trip count and unrolls it.
+#ifdef SC_PROBE_LOOPS_TEST_AT_END
+        int b = 0;
+        SC_PROBE_LOOP do {
+            [[unroll]] for (int q = 1; q <= kShadowBlock; ++q)
+                transmittance *= 1.0 - probeOpacity(p + float(b + q) * towardsLight, map);
+            b += kShadowBlock;
+        } while (b < SHADING_SHADOW_SAMPLES);
+#else
         SC_PROBE_LOOP for (int b = 0; b < SHADING_SHADOW_SAMPLES; b += kShadowBlock)
             [[unroll]] for (int q = 1; q <= kShadowBlock; ++q)
                 transmittance *= 1.0 - probeOpacity(p + float(b + q) * towardsLight, map);
+#endif
         return rgb * transmittance;
     }
 #elif SC_SHADING == SHADING_AO
     {
         float occlusion = 0.0;
+#ifdef SC_PROBE_LOOPS_TEST_AT_END
+        int b = 0;
+        SC_PROBE_LOOP do {
+            [[unroll]] for (int q = 0; q < kAoBlock; ++q)
+                occlusion += probeOpacity(p + shading.offsets[b + q].xyz, map);
+            b += kAoBlock;
+        } while (b < SHADING_AO_SAMPLES);
+#else
         SC_PROBE_LOOP for (int b = 0; b < SHADING_AO_SAMPLES; b += kAoBlock)
             [[unroll]] for (int q = 0; q < kAoBlock; ++q)
                 occlusion += probeOpacity(p + shading.offsets[b + q].xyz, map);
+#endif
         return rgb * (1.0 - occlusion / float(SHADING_AO_SAMPLES));
     }
 #elif SC_SHADING == SHADING_RANDOM
@@ -90,6 +113,20 @@ vec3 shade(vec3 p, vec3 rgb, vec4 map, vec3 light0) {
         vec3 light = vec3(0.0);
         const int directions = kRandomDirections, steps = kRandomSteps;
         if (steps == 0) return rgb * light0; // 0 samples: one unoccluded light
+#ifdef SC_PROBE_LOOPS_TEST_AT_END
+        int d = 0;
+        SC_PROBE_LOOP do {
+            float transmittance = 1.0;
+            vec3 direction = shading.offsets[d].xyz;
+            int m = 1;
+            SC_PROBE_BLOCK_LOOP do {
+                transmittance *= 1.0 - probeOpacity(p + float(m) * direction, map);
+                ++m;
+            } while (m <= steps);
+            light += shading.colors[d].rgb * transmittance;
+            ++d;
+        } while (d < directions);
+#else
         SC_PROBE_LOOP for (int d = 0; d < directions; ++d) {
             float transmittance = 1.0;
             vec3 direction = shading.offsets[d].xyz;
@@ -97,6 +134,7 @@ vec3 shade(vec3 p, vec3 rgb, vec4 map, vec3 light0) {
                 transmittance *= 1.0 - probeOpacity(p + float(m) * direction, map);
             light += shading.colors[d].rgb * transmittance;
         }
+#endif
         return rgb * light / float(directions);
     }
 #elif SC_SHADING == SHADING_RANDOM_UNOCCLUDED

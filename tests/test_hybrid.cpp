@@ -9,6 +9,7 @@
 #include "scene.hpp"
 #include "support.hpp"
 #include <cstdlib>
+#include <optional>
 
 namespace sc::test {
 namespace {
@@ -200,6 +201,61 @@ TEST_F(GpuTest, DeferredShadingChangesNothing) {
             expectSame(ripples, shading, skip);
         for (ShadingModel model : {ShadingModel::Phong, ShadingModel::Shadow})
             expectSame(phantom, render::ShadingOptions{model}, skip);
+    }
+}
+
+// The casts without skipping pass samples whose values the TF makes exactly transparent without
+// the TF lookup (shaders/raycast.comp, passClear): every mode's image must be the one of the casts
+// that look every sample up (STEREOCAST_NO_CLEAR_PASS), bit for bit, shaded in step and deferred,
+// in every layer initialisation. A range one entry too wide, or a lane passing a visible sample,
+// changes them: Marschner-Lobb's ripples take every value of the phantom TF's ramp, and rays of one
+// subgroup meet them at different samples.
+TEST_F(GpuTest, PassingClearSamplesChangesNothing) {
+    using render::ShadingModel;
+    Scene ripples;
+    ripples.volume = "marschner-lobb";
+    ripples.angle = 35.0;
+    ripples.size = 96;
+    Scene phantom;
+    phantom.angle = 40.0;
+    Scene engine = phantom; // an 8-bit volume, sampled as voxel quads on a CPU device
+    engine.custom = eightBit(makeBuiltinVolume("phantom", 64));
+    engine.tf = "grayscale";
+    engine.angle = 200.0;
+    struct Case {
+        Scene scene;
+        render::ShadingOptions shading;
+        bool inStep;
+        render::LayerInit init;
+    };
+    std::vector<Case> cases;
+    for (const Scene& s : {ripples, phantom, engine}) {
+        cases.push_back({s, {}, false, render::LayerInit::Spans});
+        cases.push_back({s, {ShadingModel::Phong}, false, render::LayerInit::Spans});
+        cases.push_back({s, {ShadingModel::Phong}, true, render::LayerInit::Spans});
+    }
+    cases.push_back({ripples, {}, false, render::LayerInit::FullWrite});
+    cases.push_back({ripples, {}, false, render::LayerInit::Clear});
+    cases.push_back({ripples, {ShadingModel::Random, 16}, false, render::LayerInit::Spans});
+    cases.push_back({phantom, {ShadingModel::AmbientOcclusion}, false, render::LayerInit::FullWrite});
+    for (Case c : cases) {
+        c.scene.shading = c.shading;
+        c.scene.init = c.init;
+        std::string name = c.scene.tf + ", " + render::shadingModelName(c.shading.model) +
+                           (c.inStep ? " in step" : "") + ", init " + std::to_string(int(c.init));
+        std::optional<ScopedEnv> inStep;
+        if (c.inStep) inStep.emplace("STEREOCAST_SHADE_IN_STEP", "1");
+        HybridFrames passing = renderHybrid(c.scene);
+        HybridFrames lookingUp;
+        {
+            ScopedEnv guard("STEREOCAST_NO_CLEAR_PASS", "1");
+            lookingUp = renderHybrid(c.scene);
+        }
+        EXPECT_GT(alphaShare(passing.reference, 0.01f), 0.02) << name << ": volume not in view";
+        EXPECT_EQ(passing.recastPixels, lookingUp.recastPixels) << name;
+        EXPECT_IMAGE_NEAR(passing.reference, lookingUp.reference, 0.0) << name << ", two-pass";
+        EXPECT_IMAGE_NEAR(passing.layers, lookingUp.layers, 0.0) << name << ", layers";
+        EXPECT_IMAGE_NEAR(passing.hybrid, lookingUp.hybrid, 0.0) << name << ", hybrid";
     }
 }
 

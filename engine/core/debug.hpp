@@ -70,6 +70,13 @@ inline bool deferAlwaysFromEnv() {
     return envFlag("STEREOCAST_DEFER_ALWAYS");
 }
 
+// STEREOCAST_NO_CLEAR_PASS=1: the ray casts look every sample up in the transfer function, also where
+// the volume's value alone says it is transparent (shaders/raycast.comp, passClear): the same images,
+// to compare and to time.
+inline bool noClearPassFromEnv() {
+    return envFlag("STEREOCAST_NO_CLEAR_PASS");
+}
+
 // STEREOCAST_VOLUME_3D=1: on a CPU device an 8-bit volume is sampled as an R8 3D texture, as a 16-bit
 // one is and as every volume is on a GPU, instead of the packed array of voxel quads
 // (shaders/volume.glsl), to compare the two layouts' images and times.

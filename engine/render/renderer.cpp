@@ -194,7 +194,9 @@ void Renderer::record(vk::CommandBuffer cmd, Mode mode, const FrameSetup& setup)
     checkFrame(mode, setup);
     preparePipelines(mode, setup);
     if (setup.variant.skip) scene_.prepareCells(glm::vec2(setup.uniforms.classifyMap));
-    targets_->frame.write(&setup.uniforms, sizeof(setup.uniforms));
+    shader::FrameUniforms frame = setup.uniforms;
+    frame.tfClear = glm::vec4(scene_.transferFunction().clearRange(), 0.0f, 0.0f);
+    targets_->frame.write(&frame, sizeof(frame));
     targets_->shading.write(&setup.shading, sizeof(setup.shading));
     // Before anything is recorded: a frame past the device's limits throws here.
     if (mode == Mode::Fused) {
@@ -337,6 +339,8 @@ int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) c
     if (debug::shadeInStepFromEnv() ||
         (loopLimited_ && !debug::deferAlwaysFromEnv() && !deferredShadingFits(program, setup)))
         flags |= RAYCAST_FLAG_SHADE_IN_STEP;
+    if (!clearPassFits(program, setup, (flags & RAYCAST_FLAG_SHADE_IN_STEP) == 0))
+        flags |= RAYCAST_FLAG_NO_CLEAR_PASS;
     if (program != Program::RaycastLayers) return flags;
     const RendererOptions& o = targets_->options();
     if (o.countOverlap) flags |= RAYCAST_FLAG_COUNT_OVERLAP;
@@ -518,6 +522,18 @@ std::uint64_t Renderer::loopPassesPerRay(const FrameSetup& setup, std::uint64_t 
 bool Renderer::deferredShadingFits(Program program, const FrameSetup& setup) const {
     if (!SC_DEFERS_SHADING(setup.variant.shading)) return true;
     std::uint64_t extra = SC_DEFERRED_EXTRA_PASSES(setup.variant.skip, program == Program::RaycastLayers);
+    return loopPassesPerRay(setup, extra) <= kLoopBudget;
+}
+
+// Passing transparent samples by their values alone (raycast.h) needs a TF with transparent entries,
+// a cast without skipping, and room in llvmpipe's budget for its extra passes.
+bool Renderer::clearPassFits(Program program, const FrameSetup& setup, bool deferred) const {
+    glm::vec2 clear = scene_.transferFunction().clearRange();
+    if (debug::noClearPassFromEnv() || setup.variant.skip || !(clear.x <= clear.y)) return false;
+    if (!loopLimited_) return true;
+    std::uint64_t extra = SC_CLEAR_PASS_EXTRA_PASSES;
+    if (deferred && SC_DEFERS_SHADING(setup.variant.shading))
+        extra += SC_DEFERRED_EXTRA_PASSES(setup.variant.skip, program == Program::RaycastLayers);
     return loopPassesPerRay(setup, extra) <= kLoopBudget;
 }
 

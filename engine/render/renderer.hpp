@@ -173,6 +173,9 @@ class Renderer {
     void checkLoopBudget(const FrameSetup& setup) const;
     std::uint64_t loopPassesPerRay(const FrameSetup& setup, std::uint64_t extraPerSample) const;
     bool deferredShadingFits(Program program, const FrameSetup& setup) const;
+    // Whether the casts pass transparent samples without the TF lookup (RAYCAST_FLAG_NO_CLEAR_PASS);
+    // `deferred`: the cast defers its shading.
+    bool clearPassFits(Program program, const FrameSetup& setup, bool deferred) const;
     std::uint32_t fusedSpanFor(const FrameSetup& setup) const;
     ImageRGBA read(gpu::Image& image);
 

@@ -33,6 +33,7 @@ class VolumeScene {
     // The volume's depth in voxels, which frames carry to the shaders (FrameUniforms::classifyMap.z).
     std::uint32_t slices() const { return slices_; }
     const gpu::Image& tfImage() const { return tfImage_; }
+    const TransferFunction& transferFunction() const { return tf_; }
     const gpu::Image& cellsImage() const { return cells_; }
     vk::Sampler linear() const { return *linear_; }
     vk::Sampler nearest() const { return *nearest_; }

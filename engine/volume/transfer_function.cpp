@@ -124,6 +124,31 @@ void TransferFunction::buildTable() {
     }
 }
 
+glm::vec2 TransferFunction::clearRange() const {
+    const int n = int(table_.size());
+    int bestFirst = 0, bestLast = -1;
+    for (int i = 0; i < n;) {
+        if (table_[std::size_t(i)].a > 0.0f) {
+            ++i;
+            continue;
+        }
+        int last = i;
+        while (last + 1 < n && !(table_[std::size_t(last + 1)].a > 0.0f))
+            ++last;
+        if (last - i > bestLast - bestFirst) {
+            bestFirst = i;
+            bestLast = last;
+        }
+        i = last + 1;
+    }
+    if (bestLast < bestFirst) return glm::vec2(1.0f, 0.0f);
+    // A lookup at u blends entries floor(u n - 0.5) and the next: from u = (first + 1.5) / n on,
+    // both lie at first + 1 or above, and up to u = (last - 1.5) / n at last - 1 or below.
+    float lo = bestFirst == 0 ? -kUnbounded : (float(bestFirst) + 1.5f) / float(n);
+    float hi = bestLast == n - 1 ? kUnbounded : (float(bestLast) - 1.5f) / float(n);
+    return lo <= hi ? glm::vec2(lo, hi) : glm::vec2(1.0f, 0.0f);
+}
+
 std::vector<std::uint16_t> TransferFunction::halfTable() const {
     std::vector<std::uint16_t> out;
     out.reserve(table_.size() * 4);

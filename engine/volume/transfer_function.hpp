@@ -44,6 +44,12 @@ class TransferFunction {
     // rounded to half precision; an opaque entry holds kOpaqueLog2Transmittance.
     const std::vector<glm::vec4>& gpuTable() const { return gpuTable_; }
     std::vector<std::uint16_t> halfTable() const; // gpuTable() packed
+    // The TF coordinates [x, y] at which the linearly filtered table is exactly transparent: the
+    // longest run of transparent entries, less one entry at each end inside the table (a filter
+    // whose weights are rounded still blends only entries of the run), and open (+-kUnbounded) at
+    // an end of the table, which the sampler clamps to. x > y when no entry is transparent.
+    glm::vec2 clearRange() const;
+    static constexpr float kUnbounded = 1e30f;
     // log2 transmittance per reference step of opacity 1: finite, so that the texture filter never
     // meets an infinity (0 * inf), and small enough that a step of 1/1000 reference steps still
     // reaches opacity 1 - 2^-65.
