@@ -21,8 +21,9 @@
 #endif
 // The re-cast's scattered lanes wait in each pass's fetch loop for the lane with the longest way to
 // its next visible sample (4.6x the fetches its lanes need on the head CT, notes-2 §35). Under Phong
-// a shading costs about as much as 8 fetches, so a pass stops fetching after 8 and the lanes still
-// seeking go on in the next pass, while the others shade. With the probe models a pass's shading
+// a shading costs about as much as 8 fetches, so a pass stops fetching after 8 (TF lookups: the
+// clear samples passed between them are not counted, notes-3 §39) and the lanes still seeking go on
+// in the next pass, while the others shade. With the probe models a pass's shading
 // costs far more than the wait, and with skipping the leaps shorten it: no cap (measured, §35).
 #if SC_RECAST && SC_SHADING == SHADING_PHONG && !SC_SKIP
 #define SC_RECAST_FETCH_CAP 8
@@ -68,6 +69,7 @@ const bool kPassClear = (kFlags & RAYCAST_FLAG_NO_CLEAR_PASS) == 0;
 // Loop iterations of this invocation as llvmpipe counts them (per SIMD vector, i.e. per subgroup:
 // a loop runs while any active lane needs it): march iterations plus the shading probes' (ray.glsl).
 int gLoops = 0;
+int gAlonePasses = 0; // passClearAlone's passes, this lane's (the layers cast adds the subgroup's sum)
 bool gShadedStep = false; // classify() shaded a sample since the last countProbes()
 #define SC_COUNT_PROBE_LOOPS
 #define SC_PROBE_LOOPS_TEST_AT_END
@@ -129,15 +131,20 @@ float passClear(Ray ray, inout int k, int last, inout int passes) {
     do {
         ++passes;
         u = tfCoordinate(ray, float(k) * ray.dt);
-        pass = subgroupMin(k < last && isClear(ray, u) ? 1 : 0) == 1;
+        // The lane's own test too: a wrong minimum can then cost speed, never a visible sample. The
+        // minimum is taken first: in `mine && subgroupMin(..)` llvmpipe 22.3 took the minimum under
+        // the short-circuit's branch and passed visible samples (notes-3 §39).
+        bool mine = k < last && isClear(ray, u);
+        bool all = subgroupMin(mine ? 1 : 0) == 1;
+        pass = mine && all;
         if (pass) ++k;
     } while (pass);
     return u;
 }
 
-// passClear for each lane on its own, without a subgroup operation: in the layers cast's fetch loop,
-// three branches deep, llvmpipe 22.3 computed subgroupMin() wrongly at 16 lanes too (left eyes off
-// the layers cast without passing by up to 0.63 in 0.07 % of the pixels).
+// passClear for each lane on its own, without a subgroup operation. Its loop runs the busiest lane's
+// passes for the whole vector, pass of the fetch loop by pass, which no lane's own count bounds:
+// `passes` sums the lane's, and the cast adds the subgroup's sum of them (subgroupAdd, at its end).
 float passClearAlone(Ray ray, inout int k, int last, inout int passes) {
     if (!kPassClear) return tfCoordinate(ray, float(k) * ray.dt);
     float u;
@@ -320,7 +327,7 @@ void main() {
         bool dirty = false; // the segment holds a visible sample
         int kSegment = k;   // the index the segment was begun at
         if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
-        ++gLoops; // the pass that leaves the loop
+        ++gLoops; // a pass more than the loop runs (it tests its end)
         // Tested at the end, like the fetch loop inside: a pass with no live lane changes nothing.
         do {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
@@ -333,8 +340,10 @@ void main() {
 #if SC_SKIP
 #define SC_SEEK_LAYERS_FETCH visible = fetchSample(ray, float(k) * ray.dt);
 #else
+// Each lane passes clear samples on its own here (passClearAlone): passClear's subgroup minimum came
+// out wrong at 16 lanes in this loop on llvmpipe 22.3 (notes-3 §39).
 #define SC_SEEK_LAYERS_FETCH                                                                           \
-    float u = passClearAlone(ray, k, seekEnd - 1, passes);                                             \
+    float u = passClearAlone(ray, k, seekEnd - 1, gAlonePasses);                                       \
     visible = sampleAt(ray, float(k) * ray.dt, u);
 #endif
 #define SC_SEEK_LAYERS_STEP                                                                            \
@@ -440,14 +449,19 @@ void main() {
             // The indices at which every lane that needs its sample has a clear one pass together,
             // the round's last excepted (as passClear). With no lane needing one, an index passes.
             float u;
-            bool pass;
-            do {
-                if (kPassClear) ++gLoops; // else no loop: the condition is constant
+            if (kPassClear) {
+                bool pass;
+                do {
+                    ++gLoops;
+                    u = tfCoordinate(ray, float(kk) * ray.dt);
+                    bool needs = live && !terminated && kk >= k;
+                    bool all = subgroupMin(!needs || isClear(ray, u) ? 1 : 0) == 1; // first, as passClear
+                    pass = kk + 1 < kTo && all;
+                    if (pass) ++kk;
+                } while (pass);
+            } else {
                 u = tfCoordinate(ray, float(kk) * ray.dt);
-                bool needs = live && !terminated && kk >= k;
-                pass = kPassClear && kk + 1 < kTo && subgroupMin(!needs || isClear(ray, u) ? 1 : 0) == 1;
-                if (pass) ++kk;
-            } while (pass);
+            }
             if (live && !terminated && kk >= k) {
                 vec4 s = shadeSample(ray, sampleAt(ray, float(kk) * ray.dt, u));
                 SC_ROUND_TAKE(s)
@@ -482,11 +496,12 @@ void main() {
         int k = kFirst;
 #endif
         bool marching = k <= ray.kEnd;
-        ++gLoops; // the pass that leaves the loop
+        ++gLoops; // a pass more than the loop runs (it tests its end)
         // Tested at the end, like the loops inside: a pass with no lane marching changes nothing.
         do {
             Sample visible = Sample(vec3(0.0), vec3(0.0), 0.0);
             int passes = 0; // the fetch loop runs the busiest lane's passes for all
+            int lookups = 0; // the fetch loop's passes, each a TF lookup (SC_RECAST_FETCH_CAP)
             bool seeking = marching, found = false;
 #if SC_SKIP
 #define SC_SEEK_PLAIN_FETCH visible = fetchSample(ray, float(k) * ray.dt);
@@ -519,7 +534,7 @@ void main() {
                 SC_SEEK_PLAIN_STEP
 #endif
 #ifdef SC_RECAST_FETCH_CAP
-                if (passes > SC_RECAST_FETCH_CAP) seeking = false; // on in the next pass
+                if (++lookups >= SC_RECAST_FETCH_CAP) seeking = false; // on in the next pass
 #endif
             } while (seeking);
             marching = marching && k <= ray.kEnd;
@@ -557,6 +572,7 @@ void main() {
             k = skipConverged(ray, k, marching);
         }
 #else
+        gLoops += 2 + kProbeIdlePasses; // the pass that leaves the loop: passClear's first, the probes'
         for (int k = kFirst; k <= ray.kEnd; ++k) {
             ++gLoops;
             float u = passClear(ray, k, ray.kEnd, gLoops);
@@ -595,6 +611,7 @@ void main() {
         atomicMax(rows[2 * j], uint(frame.size.x - dataFirst));
         atomicMax(rows[2 * j + 1], uint(dataLast + 1));
     }
+    gLoops += subgroupAdd(gAlonePasses);
     reportLoops();
     if (i < 0 || i >= frame.size.x) return; // guard-band rays feed the right eye only
     if (kSurfaces) acc = leftAcc;

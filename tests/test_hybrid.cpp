@@ -212,6 +212,8 @@ TEST_F(GpuTest, DeferredShadingChangesNothing) {
 // subgroup meet them at different samples.
 TEST_F(GpuTest, PassingClearSamplesChangesNothing) {
     using render::ShadingModel;
+    if (context().properties().deviceType != vk::PhysicalDeviceType::eCpu)
+        GTEST_SKIP() << "the casts pass clear samples on a CPU device only";
     Scene ripples;
     ripples.volume = "marschner-lobb";
     ripples.angle = 35.0;
@@ -252,6 +254,8 @@ TEST_F(GpuTest, PassingClearSamplesChangesNothing) {
             lookingUp = renderHybrid(c.scene);
         }
         EXPECT_GT(alphaShare(passing.reference, 0.01f), 0.02) << name << ": volume not in view";
+        glm::vec2 clear = TransferFunction::load(c.scene.tf).clearRange();
+        EXPECT_LE(clear.x, clear.y) << name << ": a TF with transparent entries, so that samples pass";
         EXPECT_EQ(passing.recastPixels, lookingUp.recastPixels) << name;
         EXPECT_IMAGE_NEAR(passing.reference, lookingUp.reference, 0.0) << name << ", two-pass";
         EXPECT_IMAGE_NEAR(passing.layers, lookingUp.layers, 0.0) << name << ", layers";

@@ -202,51 +202,42 @@ TEST(TransferFunction, GpuTableHoldsLog2Transmittance) {
 }
 
 // The clear range (TransferFunction::clearRange): every coordinate in it looks up only transparent
-// entries, under a linear filter with exact weights and with weights rounded to 8 bits (a GPU's), the
-// sampler clamping to the table's ends; its ends lie one entry inside the longest transparent run.
-// The casts pass the samples there without the lookup, so a range one entry too wide shows.
+// entries, under a linear filter with exact weights and with its coordinate and weight rounded to
+// 1/256 of an entry (a GPU's), the sampler clamping to the table's ends. Each finite end lies exactly
+// 1.5 entries inside the end of a whole run of transparent entries (one entry of margin), and of the
+// runs the one covering most of [-1, 2] is taken. The casts pass the samples there without the
+// lookup, so a range an entry too wide changes images (PassingClearSamplesChangesNothing).
 TEST(TransferFunction, ClearRangeLooksUpOnlyTransparentEntries) {
     auto opacityAt = [](const TransferFunction& tf, double u, bool rounded) {
         const auto& t = tf.table();
         const int n = int(t.size());
-        double x = u * n - 0.5, base = std::floor(x), w = x - base;
-        if (rounded) w = std::round(w * 256.0) / 256.0;
+        double x = u * n - 0.5;
+        if (rounded) x = std::round(x * 256.0) / 256.0;
+        double base = std::floor(x), w = x - base;
         auto entry = [&](double i) { return double(t[std::size_t(std::clamp(int(i), 0, n - 1))].a); };
         return (1.0 - w) * entry(base) + w * entry(base + 1.0);
     };
-    struct Case {
-        std::string json;
-        bool open0, open1; // the range reaches below 0 / above 1
-    };
-    const std::string pt = R"({"value":%V,"color":[1,1,1],"alpha":%A})";
-    auto tfJson = [&](std::vector<std::pair<double, double>> points) {
+    auto tfJson = [](std::vector<std::pair<double, double>> points) {
         std::string out = R"({"points":[)";
-        for (std::size_t i = 0; i < points.size(); ++i) {
-            std::string p = pt;
-            p.replace(p.find("%V"), 2, std::to_string(points[i].first));
-            p.replace(p.find("%A"), 2, std::to_string(points[i].second));
-            out += (i ? "," : "") + p;
-        }
+        for (std::size_t i = 0; i < points.size(); ++i)
+            out += std::string(i ? "," : "") + R"({"value":)" + std::to_string(points[i].first) +
+                   R"(,"color":[1,1,1],"alpha":)" + std::to_string(points[i].second) + "}";
         return out + "]}";
     };
     std::vector<std::pair<std::string, TransferFunction>> tfs;
     for (const auto& name : TransferFunction::presetNames())
         tfs.emplace_back(name, TransferFunction::load(name));
-    // A run in the middle (the longest of three), one at the top, and the whole table.
-    tfs.emplace_back("middle", TransferFunction::fromJson(tfJson({{0, 0},
-                                                                  {0.05, 0},
-                                                                  {0.1, 0.3},
-                                                                  {0.3, 0},
-                                                                  {0.6, 0},
-                                                                  {0.7, 0.2},
-                                                                  {0.8, 0},
-                                                                  {0.85, 0},
-                                                                  {0.9, 0.1}}),
-                                                          "middle.json"));
+    // Opaque at 0: a run in the middle, the longer of two; one at the top; the whole table.
+    tfs.emplace_back("middle",
+                     TransferFunction::fromJson(
+                         tfJson({{0, 0.3}, {0.2, 0}, {0.5, 0}, {0.6, 0.2}, {0.8, 0}, {0.85, 0}, {0.95, 0.1}}),
+                         "middle.json"));
     tfs.emplace_back("top", TransferFunction::fromJson(tfJson({{0, 0.5}, {0.5, 0}, {1, 0}}), "top.json"));
     tfs.emplace_back("empty", TransferFunction::fromJson(tfJson({{0, 0}, {1, 0}}), "empty.json"));
     for (const auto& [name, tf] : tfs) {
         SCOPED_TRACE(name);
+        const auto& t = tf.table();
+        const int n = int(t.size());
         glm::vec2 r = tf.clearRange();
         ASSERT_LE(r.x, r.y) << "every TF here has a transparent run";
         double lo = std::max(double(r.x), -0.25), hi = std::min(double(r.y), 1.25);
@@ -255,20 +246,28 @@ TEST(TransferFunction, ClearRangeLooksUpOnlyTransparentEntries) {
             ASSERT_EQ(opacityAt(tf, u, false), 0.0) << "u " << u;
             ASSERT_EQ(opacityAt(tf, u, true), 0.0) << "u " << u;
         }
-        // Maximal up to the margin: 2.5 entries past each finite end, the filter meets opacity.
+        auto transparent = [&](int i) { return i >= 0 && i < n && !(t[std::size_t(i)].a > 0.0f); };
         if (r.x > -TransferFunction::kUnbounded) {
-            EXPECT_GT(opacityAt(tf, r.x - 2.5 / 256.0, false), 0.0);
+            double first = double(r.x) * n - 1.5;
+            ASSERT_NEAR(first, std::round(first), 1e-4);
+            EXPECT_TRUE(transparent(int(std::round(first))) && !transparent(int(std::round(first)) - 1));
         }
         if (r.y < TransferFunction::kUnbounded) {
-            EXPECT_GT(opacityAt(tf, r.y + 2.5 / 256.0, false), 0.0);
+            double last = double(r.y) * n + 1.5;
+            ASSERT_NEAR(last, std::round(last), 1e-4);
+            EXPECT_TRUE(transparent(int(std::round(last))) && !transparent(int(std::round(last)) + 1));
         }
     }
     glm::vec2 middle = tfs[tfs.size() - 3].second.clearRange();
-    EXPECT_GT(middle.x, 0.1f);
-    EXPECT_LT(middle.y, 0.7f);
+    EXPECT_GT(middle.x, 0.2f);
+    EXPECT_LT(middle.y, 0.5f);
     EXPECT_EQ(tfs[tfs.size() - 2].second.clearRange().y, TransferFunction::kUnbounded);
     EXPECT_EQ(tfs.back().second.clearRange(),
               glm::vec2(-TransferFunction::kUnbounded, TransferFunction::kUnbounded));
+    // One transparent entry at the start covers a window's values below the table (the open end).
+    auto air = TransferFunction::fromJson(
+        tfJson({{0, 0}, {0.0025, 0}, {0.004, 0.2}, {0.3, 0}, {0.31, 0}, {1, 0.5}}), "air.json");
+    EXPECT_EQ(air.clearRange().x, -TransferFunction::kUnbounded);
     auto opaque = TransferFunction::fromJson(tfJson({{0, 0.01}, {1, 0.5}}), "opaque.json");
     EXPECT_GT(opaque.clearRange().x, opaque.clearRange().y) << "no transparent entry: empty";
 }

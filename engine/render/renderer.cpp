@@ -525,15 +525,24 @@ bool Renderer::deferredShadingFits(Program program, const FrameSetup& setup) con
     return loopPassesPerRay(setup, extra) <= kLoopBudget;
 }
 
-// Passing transparent samples by their values alone (raycast.h) needs a TF with transparent entries,
-// a cast without skipping, and room in llvmpipe's budget for its extra passes.
+// Passing transparent samples by their values alone (raycast.h) is for a CPU device, where an `if`
+// leaves nothing out (a GPU's divergent branch skips the lookup, and its sampler does it in
+// hardware). It needs a TF with transparent entries, a cast without skipping, and room in llvmpipe's
+// budget for its extra passes.
 bool Renderer::clearPassFits(Program program, const FrameSetup& setup, bool deferred) const {
     glm::vec2 clear = scene_.transferFunction().clearRange();
-    if (debug::noClearPassFromEnv() || setup.variant.skip || !(clear.x <= clear.y)) return false;
+    if (debug::noClearPassFromEnv() || setup.variant.skip || !(clear.x <= clear.y) ||
+        ctx_.properties().deviceType != vk::PhysicalDeviceType::eCpu)
+        return false;
     if (!loopLimited_) return true;
     std::uint64_t extra = SC_CLEAR_PASS_EXTRA_PASSES;
-    if (deferred && SC_DEFERS_SHADING(setup.variant.shading))
+    if (deferred && SC_DEFERS_SHADING(setup.variant.shading)) {
         extra += SC_DEFERRED_EXTRA_PASSES(setup.variant.skip, program == Program::RaycastLayers);
+        // The layers cast's fetch loop passes each lane on its own and counts the subgroup's sum of
+        // their passes (raycast.comp, passClearAlone): a pass a sample for every lane.
+        if (program == Program::RaycastLayers)
+            extra += std::max(ctx_.subgroups().subgroupSize, ctx_.subgroupSizeControl().maxSize);
+    }
     return loopPassesPerRay(setup, extra) <= kLoopBudget;
 }
 

@@ -126,7 +126,16 @@ void TransferFunction::buildTable() {
 
 glm::vec2 TransferFunction::clearRange() const {
     const int n = int(table_.size());
-    int bestFirst = 0, bestLast = -1;
+    // A lookup at u blends entries floor(u n - 0.5) and the next: from u = (first + 1.5) / n on,
+    // both lie at first + 1 or above, and up to u = (last - 1.5) / n at last - 1 or below.
+    auto rangeOf = [n](int first, int last) {
+        return glm::vec2(first == 0 ? -kUnbounded : (float(first) + 1.5f) / float(n),
+                         last == n - 1 ? kUnbounded : (float(last) - 1.5f) / float(n));
+    };
+    // Of the transparent runs, the one whose range covers most of [-1, 2]: a window maps values past
+    // the table's ends (a CT's air far below a bone window), which the open ends cover.
+    glm::vec2 best(1.0f, 0.0f);
+    float bestWidth = -1.0f;
     for (int i = 0; i < n;) {
         if (table_[std::size_t(i)].a > 0.0f) {
             ++i;
@@ -135,18 +144,15 @@ glm::vec2 TransferFunction::clearRange() const {
         int last = i;
         while (last + 1 < n && !(table_[std::size_t(last + 1)].a > 0.0f))
             ++last;
-        if (last - i > bestLast - bestFirst) {
-            bestFirst = i;
-            bestLast = last;
+        glm::vec2 r = rangeOf(i, last);
+        float width = std::min(r.y, 2.0f) - std::max(r.x, -1.0f);
+        if (r.x <= r.y && width > bestWidth) {
+            best = r;
+            bestWidth = width;
         }
         i = last + 1;
     }
-    if (bestLast < bestFirst) return glm::vec2(1.0f, 0.0f);
-    // A lookup at u blends entries floor(u n - 0.5) and the next: from u = (first + 1.5) / n on,
-    // both lie at first + 1 or above, and up to u = (last - 1.5) / n at last - 1 or below.
-    float lo = bestFirst == 0 ? -kUnbounded : (float(bestFirst) + 1.5f) / float(n);
-    float hi = bestLast == n - 1 ? kUnbounded : (float(bestLast) - 1.5f) / float(n);
-    return lo <= hi ? glm::vec2(lo, hi) : glm::vec2(1.0f, 0.0f);
+    return best;
 }
 
 std::vector<std::uint16_t> TransferFunction::halfTable() const {

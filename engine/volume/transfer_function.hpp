@@ -44,10 +44,11 @@ class TransferFunction {
     // rounded to half precision; an opaque entry holds kOpaqueLog2Transmittance.
     const std::vector<glm::vec4>& gpuTable() const { return gpuTable_; }
     std::vector<std::uint16_t> halfTable() const; // gpuTable() packed
-    // The TF coordinates [x, y] at which the linearly filtered table is exactly transparent: the
-    // longest run of transparent entries, less one entry at each end inside the table (a filter
-    // whose weights are rounded still blends only entries of the run), and open (+-kUnbounded) at
-    // an end of the table, which the sampler clamps to. x > y when no entry is transparent.
+    // The TF coordinates [x, y] at which the linearly filtered table is exactly transparent: a run of
+    // transparent entries, less one entry at each end inside the table (a filter whose weights are
+    // rounded still blends only entries of the run), and open (+-kUnbounded) at an end of the table,
+    // which the sampler clamps to; of the runs, the one whose range covers most of [-1, 2]. x > y
+    // when no entry is transparent.
     glm::vec2 clearRange() const;
     static constexpr float kUnbounded = 1e30f;
     // log2 transmittance per reference step of opacity 1: finite, so that the texture filter never
