@@ -106,11 +106,7 @@ Sample sampleAt(Ray r, float t, float u) {
     return Sample(r.origin + t * r.direction, c.rgb, opacityForStep(c.a, r.alphaExponent));
 }
 
-Sample fetchSample(Ray r, float t) {
-    vec3 p = r.origin + t * r.direction;
-    vec4 c = texture(tfTex, r.classifyMap.x * volumeValue(p, r.classifyMap.w) + r.classifyMap.y);
-    return Sample(p, c.rgb, opacityForStep(c.a, r.alphaExponent));
-}
+Sample fetchSample(Ray r, float t) { return sampleAt(r, t, tfCoordinate(r, t)); }
 
 // The sample shaded, premultiplied. fetchSample and shadeSample are classify() in two steps, for the
 // casts that fetch ahead of their shading (raycast.comp, notes-2 §33).

@@ -122,9 +122,10 @@ void TransferFunction::buildTable() {
         float log2T = a >= 1.0f ? kOpaqueLog2Transmittance : std::log2(1.0f - a);
         gpuTable_[i] = glm::unpackHalf4x16(glm::packHalf4x16(glm::vec4(glm::vec3(table_[i]), log2T)));
     }
+    clearRange_ = findClearRange();
 }
 
-glm::vec2 TransferFunction::clearRange() const {
+glm::vec2 TransferFunction::findClearRange() const {
     const int n = int(table_.size());
     // A lookup at u blends entries floor(u n - 0.5) and the next: from u = (first + 1.5) / n on,
     // both lie at first + 1 or above, and up to u = (last - 1.5) / n at last - 1 or below.

@@ -49,7 +49,7 @@ class TransferFunction {
     // rounded still blends only entries of the run), and open (+-kUnbounded) at an end of the table,
     // which the sampler clamps to; of the runs, the one whose range covers most of [-1, 2]. x > y
     // when no entry is transparent.
-    glm::vec2 clearRange() const;
+    glm::vec2 clearRange() const { return clearRange_; }
     static constexpr float kUnbounded = 1e30f;
     // log2 transmittance per reference step of opacity 1: finite, so that the texture filter never
     // meets an infinity (0 * inf), and small enough that a step of 1/1000 reference steps still
@@ -58,10 +58,12 @@ class TransferFunction {
 
   private:
     static TransferFunction fromParsed(const nlohmann::json& j, const std::string& source);
-    void buildTable(); // points_ -> table_
+    void buildTable(); // points_ -> table_, gpuTable_, clearRange_
+    glm::vec2 findClearRange() const;
     std::string name_;
     std::vector<TfPoint> points_;
     std::vector<glm::vec4> table_, gpuTable_;
+    glm::vec2 clearRange_{1.0f, 0.0f};
     std::optional<glm::dvec2> window_;
 };
 
