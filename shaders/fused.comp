@@ -3,6 +3,7 @@
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_vote : require
+#extension GL_KHR_shader_subgroup_ballot : require
 #extension GL_KHR_shader_subgroup_basic : require
 #if SC_SUBPIXEL
 #extension GL_KHR_shader_subgroup_shuffle_relative : require
@@ -171,7 +172,7 @@ int groupMax(int x) {
     return m;
 }
 
-bool groupAny(bool b) { return kWorkgroupSync ? groupMax(b ? 1 : 0) != 0 : subgroupAny(b); }
+bool groupAny(bool b) { return kWorkgroupSync ? groupMax(b ? 1 : 0) != 0 : anyLane(b); }
 
 #if SC_SUBPIXEL
 // The value of the lane to the right in this row. Lane 7 gets the next row's first lane (the last

@@ -1,10 +1,15 @@
 // Ray set-up and classification shared by the ray-cast variants. Requires `frame` (FrameUniforms),
 // `shading` (ShadingUniforms), `tfTex` and `cellsTex` to be declared by the including shader, and
-// SC_VOLUME_BINDING defined (volume.glsl).
+// SC_VOLUME_BINDING defined (volume.glsl), and GL_KHR_shader_subgroup_ballot enabled.
 #ifndef SC_RAY_GLSL
 #define SC_RAY_GLSL
 #include "volume.glsl"
 #include "shading.glsl"
+
+// Votes as ballots: llvmpipe 22.3 runs a vote or a reduction as a scalar loop over the lanes with a
+// branch in each, a ballot as a loop without one (notes-3 §40). Both count the active lanes only.
+bool anyLane(bool b) { return subgroupBallot(b) != uvec4(0u); }
+bool noLane(bool b) { return subgroupBallot(b) == uvec4(0u); }
 
 // Whether frames draw meshes; a shader may make it a constant (raycast.comp: its pipeline's flags).
 #ifndef SC_SURFACES_ON
@@ -139,7 +144,7 @@ vec4 classify(Ray r, float t) { return shadeSample(r, fetchSample(r, t)); }
 // sample count the passes they sat through too. The including shader declares gShadedStep.
 int probeLoopPasses() {
     if (kProbeLoopPasses == 0) return 0;
-    int passes = subgroupAny(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
+    int passes = anyLane(gShadedStep) ? kProbeLoopPasses : kProbeIdlePasses;
     gShadedStep = false;
     return passes;
 }

@@ -3,6 +3,7 @@
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_vote : require
+#extension GL_KHR_shader_subgroup_ballot : require
 // Front-to-back emission-absorption ray caster (paper §4). With SC_REPROJECT the left rays also
 // composite consecutive samples that fall into one right-eye pixel into a segment and store each
 // segment in layer (i mod L) at that right pixel (paper §3.1-3.2). With SC_RECAST it casts the
@@ -121,9 +122,9 @@ int skipSeeking(Ray ray, int k, bool needs, inout int passes) {
 // an `if` for the whole SIMD vector whatever its lanes need, and only a loop leaves code out, so the
 // TF lookup is left out where every lane of the call is at a clear sample before `last`: they pass
 // on together (notes-3 §39). Apart, lanes in air kept those in the volume waiting: the plain cast
-// took 17 % longer than with no passing at all. One subgroup operation per pass (llvmpipe runs each
-// as a scalar loop over the lanes); a minimum, as subgroupAll() gave wrong images at 16 lanes in the
-// deferred fetch loop on llvmpipe 22.3. `passes` counts the loop's passes.
+// took 17 % longer than with no passing at all. One ballot per pass (noLane, the cheapest vote on
+// llvmpipe, notes-3 §40); subgroupAll() gave wrong images at 16 lanes in the deferred fetch loop on
+// llvmpipe 22.3. `passes` counts the loop's passes.
 float passClear(Ray ray, inout int k, int last, inout int passes) {
     if (!kPassClear) return tfCoordinate(ray, float(k) * ray.dt);
     float u;
@@ -131,11 +132,11 @@ float passClear(Ray ray, inout int k, int last, inout int passes) {
     do {
         ++passes;
         u = tfCoordinate(ray, float(k) * ray.dt);
-        // The lane's own test too: a wrong minimum can then cost speed, never a visible sample. The
-        // minimum is taken first: in `mine && subgroupMin(..)` llvmpipe 22.3 took the minimum under
-        // the short-circuit's branch and passed visible samples (notes-3 §39).
+        // The lane's own test too: a wrong vote can then cost speed, never a visible sample. The vote
+        // is taken first: in `mine && subgroupMin(..)` llvmpipe 22.3 took the minimum under the
+        // short-circuit's branch and passed visible samples (notes-3 §39).
         bool mine = k < last && isClear(ray, u);
-        bool all = subgroupMin(mine ? 1 : 0) == 1;
+        bool all = noLane(!mine);
         pass = mine && all;
         if (pass) ++k;
     } while (pass);
@@ -341,7 +342,8 @@ void main() {
 #define SC_SEEK_LAYERS_FETCH visible = fetchSample(ray, float(k) * ray.dt);
 #else
 // Each lane passes clear samples on its own here (passClearAlone): passClear's subgroup minimum came
-// out wrong at 16 lanes in this loop on llvmpipe 22.3 (notes-3 §39).
+// out wrong at 16 lanes in this loop on llvmpipe 22.3 (notes-3 §39), and its ballot was right but
+// slower: the lanes seek apart here (the layers cast 4 % slower, notes-3 §40).
 #define SC_SEEK_LAYERS_FETCH                                                                           \
     float u = passClearAlone(ray, k, seekEnd - 1, gAlonePasses);                                       \
     visible = sampleAt(ray, float(k) * ray.dt, u);
@@ -407,7 +409,7 @@ void main() {
                 kSegment = k;
                 if (live) beginSegment(k, ray, column, kStop, before, accCut, seg, columnSurface, acc);
             }
-        } while (subgroupAny(live));
+        } while (anyLane(live));
     } else
 #endif
     // Tested at the end, like the rounds inside: a pass with no live lane changes nothing.
@@ -455,7 +457,7 @@ void main() {
                     ++gLoops;
                     u = tfCoordinate(ray, float(kk) * ray.dt);
                     bool needs = live && !terminated && kk >= k;
-                    bool all = subgroupMin(!needs || isClear(ray, u) ? 1 : 0) == 1; // first, as passClear
+                    bool all = noLane(needs && !isClear(ray, u)); // first, as passClear
                     pass = kk + 1 < kTo && all;
                     if (pass) ++kk;
                 } while (pass);
@@ -480,7 +482,7 @@ void main() {
             startSegment = true;
             live = !terminated && k <= ray.kEnd;
         }
-    } while (subgroupAny(live));
+    } while (anyLane(live));
 #else
 #if SC_DEFER_SHADING
     if (kDeferShading) {
@@ -545,7 +547,7 @@ void main() {
                 marching = acc.a < threshold && k <= ray.kEnd; // early ray termination
             }
             countProbes();
-        } while (subgroupAny(marching));
+        } while (anyLane(marching));
     } else
 #endif
     {
@@ -558,7 +560,7 @@ void main() {
         bool marching = true;
         int k = skipConverged(ray, kFirst, true);
         ++gLoops; // the pass that leaves the loop
-        while (subgroupAny(marching && k <= ray.kEnd)) {
+        while (anyLane(marching && k <= ray.kEnd)) {
             gLoops += kChunkPasses;
             [[unroll]] for (int q = 0; q < SC_SKIP_CHUNK; ++q) {
                 ++gLoops;
