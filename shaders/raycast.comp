@@ -2,7 +2,6 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
-#extension GL_KHR_shader_subgroup_vote : require
 #extension GL_KHR_shader_subgroup_ballot : require
 // Front-to-back emission-absorption ray caster (paper §4). With SC_REPROJECT the left rays also
 // composite consecutive samples that fall into one right-eye pixel into a segment and store each

@@ -112,12 +112,12 @@ void Renderer::checkDevice() const {
     requireFormat(ctx_, vk::Format::eR16G16B16A16Sfloat, F::eStorageImage | F::eSampledImageFilterLinear,
                   "storage images and the transfer function");
     const auto& subgroups = ctx_.subgroups();
-    auto needOps = vk::SubgroupFeatureFlagBits::eArithmetic | vk::SubgroupFeatureFlagBits::eVote |
-                   vk::SubgroupFeatureFlagBits::eBallot;
+    // Votes are ballots (ray.glsl: anyLane, noLane); no shader uses subgroup vote operations.
+    auto needOps = vk::SubgroupFeatureFlagBits::eArithmetic | vk::SubgroupFeatureFlagBits::eBallot;
     if ((subgroups.supportedOperations & needOps) != needOps ||
         !(subgroups.supportedStages & vk::ShaderStageFlagBits::eCompute))
         deviceLimitError(ctx_.deviceName() +
-                         " lacks subgroup arithmetic, vote and ballot operations in compute shaders");
+                         " lacks subgroup arithmetic and ballot operations in compute shaders");
 }
 
 std::uint64_t Renderer::extraMemoryBytes(Mode mode) const {
