@@ -51,9 +51,10 @@ struct FrameUniforms {
     // eyes sample the same cut volume. The first size.w are in use.
     vec4 clipPlanes[SC_MAX_CLIP_PLANES];
     ivec4 surfaces; // x: 1 when the surface image (mesh.h) holds meshes; yzw unused
-    // TF coordinates u in [x, y] are exactly transparent under the TF's linear filter (the longest run
-    // of transparent entries, a margin of one entry; TransferFunction::clearRange): the casts pass
-    // such samples without the TF lookup (raycast.comp, passClear). Empty when x > y.
+    // TF coordinates u in [x, y] are exactly transparent under the TF's linear filter (the run of
+    // transparent entries that covers most of [-1, 2], a margin of one entry inside the table;
+    // TransferFunction::clearRange): the casts pass such samples without the TF lookup (raycast.comp,
+    // passClear). Empty when x > y.
     vec4 tfClear;
 };
 
