@@ -66,6 +66,34 @@ float segmentFar(Constants k, int i, int c) {
     return d > 0.0 ? k.reproject.x / d : SC_NO_SURFACE;
 }
 
+// The depths at which pixel p's column and its two neighbours' can hold samples: where the right
+// ray through p lies within 2 pixels (in eye x) of the sampled box. Every sample of a segment that
+// the walk reads at p (its own, and the neighbours' at p.x +- 1) lies on its left ray inside the box,
+// at a depth where that ray re-projects into the column, so within 1.5 pixels of p's ray; p's ray
+// there lies inside the box widened, per texture axis, by what 2 pixels along eye x move (a margin
+// for the rounding). Linear in depth, so each face gives a half-line.
+vec2 pixelChord(ivec2 p) {
+    vec4 tg = frame.eyes[1].tangents;
+    mat4 eyeToTexture = frame.eyes[1].eyeToTexture;
+    float u = (float(p.x) + 0.5) / float(frame.size.x);
+    float v = (float(p.y) + 0.5) / float(frame.size.y);
+    vec3 o = eyeToTexture[3].xyz;
+    vec3 d = (eyeToTexture * vec4(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0, 0.0)).xyz;
+    vec3 m = abs(eyeToTexture[0].xyz) * (2.0 * (tg.y - tg.x) / float(frame.size.x));
+    vec3 bLo = d + m, gLo = frame.boxMin.xyz - o; // t * bLo >= gLo
+    vec3 bHi = m - d, gHi = o - frame.boxMax.xyz; // t * bHi >= gHi
+    float lo = frame.march.x, hi = SC_NO_SURFACE;
+    for (int a = 0; a < 3; ++a) {
+        if (bLo[a] > 0.0) lo = max(lo, gLo[a] / bLo[a]);
+        else if (bLo[a] < 0.0) hi = min(hi, gLo[a] / bLo[a]);
+        else if (gLo[a] > 0.0) hi = -1.0;
+        if (bHi[a] > 0.0) lo = max(lo, gHi[a] / bHi[a]);
+        else if (bHi[a] < 0.0) hi = min(hi, gHi[a] / bHi[a]);
+        else if (gHi[a] > 0.0) hi = -1.0;
+    }
+    return vec2(lo, hi);
+}
+
 // Spans: texels outside the span of a ray hold stale data from earlier frames and read as empty.
 uint spanOf(Constants k, int i, int row) {
     return k.useSpans ? imageLoad(spans, ivec2(i - k.window.z, row)).r : (SC_SPAN_LAST_MASK << 16);
@@ -116,11 +144,19 @@ const float kSegmentWeight = 0.5;
 
 vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
-    int rowBegin = k.width - int(rows[2 * p.y]);
-    int rowEnd = int(rows[2 * p.y + 1]);
-    if (p.x < rowBegin || p.x >= rowEnd) return vec4(0.0);
+    int rowBegin = max(k.width - int(rows[2 * p.y]), pc.rect.x);
+    int rowEnd = min(int(rows[2 * p.y + 1]), pc.rect.z);
+    if (p.x < rowBegin || p.x >= rowEnd || p.y < pc.rect.y || p.y >= pc.rect.w) return vec4(0.0);
     int first = min(p.x - k.window.x, k.window.w - 1); // front-most ray that was cast
     int last = max(p.x - k.window.y, k.window.z);
+    vec2 chord = pixelChord(p);
+    if (chord.x > chord.y) return vec4(0.0);
+    if (k.reproject.x > 0.0) {
+        float c = float(p.x) + k.reproject.y;
+        // In float first: a near chord end can put the ray index past any int.
+        if (chord.x > 0.0) first = int(min(ceil(c + 0.5 + k.reproject.x / chord.x), float(first)));
+        if (chord.y < SC_NO_SURFACE) last = int(max(floor(c - 0.5 + k.reproject.x / chord.y), float(last)));
+    }
     vec4 acc = vec4(0.0);
     int L = k.L;
     int layer = layerOf(first, L, k.window.z);
@@ -211,7 +247,7 @@ void appendRecast(bool doubtful, ivec2 p, float depth) {
 #endif
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(pc.originX, pc.originY);
     bool doubtful = false;
     float depth = 0.0;
     if (p.x < frame.size.x && p.y < frame.size.y) {

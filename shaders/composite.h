@@ -22,7 +22,10 @@ struct CompositePush {
     int useSpans; // 1: skip layers whose ray did not write this column (span records)
     // Hybrid: a pixel is re-cast once the estimate of its error (composite.comp) passes this.
     float tolerance;
-    int pad1, pad2;
+    int originX, originY; // the dispatch's first pixel
+    // Right pixels [x, z) x [y, w) that can hold more than background (FrameSetup::eyeRects[1]),
+    // clamped to the image: the blend of any other is background, whatever the dispatch covers.
+    ivec4 rect;
 };
 SC_SHADER_NAMESPACE_END
 

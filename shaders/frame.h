@@ -42,7 +42,8 @@ struct FrameUniforms {
     vec4 reproject; // x: k*e (px*m), y: k*c (px, principal-point shift), zw unused
     ivec4 size;     // x: width, y: height (per eye), z: layer count L, w: clip planes in use
     // Ray i can only reach right columns [i + window.x, i + window.y] (integers from the frame's depth
-    // bounds); rays are cast for columns [window.z, window.w) in layers mode (guard bands included).
+    // bounds); in layers mode the rays of columns [window.z, window.w) feed the right eye (guard bands
+    // included), those whose rays can meet the box cast (FrameSetup::eyeRects), the others cleared.
     ivec4 window;
     // The part of texture space rays sample (xyz; w unused): [0,1]^3, or the volume's visible content
     // when the first look frames it (render/framing.hpp).

@@ -247,7 +247,7 @@ void beginSegment(int k, Ray ray, inout int column, out int kStop, out vec4 befo
 
 void main() {
     int i = int(gl_GlobalInvocationID.x) + pc.firstColumn; // SC_RECAST: the listed pixel's
-    int j = int(gl_GlobalInvocationID.y);
+    int j = int(gl_GlobalInvocationID.y) + pc.firstRow;
 #if SC_REPROJECT
     if (i < frame.window.z || i >= frame.window.w || j >= frame.size.y) return;
     gI = i;

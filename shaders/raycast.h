@@ -80,7 +80,8 @@ SC_SHADER_NAMESPACE_BEGIN
 struct RaycastPush {
     int eye;         // 0 left, 1 right (which EyeUniforms to use)
     int firstColumn; // column of invocation x = 0 (negative with a left guard band)
-    int pad0, pad1;
+    int firstRow;    // row of invocation y = 0 (FrameSetup::eyeRects); 0 for the re-cast's list
+    int pad1;
 };
 SC_SHADER_NAMESPACE_END
 

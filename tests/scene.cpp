@@ -52,6 +52,7 @@ SceneSetup setUp(const Scene& s) {
     stereo::StereoRig rig(stereo::loadHmdProfile(s.hmd), ro);
     render::FrameOptions fo;
     fo.angleDeg = s.angle;
+    fo.background = s.background;
     fo.shading = s.shading;
     fo.skipEmpty = s.skipEmpty;
     fo.terminationOpacity = s.termination;

@@ -18,6 +18,7 @@ struct Scene {
     std::uint32_t size = 128, volumeSize = 64;
     std::optional<std::uint32_t> height; // nothing: size x size
     double angle = 0.0, radius = 1.0;
+    glm::vec3 background{0.0f}; // FrameOptions::background
     std::optional<double> distance, nearPlane = paperNearPlane();
     std::optional<std::uint32_t> layers;
     render::LayerInit init = render::LayerInit::Clear;

@@ -9,7 +9,9 @@
 #include "scene.hpp"
 #include "support.hpp"
 #include <cstdlib>
+#include <glm/gtc/packing.hpp>
 #include <optional>
+#include <random>
 
 namespace sc::test {
 namespace {
@@ -273,6 +275,129 @@ TEST_F(GpuTest, HybridInTheViveProfile) {
     HybridFrames f = renderHybrid(s);
     EXPECT_EQ(holes25(f.hybrid, f.reference), 0.0);
     EXPECT_LT(metrics::dssim(f.hybrid, f.reference).dssim, 0.005);
+}
+
+// Every point of the sampled box projects into its eye's rectangle (FrameSetup::eyeRects) with a
+// column to spare on each side, which the hybrid composite reads as a neighbour; the left eye's
+// guard-band columns included. Far away the rectangles leave most of the image out, so that the
+// casts and the composite skip something; with the eye near the box they are the whole image.
+TEST(FrameSetup, EyeRectsHoldTheBoxProjection) {
+    std::mt19937 random(7);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (const char* hmd : {"paper", "vive"})
+        for (double angle : {0.0, 35.0, 100.0})
+            for (std::optional<double> distance : {std::optional<double>(), std::optional<double>(4.0)}) {
+                Scene s;
+                s.hmd = hmd;
+                s.size = 64;
+                s.height = 72;
+                s.angle = angle;
+                s.distance = distance;
+                SceneSetup setup = setUp(s);
+                const render::FrameSetup& f = setup.frame;
+                std::string name = std::string(hmd) + " at " + std::to_string(angle) + " degrees" +
+                                   (distance ? ", far" : "");
+                for (int eye = 0; eye < 2; ++eye) {
+                    glm::ivec4 r = f.eyeRects[eye];
+                    const auto& t = setup.rig.tangents(eye);
+                    glm::dvec3 lo(f.uniforms.boxMin), hi(f.uniforms.boxMax);
+                    for (int n = 0; n < 4000; ++n) {
+                        // The corners first, then points inside.
+                        glm::dvec3 bits = n < 8 ? glm::dvec3(n & 1, (n >> 1) & 1, (n >> 2) & 1)
+                                                : glm::dvec3(unit(random), unit(random), unit(random));
+                        glm::dvec3 q = glm::dvec3(f.textureToHead * glm::dvec4(lo + bits * (hi - lo), 1.0)) -
+                                       setup.rig.eyePosition(eye);
+                        int x = int(std::floor((q.x / q.z - t.left) / (t.right - t.left) * 64.0));
+                        int y = int(std::floor((q.y / q.z - t.top) / (t.bottom - t.top) * 72.0));
+                        if (y < 0 || y >= 72 || (eye == 1 && (x < 0 || x >= 64))) continue;
+                        ASSERT_TRUE(x - 1 >= r.x && x + 1 < r.z && y >= r.y && y < r.w)
+                            << name << ", eye " << eye << ": pixel " << x << ", " << y << " outside [" << r.x
+                            << ", " << r.z << ") x [" << r.y << ", " << r.w << ")";
+                    }
+                    double share = double(r.z - r.x) * double(r.w - r.y) / (64.0 * 72.0);
+                    if (distance) {
+                        EXPECT_LT(share, 0.5) << name << ", eye " << eye;
+                    }
+                }
+            }
+    Scene inside;
+    inside.distance = 0.5; // the box reaches towards the eye, past the near plane
+    inside.size = 64;
+    SceneSetup setup = setUp(inside);
+    for (int eye = 0; eye < 2; ++eye)
+        EXPECT_EQ(setup.frame.eyeRects[eye], glm::ivec4(-(1 << 24), 0, 1 << 24, 64)) << "eye " << eye;
+}
+
+// Rays and right pixels outside the box's projection are cleared instead of cast or walked
+// (FrameSetup::eyeRects): every image is the one of dispatches over every pixel
+// (STEREOCAST_WHOLE_DISPATCH), bit for bit, over a background that is not black, after a frame that
+// wrote more, in every mode and layer initialisation, in both profiles (the Vive's asymmetric frusta
+// and guard band).
+TEST_F(GpuTest, RaysOutsideTheBoxChangeNothing) {
+    struct Frames {
+        ImageRGBA left, reference, layers, hybrid;
+        std::uint32_t recastPixels = 0;
+    };
+    auto renderAll = [](const Scene& s) {
+        SceneSetup setup = setUp(s);
+        auto tr = makeRenderer(s, setup, false);
+        render::Renderer& r = tr->renderer;
+        // First the bar across the view: what its rays wrote outside the next frame's rectangles
+        // must not show.
+        Scene turned = s;
+        turned.angle = 0.0;
+        render::FrameSetup wide = setUp(turned).frame;
+        for (auto mode : {render::Mode::TwoPass, render::Mode::Layers, render::Mode::Hybrid})
+            r.render(mode, wide);
+        Frames f;
+        r.render(render::Mode::Layers, setup.frame);
+        f.left = r.readLeft(); // the layers cast's: the two-pass one comes next
+        f.layers = r.readRight(render::Mode::Layers);
+        r.render(render::Mode::TwoPass, setup.frame);
+        f.reference = r.readRight(render::Mode::TwoPass);
+        f.recastPixels = r.render(render::Mode::Hybrid, setup.frame).recastPixels;
+        f.hybrid = r.readRight(render::Mode::Hybrid);
+        return std::pair(f, setup.frame);
+    };
+    // A bar, dense to its faces: a ray that meets it writes more than background.
+    Volume bar;
+    bar.name = "bar";
+    bar.dims = glm::uvec3(64, 16, 16);
+    bar.texels8.assign(bar.voxelCount(), 160);
+    for (const char* hmd : {"paper", "vive"})
+        for (render::LayerInit init :
+             {render::LayerInit::Spans, render::LayerInit::Clear, render::LayerInit::FullWrite})
+            for (auto model : {render::ShadingModel::None, render::ShadingModel::Phong}) {
+                Scene s;
+                s.custom = bar;
+                s.tf = "grayscale";
+                s.background = glm::vec3(0.2f, 0.45f, 0.7f);
+                s.angle = model == render::ShadingModel::None ? 90.0 : 40.0; // 90: the bar points at the eye
+                s.hmd = hmd;
+                s.size = 96;
+                s.distance = 2.0;
+                s.init = init;
+                s.shading = {model};
+                std::string name = std::string(hmd) + ", init " + std::to_string(int(init)) + ", " +
+                                   render::shadingModelName(model);
+                glm::vec3 bg = glm::vec3(setUp(s).frame.uniforms.background);
+                EXPECT_EQ(glm::unpackHalf(glm::packHalf(bg)), bg)
+                    << name << ": a background exact in float16";
+                auto [parts, frame] = renderAll(s);
+                for (int eye = 0; eye < 2; ++eye) {
+                    glm::ivec4 r = frame.eyeRects[eye];
+                    EXPECT_LT(double(r.z - r.x) * double(r.w - r.y), 0.5 * 96.0 * 96.0)
+                        << name << ", eye " << eye;
+                }
+                EXPECT_GT(alphaShare(parts.reference, 0.01f), 0.01) << name << ": volume not in view";
+                ScopedEnv guard("STEREOCAST_WHOLE_DISPATCH", "1");
+                Frames whole = renderAll(s).first;
+                EXPECT_EQ(parts.recastPixels, whole.recastPixels) << name;
+                EXPECT_IMAGE_NEAR(parts.left, whole.left, 0.0) << name << ", left";
+                EXPECT_IMAGE_NEAR(parts.reference, whole.reference, 0.0) << name << ", two-pass";
+                EXPECT_IMAGE_NEAR(parts.layers, whole.layers, 0.0) << name << ", layers";
+                EXPECT_IMAGE_NEAR(parts.hybrid, whole.hybrid, 0.0) << name << ", hybrid";
+            }
 }
 
 } // namespace

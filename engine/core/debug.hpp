@@ -70,6 +70,13 @@ inline bool deferAlwaysFromEnv() {
     return envFlag("STEREOCAST_DEFER_ALWAYS");
 }
 
+// STEREOCAST_WHOLE_DISPATCH=1: the casts and the composite run every pixel, also those whose rays
+// cannot meet the sampled box, instead of clearing them (render::FrameSetup::eyeRects): the same
+// images, to compare and to time.
+inline bool wholeDispatchFromEnv() {
+    return envFlag("STEREOCAST_WHOLE_DISPATCH");
+}
+
 // STEREOCAST_NO_CLEAR_PASS=1: the ray casts look every sample up in the transfer function, also where
 // the volume's value alone says it is transparent (shaders/raycast.comp, passClear): the same images,
 // to compare and to time.

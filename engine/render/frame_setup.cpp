@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/packing.hpp>
 
 namespace sc::render {
 
@@ -62,6 +63,46 @@ void meshView(FrameSetup& f, const stereo::StereoRig& rig, const Volume& volume,
     }
 }
 
+// The background exact in float16: the eye images' texels outside the box are cleared to it
+// (renderer) and the others stored by shaders, and Vulkan leaves each conversion's rounding open.
+glm::vec3 exactInHalf(glm::vec3 v) {
+    return glm::unpackHalf(glm::packHalf(v));
+}
+
+// Corner c (its bits: x, y, z) of the sampled box, in texture space.
+glm::dvec4 boxCorner(glm::dvec3 lo, glm::dvec3 hi, int c) {
+    return glm::dvec4(lo + glm::dvec3(c & 1, (c >> 1) & 1, (c >> 2) & 1) * (hi - lo), 1.0);
+}
+
+// FrameSetup::eyeRects. A convex box wholly in front of the eye projects into the hull of its
+// corners' projections, and a ray meets it only inside that hull. A left sample re-projects into the
+// right pixel whose column holds its projection, on its own row (ray.glsl); the hybrid composite also
+// reads the neighbours' columns: the margin of two pixels covers them and the rounding.
+glm::ivec4 eyeRect(const stereo::StereoRig& rig, const glm::dmat4& textureToHead, glm::dvec3 boxLo,
+                   glm::dvec3 boxHi, bool surfaces, int eye) {
+    int width = int(rig.width()), height = int(rig.height());
+    // Columns past the sides stay (the left eye's guard-band rays), within a bound that keeps them
+    // integers: the image of any ray that can meet the box, and all of it where the hull is not.
+    const int side = 1 << 24;
+    glm::ivec4 whole(-side, 0, side, height);
+    if (surfaces) return whole;
+    const auto& t = rig.tangents(eye);
+    glm::dvec2 lo(1e30), hi(-1e30);
+    for (int c = 0; c < 8; ++c) {
+        glm::dvec3 q = glm::dvec3(textureToHead * boxCorner(boxLo, boxHi, c)) - rig.eyePosition(eye);
+        if (!(q.z > 0.5 * rig.nearPlane())) return whole;
+        glm::dvec2 px((q.x / q.z - t.left) / (t.right - t.left) * double(width),
+                      (q.y / q.z - t.top) / (t.bottom - t.top) * double(height));
+        lo = glm::min(lo, px);
+        hi = glm::max(hi, px);
+    }
+    auto column = [&](double v) { return int(std::clamp(v, -double(side), double(side))); };
+    auto row = [&](double v) { return int(std::clamp(v, 0.0, double(height))); };
+    glm::ivec4 r(column(std::floor(lo.x) - 2.0), row(std::floor(lo.y) - 2.0), column(std::ceil(hi.x) + 2.0),
+                 row(std::ceil(hi.y) + 2.0));
+    return r.x < r.z && r.y < r.w ? r : glm::ivec4(0);
+}
+
 } // namespace
 
 FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const FrameOptions& o) {
@@ -108,7 +149,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         u.eyes[eye].tangents = glm::vec4(float(t.left), float(t.right), float(t.top), float(t.bottom));
     }
     f.stepMetres = 0.5 * double(volume.smallestVoxel()) * scale * o.stepFactor;
-    u.background = glm::vec4(o.background, 1.0f);
+    u.background = glm::vec4(exactInHalf(o.background), 1.0f);
     u.classifyMap = glm::vec4(1.0f, 0.0f, 0.0f, 0.0f);
     if (o.window) {
         double level = (*o.window)[0], width = (*o.window)[1];
@@ -133,9 +174,7 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
     // Depth range of this pose: the rotated sampled box's corners (always inside the bounding sphere).
     double zMin = 1e30, zMax = -1e30;
     for (int c = 0; c < 8; ++c) {
-        glm::dvec3 bits(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-        glm::dvec4 corner(boxLo + bits * (boxHi - boxLo), 1.0);
-        double z = (m * corner).z;
+        double z = (m * boxCorner(boxLo, boxHi, c)).z;
         zMin = std::min(zMin, z);
         zMax = std::max(zMax, z);
     }
@@ -157,6 +196,8 @@ FrameSetup makeFrame(const stereo::StereoRig& rig, const Volume& volume, const F
         double ty = std::max(std::abs(t.top), std::abs(t.bottom));
         longest = std::max(longest, std::sqrt(1.0 + tx * tx + ty * ty));
     }
+    for (int eye = 0; eye < 2; ++eye)
+        f.eyeRects[eye] = eyeRect(rig, m, boxLo, boxHi, o.surfaces, eye);
     double depth = std::max(0.0, zMax - std::max(zMin, rig.nearPlane()));
     // Plus the clip-plane loop of each ray's set-up, which llvmpipe's loop budget counts too.
     f.maxSamplesPerRay =

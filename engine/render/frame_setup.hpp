@@ -43,6 +43,12 @@ struct FrameSetup {
     // Upper bound on the samples any ray of this frame takes (guard-band rays included): the depth
     // range over the smallest depth step. llvmpipe's loop limit is checked against it (renderer).
     std::uint32_t maxSamplesPerRay = 0;
+    // Per eye, the pixels [x0, x1) x [y0, y1) whose rays can meet the sampled box: its projection
+    // widened by two pixels; every row and column with surfaces or where the box reaches towards the
+    // eye (eyeRects). Columns may pass the image's sides (the left eye's guard-band rays), up to
+    // +-2^24 for "all". The casts and the composite run these only (renderer); the rest is cleared.
+    glm::ivec4 eyeRects[2]{glm::ivec4(-(1 << 24), 0, 1 << 24, 1 << 24),
+                           glm::ivec4(-(1 << 24), 0, 1 << 24, 1 << 24)};
 };
 
 // Metres per physical unit so the volume's bounding sphere has the rig's radius.

@@ -332,6 +332,45 @@ void Renderer::resetStatus(vk::CommandBuffer cmd) {
         cmd, {}, {gpu::bufferBarrier(targets_->status, gpu::access::transferWrite, computeReadWrite)});
 }
 
+// The part of `bounds` a dispatch covers: its intersection with `rect`, begun on a multiple of 8 in
+// both directions (the casts' 8x8 tiles share a depth grid, ray.glsl); `whole` when that is all of
+// `bounds` begun on such a multiple, as a dispatch over every texel would be.
+Renderer::Part Renderer::partOf(glm::ivec4 rect, glm::ivec4 bounds) {
+    if (debug::wholeDispatchFromEnv()) rect = bounds;
+    glm::ivec4 r(std::max(rect.x, bounds.x) & ~7, std::max(rect.y, bounds.y) & ~7, std::min(rect.z, bounds.z),
+                 std::min(rect.w, bounds.w));
+    bool whole = r.x == (bounds.x & ~7) && r.y == (bounds.y & ~7) && r.z == bounds.z && r.w == bounds.w;
+    return {whole ? glm::ivec4(bounds.x & ~7, bounds.y & ~7, bounds.z, bounds.w) : r, whole};
+}
+
+// What a ray that meets nothing writes: the background, transparent.
+vk::ClearColorValue Renderer::background(const FrameSetup& setup) {
+    const glm::vec4& bg = setup.uniforms.background;
+    return vk::ClearColorValue(std::array<float, 4>{bg.r, bg.g, bg.b, 0.0f});
+}
+
+// Clears whole images that dispatches then write in part, ordered after every earlier compute
+// access and before the dispatches'.
+void Renderer::clearImages(vk::CommandBuffer cmd, const std::vector<gpu::Image*>& images,
+                           const vk::ClearColorValue& value) {
+    if (images.empty()) return;
+    std::vector<vk::ImageMemoryBarrier2> before, after;
+    for (gpu::Image* image : images)
+        before.push_back(
+            gpu::imageBarrier(*image, vk::ImageLayout::eGeneral, computeReadWrite, gpu::access::clearWrite));
+    gpu::pipelineBarrier(cmd, before);
+    for (gpu::Image* image : images) {
+        cmd.clearColorImage(image->handle(), vk::ImageLayout::eGeneral, value, gpu::wholeImage(*image));
+        after.push_back(
+            gpu::imageBarrier(*image, vk::ImageLayout::eGeneral, gpu::access::clearWrite, computeReadWrite));
+    }
+    gpu::pipelineBarrier(cmd, after);
+}
+
+void Renderer::clearImage(vk::CommandBuffer cmd, gpu::Image& image, const vk::ClearColorValue& value) {
+    clearImages(cmd, {&image}, value);
+}
+
 // The flags a ray-cast program is specialized for in this frame (raycast.h): the code of every
 // feature the frame does not use is left out of the pipeline.
 int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) const {
@@ -387,12 +426,23 @@ void Renderer::recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup) {
               gpu::imageBarrier(t.reference, vk::ImageLayout::eGeneral, computeReadWrite, computeWrite)});
     const auto& raycast = pipelines_.pipeline(castKeyFor(Program::Raycast, setup, false));
     const std::pair<Pass, vk::DescriptorSet> eyes[] = {{Pass::Left, t.setLeft}, {Pass::Right, t.setRight}};
+    gpu::Image* images[] = {&t.left, &t.reference};
+    glm::ivec4 image(0, 0, int(t.options().width), int(t.options().height));
+    // Both clears before both casts, so that the eyes' dispatches need no barrier between them. Not
+    // in the eyes' sections: the baseline of V leaves them out, the stereo frame's include its own.
+    Part parts[] = {partOf(setup.eyeRects[0], image), partOf(setup.eyeRects[1], image)};
+    std::vector<gpu::Image*> cleared;
+    for (int eye = 0; eye < 2; ++eye)
+        if (!parts[eye].whole) cleared.push_back(images[eye]);
+    clearImages(cmd, cleared, background(setup));
     for (int eye = 0; eye < 2; ++eye) {
         auto scope = timer_.scope(cmd, eyes[eye].first);
-        shader::RaycastPush push{.eye = eye, .firstColumn = 0, .pad0 = 0, .pad1 = 0};
+        const Part& part = parts[eye];
+        if (part.empty()) continue;
+        shader::RaycastPush push{.eye = eye, .firstColumn = part.rect.x, .firstRow = part.rect.y, .pad1 = 0};
         bindAndPush(cmd, raycast, eyes[eye].second, &push, sizeof(push));
-        cmd.dispatch(groups(int(t.options().width), RAYCAST_WG_X),
-                     groups(int(t.options().height), RAYCAST_WG_Y), 1);
+        cmd.dispatch(groups(part.rect.z - part.rect.x, RAYCAST_WG_X),
+                     groups(part.rect.w - part.rect.y, RAYCAST_WG_Y), 1);
     }
     gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
 }
@@ -435,19 +485,34 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
             auto scope = timer_.scope(cmd, Pass::CastLayers);
             // Workgroups start on a multiple of 8 so that they coincide with the 8x8 tiles whose rays
             // share a depth grid (ray.glsl); columns before window.z return at once.
+            // Rays that miss the box are not cast where what they would write can be cleared: the
+            // left image's background and empty span records. A full write must zero their windows.
             const auto& window = setup.uniforms.window;
-            int first = window.z & ~7;
-            shader::RaycastPush push{.eye = 0, .firstColumn = first, .pad0 = 0, .pad1 = 0};
-            bindAndPush(cmd, pipelines_.pipeline(castKeyFor(Program::RaycastLayers, setup, hybrid)),
-                        t.setLayers, &push, sizeof(push));
-            cmd.dispatch(groups(window.w - first, RAYCAST_WG_X), groups(int(o.height), RAYCAST_WG_Y), 1);
+            glm::ivec4 columns(window.z, 0, window.w, int(o.height));
+            Part part = o.layerInit == LayerInit::FullWrite || o.countOverlap
+                            ? partOf(columns, columns)
+                            : partOf(setup.eyeRects[0], columns);
+            if (!part.whole) {
+                clearImage(cmd, t.left, background(setup));
+                clearImage(
+                    cmd, t.spans,
+                    vk::ClearColorValue{.uint32 = std::array<std::uint32_t, 4>{SC_EMPTY_SPAN, 0u, 0u, 0u}});
+            }
+            if (!part.empty()) {
+                shader::RaycastPush push{
+                    .eye = 0, .firstColumn = part.rect.x, .firstRow = part.rect.y, .pad1 = 0};
+                bindAndPush(cmd, pipelines_.pipeline(castKeyFor(Program::RaycastLayers, setup, hybrid)),
+                            t.setLayers, &push, sizeof(push));
+                cmd.dispatch(groups(part.rect.z - part.rect.x, RAYCAST_WG_X),
+                             groups(part.rect.w - part.rect.y, RAYCAST_WG_Y), 1);
+            }
         }
         gpu::pipelineBarrier(
             cmd,
             {gpu::imageBarrier(*t.layers, vk::ImageLayout::eGeneral, computeWrite, computeRead),
              gpu::imageBarrier(t.spans, vk::ImageLayout::eGeneral, computeWrite, computeRead)},
             {gpu::bufferBarrier(t.rows, computeReadWrite, computeRead)});
-        recordComposite(cmd, hybrid);
+        recordComposite(cmd, setup, hybrid);
         if (hybrid) recordRecast(cmd, setup);
     }
     if (o.countOverlap)
@@ -456,16 +521,28 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
     gpu::pipelineBarrier(cmd, {}, {gpu::bufferBarrier(t.status, computeReadWrite, gpu::access::hostRead)});
 }
 
-void Renderer::recordComposite(vk::CommandBuffer cmd, bool hybrid) {
+void Renderer::recordComposite(vk::CommandBuffer cmd, const FrameSetup& setup, bool hybrid) {
     StereoTargets& t = *targets_;
     const RendererOptions& o = t.options();
     auto scope = timer_.scope(cmd, Pass::Composite);
-    shader::CompositePush push{.useSpans = hybrid || o.layerInit == LayerInit::Spans ? 1 : 0,
-                               .tolerance = improvements_.recastTolerance};
+    // Outside the box's projection a pixel is background: cleared, as the composite would write
+    // it, instead of walked. On llvmpipe an invocation whose walk is empty still runs a pass of it
+    // (every loop's first pass runs), with the per-pixel loads, store and list append (notes-3 §41).
+    Part part = partOf(setup.eyeRects[1], glm::ivec4(0, 0, int(o.width), int(o.height)));
+    if (!part.whole) clearImage(cmd, hybrid ? t.hybridRight : t.right, background(setup));
+    if (part.empty()) return;
+    glm::ivec4 rect = part.rect;
+    glm::ivec4 r = setup.eyeRects[1];
+    shader::CompositePush push{
+        .useSpans = hybrid || o.layerInit == LayerInit::Spans ? 1 : 0,
+        .tolerance = improvements_.recastTolerance,
+        .originX = rect.x,
+        .originY = rect.y,
+        .rect = glm::clamp(r, glm::ivec4(0), glm::ivec4(o.width, o.height, o.width, o.height))};
     Program program = hybrid ? Program::CompositeHybrid : Program::Composite;
     bindAndPush(cmd, pipelines_.pipeline({.variant = {program}}),
                 hybrid ? t.setCompositeHybrid : t.setComposite, &push, sizeof(push));
-    cmd.dispatch(groups(int(o.width), COMPOSITE_WG_X), groups(int(o.height), COMPOSITE_WG_Y), 1);
+    cmd.dispatch(groups(rect.z - rect.x, COMPOSITE_WG_X), groups(rect.w - rect.y, COMPOSITE_WG_Y), 1);
 }
 
 // The list is empty and its dispatch zero-sized until the composite appends (recast.h).
@@ -491,7 +568,7 @@ void Renderer::recordRecast(vk::CommandBuffer cmd, const FrameSetup& setup) {
         {gpu::bufferBarrier(t.recast, computeReadWrite, computeRead | gpu::access::indirectRead)});
     {
         auto scope = timer_.scope(cmd, Pass::Recast);
-        shader::RaycastPush push{.eye = 1, .firstColumn = 0, .pad0 = 0, .pad1 = 0};
+        shader::RaycastPush push{.eye = 1, .firstColumn = 0, .firstRow = 0, .pad1 = 0};
         bindAndPush(cmd, pipelines_.pipeline(castKeyFor(Program::RaycastRecast, setup, true)), t.setRecast,
                     &push, sizeof(push));
         cmd.dispatchIndirect(t.recast.handle(), 0);

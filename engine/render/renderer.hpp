@@ -162,7 +162,17 @@ class Renderer {
     PipelineKey fusedKey(const CastVariant& variant) const;
     void recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup);
     void recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool hybrid);
-    void recordComposite(vk::CommandBuffer cmd, bool hybrid);
+    void recordComposite(vk::CommandBuffer cmd, const FrameSetup& setup, bool hybrid);
+    struct Part {
+        glm::ivec4 rect; // x0, y0, x1, y1
+        bool whole;
+        bool empty() const { return rect.z <= rect.x || rect.w <= rect.y; }
+    };
+    static Part partOf(glm::ivec4 rect, glm::ivec4 bounds);
+    static vk::ClearColorValue background(const FrameSetup& setup);
+    static void clearImage(vk::CommandBuffer cmd, gpu::Image& image, const vk::ClearColorValue& value);
+    static void clearImages(vk::CommandBuffer cmd, const std::vector<gpu::Image*>& images,
+                            const vk::ClearColorValue& value);
     void resetRecast(vk::CommandBuffer cmd);
     void recordRecast(vk::CommandBuffer cmd, const FrameSetup& setup);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);

@@ -140,7 +140,8 @@ StereoTargets::StereoTargets(const gpu::Context& ctx, PipelineCache& pipelines, 
 void StereoTargets::createImages(const gpu::Context& ctx) {
     using U = vk::ImageUsageFlagBits;
     vk::Extent3D eyeExtent{options_.width, options_.height, 1};
-    auto eyeUsage = U::eStorage | U::eTransferSrc;
+    auto eyeUsage =
+        U::eStorage | U::eTransferSrc | U::eTransferDst; // dst: cleared outside the box (renderer)
     left = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "left-eye");
     right = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-layers");
     reference = gpu::Image(ctx, {.extent = eyeExtent, .usage = eyeUsage}, "right-eye-two-pass");
@@ -229,7 +230,8 @@ void StereoTargets::createBuffers(const gpu::Context& ctx) {
     spans = gpu::Image(ctx,
                        {.format = vk::Format::eR32Uint,
                         .extent = {columns, options_.height, 1},
-                        .usage = vk::ImageUsageFlagBits::eStorage},
+                        // dst: cleared to empty records where the layers cast skips rays (renderer)
+                        .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eTransferDst},
                        "span-records");
     rows = gpu::Buffer(ctx, 8 * vk::DeviceSize(options_.height), B::eStorageBuffer | B::eTransferDst, false,
                        "row-records");

@@ -2,6 +2,7 @@
 // them. Images carry their current layout, so a transition names only the new one.
 #pragma once
 #include "vk/resources.hpp"
+#include <span>
 
 namespace sc::gpu {
 
@@ -86,6 +87,13 @@ inline void pipelineBarrier(vk::CommandBuffer cmd, std::initializer_list<vk::Ima
                            .pBufferMemoryBarriers = buffers.begin(),
                            .imageMemoryBarrierCount = std::uint32_t(images.size()),
                            .pImageMemoryBarriers = images.begin()};
+    cmd.pipelineBarrier2(dep);
+}
+
+// The same with a barrier list built at run time.
+inline void pipelineBarrier(vk::CommandBuffer cmd, std::span<const vk::ImageMemoryBarrier2> images) {
+    vk::DependencyInfo dep{.imageMemoryBarrierCount = std::uint32_t(images.size()),
+                           .pImageMemoryBarriers = images.data()};
     cmd.pipelineBarrier2(dep);
 }
 
