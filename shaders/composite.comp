@@ -36,20 +36,31 @@ layout(std430, binding = COMPOSITE_BINDING_RECAST) buffer RecastBlock {
 layout(binding = COMPOSITE_BINDING_SURFACES, rgba32f) uniform readonly image2DArray surfaceImage;
 layout(push_constant) uniform PushBlock { CompositePush pc; };
 
-// The uniforms and push constants the blend reads at every visited layer, loaded once per pixel:
-// llvmpipe loads a uniform per lane, with a bounds check, at every read in a loop (docs/notes.md §24).
+// Every uniform and push constant the composite reads, loaded once, before any branch: llvmpipe
+// loads a uniform per lane, with a bounds check, at every read in a loop (docs/notes.md §24), and
+// under any branch (notes-3 §42); at the top of main once for the whole vector.
 struct Constants {
-    vec2 reproject;  // frame.reproject.xy
-    ivec4 window;    // frame.window
-    int width, L;    // frame.size.x, frame.size.z
-    float threshold; // frame.march.z (ERT)
-    bool useSpans;   // pc.useSpans != 0
-    float tolerance; // pc.tolerance
+    vec2 reproject;         // frame.reproject.xy
+    ivec4 window;           // frame.window
+    int width, L;           // frame.size.x, frame.size.z
+    float threshold;        // frame.march.z (ERT)
+    bool useSpans;          // pc.useSpans != 0
+    float tolerance;        // pc.tolerance
+    ivec4 rect;             // pc.rect
+    mat4 rightEyeToTexture; // frame.eyes[1] (pixelChord)
+    vec4 tangents;
+    int height;             // frame.size.y
+    vec3 boxMin, boxMax;
+    float nearPlane;        // frame.march.x
+    vec3 background;        // frame.background.rgb
+    bool surfaces;          // frame.surfaces.x != 0
 };
 
 Constants loadConstants() {
     return Constants(frame.reproject.xy, frame.window, frame.size.x, frame.size.z, frame.march.z,
-                     pc.useSpans != 0, pc.tolerance);
+                     pc.useSpans != 0, pc.tolerance, pc.rect, frame.eyes[1].eyeToTexture,
+                     frame.eyes[1].tangents, frame.size.y, frame.boxMin.xyz, frame.boxMax.xyz, frame.march.x,
+                     frame.background.rgb, frame.surfaces.x != 0);
 }
 
 // Depth at which left ray i's samples begin to fall into right column c: floor(i + 0.5 - shift(t))
@@ -72,17 +83,17 @@ float segmentFar(Constants k, int i, int c) {
 // at a depth where that ray re-projects into the column, so within 1.5 pixels of p's ray; p's ray
 // there lies inside the box widened, per texture axis, by what 2 pixels along eye x move (a margin
 // for the rounding). Linear in depth, so each face gives a half-line.
-vec2 pixelChord(ivec2 p) {
-    vec4 tg = frame.eyes[1].tangents;
-    mat4 eyeToTexture = frame.eyes[1].eyeToTexture;
-    float u = (float(p.x) + 0.5) / float(frame.size.x);
-    float v = (float(p.y) + 0.5) / float(frame.size.y);
+vec2 pixelChord(Constants k, ivec2 p) {
+    vec4 tg = k.tangents;
+    mat4 eyeToTexture = k.rightEyeToTexture;
+    float u = (float(p.x) + 0.5) / float(k.width);
+    float v = (float(p.y) + 0.5) / float(k.height);
     vec3 o = eyeToTexture[3].xyz;
     vec3 d = (eyeToTexture * vec4(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0, 0.0)).xyz;
-    vec3 m = abs(eyeToTexture[0].xyz) * (2.0 * (tg.y - tg.x) / float(frame.size.x));
-    vec3 bLo = d + m, gLo = frame.boxMin.xyz - o; // t * bLo >= gLo
-    vec3 bHi = m - d, gHi = o - frame.boxMax.xyz; // t * bHi >= gHi
-    float lo = frame.march.x, hi = SC_NO_SURFACE;
+    vec3 m = abs(eyeToTexture[0].xyz) * (2.0 * (tg.y - tg.x) / float(k.width));
+    vec3 bLo = d + m, gLo = k.boxMin - o; // t * bLo >= gLo
+    vec3 bHi = m - d, gHi = o - k.boxMax; // t * bHi >= gHi
+    float lo = k.nearPlane, hi = SC_NO_SURFACE;
     for (int a = 0; a < 3; ++a) {
         if (bLo[a] > 0.0) lo = max(lo, gLo[a] / bLo[a]);
         else if (bLo[a] < 0.0) hi = min(hi, gLo[a] / bLo[a]);
@@ -144,12 +155,12 @@ const float kSegmentWeight = 0.5;
 
 vec4 blend(Constants k, ivec2 p, float surfaceDepth, inout bool doubtful, inout float depth) {
     // Columns outside the row's data range see only background: no layer holds anything for them.
-    int rowBegin = max(k.width - int(rows[2 * p.y]), pc.rect.x);
-    int rowEnd = min(int(rows[2 * p.y + 1]), pc.rect.z);
-    if (p.x < rowBegin || p.x >= rowEnd || p.y < pc.rect.y || p.y >= pc.rect.w) return vec4(0.0);
+    int rowBegin = max(k.width - int(rows[2 * p.y]), k.rect.x);
+    int rowEnd = min(int(rows[2 * p.y + 1]), k.rect.z);
+    if (p.x < rowBegin || p.x >= rowEnd || p.y < k.rect.y || p.y >= k.rect.w) return vec4(0.0);
     int first = min(p.x - k.window.x, k.window.w - 1); // front-most ray that was cast
     int last = max(p.x - k.window.y, k.window.z);
-    vec2 chord = pixelChord(p);
+    vec2 chord = pixelChord(k, p);
     if (chord.x > chord.y) return vec4(0.0);
     if (k.reproject.x > 0.0) {
         float c = float(p.x) + k.reproject.y;
@@ -250,14 +261,15 @@ void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy) + ivec2(pc.originX, pc.originY);
     bool doubtful = false;
     float depth = 0.0;
-    if (p.x < frame.size.x && p.y < frame.size.y) {
-        vec4 surface = frame.surfaces.x != 0 ? imageLoad(surfaceImage, ivec3(p, 1))
+    Constants k = loadConstants(); // before any branch (Constants)
+    if (p.x < k.width && p.y < k.height) {
+        vec4 surface = k.surfaces ? imageLoad(surfaceImage, ivec3(p, 1))
                                               : vec4(0.0, 0.0, 0.0, SC_NO_SURFACE);
-        vec4 acc = blend(loadConstants(), p, surface.a, doubtful, depth);
+        vec4 acc = blend(k, p, surface.a, doubtful, depth);
         // A doubtful pixel keeps the bare blend for the ray caster to continue (recast.h), which
         // also composites the surface.
         if (!doubtful && surface.a < SC_NO_SURFACE) acc += (1.0 - acc.a) * vec4(surface.rgb, 1.0);
-        vec3 rgb = doubtful ? acc.rgb : acc.rgb + (1.0 - acc.a) * frame.background.rgb;
+        vec3 rgb = doubtful ? acc.rgb : acc.rgb + (1.0 - acc.a) * k.background;
         imageStore(rightImage, p, vec4(rgb, acc.a));
     }
 #if SC_HYBRID
