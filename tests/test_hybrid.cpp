@@ -380,10 +380,10 @@ TEST_F(GpuTest, RaysOutsideTheBoxChangeNothing) {
                 s.shading = {model};
                 std::string name = std::string(hmd) + ", init " + std::to_string(int(init)) + ", " +
                                    render::shadingModelName(model);
-                glm::vec3 bg = glm::vec3(setUp(s).frame.uniforms.background);
+                auto [parts, frame] = renderAll(s);
+                glm::vec3 bg = glm::vec3(frame.uniforms.background);
                 EXPECT_EQ(glm::unpackHalf(glm::packHalf(bg)), bg)
                     << name << ": a background exact in float16";
-                auto [parts, frame] = renderAll(s);
                 for (int eye = 0; eye < 2; ++eye) {
                     glm::ivec4 r = frame.eyeRects[eye];
                     EXPECT_LT(double(r.z - r.x) * double(r.w - r.y), 0.5 * 96.0 * 96.0)

@@ -531,14 +531,13 @@ void Renderer::recordComposite(vk::CommandBuffer cmd, const FrameSetup& setup, b
     Part part = partOf(setup.eyeRects[1], glm::ivec4(0, 0, int(o.width), int(o.height)));
     if (!part.whole) clearImage(cmd, hybrid ? t.hybridRight : t.right, background(setup));
     if (part.empty()) return;
-    glm::ivec4 rect = part.rect;
-    glm::ivec4 r = setup.eyeRects[1];
+    glm::ivec4 rect = part.rect, box = setup.eyeRects[1];
     shader::CompositePush push{
         .useSpans = hybrid || o.layerInit == LayerInit::Spans ? 1 : 0,
         .tolerance = improvements_.recastTolerance,
         .originX = rect.x,
         .originY = rect.y,
-        .rect = glm::clamp(r, glm::ivec4(0), glm::ivec4(o.width, o.height, o.width, o.height))};
+        .rect = glm::clamp(box, glm::ivec4(0), glm::ivec4(o.width, o.height, o.width, o.height))};
     Program program = hybrid ? Program::CompositeHybrid : Program::Composite;
     bindAndPush(cmd, pipelines_.pipeline({.variant = {program}}),
                 hybrid ? t.setCompositeHybrid : t.setComposite, &push, sizeof(push));
