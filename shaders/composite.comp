@@ -86,10 +86,8 @@ float segmentFar(Constants k, int i, int c) {
 vec2 pixelChord(Constants k, ivec2 p) {
     vec4 tg = k.tangents;
     mat4 eyeToTexture = k.rightEyeToTexture;
-    float u = (float(p.x) + 0.5) / float(k.width);
-    float v = (float(p.y) + 0.5) / float(k.height);
     vec3 o = eyeToTexture[3].xyz;
-    vec3 d = (eyeToTexture * vec4(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0, 0.0)).xyz;
+    vec3 d = (eyeToTexture * vec4(pixelDirection(tg, ivec2(k.width, k.height), p.x, p.y), 0.0)).xyz;
     vec3 m = abs(eyeToTexture[0].xyz) * (2.0 * (tg.y - tg.x) / float(k.width));
     vec3 bLo = d + m, gLo = k.boxMin - o; // t * bLo >= gLo
     vec3 bHi = m - d, gHi = o - k.boxMax; // t * bHi >= gHi

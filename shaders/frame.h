@@ -62,6 +62,14 @@ struct FrameUniforms {
 SC_SHADER_NAMESPACE_END
 
 #ifndef __cplusplus
+// Eye-space direction of pixel (i, j) of an eye with frustum tangents `tg` and an image of `size`
+// (EyeUniforms' convention; i may lie outside [0, width) for guard-band rays).
+vec3 pixelDirection(vec4 tg, ivec2 size, int i, int j) {
+    float u = (float(i) + 0.5) / float(size.x);
+    float v = (float(j) + 0.5) / float(size.y);
+    return vec3(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0);
+}
+
 // The layer (paper §3.2) of left ray i >= firstRay: i mod L. Guard-band rays have i < 0, and GLSL's %
 // (and /) are undefined for negative operands, so i is first raised by a multiple of L that makes it
 // non-negative; every operand below is non-negative.

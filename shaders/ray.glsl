@@ -32,10 +32,7 @@ struct Ray {
 
 // Eye-space direction of column i (may lie outside [0, width) for guard-band rays) and row j.
 vec3 eyeDirection(int eye, int i, int j) {
-    vec4 tg = frame.eyes[eye].tangents;
-    float u = (float(i) + 0.5) / float(frame.size.x);
-    float v = (float(j) + 0.5) / float(frame.size.y);
-    return vec3(mix(tg.x, tg.y, u), mix(tg.z, tg.w, v), 1.0);
+    return pixelDirection(frame.eyes[eye].tangents, frame.size.xy, i, j);
 }
 
 // Samples lie on a grid of depths shared by the rays of an 8x8 tile (columns i & ~7 .. +7): the

@@ -351,24 +351,19 @@ vk::ClearColorValue Renderer::background(const FrameSetup& setup) {
 
 // Clears whole images that dispatches then write in part, ordered after every earlier compute
 // access and before the dispatches'.
-void Renderer::clearImages(vk::CommandBuffer cmd, const std::vector<gpu::Image*>& images,
-                           const vk::ClearColorValue& value) {
-    if (images.empty()) return;
+void Renderer::clearImages(vk::CommandBuffer cmd, const std::vector<Clear>& clears) {
+    if (clears.empty()) return;
     std::vector<vk::ImageMemoryBarrier2> before, after;
-    for (gpu::Image* image : images)
-        before.push_back(
-            gpu::imageBarrier(*image, vk::ImageLayout::eGeneral, computeReadWrite, gpu::access::clearWrite));
+    for (const Clear& c : clears)
+        before.push_back(gpu::imageBarrier(*c.image, vk::ImageLayout::eGeneral, computeReadWrite,
+                                           gpu::access::clearWrite));
     gpu::pipelineBarrier(cmd, before);
-    for (gpu::Image* image : images) {
-        cmd.clearColorImage(image->handle(), vk::ImageLayout::eGeneral, value, gpu::wholeImage(*image));
-        after.push_back(
-            gpu::imageBarrier(*image, vk::ImageLayout::eGeneral, gpu::access::clearWrite, computeReadWrite));
+    for (const Clear& c : clears) {
+        cmd.clearColorImage(c.image->handle(), vk::ImageLayout::eGeneral, c.value, gpu::wholeImage(*c.image));
+        after.push_back(gpu::imageBarrier(*c.image, vk::ImageLayout::eGeneral, gpu::access::clearWrite,
+                                          computeReadWrite));
     }
     gpu::pipelineBarrier(cmd, after);
-}
-
-void Renderer::clearImage(vk::CommandBuffer cmd, gpu::Image& image, const vk::ClearColorValue& value) {
-    clearImages(cmd, {&image}, value);
 }
 
 // The flags a ray-cast program is specialized for in this frame (raycast.h): the code of every
@@ -431,10 +426,10 @@ void Renderer::recordTwoPass(vk::CommandBuffer cmd, const FrameSetup& setup) {
     // Both clears before both casts, so that the eyes' dispatches need no barrier between them. Not
     // in the eyes' sections: the baseline of V leaves them out, the stereo frame's include its own.
     Part parts[] = {partOf(setup.eyeRects[0], image), partOf(setup.eyeRects[1], image)};
-    std::vector<gpu::Image*> cleared;
+    std::vector<Clear> clears;
     for (int eye = 0; eye < 2; ++eye)
-        if (!parts[eye].whole) cleared.push_back(images[eye]);
-    clearImages(cmd, cleared, background(setup));
+        if (!parts[eye].whole) clears.push_back({images[eye], background(setup)});
+    clearImages(cmd, clears);
     for (int eye = 0; eye < 2; ++eye) {
         auto scope = timer_.scope(cmd, eyes[eye].first);
         const Part& part = parts[eye];
@@ -492,12 +487,10 @@ void Renderer::recordLayers(vk::CommandBuffer cmd, const FrameSetup& setup, bool
             Part part = o.layerInit == LayerInit::FullWrite || o.countOverlap
                             ? partOf(columns, columns)
                             : partOf(setup.eyeRects[0], columns);
-            if (!part.whole) {
-                clearImage(cmd, t.left, background(setup));
-                clearImage(
-                    cmd, t.spans,
-                    vk::ClearColorValue{.uint32 = std::array<std::uint32_t, 4>{SC_EMPTY_SPAN, 0u, 0u, 0u}});
-            }
+            if (!part.whole)
+                clearImages(cmd, {{&t.left, background(setup)},
+                                  {&t.spans, vk::ClearColorValue{.uint32 = std::array<std::uint32_t, 4>{
+                                                                     SC_EMPTY_SPAN, 0u, 0u, 0u}}}});
             if (!part.empty()) {
                 shader::RaycastPush push{
                     .eye = 0, .firstColumn = part.rect.x, .firstRow = part.rect.y, .pad1 = 0};
@@ -529,7 +522,7 @@ void Renderer::recordComposite(vk::CommandBuffer cmd, const FrameSetup& setup, b
     // it, instead of walked. On llvmpipe an invocation whose walk is empty still runs a pass of it
     // (every loop's first pass runs), with the per-pixel loads, store and list append (notes-3 §41).
     Part part = partOf(setup.eyeRects[1], glm::ivec4(0, 0, int(o.width), int(o.height)));
-    if (!part.whole) clearImage(cmd, hybrid ? t.hybridRight : t.right, background(setup));
+    if (!part.whole) clearImages(cmd, {{hybrid ? &t.hybridRight : &t.right, background(setup)}});
     if (part.empty()) return;
     glm::ivec4 rect = part.rect, box = setup.eyeRects[1];
     shader::CompositePush push{

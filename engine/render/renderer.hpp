@@ -170,9 +170,11 @@ class Renderer {
     };
     static Part partOf(glm::ivec4 rect, glm::ivec4 bounds);
     static vk::ClearColorValue background(const FrameSetup& setup);
-    static void clearImage(vk::CommandBuffer cmd, gpu::Image& image, const vk::ClearColorValue& value);
-    static void clearImages(vk::CommandBuffer cmd, const std::vector<gpu::Image*>& images,
-                            const vk::ClearColorValue& value);
+    struct Clear {
+        gpu::Image* image;
+        vk::ClearColorValue value;
+    };
+    static void clearImages(vk::CommandBuffer cmd, const std::vector<Clear>& clears);
     void resetRecast(vk::CommandBuffer cmd);
     void recordRecast(vk::CommandBuffer cmd, const FrameSetup& setup);
     void recordFused(vk::CommandBuffer cmd, const CastVariant& variant);
