@@ -2,7 +2,7 @@
 # the binaries run from any directory.
 
 # stereocast_add_shader(NAME <name> SOURCE <file.comp> PROGRAM <shader::Program> SHADING <n> SKIP <0|1>
-#                       [PACKED <0|1>] [DEFINES A=1 ...] [DEPENDS headers...])
+#                       [PACKED <0|1|2>] [DEFINES A=1 ...] [DEPENDS headers...])
 # appends the generated header to STEREOCAST_SPIRV_HEADERS and its typed key to STEREOCAST_SPIRV_TABLE
 # (parent scope).
 function(stereocast_add_shader)
@@ -32,12 +32,13 @@ function(stereocast_add_shader)
   else()
     set(skip false)
   endif()
-  if(S_PACKED)
-    set(packed true)
-  else()
-    set(packed false)
+  # PACKED: shader::VolumeLayout (spirv.hpp) in the order of its enumerators.
+  set(layouts Texture3D Cubes8 Cubes16)
+  if(NOT S_PACKED)
+    set(S_PACKED 0)
   endif()
-  set(entry "{{Program::${S_PROGRAM}, ${S_SHADING}, ${skip}, ${packed}}, \"${S_NAME}\", ${S_NAME}_spv}")
+  list(GET layouts ${S_PACKED} layout)
+  set(entry "{{Program::${S_PROGRAM}, ${S_SHADING}, ${skip}, VolumeLayout::${layout}}, \"${S_NAME}\", ${S_NAME}_spv}")
   set(STEREOCAST_SPIRV_TABLE ${STEREOCAST_SPIRV_TABLE} "${entry}" PARENT_SCOPE)
 endfunction()
 

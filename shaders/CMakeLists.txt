@@ -3,20 +3,23 @@ set(STEREOCAST_SPIRV_HEADERS "")
 set(STEREOCAST_SPIRV_NAMES "")
 set(STEREOCAST_SPIRV_TABLE "")
 # One variant per shading model (SHADING_* in shading.h), per empty-space skipping on/off and per
-# volume layout (volume.glsl: a 3D texture, or an 8-bit volume packed as an array of voxel quads).
+# volume layout (volume.glsl: a 3D texture, or an 8- or 16-bit volume packed as an array of voxel
+# cubes).
 # Each is entered in the table of spirv.hpp under its typed key (program, shading, skip, packed);
 # the names below only name the files.
 set(cast_deps raycast.h recast.h frame.h shading.h common.h ray.glsl shading.glsl volume.glsl)
 set(fused_deps fused.h frame.h shading.h common.h ray.glsl shading.glsl volume.glsl)
 foreach(model RANGE 0 5)
   foreach(skip 0 1)
-    foreach(packed 0 1)
+    foreach(packed 0 1 2)
       set(suffix "")
       if(skip)
         set(suffix "_skip")
       endif()
-      if(packed)
-        set(suffix "${suffix}_packed")
+      if(packed EQUAL 1)
+        set(suffix "${suffix}_cubes8")
+      elseif(packed EQUAL 2)
+        set(suffix "${suffix}_cubes16")
       endif()
       set(common SHADING ${model} SKIP ${skip} PACKED ${packed})
       set(defs SC_SHADING=${model} SC_SKIP=${skip} SC_PACKED_VOLUME=${packed})

@@ -96,6 +96,7 @@ int gPasses = 0;
 #define SC_COUNT_PROBE_LOOPS
 #define SC_PROBE_BLOCKS
 #define SC_VOLUME_BINDING FUSED_BINDING_VOLUME
+#define SC_VOLUME_CUBES_BINDING FUSED_BINDING_VOLUME_CUBES
 #include "ray.glsl"
 
 // Where the subgroup is converged, after skipEmpty's call: its loop runs while any lane needs it, the

@@ -16,15 +16,16 @@
 #define FUSED_WG_X 8
 #define FUSED_MAX_ROWS 8
 
-#define FUSED_BINDING_FRAME 0    // uniform FrameUniforms
-#define FUSED_BINDING_VOLUME 1   // sampler3D
-#define FUSED_BINDING_TF 2       // sampler1D
-#define FUSED_BINDING_LEFT 3     // image2D rgba16f: the left eye
-#define FUSED_BINDING_SHADING 4  // uniform ShadingUniforms
-#define FUSED_BINDING_CELLS 5    // usampler3D: macro-cell occupancy (empty-space skipping)
-#define FUSED_BINDING_RIGHT 6    // image2D rgba16f: the right eye
-#define FUSED_BINDING_SURFACES 7 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
-#define FUSED_BINDING_STATUS 8   // buffer FusedStatus: llvmpipe's loop counts (FUSED_SPEC_COUNT_LOOPS)
+#define FUSED_BINDING_FRAME 0        // uniform FrameUniforms
+#define FUSED_BINDING_VOLUME 1       // sampler3D
+#define FUSED_BINDING_TF 2           // sampler1D
+#define FUSED_BINDING_LEFT 3         // image2D rgba16f: the left eye
+#define FUSED_BINDING_SHADING 4      // uniform ShadingUniforms
+#define FUSED_BINDING_CELLS 5        // usampler3D: macro-cell occupancy (empty-space skipping)
+#define FUSED_BINDING_RIGHT 6        // image2D rgba16f: the right eye
+#define FUSED_BINDING_SURFACES 7     // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
+#define FUSED_BINDING_STATUS 8       // buffer FusedStatus: llvmpipe's loop counts (FUSED_SPEC_COUNT_LOOPS)
+#define FUSED_BINDING_VOLUME_CUBES 9 // uimage2DArray rg32ui: an 8-bit volume's voxel cubes (volume.glsl)
 
 // Specialization constants (after shading.glsl's 0 and 1).
 #define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup row, a power of two

@@ -74,6 +74,7 @@ bool gShadedStep = false; // classify() shaded a sample since the last countProb
 #define SC_COUNT_PROBE_LOOPS
 #define SC_PROBE_LOOPS_TEST_AT_END
 #define SC_VOLUME_BINDING RAYCAST_BINDING_VOLUME
+#define SC_VOLUME_CUBES_BINDING RAYCAST_BINDING_VOLUME_CUBES
 #include "ray.glsl"
 
 // The probe loops of the step just taken (ray.glsl).

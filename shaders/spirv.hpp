@@ -27,13 +27,17 @@ enum class Program : std::uint8_t {
 };
 inline constexpr int kProgramCount = 13;
 
+// The volume's layout as the ray casts read it (volume.glsl, SC_PACKED_VOLUME 0, 1, 2): a 3D texture,
+// or on a CPU device an 8- or 16-bit volume packed as an array of voxel cubes.
+enum class VolumeLayout { Texture3D, Cubes8, Cubes16 };
+
 // What the compiled code depends on: SC_SHADING (SHADING_* of shading.h), SC_SKIP and, for the ray
-// casts, SC_PACKED_VOLUME (an 8-bit volume packed as an RGBA8 array of voxel quads, volume.glsl).
+// casts, SC_PACKED_VOLUME (the volume's layout).
 struct Variant {
     Program program = Program::Raycast;
     int shading = 0;
     bool skip = false;
-    bool packed = false;
+    VolumeLayout volume = VolumeLayout::Texture3D;
     auto operator<=>(const Variant&) const = default;
 };
 

@@ -48,7 +48,7 @@ SceneSetup setUp(const Scene& s);
 Volume occluderScene();
 
 // The volume's 16-bit texels rounded to 8 bits (its value range kept): an 8-bit volume, which the
-// renderer samples as voxel quads on a CPU device (shaders/volume.glsl), with the features of a
+// renderer samples as 8-bit voxel cubes on a CPU device (shaders/volume.glsl), with the features of a
 // built-in one.
 Volume eightBit(const Volume& volume);
 

@@ -222,7 +222,7 @@ TEST_F(GpuTest, PassingClearSamplesChangesNothing) {
     ripples.size = 96;
     Scene phantom;
     phantom.angle = 40.0;
-    Scene engine = phantom; // an 8-bit volume, sampled as voxel quads on a CPU device
+    Scene engine = phantom; // an 8-bit volume, sampled as 8-bit voxel cubes on a CPU device
     engine.custom = eightBit(makeBuiltinVolume("phantom", 64));
     engine.tf = "grayscale";
     engine.angle = 200.0;

@@ -30,7 +30,7 @@ struct OracleCase {
     render::ShadingOptions shading = {};
     std::string tfJson = {};      // when set, the TF itself (and `tf` names it)
     std::uint32_t volumeSize = 0; // the built-in's grid (0: its own; the phantom 64)
-    bool eightBit = false;        // the built-in rounded to 8 bits: sampled as voxel quads
+    bool eightBit = false;        // the built-in rounded to 8 bits: sampled as 8-bit voxel cubes
 };
 
 void PrintTo(const OracleCase& c, std::ostream* os) {
@@ -194,66 +194,84 @@ INSTANTIATE_TEST_SUITE_P(
         OracleCase{"top-slab", "grayscale", 180.0, 1.6, 64, {ShadingModel::Phong}, {}, 0, true},
         OracleCase{"top-slab", "grayscale", 150.0, 1.6, 64, {ShadingModel::AmbientOcclusion}, {}, 0, true}));
 
-// shaders/volume.glsl reads a sample's eight corners from the texels (x0, y0, z0) and (x0, y0 + 1, z0)
-// of the packed array: each texel must hold its voxel and the ones at x + 1, z + 1 and both, clamped
-// to the volume's last column and slice, for every size down to one voxel.
-TEST(PackVoxelQuads, EveryTexelHoldsItsVoxelAndItsNeighboursInXAndZ) {
-    for (std::uint32_t depth = 1; depth <= 4; ++depth)
-        for (std::uint32_t width = 1; width <= 3; ++width) {
-            Volume v;
-            v.name = "quads";
-            v.dims = glm::uvec3(width, 3, depth);
-            v.texels8.resize(v.voxelCount());
-            for (std::uint32_t z = 0; z < depth; ++z)
-                for (std::uint32_t y = 0; y < 3; ++y)
-                    for (std::uint32_t x = 0; x < width; ++x)
-                        v.texels8[(std::size_t(z) * 3 + y) * width + x] = std::uint8_t(100 * x + 10 * y + z);
-            std::vector<std::uint8_t> packed(std::size_t(4) * v.voxelCount());
-            render::packVoxelQuads(v, std::as_writable_bytes(std::span(packed)));
-            for (std::uint32_t z = 0; z < depth; ++z)
-                for (std::uint32_t y = 0; y < 3; ++y)
-                    for (std::uint32_t x = 0; x < width; ++x) {
-                        SCOPED_TRACE(std::to_string(width) + "x3x" + std::to_string(depth) + " at " +
-                                     std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(z));
-                        std::uint32_t x1 = std::min(x + 1, width - 1), z1 = std::min(z + 1, depth - 1);
-                        const std::uint8_t* texel = &packed[4 * ((std::size_t(z) * 3 + y) * width + x)];
-                        EXPECT_EQ(texel[0], 100 * x + 10 * y + z);
-                        EXPECT_EQ(texel[1], 100 * x1 + 10 * y + z);
-                        EXPECT_EQ(texel[2], 100 * x + 10 * y + z1);
-                        EXPECT_EQ(texel[3], 100 * x1 + 10 * y + z1);
-                    }
-        }
-}
-
-// Volumes of 1 to 3 voxels a side through the quads' shader: every corner of a sample clamped at
-// both faces of each axis, where one or two voxels make the whole axis, against the oracle.
-TEST_F(GpuTest, TinyEightBitVolumesMatchCpu) {
-    const glm::uvec3 sizes[] = {{1, 1, 1}, {1, 2, 3}, {2, 1, 2}, {3, 2, 1}, {2, 2, 2}, {1, 3, 2}, {2, 3, 1}};
-    std::uint32_t seed = 12345;
-    for (glm::uvec3 dims : sizes) {
-        Volume v;
-        v.name = "tiny";
-        v.dims = dims;
-        v.texels8.resize(v.voxelCount());
-        for (auto& t : v.texels8) {
-            seed = seed * 1664525u + 1013904223u;
-            t = std::uint8_t(64 + (seed >> 24) % 192);
-        }
-        for (auto shading : {render::ShadingOptions{}, render::ShadingOptions{ShadingModel::Phong}})
-            for (double angle : {0.0, 35.0, 100.0}) {
-                SCOPED_TRACE(std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
-                             std::to_string(dims.z) + " " + render::shadingModelName(shading.model) + " " +
-                             std::to_string(angle));
-                expectGpuMatchesCpu(renderVolume(v, {"tiny", "grayscale", angle, 1.6, 64, shading}));
+// shaders/volume.glsl reads a sample's eight corners from texel (8 x0 + z0 % 8, y0, z0 / 8) of the
+// packed array: each texel must hold its voxel and the ones at x + 1, z + 1, both, and the same four
+// at y + 1, clamped to the volume's last column, row and slice, for every size down to one voxel and
+// across a run of eight slices.
+TEST(PackVoxelCubes, EveryTexelHoldsItsCubeOfVoxels) {
+    for (std::uint32_t depth : {1u, 2u, 3u, 8u, 9u, 17u})
+        for (std::uint32_t width = 1; width <= 3; ++width)
+            for (std::uint32_t height = 1; height <= 3; height += 2) {
+                Volume v;
+                v.name = "cubes";
+                v.dims = glm::uvec3(width, height, depth);
+                v.texels8.resize(v.voxelCount());
+                auto value = [](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+                    return std::uint8_t(100 * x + 30 * y + z);
+                };
+                for (std::uint32_t z = 0; z < depth; ++z)
+                    for (std::uint32_t y = 0; y < height; ++y)
+                        for (std::uint32_t x = 0; x < width; ++x)
+                            v.texels8[(std::size_t(z) * height + y) * width + x] = value(x, y, z);
+                std::uint32_t layers = (depth + 7) / 8;
+                std::vector<std::uint8_t> packed(std::size_t(8) * 8 * width * height * layers);
+                render::packVoxelCubes(v, std::as_writable_bytes(std::span(packed)));
+                for (std::uint32_t z = 0; z < depth; ++z)
+                    for (std::uint32_t y = 0; y < height; ++y)
+                        for (std::uint32_t x = 0; x < width; ++x) {
+                            SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height) + "x" +
+                                         std::to_string(depth) + " at " + std::to_string(x) + "," +
+                                         std::to_string(y) + "," + std::to_string(z));
+                            std::uint32_t x1 = std::min(x + 1, width - 1), y1 = std::min(y + 1, height - 1),
+                                          z1 = std::min(z + 1, depth - 1);
+                            std::size_t at = (std::size_t(z / 8) * height + y) * (8 * width) + 8 * x + z % 8;
+                            const std::uint8_t* texel = &packed[8 * at];
+                            const std::uint8_t want[8] = {
+                                value(x, y, z),  value(x1, y, z),  value(x, y, z1),  value(x1, y, z1),
+                                value(x, y1, z), value(x1, y1, z), value(x, y1, z1), value(x1, y1, z1)};
+                            for (int c = 0; c < 8; ++c)
+                                EXPECT_EQ(texel[c], want[c]) << "byte " << c;
+                        }
             }
-    }
 }
 
-// The voxel quads against the R8 3D texture they replace, whose trilinear filter is the sampler's
-// (STEREOCAST_VOLUME_3D): every mode, skipping, and the probes of shadow and random shading. The 3D
-// texture's filter returns 8-bit values (coarser at llvmpipe's 16 lanes), the quads' a float, so
-// images differ by a few 1/255 where gradients tilt (Phong): at 16 lanes on up to 2.7 % of the
-// pixels, under 2 % at 4 and 8.
+// Volumes of 1 to 3 voxels a side (and one of 9 slices, two runs of the cubes' array) through the
+// cubes' shaders, 8- and 16-bit: every corner of a sample clamped at both faces of each axis, where
+// one or two voxels make the whole axis, against the oracle.
+TEST_F(GpuTest, TinyVolumesMatchCpu) {
+    const glm::uvec3 sizes[] = {{1, 1, 1}, {1, 2, 3}, {2, 1, 2}, {3, 2, 1},
+                                {2, 2, 2}, {1, 3, 2}, {2, 3, 1}, {2, 2, 9}};
+    std::uint32_t seed = 12345;
+    for (bool wide : {false, true})
+        for (glm::uvec3 dims : sizes) {
+            Volume v;
+            v.name = "tiny";
+            v.dims = dims;
+            v.format = wide ? TexelFormat::R16 : TexelFormat::R8;
+            for (std::size_t i = 0; i < v.voxelCount(); ++i) {
+                seed = seed * 1664525u + 1013904223u;
+                std::uint32_t value = 64 + (seed >> 24) % 192;
+                if (wide)
+                    v.texels16.push_back(std::uint16_t(value * 257 + (seed >> 8) % 257));
+                else
+                    v.texels8.push_back(std::uint8_t(value));
+            }
+            for (auto shading : {render::ShadingOptions{}, render::ShadingOptions{ShadingModel::Phong}})
+                for (double angle : {0.0, 35.0, 100.0}) {
+                    SCOPED_TRACE(std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                                 std::to_string(dims.z) + (wide ? " 16-bit " : " 8-bit ") +
+                                 render::shadingModelName(shading.model) + " " + std::to_string(angle));
+                    expectGpuMatchesCpu(renderVolume(v, {"tiny", "grayscale", angle, 1.6, 64, shading}));
+                }
+        }
+}
+
+// The voxel cubes against the 3D texture they replace, whose trilinear filter is the sampler's
+// (STEREOCAST_VOLUME_3D): every mode, skipping, and the probes of shadow and random shading, for 8-
+// and 16-bit volumes. The R8 texture's filter returns 8-bit values (coarser at llvmpipe's 16 lanes),
+// the 8-bit cubes' a float, so images differ by a few 1/255 where gradients tilt (Phong): at 16
+// lanes on up to 2.7 % of the pixels, under 2 % at 4 and 8. The 16-bit cubes filter as the R16
+// texture's sampler does, step by step: within half a float16 step but for a few pixels.
 TEST_F(GpuTest, PackedVolumeMatchesTheVolumeTextureInEveryMode) {
     struct Case {
         std::string volume;
@@ -269,39 +287,48 @@ TEST_F(GpuTest, PackedVolumeMatchesTheVolumeTextureInEveryMode) {
                           {"marschner-lobb", 41, render::Mode::Fused, {ShadingModel::Shadow}, false},
                           {"phantom", 48, render::Mode::Hybrid, {ShadingModel::Random, 16, 3}, false},
                           {"phantom", 40, render::Mode::Fused, {}, false, true}};
-    for (const auto& c : cases) {
-        SCOPED_TRACE(c.volume + " " + std::to_string(c.grid) + " " + render::modeName(c.mode));
-        Scene s;
-        s.custom = eightBit(makeBuiltinVolume(c.volume, c.grid));
-        s.angle = 30.0;
-        s.shading = c.shading;
-        s.skipEmpty = c.skip;
-        s.improvements.subpixel = c.subpixel;
-        SceneSetup setup = setUp(s);
-        bool fused = c.mode == render::Mode::Fused;
-        auto render = [&](bool packed) {
-            std::optional<ScopedEnv> texture;
-            if (!packed) texture.emplace("STEREOCAST_VOLUME_3D", "1");
-            auto r = makeRenderer(s, setup, fused);
-            EXPECT_EQ(r->scene.packedVolume(), packed && cpuDevice());
-            r->renderer.render(c.mode, setup.frame);
-            return Eyes{r->renderer.readLeft(), r->renderer.readRight(c.mode)};
-        };
-        Eyes packed = render(true), texture = render(false);
-        for (int eye = 0; eye < 2; ++eye) {
-            const auto& p = eye ? packed.right : packed.left;
-            const auto& t = eye ? texture.right : texture.left;
-            ImageDiff d = compareImages(p, t, kPixelTolerance);
-            EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
-            EXPECT_LT(d.fractionOver, 0.04) << "eye " << eye;
-            EXPECT_IMAGE_NEAR(p, t, 0.1) << "eye " << eye;
+    for (const auto& c : cases)
+        for (bool wide : {false, true}) {
+            SCOPED_TRACE(c.volume + " " + std::to_string(c.grid) + " " + render::modeName(c.mode) +
+                         (wide ? " 16-bit" : " 8-bit"));
+            Scene s;
+            s.custom =
+                wide ? makeBuiltinVolume(c.volume, c.grid) : eightBit(makeBuiltinVolume(c.volume, c.grid));
+            ASSERT_EQ(s.custom->format, wide ? TexelFormat::R16 : TexelFormat::R8);
+            s.angle = 30.0;
+            s.shading = c.shading;
+            s.skipEmpty = c.skip;
+            s.improvements.subpixel = c.subpixel;
+            SceneSetup setup = setUp(s);
+            bool fused = c.mode == render::Mode::Fused;
+            auto render = [&](bool packed) {
+                std::optional<ScopedEnv> texture;
+                if (!packed) texture.emplace("STEREOCAST_VOLUME_3D", "1");
+                auto r = makeRenderer(s, setup, fused);
+                EXPECT_EQ(r->scene.packed(), packed && cpuDevice());
+                r->renderer.render(c.mode, setup.frame);
+                return Eyes{r->renderer.readLeft(), r->renderer.readRight(c.mode)};
+            };
+            Eyes packed = render(true), texture = render(false);
+            for (int eye = 0; eye < 2; ++eye) {
+                const auto& p = eye ? packed.right : packed.left;
+                const auto& t = eye ? texture.right : texture.left;
+                if (wide) {
+                    ImageDiff d = compareImages(p, t, 1.0 / 1024.0);
+                    EXPECT_LT(d.fractionOver, 0.002) << "eye " << eye;
+                    EXPECT_IMAGE_NEAR(p, t, 0.02) << "eye " << eye;
+                    continue;
+                }
+                ImageDiff d = compareImages(p, t, kPixelTolerance);
+                EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
+                EXPECT_LT(d.fractionOver, 0.04) << "eye " << eye;
+                EXPECT_IMAGE_NEAR(p, t, 0.1) << "eye " << eye;
+            }
         }
-    }
-    // 16-bit volumes keep the 3D texture: packed as RG16 pairs, llvmpipe fetched them more slowly.
     Scene s16;
     SceneSetup setup16 = setUp(s16);
     auto r16 = makeRenderer(s16, setup16, false);
-    EXPECT_FALSE(r16->scene.packedVolume());
+    EXPECT_EQ(r16->scene.packed(), cpuDevice());
     // The shaders take the volume's depth from the frame: a frame set up for another depth is refused.
     Scene other = s16;
     other.volumeSize = 40;

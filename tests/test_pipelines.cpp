@@ -24,24 +24,27 @@ std::map<std::uint32_t, vk::DescriptorType> declared(Program p) {
     case Program::Raycast:
         return {{0, D::eUniformBuffer},  {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},   {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
-                {10, D::eStorageBuffer}, {12, D::eStorageImage}};
+                {10, D::eStorageBuffer}, {12, D::eStorageImage},        {13, D::eStorageImage}};
     case Program::RaycastLayers:
         return {{0, D::eUniformBuffer},        {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},         {4, D::eStorageImage},         {5, D::eStorageBuffer},
                 {6, D::eStorageImage},         {7, D::eStorageBuffer},        {8, D::eUniformBuffer},
-                {9, D::eCombinedImageSampler}, {10, D::eStorageBuffer},       {12, D::eStorageImage}};
+                {9, D::eCombinedImageSampler}, {10, D::eStorageBuffer},       {12, D::eStorageImage},
+                {13, D::eStorageImage}};
     case Program::Fused:
     case Program::FusedSubpixel:
         return {{0, D::eUniformBuffer}, {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},  {4, D::eUniformBuffer},        {5, D::eCombinedImageSampler},
-                {6, D::eStorageImage},  {7, D::eStorageImage},         {8, D::eStorageBuffer}};
+                {6, D::eStorageImage},  {7, D::eStorageImage},         {8, D::eStorageBuffer},
+                {9, D::eStorageImage}};
     case Program::Composite:
         return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage},
                 {3, D::eStorageImage},  {4, D::eStorageBuffer}, {6, D::eStorageImage}};
     case Program::RaycastRecast:
         return {{0, D::eUniformBuffer},  {1, D::eCombinedImageSampler}, {2, D::eCombinedImageSampler},
                 {3, D::eStorageImage},   {8, D::eUniformBuffer},        {9, D::eCombinedImageSampler},
-                {10, D::eStorageBuffer}, {11, D::eStorageBuffer},       {12, D::eStorageImage}};
+                {10, D::eStorageBuffer}, {11, D::eStorageBuffer},       {12, D::eStorageImage},
+                {13, D::eStorageImage}};
     case Program::CompositeHybrid:
         return {{0, D::eUniformBuffer}, {1, D::eStorageImage},  {2, D::eStorageImage}, {3, D::eStorageImage},
                 {4, D::eStorageBuffer}, {5, D::eStorageBuffer}, {6, D::eStorageImage}};
@@ -81,15 +84,17 @@ TEST(Pipelines, EveryVariantDeclaresItsProgramsBindings) {
     }
     EXPECT_EQ(seen.size(), std::size_t(shader::kProgramCount));
     // 6 shading variants x (raycast, layers, recast, fused) x skip on/off, sub-pixel without skip,
-    // each for both volume layouts (a 3D texture, voxel quads); composite and its hybrid variant,
-    // the surface pass's two stages, the panel composite's two and its ImGui renderer's two.
-    EXPECT_EQ(shader::embeddedShaders().size(), 2u * (6u * 4u * 2u + 6u) + 2u + 2u + 2u + 2u);
-    for (bool packed : {false, true}) {
-        EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true, packed}), nullptr);
-        EXPECT_NE(shader::findShader({Program::RaycastRecast, SHADING_RANDOM, false, packed}), nullptr);
-        EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true, packed}), nullptr);
+    // each for the three volume layouts (a 3D texture, 8- and 16-bit voxel cubes); composite and its
+    // hybrid variant, the surface pass's two stages, the panel composite's two and its ImGui
+    // renderer's two.
+    EXPECT_EQ(shader::embeddedShaders().size(), 3u * (6u * 4u * 2u + 6u) + 2u + 2u + 2u + 2u);
+    using L = shader::VolumeLayout;
+    for (L layout : {L::Texture3D, L::Cubes8, L::Cubes16}) {
+        EXPECT_NE(shader::findShader({Program::Fused, SHADING_PHONG, true, layout}), nullptr);
+        EXPECT_NE(shader::findShader({Program::RaycastRecast, SHADING_RANDOM, false, layout}), nullptr);
+        EXPECT_EQ(shader::findShader({Program::FusedSubpixel, SHADING_PHONG, true, layout}), nullptr);
     }
-    EXPECT_EQ(shader::findShader({Program::Composite, 0, false, true}), nullptr);
+    EXPECT_EQ(shader::findShader({Program::Composite, 0, false, L::Cubes8}), nullptr);
 }
 
 TEST(Pipelines, ReflectionRefusesMalformedCode) {

@@ -84,9 +84,9 @@ inline bool noClearPassFromEnv() {
     return envFlag("STEREOCAST_NO_CLEAR_PASS");
 }
 
-// STEREOCAST_VOLUME_3D=1: on a CPU device an 8-bit volume is sampled as an R8 3D texture, as a 16-bit
-// one is and as every volume is on a GPU, instead of the packed array of voxel quads
-// (shaders/volume.glsl), to compare the two layouts' images and times.
+// STEREOCAST_VOLUME_3D=1: on a CPU device a volume is sampled as a 3D texture (R8 or R16), as every
+// volume is on a GPU, instead of the packed array of voxel cubes (shaders/volume.glsl), to compare
+// the layouts' images and times.
 inline bool volume3dFromEnv() {
     return envFlag("STEREOCAST_VOLUME_3D");
 }

@@ -10,25 +10,37 @@ namespace sc::render {
 namespace {
 
 constexpr SlotBinding kRaycast[] = {
-    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
-    {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
-    {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
-    {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_FRAME, Slot::Frame},
+    {RAYCAST_BINDING_VOLUME, Slot::Volume},
+    {RAYCAST_BINDING_TF, Slot::Tf},
+    {RAYCAST_BINDING_IMAGE, Slot::Eye},
+    {RAYCAST_BINDING_SHADING, Slot::Shading},
+    {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_STATUS, Slot::Status},
+    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_VOLUME_CUBES, Slot::VolumeCubes},
 };
 constexpr SlotBinding kRaycastLayers[] = {
-    {RAYCAST_BINDING_FRAME, Slot::Frame},     {RAYCAST_BINDING_VOLUME, Slot::Volume},
-    {RAYCAST_BINDING_TF, Slot::Tf},           {RAYCAST_BINDING_IMAGE, Slot::Eye},
-    {RAYCAST_BINDING_SHADING, Slot::Shading}, {RAYCAST_BINDING_CELLS, Slot::Cells},
-    {RAYCAST_BINDING_LAYERS, Slot::Layers},   {RAYCAST_BINDING_OVERLAP, Slot::Overlap},
-    {RAYCAST_BINDING_SPANS, Slot::Spans},     {RAYCAST_BINDING_ROWS, Slot::Rows},
-    {RAYCAST_BINDING_STATUS, Slot::Status},   {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_FRAME, Slot::Frame},
+    {RAYCAST_BINDING_VOLUME, Slot::Volume},
+    {RAYCAST_BINDING_TF, Slot::Tf},
+    {RAYCAST_BINDING_IMAGE, Slot::Eye},
+    {RAYCAST_BINDING_SHADING, Slot::Shading},
+    {RAYCAST_BINDING_CELLS, Slot::Cells},
+    {RAYCAST_BINDING_LAYERS, Slot::Layers},
+    {RAYCAST_BINDING_OVERLAP, Slot::Overlap},
+    {RAYCAST_BINDING_SPANS, Slot::Spans},
+    {RAYCAST_BINDING_ROWS, Slot::Rows},
+    {RAYCAST_BINDING_STATUS, Slot::Status},
+    {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_VOLUME_CUBES, Slot::VolumeCubes},
 };
 constexpr SlotBinding kFused[] = {
     {FUSED_BINDING_FRAME, Slot::Frame},     {FUSED_BINDING_VOLUME, Slot::Volume},
     {FUSED_BINDING_TF, Slot::Tf},           {FUSED_BINDING_LEFT, Slot::Eye},
     {FUSED_BINDING_SHADING, Slot::Shading}, {FUSED_BINDING_CELLS, Slot::Cells},
     {FUSED_BINDING_RIGHT, Slot::Right},     {FUSED_BINDING_SURFACES, Slot::Surfaces},
-    {FUSED_BINDING_STATUS, Slot::Status},
+    {FUSED_BINDING_STATUS, Slot::Status},   {FUSED_BINDING_VOLUME_CUBES, Slot::VolumeCubes},
 };
 constexpr SlotBinding kComposite[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame}, {COMPOSITE_BINDING_LAYERS, Slot::Layers},
@@ -45,6 +57,7 @@ constexpr SlotBinding kRaycastRecast[] = {
     {RAYCAST_BINDING_STATUS, Slot::Status},
     {RAYCAST_BINDING_RECAST, Slot::Recast},
     {RAYCAST_BINDING_SURFACES, Slot::Surfaces},
+    {RAYCAST_BINDING_VOLUME_CUBES, Slot::VolumeCubes},
 };
 constexpr SlotBinding kCompositeHybrid[] = {
     {COMPOSITE_BINDING_FRAME, Slot::Frame},       {COMPOSITE_BINDING_LAYERS, Slot::Layers},
@@ -134,6 +147,7 @@ vk::DescriptorType descriptorType(Slot slot) {
     case Slot::HudPanel:
         return vk::DescriptorType::eCombinedImageSampler;
     case Slot::Surfaces:
+    case Slot::VolumeCubes:
     case Slot::Eye:
     case Slot::Right:
     case Slot::Layers:
@@ -189,9 +203,9 @@ std::unique_ptr<gpu::PipelineLayout> graphicsLayout(const gpu::Context& ctx, Pro
                                                      vk::ShaderStageFlagBits::eFragment);
 }
 
-PipelineKey castKey(Program program, const CastVariant& v, bool packedVolume, int castFlags,
+PipelineKey castKey(Program program, const CastVariant& v, shader::VolumeLayout volume, int castFlags,
                     const FusedSpec& fused) {
-    return {.variant = {program, v.shading, v.skip, packedVolume},
+    return {.variant = {program, v.shading, v.skip, volume},
             .directions = v.directions,
             .steps = v.steps,
             .castFlags = castFlags,
@@ -218,7 +232,9 @@ const gpu::ComputePipeline& PipelineCache::pipeline(const PipelineKey& key) {
         throw Error(ErrorKind::Internal,
                     std::string("no embedded SPIR-V for ") + programName(key.variant.program) + " shading " +
                         std::to_string(key.variant.shading) + (key.variant.skip ? " with skipping" : "") +
-                        (key.variant.packed ? " on voxel quads" : ""));
+                        (key.variant.volume == shader::VolumeLayout::Cubes8    ? " on 8-bit voxel cubes"
+                         : key.variant.volume == shader::VolumeLayout::Cubes16 ? " on 16-bit voxel cubes"
+                                                                               : ""));
     std::vector<std::int32_t> spec;
     gpu::SubgroupRequest subgroups;
     switch (key.variant.program) {

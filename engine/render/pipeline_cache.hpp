@@ -21,7 +21,8 @@ using shader::Program;
 enum class Slot {
     Frame,       // uniform FrameUniforms
     Shading,     // uniform ShadingUniforms
-    Volume,      // sampler3D, linear
+    Volume,      // sampler3D, linear (the 3D texture, or a stand-in)
+    VolumeCubes, // storage image array rg32ui: the voxel cubes, or a stand-in (VolumeScene::volumeCubes)
     Tf,          // sampler1D, linear
     Cells,       // usampler3D, nearest
     Eye,         // storage image: the eye the program casts (left, the two-pass or the re-cast right eye)
@@ -71,9 +72,9 @@ struct PipelineKey {
 };
 
 // The key of a ray-cast program for a frame's variant and the scene's volume layout
-// (VolumeScene::packedVolume): the ray casts add their flags, fused programs their workgroup.
-PipelineKey castKey(Program program, const CastVariant& variant, bool packedVolume, int castFlags = 0,
-                    const FusedSpec& fused = {});
+// (VolumeScene::volumeLayout): the ray casts add their flags, fused programs their workgroup.
+PipelineKey castKey(Program program, const CastVariant& variant, shader::VolumeLayout volume,
+                    int castFlags = 0, const FusedSpec& fused = {});
 
 class PipelineCache {
   public:

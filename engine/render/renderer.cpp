@@ -397,14 +397,14 @@ int Renderer::castFlags(Program program, const FrameSetup& setup, bool hybrid) c
 }
 
 PipelineKey Renderer::castKeyFor(Program program, const FrameSetup& setup, bool hybrid) const {
-    return castKey(program, setup.variant, scene_.packedVolume(), castFlags(program, setup, hybrid));
+    return castKey(program, setup.variant, scene_.volumeLayout(), castFlags(program, setup, hybrid));
 }
 
 // The sub-pixel variant (8/7 of the rays) is created only when a frame asks for it (the cache creates
 // every pipeline on first use). On llvmpipe the pipelines count their loop passes (fused.h).
 PipelineKey Renderer::fusedKey(const CastVariant& variant) const {
     return castKey(improvements_.subpixel ? Program::FusedSubpixel : Program::Fused, variant,
-                   scene_.packedVolume(), loopLimited_ ? 1 : 0, targets_->ring.spec());
+                   scene_.volumeLayout(), loopLimited_ ? 1 : 0, targets_->ring.spec());
 }
 
 // What a fused frame's loop count depends on beyond its samples per ray: the pipeline and the

@@ -30,7 +30,10 @@ void writeSet(const gpu::Context& ctx, vk::DescriptorSet set, const gpu::Pipelin
             w.uniform(b.binding, t.shading);
             break;
         case Slot::Volume:
-            w.sampled(b.binding, r.scene.volumeImage(), r.scene.linear());
+            w.sampled(b.binding, r.scene.volumeTexture(), r.scene.linear());
+            break;
+        case Slot::VolumeCubes:
+            w.storageImage(b.binding, r.scene.volumeCubes());
             break;
         case Slot::Tf:
             w.sampled(b.binding, r.scene.tfImage(), r.scene.linear());

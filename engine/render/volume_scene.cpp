@@ -2,6 +2,7 @@
 #include "core/debug.hpp"
 #include "core/error.hpp"
 #include <algorithm>
+#include <cstring>
 
 namespace sc::render {
 namespace {
@@ -29,46 +30,83 @@ void requireFormat(const gpu::Context& ctx, vk::Format f, vk::FormatFeatureFlags
 
 namespace {
 
-std::uint64_t packedBytes(const Volume& volume) {
-    return std::uint64_t(volume.voxelCount()) * 4;
+// The cubes' array: texel (8x + z % 8, y, z / 8) holds the cube at voxel (x, y, z), so that the
+// eight slices of a run of z share a 64-byte line (shaders/volume.glsl).
+constexpr std::uint32_t kCubeRun = 8;
+vk::Extent3D cubesExtent(const Volume& volume) {
+    return {volume.dims.x * kCubeRun, volume.dims.y, 1};
+}
+std::uint32_t cubesLayers(const Volume& volume) {
+    return (volume.dims.z + kCubeRun - 1) / kCubeRun;
 }
 
-// Packed on a CPU device when the volume is 8-bit and the array fits: its layers (one per slice,
-// maxImageArrayLayers), its sides, and its bytes (4 per voxel) in one allocation and in a quarter of
-// the device's largest memory heap. A CPU device's images live in host memory beside the volume and
-// the staging buffer, 9 bytes per voxel at the upload (a 512 MiB volume: 4.8 GB resident), so a
-// larger volume takes the 3D texture's quarter of the bytes. A GPU's sampler filters an R8 3D texture
-// in hardware. RGBA8 is a format every Vulkan device supports for sampling.
+std::uint32_t cubeBytes(const Volume& volume) {
+    return volume.format == TexelFormat::R8 ? 8 : 16;
+}
+vk::Format cubeFormat(const Volume& volume) {
+    return volume.format == TexelFormat::R8 ? vk::Format::eR32G32Uint : vk::Format::eR32G32B32A32Uint;
+}
+
+// Packed on a CPU device when the array fits: its layers (one per eight slices,
+// maxImageArrayLayers), its sides (eight texels a voxel in x), and its bytes (8 per voxel, 16 for a
+// 16-bit volume) in one allocation and in a quarter of the device's largest memory heap. A CPU
+// device's images live in host memory beside the volume and the staging buffer, 17 bytes per voxel at
+// the upload (a 256 MiB 8-bit volume: 4.3 GB resident), so a larger volume takes the 3D texture's
+// eighth of the bytes. A GPU's sampler filters a 3D texture in hardware. Every Vulkan device supports
+// R32G32_UINT and R32G32B32A32_UINT for storage images.
 bool packs(const gpu::Context& ctx, const Volume& volume) {
     const auto& lim = ctx.limits();
-    return volume.format == TexelFormat::R8 && !debug::volume3dFromEnv() &&
-           ctx.properties().deviceType == vk::PhysicalDeviceType::eCpu &&
-           std::max(volume.dims.x, volume.dims.y) <= lim.maxImageDimension2D &&
-           volume.dims.z <= lim.maxImageArrayLayers &&
-           (!ctx.maxAllocationBytes() || packedBytes(volume) <= ctx.maxAllocationBytes()) &&
-           packedBytes(volume) <= ctx.largestHeapBytes() / 4;
+    return !debug::volume3dFromEnv() && ctx.properties().deviceType == vk::PhysicalDeviceType::eCpu &&
+           std::uint64_t(volume.dims.x) * kCubeRun <= lim.maxImageDimension2D &&
+           volume.dims.y <= lim.maxImageDimension2D && cubesLayers(volume) <= lim.maxImageArrayLayers &&
+           (!ctx.maxAllocationBytes() || voxelCubesBytes(volume) <= ctx.maxAllocationBytes()) &&
+           voxelCubesBytes(volume) <= ctx.largestHeapBytes() / 4;
 }
 
 } // namespace
 
-void packVoxelQuads(const Volume& volume, std::span<std::byte> out) {
-    if (volume.format != TexelFormat::R8 || volume.dims.z == 0 || out.size() != packedBytes(volume))
-        throw Error(ErrorKind::Internal,
-                    "packVoxelQuads: " + volume.name + " is not an 8-bit volume of that size");
+std::uint64_t voxelCubesBytes(const Volume& volume) {
+    return std::uint64_t(cubesExtent(volume).width) * volume.dims.y * cubesLayers(volume) * cubeBytes(volume);
+}
+
+namespace {
+
+template <typename T>
+void packCubes(const Volume& volume, const std::vector<T>& texels, std::span<std::byte> out) {
     std::uint32_t w = volume.dims.x, h = volume.dims.y, d = volume.dims.z;
-    std::byte* texel = out.data();
+    std::fill(out.begin(), out.end(), std::byte(0));
     for (std::uint32_t z = 0; z < d; ++z)
         for (std::uint32_t y = 0; y < h; ++y) {
-            const std::uint8_t* row = &volume.texels8[volume.index(0, y, z)];
-            const std::uint8_t* next = &volume.texels8[volume.index(0, y, std::min(z + 1, d - 1))];
-            for (std::uint32_t x = 0; x < w; ++x, texel += 4) {
+            std::uint32_t y1 = std::min(y + 1, h - 1), z1 = std::min(z + 1, d - 1);
+            // The cube's first four values at y, the last four at y + 1 (each x, x + 1, at z, then z + 1).
+            const T* rows[4] = {&texels[volume.index(0, y, z)], &texels[volume.index(0, y, z1)],
+                                &texels[volume.index(0, y1, z)], &texels[volume.index(0, y1, z1)]};
+            std::size_t row = (std::size_t(z / kCubeRun) * h + y) * w * kCubeRun;
+            for (std::uint32_t x = 0; x < w; ++x) {
                 std::uint32_t x1 = std::min(x + 1, w - 1);
-                texel[0] = std::byte(row[x]);
-                texel[1] = std::byte(row[x1]);
-                texel[2] = std::byte(next[x]);
-                texel[3] = std::byte(next[x1]);
+                T cube[8];
+                for (int r = 0; r < 4; ++r) {
+                    cube[2 * r] = rows[r][x];
+                    cube[2 * r + 1] = rows[r][x1];
+                }
+                // Little-endian on every host the engine builds for, as the shader unpacks it.
+                std::memcpy(&out[(row + std::size_t(x) * kCubeRun + z % kCubeRun) * sizeof(cube)], cube,
+                            sizeof(cube));
             }
         }
+}
+
+} // namespace
+
+void packVoxelCubes(const Volume& volume, std::span<std::byte> out) {
+    if (volume.dims.z == 0 || out.size() != voxelCubesBytes(volume) ||
+        volume.voxelCount() !=
+            (volume.format == TexelFormat::R8 ? volume.texels8.size() : volume.texels16.size()))
+        throw Error(ErrorKind::Internal, "packVoxelCubes: " + volume.name + " is not a volume of that size");
+    if (volume.format == TexelFormat::R8)
+        packCubes(volume, volume.texels8, out);
+    else
+        packCubes(volume, volume.texels16, out);
 }
 
 VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf)
@@ -86,8 +124,10 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
                          " per side, maxImageDimension3D); pass --max-dim N to downsample");
     linear_ = clampSampler(ctx, vk::Filter::eLinear, "linear-clamp");
     nearest_ = clampSampler(ctx, vk::Filter::eNearest, "nearest-clamp");
-    packed_ = packs(ctx, volume) && uploadQuads(volume);
-    if (!packed_) {
+    if (packs(ctx, volume) && uploadCubes(volume))
+        layout_ =
+            volume.format == TexelFormat::R8 ? shader::VolumeLayout::Cubes8 : shader::VolumeLayout::Cubes16;
+    if (!packed()) {
         std::uint64_t bytes = volume.textureBytes();
         if (ctx.maxAllocationBytes() && bytes > ctx.maxAllocationBytes())
             deviceLimitError(volume.name + ": " + std::to_string(bytes >> 20) + " MiB of texels exceed the " +
@@ -103,6 +143,17 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
         gpu::uploadImage(ctx, volume_,
                          {static_cast<const std::byte*>(volume.textureData()), volume.textureBytes()});
     }
+    // The binding of the layout the casts do not read: one texel, so that both layouts' variants
+    // declare the same bindings (shaders/volume.glsl).
+    const std::byte zero[8] = {};
+    standIn_ = gpu::Image(ctx,
+                          {.kind = packed() ? gpu::ImageKind::e3D : gpu::ImageKind::e2DArray,
+                           .format = packed() ? vk::Format::eR8Unorm : vk::Format::eR32G32Uint,
+                           .extent = {1, 1, 1},
+                           .usage = (packed() ? U::eSampled : U::eStorage) | U::eTransferDst},
+                          packed() ? "volume-texture-stand-in" : "volume-cubes-stand-in");
+    gpu::uploadImage(ctx, standIn_, std::span(zero, packed() ? 1 : 8),
+                     packed() ? vk::ImageLayout::eShaderReadOnlyOptimal : vk::ImageLayout::eGeneral);
     ++volumeUploads_;
     tfImage_ = gpu::Image(ctx,
                           {.kind = gpu::ImageKind::e1D,
@@ -120,19 +171,21 @@ VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const Tr
     setTransferFunction(tf);
 }
 
-// Where the device cannot hold the quads after all (its memory taken by other images), the volume
-// goes up as the 3D texture of a quarter of their bytes instead of failing.
-bool VolumeScene::uploadQuads(const Volume& volume) {
+// Where the device cannot hold the cubes after all (its memory taken by other images), the volume
+// goes up as the 3D texture of an eighth of their bytes instead of failing.
+bool VolumeScene::uploadCubes(const Volume& volume) {
     try {
         volume_ =
             gpu::Image(ctx_,
                        {.kind = gpu::ImageKind::e2DArray,
-                        .format = vk::Format::eR8G8B8A8Unorm,
-                        .extent = {volume.dims.x, volume.dims.y, 1},
-                        .layers = volume.dims.z,
-                        .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst},
-                       "volume-quads:" + volume.name);
-        gpu::uploadImage(ctx_, volume_, [&](std::span<std::byte> out) { packVoxelQuads(volume, out); });
+                        .format = cubeFormat(volume),
+                        .extent = cubesExtent(volume),
+                        .layers = cubesLayers(volume),
+                        .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eTransferDst},
+                       "volume-cubes:" + volume.name);
+        gpu::uploadImage(
+            ctx_, volume_, [&](std::span<std::byte> out) { packVoxelCubes(volume, out); },
+            vk::ImageLayout::eGeneral);
         return true;
     } catch (const Error& e) {
         if (e.kind() != ErrorKind::DeviceLimit) throw;

@@ -59,10 +59,12 @@ std::uint32_t texelBytes(vk::Format format) {
     case vk::Format::eR8G8B8A8Unorm:
         return 4;
     case vk::Format::eR16G16B16A16Sfloat:
+    case vk::Format::eR32G32Uint:
         return 8;
     case vk::Format::eD32Sfloat:
         return 4;
     case vk::Format::eR32G32B32A32Sfloat:
+    case vk::Format::eR32G32B32A32Uint:
         return 16;
     default:
         throw Error(ErrorKind::Internal,
@@ -171,15 +173,19 @@ static vk::DeviceSize imageBytes(const Image& image) {
            texelBytes(d.format);
 }
 
-void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> data) {
+void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> data,
+                 vk::ImageLayout finalLayout) {
     vk::DeviceSize bytes = imageBytes(image);
     if (data.size() != bytes)
         throw Error(ErrorKind::Internal, "uploadImage: " + std::to_string(data.size()) +
                                              " bytes for an image of " + std::to_string(bytes));
-    uploadImage(ctx, image, [&](std::span<std::byte> out) { std::memcpy(out.data(), data.data(), bytes); });
+    uploadImage(
+        ctx, image, [&](std::span<std::byte> out) { std::memcpy(out.data(), data.data(), bytes); },
+        finalLayout);
 }
 
-void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill) {
+void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill,
+                 vk::ImageLayout finalLayout) {
     vk::DeviceSize bytes = imageBytes(image);
     Buffer staging(ctx, bytes, vk::BufferUsageFlagBits::eTransferSrc, true, "upload-staging");
     fill({static_cast<std::byte*>(staging.mapped()), std::size_t(bytes)});
@@ -188,8 +194,7 @@ void uploadImage(const Context& ctx, Image& image, const std::function<void(std:
                                            access::transferWrite)});
         cmd.copyBufferToImage(staging.handle(), image.handle(), vk::ImageLayout::eTransferDstOptimal,
                               wholeCopy(image));
-        pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eShaderReadOnlyOptimal,
-                                           access::transferWrite, access::computeRead)});
+        pipelineBarrier(cmd, {imageBarrier(image, finalLayout, access::transferWrite, access::computeRead)});
     });
 }
 

@@ -64,11 +64,13 @@ vk::ImageAspectFlags aspectOf(vk::Format format);
 std::uint32_t texelBytes(vk::Format format);
 
 // Copies `data` into every layer of the image (tightly packed, layer after layer) and leaves it in
-// SHADER_READ_ONLY_OPTIMAL.
-void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> data);
+// `finalLayout` (GENERAL for an image that shaders also load as a storage image).
+void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> data,
+                 vk::ImageLayout finalLayout = vk::ImageLayout::eShaderReadOnlyOptimal);
 // The same with the texels written by `fill` straight into the staging buffer (imageBytes(image) of
 // them), where a copy of a large volume would double the host memory.
-void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill);
+void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill,
+                 vk::ImageLayout finalLayout = vk::ImageLayout::eShaderReadOnlyOptimal);
 
 // Reads the whole image back (tightly packed) and leaves it in `finalLayout`.
 std::vector<std::byte> downloadImage(const Context& ctx, Image& image,
