@@ -5,7 +5,7 @@ set(STEREOCAST_SPIRV_TABLE "")
 # One variant per shading model (SHADING_* in shading.h), per empty-space skipping on/off and per
 # volume layout (volume.glsl: a 3D texture, or an 8- or 16-bit volume packed as an array of voxel
 # cubes).
-# Each is entered in the table of spirv.hpp under its typed key (program, shading, skip, packed);
+# Each is entered in the table of spirv.hpp under its typed key (program, shading, skip, volume layout);
 # the names below only name the files.
 set(cast_deps raycast.h recast.h frame.h shading.h common.h ray.glsl shading.glsl volume.glsl)
 set(fused_deps fused.h frame.h shading.h common.h ray.glsl shading.glsl volume.glsl)

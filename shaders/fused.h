@@ -25,7 +25,7 @@
 #define FUSED_BINDING_RIGHT 6        // image2D rgba16f: the right eye
 #define FUSED_BINDING_SURFACES 7     // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
 #define FUSED_BINDING_STATUS 8       // buffer FusedStatus: llvmpipe's loop counts (FUSED_SPEC_COUNT_LOOPS)
-#define FUSED_BINDING_VOLUME_CUBES 9 // uimage2DArray rg32ui: an 8-bit volume's voxel cubes (volume.glsl)
+#define FUSED_BINDING_VOLUME_CUBES 9 // uimage2DArray rg32ui / rgba32ui: voxel cubes (volume.glsl)
 
 // Specialization constants (after shading.glsl's 0 and 1).
 #define FUSED_SPEC_RING 2       // right-pixel accumulators per workgroup row, a power of two

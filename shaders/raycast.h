@@ -24,7 +24,7 @@
 #define RAYCAST_BINDING_STATUS 10   // buffer: uint status, SC_STATUS_* bits set by any invocation
 #define RAYCAST_BINDING_RECAST 11   // buffer: RecastHeader + pixels (recast variant, recast.h)
 #define RAYCAST_BINDING_SURFACES 12 // image2DArray rgba32f: both eyes' surfaces (mesh.h), read
-#define RAYCAST_BINDING_VOLUME_CUBES 13 // uimage2DArray rg32ui: an 8-bit volume's voxel cubes (volume.glsl)
+#define RAYCAST_BINDING_VOLUME_CUBES 13 // uimage2DArray rg32ui / rgba32ui: voxel cubes (volume.glsl)
 
 // The pipeline's flags, a specialization constant (RAYCAST_SPEC_FLAGS: llvmpipe runs both sides of
 // every branch, so a feature a frame does not use must not be in its code; notes §19): how texels

@@ -155,18 +155,18 @@ INSTANTIATE_TEST_SUITE_P(Volumes, OracleTest,
                                            OracleCase{"marschner-lobb", "mri", 200.0, 1.3, 64},
                                            OracleCase{"sphere", "ct-soft-tissue", 0.0, 0.5, 96}));
 
-// On a CPU device 8-bit volumes are sampled from voxel quads (shaders/volume.glsl), filtered in
+// On a CPU device 8-bit volumes are sampled from voxel cubes (shaders/volume.glsl), filtered in
 // float: grids whose depth and sides end in odd and even voxels, probes that leave the volume
 // (shadow, AO, random) and gradients at its faces (Phong), against the oracle's exact trilinear
 // interpolation, within OracleTest's bounds. The R8 3D texture they replace (STEREOCAST_VOLUME_3D)
 // returns filtered 8-bit values in steps of 1/255 or coarser (llvmpipe's 16-lane filter), and
 // Phong's central differences divide those steps by a voxel: it misses these bounds on the phantom
-// under Phong (1.4 % of pixels over 1/255 at 4 and 8 lanes, 2.4 % at 16). The quads must be at
+// under Phong (1.4 % of pixels over 1/255 at 4 and 8 lanes, 2.4 % at 16). The cubes must be at
 // least as close to the oracle as it is.
 class EightBitTest : public GpuTest, public ::testing::WithParamInterface<OracleCase> {};
 
 TEST_P(EightBitTest, PackedVolumeMatchesCpuAndIsAsCloseAsTheVolumeTexture) {
-    if (!cpuDevice()) GTEST_SKIP() << "the voxel quads are a CPU device's layout";
+    if (!cpuDevice()) GTEST_SKIP() << "the voxel cubes are a CPU device's layout";
     Rendered packed = renderBoth(GetParam()), texture;
     {
         ScopedEnv volume3d("STEREOCAST_VOLUME_3D", "1");
@@ -197,42 +197,56 @@ INSTANTIATE_TEST_SUITE_P(
 // shaders/volume.glsl reads a sample's eight corners from texel (8 x0 + z0 % 8, y0, z0 / 8) of the
 // packed array: each texel must hold its voxel and the ones at x + 1, z + 1, both, and the same four
 // at y + 1, clamped to the volume's last column, row and slice, for every size down to one voxel and
-// across a run of eight slices.
+// across a run of eight slices, 8-bit (a byte each) and 16-bit (little-endian pairs); the slices of
+// the last layer past the volume are zero.
 TEST(PackVoxelCubes, EveryTexelHoldsItsCubeOfVoxels) {
-    for (std::uint32_t depth : {1u, 2u, 3u, 8u, 9u, 17u})
-        for (std::uint32_t width = 1; width <= 3; ++width)
-            for (std::uint32_t height = 1; height <= 3; height += 2) {
-                Volume v;
-                v.name = "cubes";
-                v.dims = glm::uvec3(width, height, depth);
-                v.texels8.resize(v.voxelCount());
-                auto value = [](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
-                    return std::uint8_t(100 * x + 30 * y + z);
-                };
-                for (std::uint32_t z = 0; z < depth; ++z)
-                    for (std::uint32_t y = 0; y < height; ++y)
-                        for (std::uint32_t x = 0; x < width; ++x)
-                            v.texels8[(std::size_t(z) * height + y) * width + x] = value(x, y, z);
-                std::uint32_t layers = (depth + 7) / 8;
-                std::vector<std::uint8_t> packed(std::size_t(8) * 8 * width * height * layers);
-                render::packVoxelCubes(v, std::as_writable_bytes(std::span(packed)));
-                for (std::uint32_t z = 0; z < depth; ++z)
-                    for (std::uint32_t y = 0; y < height; ++y)
-                        for (std::uint32_t x = 0; x < width; ++x) {
-                            SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height) + "x" +
-                                         std::to_string(depth) + " at " + std::to_string(x) + "," +
-                                         std::to_string(y) + "," + std::to_string(z));
-                            std::uint32_t x1 = std::min(x + 1, width - 1), y1 = std::min(y + 1, height - 1),
-                                          z1 = std::min(z + 1, depth - 1);
-                            std::size_t at = (std::size_t(z / 8) * height + y) * (8 * width) + 8 * x + z % 8;
-                            const std::uint8_t* texel = &packed[8 * at];
-                            const std::uint8_t want[8] = {
-                                value(x, y, z),  value(x1, y, z),  value(x, y, z1),  value(x1, y, z1),
-                                value(x, y1, z), value(x1, y1, z), value(x, y1, z1), value(x1, y1, z1)};
-                            for (int c = 0; c < 8; ++c)
-                                EXPECT_EQ(texel[c], want[c]) << "byte " << c;
-                        }
-            }
+    for (bool wide : {false, true})
+        for (std::uint32_t depth : {1u, 2u, 3u, 8u, 9u, 17u})
+            for (std::uint32_t width = 1; width <= 3; ++width)
+                for (std::uint32_t height = 1; height <= 3; height += 2) {
+                    Volume v;
+                    v.name = "cubes";
+                    v.dims = glm::uvec3(width, height, depth);
+                    v.format = wide ? TexelFormat::R16 : TexelFormat::R8;
+                    auto value = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+                        std::uint32_t low = 60 * x + 20 * y + z;        // under 256
+                        return wide ? (low << 8) | (low ^ 0x5Au) : low; // both bytes tell in 16 bits
+                    };
+                    for (std::uint32_t z = 0; z < depth; ++z)
+                        for (std::uint32_t y = 0; y < height; ++y)
+                            for (std::uint32_t x = 0; x < width; ++x) {
+                                if (wide)
+                                    v.texels16.push_back(std::uint16_t(value(x, y, z)));
+                                else
+                                    v.texels8.push_back(std::uint8_t(value(x, y, z)));
+                            }
+                    std::uint32_t layers = (depth + 7) / 8, bytes = wide ? 2 : 1;
+                    ASSERT_EQ(render::voxelCubesBytes(v),
+                              std::uint64_t(8) * 8 * width * height * layers * bytes);
+                    std::vector<std::uint8_t> packed(render::voxelCubesBytes(v), 0xAB);
+                    render::packVoxelCubes(v, std::as_writable_bytes(std::span(packed)));
+                    auto at = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z, int corner) {
+                        std::size_t texel = (std::size_t(z / 8) * height + y) * (8 * width) + 8 * x + z % 8;
+                        const std::uint8_t* b = &packed[(texel * 8 + std::size_t(corner)) * bytes];
+                        return wide ? std::uint32_t(b[0] | (b[1] << 8)) : std::uint32_t(b[0]);
+                    };
+                    for (std::uint32_t z = 0; z < layers * 8; ++z)
+                        for (std::uint32_t y = 0; y < height; ++y)
+                            for (std::uint32_t x = 0; x < width; ++x) {
+                                SCOPED_TRACE(std::to_string(width) + "x" + std::to_string(height) + "x" +
+                                             std::to_string(depth) + (wide ? " 16-bit" : " 8-bit") + " at " +
+                                             std::to_string(x) + "," + std::to_string(y) + "," +
+                                             std::to_string(z));
+                                std::uint32_t x1 = std::min(x + 1, width - 1),
+                                              y1 = std::min(y + 1, height - 1),
+                                              z1 = std::min(z + 1, depth - 1);
+                                const std::uint32_t want[8] = {
+                                    value(x, y, z),  value(x1, y, z),  value(x, y, z1),  value(x1, y, z1),
+                                    value(x, y1, z), value(x1, y1, z), value(x, y1, z1), value(x1, y1, z1)};
+                                for (int c = 0; c < 8; ++c)
+                                    EXPECT_EQ(at(x, y, z, c), z < depth ? want[c] : 0u) << "corner " << c;
+                            }
+                }
 }
 
 // Volumes of 1 to 3 voxels a side (and one of 9 slices, two runs of the cubes' array) through the
@@ -252,7 +266,7 @@ TEST_F(GpuTest, TinyVolumesMatchCpu) {
                 seed = seed * 1664525u + 1013904223u;
                 std::uint32_t value = 64 + (seed >> 24) % 192;
                 if (wide)
-                    v.texels16.push_back(std::uint16_t(value * 257 + (seed >> 8) % 257));
+                    v.texels16.push_back(std::uint16_t(value * 256 + (seed >> 8) % 256));
                 else
                     v.texels8.push_back(std::uint8_t(value));
             }
@@ -263,6 +277,48 @@ TEST_F(GpuTest, TinyVolumesMatchCpu) {
                                  render::shadingModelName(shading.model) + " " + std::to_string(angle));
                     expectGpuMatchesCpu(renderVolume(v, {"tiny", "grayscale", angle, 1.6, 64, shading}));
                 }
+        }
+}
+
+// The cubes take eight texels of the array's width a voxel: a volume as wide as the device's 2D
+// images allow in eight packs, one voxel wider goes up as the 3D texture, and both render as the
+// oracle does, 8- and 16-bit (the R8 texture within its 8-bit filter's bounds, as
+// PackedVolumeMatchesTheVolumeTextureInEveryMode: 4 % of the pixels past 1/255 at 16 lanes).
+TEST_F(GpuTest, VolumesPastTheCubesWidthFallBackToTheTexture) {
+    if (!cpuDevice()) GTEST_SKIP() << "the voxel cubes are a CPU device's layout";
+    std::uint32_t widest = context().limits().maxImageDimension2D / 8;
+    if (widest + 1 > context().limits().maxImageDimension3D) GTEST_SKIP() << "no 3D texture that wide";
+    for (bool wide : {false, true})
+        for (std::uint32_t width : {widest, widest + 1}) {
+            SCOPED_TRACE(std::to_string(width) + (wide ? " 16-bit" : " 8-bit"));
+            Volume v;
+            v.name = "wide";
+            v.dims = glm::uvec3(width, 3, 3);
+            v.spacing = glm::vec3(1.0f, float(width) / 3.0f, float(width) / 3.0f); // a cube in view
+            v.format = wide ? TexelFormat::R16 : TexelFormat::R8;
+            for (std::size_t i = 0; i < v.voxelCount(); ++i) {
+                std::uint32_t value = 64 + (i * 37) % 192;
+                if (wide)
+                    v.texels16.push_back(std::uint16_t(value * 256));
+                else
+                    v.texels8.push_back(std::uint8_t(value));
+            }
+            TestRenderer tr(v, TransferFunction::load("grayscale"), {.width = 64, .height = 64});
+            EXPECT_EQ(tr.scene.packed(), width == widest);
+            Rendered r = renderVolume(v, {"wide", "grayscale", 20.0, 1.6, 64});
+            if (wide || width == widest) {
+                expectGpuMatchesCpu(r);
+                continue;
+            }
+            for (int eye = 0; eye < 2; ++eye) {
+                const auto& g = eye ? r.gpuRight : r.gpuLeft;
+                const auto& c = eye ? r.cpuRight : r.cpuLeft;
+                ImageDiff d = compareImages(g, c, kPixelTolerance);
+                EXPECT_LT(d.meanAbs, kMeanTolerance) << "eye " << eye;
+                EXPECT_LT(d.fractionOver, 0.06) << "eye " << eye;
+                EXPECT_IMAGE_NEAR(g, c, 0.1) << "eye " << eye;
+                EXPECT_GT(alphaShare(c, 0.01f), 0.02) << "eye " << eye << ": volume not in view";
+            }
         }
 }
 

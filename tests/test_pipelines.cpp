@@ -137,6 +137,29 @@ TEST_F(PipelineChecks, WriterAndPipelineRefuseMismatches) {
     });
 }
 
+// A set with more descriptors of a kind than the device offers a stage is refused as a device limit
+// (exit code 2), before Vulkan sees it: one storage image past maxPerStageDescriptorStorageImages,
+// and every program's own set fits.
+TEST_F(PipelineChecks, LayoutPastTheStageLimitsIsRefused) {
+    using D = vk::DescriptorType;
+    std::uint32_t limit = context().limits().maxPerStageDescriptorStorageImages;
+    if (limit > 4096) GTEST_SKIP() << "the device offers " << limit << " storage images a stage";
+    std::vector<gpu::Binding> many;
+    for (std::uint32_t b = 0; b <= limit; ++b)
+        many.push_back({b, D::eStorageImage});
+    try {
+        gpu::PipelineLayout layout(context(), "too-many", many, 0);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::DeviceLimit) << e.what();
+        EXPECT_NE(std::string(e.what()).find("storage images"), std::string::npos) << e.what();
+    }
+    many.pop_back();
+    EXPECT_NO_THROW(gpu::PipelineLayout(context(), "as-many", many, 0));
+    for (int p = 0; p < shader::kProgramCount; ++p)
+        EXPECT_NO_THROW(render::graphicsLayout(context(), Program(p))) << p;
+}
+
 TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
     Scene s;
     s.volume = "marschner-lobb";

@@ -22,7 +22,7 @@ enum class Slot {
     Frame,       // uniform FrameUniforms
     Shading,     // uniform ShadingUniforms
     Volume,      // sampler3D, linear (the 3D texture, or a stand-in)
-    VolumeCubes, // storage image array rg32ui: the voxel cubes, or a stand-in (VolumeScene::volumeCubes)
+    VolumeCubes, // storage image array rg32ui / rgba32ui: the voxel cubes, or a stand-in (VolumeScene)
     Tf,          // sampler1D, linear
     Cells,       // usampler3D, nearest
     Eye,         // storage image: the eye the program casts (left, the two-pass or the re-cast right eye)

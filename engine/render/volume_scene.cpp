@@ -49,24 +49,26 @@ vk::Format cubeFormat(const Volume& volume) {
 
 // Packed on a CPU device when the array fits: its layers (one per eight slices,
 // maxImageArrayLayers), its sides (eight texels a voxel in x), and its bytes (8 per voxel, 16 for a
-// 16-bit volume) in one allocation and in a quarter of the device's largest memory heap. A CPU
-// device's images live in host memory beside the volume and the staging buffer, 17 bytes per voxel at
-// the upload (a 256 MiB 8-bit volume: 4.3 GB resident), so a larger volume takes the 3D texture's
-// eighth of the bytes. A GPU's sampler filters a 3D texture in hardware. Every Vulkan device supports
-// R32G32_UINT and R32G32B32A32_UINT for storage images.
+// 16-bit volume) in one allocation and in half of the device's largest memory heap. lavapipe reports
+// a heap of at most 2 GiB whatever the host holds: half of it packs 8-bit volumes up to 128 Mi voxels
+// (512^3, as the 4-byte quads before them under a quarter) and 16-bit ones up to 64 Mi (the chest CT's
+// 512 x 512 x 134). A CPU device's images live in host memory beside the volume and the staging
+// buffer: 17 bytes a voxel at the upload of 8-bit data, 34 of 16-bit (the chest CT: 1.2 GB). A larger
+// volume takes the 3D texture's eighth of the bytes. A GPU's sampler filters a 3D texture in hardware.
+// Every Vulkan device supports R32G32_UINT and R32G32B32A32_UINT for storage images.
 bool packs(const gpu::Context& ctx, const Volume& volume) {
     const auto& lim = ctx.limits();
     return !debug::volume3dFromEnv() && ctx.properties().deviceType == vk::PhysicalDeviceType::eCpu &&
            std::uint64_t(volume.dims.x) * kCubeRun <= lim.maxImageDimension2D &&
            volume.dims.y <= lim.maxImageDimension2D && cubesLayers(volume) <= lim.maxImageArrayLayers &&
            (!ctx.maxAllocationBytes() || voxelCubesBytes(volume) <= ctx.maxAllocationBytes()) &&
-           voxelCubesBytes(volume) <= ctx.largestHeapBytes() / 4;
+           voxelCubesBytes(volume) <= ctx.largestHeapBytes() / 2;
 }
 
 } // namespace
 
 std::uint64_t voxelCubesBytes(const Volume& volume) {
-    return std::uint64_t(cubesExtent(volume).width) * volume.dims.y * cubesLayers(volume) * cubeBytes(volume);
+    return std::uint64_t(volume.dims.x) * kCubeRun * volume.dims.y * cubesLayers(volume) * cubeBytes(volume);
 }
 
 namespace {
@@ -74,7 +76,9 @@ namespace {
 template <typename T>
 void packCubes(const Volume& volume, const std::vector<T>& texels, std::span<std::byte> out) {
     std::uint32_t w = volume.dims.x, h = volume.dims.y, d = volume.dims.z;
-    std::fill(out.begin(), out.end(), std::byte(0));
+    // The last layer's slices past the volume, which no sample reads, are zero.
+    std::size_t written = (std::size_t(d / kCubeRun) * h) * w * kCubeRun * sizeof(T) * 8;
+    std::fill(out.begin() + std::ptrdiff_t(written), out.end(), std::byte(0));
     for (std::uint32_t z = 0; z < d; ++z)
         for (std::uint32_t y = 0; y < h; ++y) {
             std::uint32_t y1 = std::min(y + 1, h - 1), z1 = std::min(z + 1, d - 1);

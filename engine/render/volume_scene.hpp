@@ -17,7 +17,7 @@ class VolumeScene {
   public:
     // Checks the device's formats and 3D image limit for this volume, then uploads it: packed
     // (packVoxelCubes) on a CPU device where the array fits the device's layers, sides, largest
-    // allocation and a quarter of its largest heap, else as a 3D texture.
+    // allocation and half of its largest heap, else as a 3D texture.
     VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf);
     VolumeScene(const VolumeScene&) = delete;
     VolumeScene& operator=(const VolumeScene&) = delete;

@@ -5,12 +5,46 @@
 
 namespace sc::gpu {
 
+namespace {
+
+// A set past the device's per-stage descriptor limits is refused by name: Vulkan guarantees only 4
+// storage images and 4 storage buffers a stage, and the layers cast binds 5 storage images.
+void requireDescriptorLimits(const Context& ctx, const std::string& name, std::span<const Binding> bindings) {
+    const auto& lim = ctx.limits();
+    auto count = [&](std::initializer_list<vk::DescriptorType> types) {
+        return std::uint32_t(std::count_if(bindings.begin(), bindings.end(), [&](const Binding& b) {
+            return std::find(types.begin(), types.end(), b.type) != types.end();
+        }));
+    };
+    using D = vk::DescriptorType;
+    struct Need {
+        const char* what;
+        std::uint32_t used, limit;
+    };
+    const Need needs[] = {
+        {"storage images", count({D::eStorageImage}), lim.maxPerStageDescriptorStorageImages},
+        {"storage buffers", count({D::eStorageBuffer}), lim.maxPerStageDescriptorStorageBuffers},
+        {"uniform buffers", count({D::eUniformBuffer}), lim.maxPerStageDescriptorUniformBuffers},
+        {"sampled images", count({D::eCombinedImageSampler}), lim.maxPerStageDescriptorSampledImages},
+        {"samplers", count({D::eCombinedImageSampler}), lim.maxPerStageDescriptorSamplers},
+        {"resources", std::uint32_t(bindings.size()), lim.maxPerStageResources},
+    };
+    for (const Need& n : needs)
+        if (n.used > n.limit)
+            deviceLimitError(name + " binds " + std::to_string(n.used) + " " + n.what + " in a stage; " +
+                             ctx.deviceName() + " offers " + std::to_string(n.limit) +
+                             " (maxPerStageDescriptor limits)");
+}
+
+} // namespace
+
 PipelineLayout::PipelineLayout(const Context& ctx, const std::string& name, std::span<const Binding> bindings,
                                std::uint32_t pushConstantBytes, vk::ShaderStageFlags stages)
     : name_(name), bindings_(bindings.begin(), bindings.end()) {
     if (pushConstantBytes > ctx.limits().maxPushConstantsSize)
         deviceLimitError(name + " needs " + std::to_string(pushConstantBytes) + " bytes of push constants; " +
                          ctx.deviceName() + " offers " + std::to_string(ctx.limits().maxPushConstantsSize));
+    requireDescriptorLimits(ctx, name, bindings);
     std::vector<vk::DescriptorSetLayoutBinding> layoutBindings;
     for (const auto& b : bindings) {
         if (std::count_if(bindings.begin(), bindings.end(),
