@@ -29,15 +29,24 @@ layout(binding = SC_VOLUME_CUBES_BINDING, rgba32ui) uniform readonly uimage2DArr
 layout(binding = SC_VOLUME_CUBES_BINDING, rg32ui) uniform readonly uimage2DArray volumeCubes;
 #endif
 
+// The volume's size in voxels (volumeValue below, ray.glsl's macro cells).
+vec3 volumeSize(float slices) {
+#if SC_PACKED_VOLUME
+    return vec3(imageSize(volumeCubes).x >> 3, imageSize(volumeCubes).y, slices);
+#else
+    return vec3(textureSize(volumeTex, 0));
+#endif
+}
+
 // The normalised value at texture-space p, filtered trilinearly, clamped to the edge as the sampler
 // clamps. `slices`: the volume's depth in voxels (frame.classifyMap.z, carried by the Ray).
 float volumeValue(vec3 p, float slices) {
 #if SC_PACKED_VOLUME
     // In voxels, clamped as clamp-to-edge filters: within half a voxel of a face both corners of that
     // axis are the face's voxel (the texels' x + 1, y + 1 and z + 1 are clamped). The index is
-    // clamped again as an integer: a NaN position may pass the float clamp, and a texel fetch out of
+    // clamped again as an integer: a NaN position may pass the float clamp, and an image load out of
     // bounds is undefined.
-    ivec3 n = ivec3(imageSize(volumeCubes).x >> 3, imageSize(volumeCubes).y, int(slices));
+    ivec3 n = ivec3(volumeSize(slices));
     vec3 v = clamp(p * vec3(n) - 0.5, vec3(0.0), vec3(n - 1));
     vec3 v0 = floor(v);
     vec3 f = v - v0;
@@ -65,15 +74,6 @@ float volumeValue(vec3 p, float slices) {
 #endif
 #else
     return texture(volumeTex, p).r;
-#endif
-}
-
-// The volume's size in voxels (macro cells: ray.glsl's skipEmpty).
-vec3 volumeSize(float slices) {
-#if SC_PACKED_VOLUME
-    return vec3(imageSize(volumeCubes).x >> 3, imageSize(volumeCubes).y, slices);
-#else
-    return vec3(textureSize(volumeTex, 0));
 #endif
 }
 
