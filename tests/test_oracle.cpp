@@ -225,6 +225,14 @@ TEST(PackVoxelCubes, EveryTexelHoldsItsCubeOfVoxels) {
                               std::uint64_t(8) * 8 * width * height * layers * bytes);
                     std::vector<std::uint8_t> packed(render::voxelCubesBytes(v), 0xAB);
                     render::packVoxelCubes(v, std::as_writable_bytes(std::span(packed)));
+                    // The upload packs runs of layers (VolumeScene): one layer at a time gives the same.
+                    std::vector<std::uint8_t> runs(packed.size(), 0xCD);
+                    std::size_t layerBytes = packed.size() / layers;
+                    for (std::uint32_t l = 0; l < layers; ++l)
+                        render::packVoxelCubeLayers(
+                            v, l, 1,
+                            std::as_writable_bytes(std::span(runs).subspan(l * layerBytes, layerBytes)));
+                    EXPECT_EQ(runs, packed);
                     auto at = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z, int corner) {
                         std::size_t texel = (std::size_t(z / 8) * height + y) * (8 * width) + 8 * x + z % 8;
                         const std::uint8_t* b = &packed[(texel * 8 + std::size_t(corner)) * bytes];

@@ -52,9 +52,9 @@ vk::Format cubeFormat(const Volume& volume) {
 // 16-bit volume) in one allocation and in half of the device's largest memory heap. lavapipe reports
 // a heap of at most 2 GiB whatever the host holds: half of it packs 8-bit volumes up to 128 Mi voxels
 // (512^3, as the 4-byte quads before them under a quarter) and 16-bit ones up to 64 Mi (the chest CT's
-// 512 x 512 x 134). A CPU device's images live in host memory beside the volume and the staging
-// buffer: 17 bytes a voxel at the upload of 8-bit data, 34 of 16-bit (the chest CT: 1.2 GB). A larger
-// volume takes the 3D texture's eighth of the bytes. A GPU's sampler filters a 3D texture in hardware.
+// 512 x 512 x 134). A CPU device's images live in host memory beside the volume: 9 bytes a voxel for
+// 8-bit data, 18 for 16-bit (the chest CT: 640 MB), and a staging buffer of 64 MiB at the upload. A
+// larger volume takes the 3D texture's eighth of the bytes. A GPU's sampler filters a 3D texture in hardware.
 // Every Vulkan device supports R32G32_UINT and R32G32B32A32_UINT for storage images.
 bool packs(const gpu::Context& ctx, const Volume& volume) {
     const auto& lim = ctx.limits();
@@ -73,19 +73,22 @@ std::uint64_t voxelCubesBytes(const Volume& volume) {
 
 namespace {
 
+// The layers [first, first + count) of the cubes' array into `out`.
 template <typename T>
-void packCubes(const Volume& volume, const std::vector<T>& texels, std::span<std::byte> out) {
+void packCubes(const Volume& volume, const std::vector<T>& texels, std::uint32_t first, std::uint32_t count,
+               std::span<std::byte> out) {
     std::uint32_t w = volume.dims.x, h = volume.dims.y, d = volume.dims.z;
+    std::uint32_t zBegin = first * kCubeRun, zEnd = std::min((first + count) * kCubeRun, d);
     // The last layer's slices past the volume, which no sample reads, are zero.
-    std::size_t written = (std::size_t(d / kCubeRun) * h) * w * kCubeRun * sizeof(T) * 8;
+    std::size_t written = (std::size_t(zEnd - zBegin) / kCubeRun * h) * w * kCubeRun * sizeof(T) * 8;
     std::fill(out.begin() + std::ptrdiff_t(written), out.end(), std::byte(0));
-    for (std::uint32_t z = 0; z < d; ++z)
+    for (std::uint32_t z = zBegin; z < zEnd; ++z)
         for (std::uint32_t y = 0; y < h; ++y) {
             std::uint32_t y1 = std::min(y + 1, h - 1), z1 = std::min(z + 1, d - 1);
             // The cube's first four values at y, the last four at y + 1 (each x, x + 1, at z, then z + 1).
             const T* rows[4] = {&texels[volume.index(0, y, z)], &texels[volume.index(0, y, z1)],
                                 &texels[volume.index(0, y1, z)], &texels[volume.index(0, y1, z1)]};
-            std::size_t row = (std::size_t(z / kCubeRun) * h + y) * w * kCubeRun;
+            std::size_t row = (std::size_t(z / kCubeRun - first) * h + y) * w * kCubeRun;
             for (std::uint32_t x = 0; x < w; ++x) {
                 std::uint32_t x1 = std::min(x + 1, w - 1);
                 T cube[8];
@@ -102,15 +105,22 @@ void packCubes(const Volume& volume, const std::vector<T>& texels, std::span<std
 
 } // namespace
 
-void packVoxelCubes(const Volume& volume, std::span<std::byte> out) {
-    if (volume.dims.z == 0 || out.size() != voxelCubesBytes(volume) ||
+void packVoxelCubeLayers(const Volume& volume, std::uint32_t firstLayer, std::uint32_t layerCount,
+                         std::span<std::byte> out) {
+    std::uint32_t layers = cubesLayers(volume);
+    if (volume.dims.z == 0 || firstLayer >= layers || layerCount > layers - firstLayer ||
+        out.size() != voxelCubesBytes(volume) / layers * layerCount ||
         volume.voxelCount() !=
             (volume.format == TexelFormat::R8 ? volume.texels8.size() : volume.texels16.size()))
         throw Error(ErrorKind::Internal, "packVoxelCubes: " + volume.name + " is not a volume of that size");
     if (volume.format == TexelFormat::R8)
-        packCubes(volume, volume.texels8, out);
+        packCubes(volume, volume.texels8, firstLayer, layerCount, out);
     else
-        packCubes(volume, volume.texels16, out);
+        packCubes(volume, volume.texels16, firstLayer, layerCount, out);
+}
+
+void packVoxelCubes(const Volume& volume, std::span<std::byte> out) {
+    packVoxelCubeLayers(volume, 0, volume.dims.z == 0 ? 0 : cubesLayers(volume), out);
 }
 
 VolumeScene::VolumeScene(const gpu::Context& ctx, const Volume& volume, const TransferFunction& tf)
@@ -187,8 +197,15 @@ bool VolumeScene::uploadCubes(const Volume& volume) {
                         .layers = cubesLayers(volume),
                         .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eTransferDst},
                        "volume-cubes:" + volume.name);
-        gpu::uploadImage(
-            ctx_, volume_, [&](std::span<std::byte> out) { packVoxelCubes(volume, out); },
+        // Packed a run of layers at a time: a whole array's staging buffer would double the host
+        // memory the cubes take (the chest CT's 570 MiB).
+        std::uint64_t layerBytes = voxelCubesBytes(volume) / cubesLayers(volume);
+        std::uint32_t run = std::uint32_t(std::max<std::uint64_t>(1, (std::uint64_t(64) << 20) / layerBytes));
+        gpu::uploadImageLayers(
+            ctx_, volume_, run,
+            [&](std::uint32_t first, std::uint32_t count, std::span<std::byte> out) {
+                packVoxelCubeLayers(volume, first, count, out);
+            },
             vk::ImageLayout::eGeneral);
         return true;
     } catch (const Error& e) {

@@ -68,6 +68,9 @@ class VolumeScene {
 // y + 1, each coordinate clamped to the volume; the slices past the volume are zero. 8 bytes a texel
 // for an 8-bit volume, 16 (little-endian 16-bit values) for a 16-bit one.
 void packVoxelCubes(const Volume& volume, std::span<std::byte> out);
+// The array layers [firstLayer, firstLayer + layerCount) of the same, each of eight slices.
+void packVoxelCubeLayers(const Volume& volume, std::uint32_t firstLayer, std::uint32_t layerCount,
+                         std::span<std::byte> out);
 // The bytes packVoxelCubes writes for the volume.
 std::uint64_t voxelCubesBytes(const Volume& volume);
 

@@ -1,5 +1,6 @@
 #include "vk/resources.hpp"
 #include "vk/sync.hpp"
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -196,6 +197,35 @@ void uploadImage(const Context& ctx, Image& image, const std::function<void(std:
                               wholeCopy(image));
         pipelineBarrier(cmd, {imageBarrier(image, finalLayout, access::transferWrite, access::computeRead)});
     });
+}
+
+void uploadImageLayers(
+    const Context& ctx, Image& image, std::uint32_t layersPerRun,
+    const std::function<void(std::uint32_t firstLayer, std::uint32_t layerCount, std::span<std::byte>)>& fill,
+    vk::ImageLayout finalLayout) {
+    const std::uint32_t layers = image.desc().layers;
+    layersPerRun = std::clamp(layersPerRun, 1u, layers);
+    vk::DeviceSize layerBytes = imageBytes(image) / layers;
+    Buffer staging(ctx, layerBytes * layersPerRun, vk::BufferUsageFlagBits::eTransferSrc, true,
+                   "upload-staging-runs");
+    for (std::uint32_t first = 0; first < layers; first += layersPerRun) {
+        std::uint32_t count = std::min(layersPerRun, layers - first);
+        fill(first, count, {static_cast<std::byte*>(staging.mapped()), std::size_t(layerBytes * count)});
+        ctx.submitAndWait([&](vk::CommandBuffer cmd) {
+            // Each run writes its own layers; the fence of the run before orders the staging buffer.
+            if (first == 0)
+                pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eTransferDstOptimal, access::none,
+                                                   access::transferWrite)});
+            vk::BufferImageCopy copy = wholeCopy(image);
+            copy.imageSubresource.baseArrayLayer = first;
+            copy.imageSubresource.layerCount = count;
+            cmd.copyBufferToImage(staging.handle(), image.handle(), vk::ImageLayout::eTransferDstOptimal,
+                                  copy);
+            if (first + count == layers)
+                pipelineBarrier(
+                    cmd, {imageBarrier(image, finalLayout, access::transferWrite, access::computeRead)});
+        });
+    }
 }
 
 std::vector<std::byte> downloadImage(const Context& ctx, Image& image, vk::ImageLayout finalLayout) {

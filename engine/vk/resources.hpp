@@ -71,6 +71,13 @@ void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> da
 // them), where a copy of a large volume would double the host memory.
 void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill,
                  vk::ImageLayout finalLayout = vk::ImageLayout::eShaderReadOnlyOptimal);
+// The same a run of at most `layersPerRun` array layers at a time through one staging buffer of that
+// run's bytes, so that a large array costs the host its own bytes and a run's, not twice its own:
+// `fill(firstLayer, layerCount, out)` writes the texels of those layers.
+void uploadImageLayers(
+    const Context& ctx, Image& image, std::uint32_t layersPerRun,
+    const std::function<void(std::uint32_t firstLayer, std::uint32_t layerCount, std::span<std::byte>)>& fill,
+    vk::ImageLayout finalLayout);
 
 // Reads the whole image back (tightly packed) and leaves it in `finalLayout`.
 std::vector<std::byte> downloadImage(const Context& ctx, Image& image,
