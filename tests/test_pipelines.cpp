@@ -5,6 +5,7 @@
 #include "scene.hpp"
 #include "vk/spirv_reflect.hpp"
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <gtest/gtest-spi.h>
 #include <map>
@@ -158,6 +159,42 @@ TEST_F(PipelineChecks, LayoutPastTheStageLimitsIsRefused) {
     EXPECT_NO_THROW(gpu::PipelineLayout(context(), "as-many", many, 0));
     for (int p = 0; p < shader::kProgramCount; ++p)
         EXPECT_NO_THROW(render::graphicsLayout(context(), Program(p))) << p;
+}
+
+// An array uploaded a run of layers at a time (the voxel cubes' upload) holds every layer's texels,
+// the last run shorter than the others, under the validation layer's synchronization checks.
+TEST_F(PipelineChecks, ArraysUploadInRunsOfLayers) {
+    const std::uint32_t width = 5, height = 3, layers = 7;
+    gpu::Image image(context(),
+                     {.kind = gpu::ImageKind::e2DArray,
+                      .format = vk::Format::eR32Uint,
+                      .extent = {width, height, 1},
+                      .layers = layers,
+                      .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eTransferDst |
+                               vk::ImageUsageFlagBits::eTransferSrc},
+                     "runs");
+    std::vector<std::uint32_t> runs;
+    gpu::uploadImageLayers(
+        context(), image, 3,
+        [&](std::uint32_t first, std::uint32_t count, std::span<std::byte> out) {
+            runs.push_back(count);
+            ASSERT_EQ(out.size(), std::size_t(count) * width * height * 4);
+            for (std::uint32_t i = 0; i < count * width * height; ++i) {
+                std::uint32_t value = first * 1000 + i;
+                std::memcpy(&out[4 * i], &value, 4);
+            }
+        },
+        vk::ImageLayout::eGeneral);
+    EXPECT_EQ(runs, (std::vector<std::uint32_t>{3, 3, 1}));
+    auto bytes = gpu::downloadImage(context(), image);
+    ASSERT_EQ(bytes.size(), std::size_t(layers) * width * height * 4);
+    for (std::uint32_t layer = 0; layer < layers; ++layer)
+        for (std::uint32_t t = 0; t < width * height; ++t) {
+            std::uint32_t got;
+            std::memcpy(&got, &bytes[4 * (layer * width * height + t)], 4);
+            std::uint32_t first = layer / 3 * 3;
+            EXPECT_EQ(got, first * 1000 + (layer - first) * width * height + t) << layer << " " << t;
+        }
 }
 
 TEST_F(PipelineChecks, ResizeKeepsSceneAndPipelines) {
