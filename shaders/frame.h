@@ -6,6 +6,9 @@
 
 // Empty-space skipping: macro cells of SC_CELL_SIZE^3 voxels (the `_skip` pipeline variants).
 #define SC_CELL_SIZE 8
+// Voxel cubes (volume.glsl, render::packVoxelCubes): texel ((x << SHIFT) | z % RUN, y, z >> SHIFT)
+// of the array holds the cube at voxel (x, y, z), a run of RUN = 1 << SHIFT slices side by side.
+#define SC_CUBE_RUN_SHIFT 3
 // Cuts (render/clipping.hpp): a clip box's six faces and up to six clip planes.
 #define SC_MAX_CLIP_PLANES 12
 

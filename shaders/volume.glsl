@@ -32,7 +32,7 @@ layout(binding = SC_VOLUME_CUBES_BINDING, rg32ui) uniform readonly uimage2DArray
 // The volume's size in voxels (volumeValue below, ray.glsl's macro cells).
 vec3 volumeSize(float slices) {
 #if SC_PACKED_VOLUME
-    return vec3(imageSize(volumeCubes).x >> 3, imageSize(volumeCubes).y, slices);
+    return vec3(imageSize(volumeCubes).x >> SC_CUBE_RUN_SHIFT, imageSize(volumeCubes).y, slices);
 #else
     return vec3(textureSize(volumeTex, 0));
 #endif
@@ -51,7 +51,8 @@ float volumeValue(vec3 p, float slices) {
     vec3 v0 = floor(v);
     vec3 f = v - v0;
     ivec3 i0 = clamp(ivec3(v0), ivec3(0), n - 1);
-    ivec3 texel = ivec3((i0.x << 3) | (i0.z & 7), i0.y, i0.z >> 3);
+    const int run = 1 << SC_CUBE_RUN_SHIFT;
+    ivec3 texel = ivec3((i0.x << SC_CUBE_RUN_SHIFT) | (i0.z & (run - 1)), i0.y, i0.z >> SC_CUBE_RUN_SHIFT);
 #if SC_PACKED_VOLUME == 1
     uvec2 cube = imageLoad(volumeCubes, texel).xy;
     // As an RGBA8 UNORM texel converts: the byte as a float times the float nearest 1/255.

@@ -1,6 +1,7 @@
 #include "render/volume_scene.hpp"
 #include "core/debug.hpp"
 #include "core/error.hpp"
+#include "shaders/frame.h"
 #include <algorithm>
 #include <cstring>
 
@@ -32,7 +33,7 @@ namespace {
 
 // The cubes' array: texel (8x + z % 8, y, z / 8) holds the cube at voxel (x, y, z), so that the
 // eight slices of a run of z share a 64-byte line (shaders/volume.glsl).
-constexpr std::uint32_t kCubeRun = 8;
+constexpr std::uint32_t kCubeRun = 1u << SC_CUBE_RUN_SHIFT;
 vk::Extent3D cubesExtent(const Volume& volume) {
     return {volume.dims.x * kCubeRun, volume.dims.y, 1};
 }

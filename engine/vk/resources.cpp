@@ -187,16 +187,9 @@ void uploadImage(const Context& ctx, Image& image, std::span<const std::byte> da
 
 void uploadImage(const Context& ctx, Image& image, const std::function<void(std::span<std::byte>)>& fill,
                  vk::ImageLayout finalLayout) {
-    vk::DeviceSize bytes = imageBytes(image);
-    Buffer staging(ctx, bytes, vk::BufferUsageFlagBits::eTransferSrc, true, "upload-staging");
-    fill({static_cast<std::byte*>(staging.mapped()), std::size_t(bytes)});
-    ctx.submitAndWait([&](vk::CommandBuffer cmd) {
-        pipelineBarrier(cmd, {imageBarrier(image, vk::ImageLayout::eTransferDstOptimal, access::none,
-                                           access::transferWrite)});
-        cmd.copyBufferToImage(staging.handle(), image.handle(), vk::ImageLayout::eTransferDstOptimal,
-                              wholeCopy(image));
-        pipelineBarrier(cmd, {imageBarrier(image, finalLayout, access::transferWrite, access::computeRead)});
-    });
+    uploadImageLayers(
+        ctx, image, image.desc().layers,
+        [&](std::uint32_t, std::uint32_t, std::span<std::byte> out) { fill(out); }, finalLayout);
 }
 
 void uploadImageLayers(
@@ -207,7 +200,7 @@ void uploadImageLayers(
     layersPerRun = std::clamp(layersPerRun, 1u, layers);
     vk::DeviceSize layerBytes = imageBytes(image) / layers;
     Buffer staging(ctx, layerBytes * layersPerRun, vk::BufferUsageFlagBits::eTransferSrc, true,
-                   "upload-staging-runs");
+                   "upload-staging");
     for (std::uint32_t first = 0; first < layers; first += layersPerRun) {
         std::uint32_t count = std::min(layersPerRun, layers - first);
         fill(first, count, {static_cast<std::byte*>(staging.mapped()), std::size_t(layerBytes * count)});
